@@ -1,0 +1,36 @@
+"""The analyses.  Each module has ``solve(model, options) -> generator``.
+
+The generator yields :class:`dames_core.api.Progress` objects as it goes and
+returns its :class:`~dames_core.results.Results` (``StopIteration.value``).  On a
+failure it raises :class:`~dames_core.errors.AnalysisFailure` with the partial
+results attached.  ``dames_core.api.run`` drives it; so can a Qt worker.
+"""
+from __future__ import annotations
+
+import importlib
+
+from ..errors import NotImplementedAnalysis
+
+#: model.kind -> module holding ``solve``
+MODULES = {
+    "kinematic": "kinematic",
+    "inverse": "inverse",
+    "static": "static",
+    "forward": "forward",
+    "equilibrium": "equilibrium",
+}
+
+
+def solver_for(kind: str):
+    """The ``solve`` function of an analysis kind, or a clear 'not implemented'."""
+    name = MODULES.get(kind)
+    if name is None:
+        raise NotImplementedAnalysis(f"there is no analysis of kind '{kind}'")
+    try:
+        mod = importlib.import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"{__name__}.{name}":
+            raise NotImplementedAnalysis(
+                f"the {kind} analysis is not implemented yet in this version of DAMES") from None
+        raise
+    return mod.solve

@@ -1,0 +1,102 @@
+"""The one door into the core: ``load`` a model, ``run`` its analysis."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator
+
+from .errors import Cancelled, DamesError, ModelError, UsageError
+from .model import Model
+from .results import Results
+
+
+@dataclass
+class Progress:
+    """What an analysis reports as it goes (one per output step or iteration)."""
+
+    step: int            # output steps done (or iteration number for kd = 3)
+    total: int | None    # expected number of steps, None when unknown
+    time: float | None   # the current time (None for kd = 3)
+    message: str = ""
+    partial: Results | None = None   # set on request only (costly); GUI previews
+
+
+def load(path) -> Model:
+    """Read a deck (``.dat``) or a project (``.dames``), whatever its extension says."""
+    from .io import read_model
+    return read_model(Path(path))
+
+
+def save(model: Model, path) -> None:
+    """Write a project (``.dames``) or a deck (``.dat``), atomically."""
+    from .io import write_model
+    write_model(model, Path(path))
+
+
+def options_for(model: Model, overrides: dict) -> dict:
+    """The run options: the project's settings, overridden by the caller's keywords."""
+    opts = dataclasses.asdict(model.settings)
+    opts.pop("gui", None)
+    unknown = sorted(set(overrides) - set(opts))
+    if unknown:
+        raise UsageError(f"unknown run option(s): {', '.join(unknown)}; "
+                         f"known: {', '.join(sorted(opts))}")
+    opts.update({k: v for k, v in overrides.items() if v is not None})
+    return opts
+
+
+def iterate(model: Model, **options) -> Iterator[Progress]:
+    """The analysis as a generator of Progress; its return value is the Results.
+
+    Validates first: a model with errors raises :class:`ModelError`, listing all.
+    """
+    from .analyses import solver_for
+    from .validate import validate
+    problems = [p for p in validate(model) if p.severity == "error"]
+    if problems:
+        raise ModelError(problems)
+    opts = options_for(model, options)
+    solve = solver_for(model.kind)
+    return solve(model, opts)
+
+
+def run(model: Model, *, progress: Callable[[Progress], None] | None = None,
+        cancel: Callable[[], bool] | None = None, **options) -> Results:
+    """Run the model's analysis (chosen by kd and npc) to the end.
+
+    ``progress(p)`` is called at every step; when ``cancel()`` turns true the run
+    stops and :class:`Cancelled` carries the partial results.
+    """
+    if isinstance(model, (str, Path)):
+        model = load(model)
+    gen = iterate(model, **options)
+    last = None
+    try:
+        while True:
+            p = next(gen)
+            last = p
+            if progress is not None:
+                progress(p)
+            if cancel is not None and cancel():
+                partial = _close_for_partial(gen)
+                raise Cancelled(f"the run was cancelled at step {p.step}", partial=partial)
+    except StopIteration as stop:
+        return stop.value
+    except KeyboardInterrupt:
+        partial = _close_for_partial(gen)
+        raise Cancelled(f"the run was interrupted at step {last.step if last else 0}",
+                        partial=partial) from None
+
+
+def _close_for_partial(gen):
+    """Ask a generator for its partial results: throw Cancelled into it."""
+    try:
+        gen.throw(Cancelled())
+    except Cancelled as exc:
+        return exc.partial
+    except StopIteration as stop:
+        return stop.value
+    except DamesError as exc:
+        return getattr(exc, "partial", None)
+    return None

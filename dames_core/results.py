@@ -1,0 +1,137 @@
+"""What an analysis returns: numpy arrays, one row per output step.
+
+Shapes (n output steps, M coordinates, nj joints, Np active freedoms, nel elements):
+
+* ``t`` (n,): the time, or the iteration number for kd = 3
+* ``q``, ``qd``, ``qdd`` (n, M): coordinates phi1..phiM and their derivatives
+* ``joint_pos``, ``joint_vel``, ``joint_acc`` (n, nj, 2): x and y of every joint
+* ``X`` (n, Np): elastic displacements of the active freedoms 1..Np
+* ``element_loads`` (n, nel, 6): Pe of every element in N1..N6 order (0 for virtual)
+* ``extras``: what the analysis adds, each a numpy array with its first axis n
+  (e.g. ``reactions``, ``driving_loads``, ``energy``, ``residual``), with
+  ``extra_labels[name]`` naming the columns.
+
+Missing quantities (velocities in kd = 3, X in kd = 0) are arrays of NaN of the
+right shape, so every consumer can rely on the shapes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Results:
+    kind: str                      # 'kinematic', 'inverse', 'forward', 'static', 'equilibrium'
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    joint_acc: np.ndarray
+    X: np.ndarray
+    element_loads: np.ndarray
+    extras: dict = field(default_factory=dict)
+    extra_labels: dict = field(default_factory=dict)
+    joint_numbers: list = field(default_factory=list)    # jn of joint axis 1
+    element_numbers: list = field(default_factory=list)  # ne of element axis 1
+    partial: bool = False          # True when the run stopped early (failure, cancel)
+    message: str = ""              # why it stopped early, or a summary
+    warnings: list = field(default_factory=list)
+    info: dict = field(default_factory=dict)  # scalars: converged, stable, eigenvalues...
+
+    @property
+    def n(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def time_label(self) -> str:
+        return "iteration" if self.kind == "equilibrium" else "t"
+
+    def truncated(self, n: int, message: str = "") -> "Results":
+        """The first ``n`` rows, marked partial (used when a run stops early)."""
+        cut = lambda a: a[:n]  # noqa: E731
+        return Results(
+            kind=self.kind, t=cut(self.t), q=cut(self.q), qd=cut(self.qd), qdd=cut(self.qdd),
+            joint_pos=cut(self.joint_pos), joint_vel=cut(self.joint_vel),
+            joint_acc=cut(self.joint_acc), X=cut(self.X),
+            element_loads=cut(self.element_loads),
+            extras={k: cut(v) for k, v in self.extras.items()},
+            extra_labels=dict(self.extra_labels), joint_numbers=list(self.joint_numbers),
+            element_numbers=list(self.element_numbers), partial=True,
+            message=message or self.message, warnings=list(self.warnings), info=dict(self.info))
+
+
+class ResultsBuilder:
+    """Preallocates the arrays of a run and fills them row by row.
+
+    Analyses call ``add(...)`` once per output step; ``build()`` returns the
+    Results of the rows filled so far (partial when asked), so a failure or a
+    cancel keeps everything computed up to that point.
+    """
+
+    def __init__(self, kind: str, n: int, M: int, nj: int, Np: int, nel: int,
+                 joint_numbers=(), element_numbers=()):
+        nan = np.nan
+        self.kind = kind
+        self.capacity = n
+        self.count = 0
+        self.t = np.full(n, nan)
+        self.q = np.full((n, M), nan)
+        self.qd = np.full((n, M), nan)
+        self.qdd = np.full((n, M), nan)
+        self.joint_pos = np.full((n, nj, 2), nan)
+        self.joint_vel = np.full((n, nj, 2), nan)
+        self.joint_acc = np.full((n, nj, 2), nan)
+        self.X = np.full((n, Np), nan)
+        self.element_loads = np.full((n, nel, 6), nan)
+        self.extras: dict = {}
+        self.extra_labels: dict = {}
+        self.joint_numbers = list(joint_numbers)
+        self.element_numbers = list(element_numbers)
+        self.warnings: list = []
+        self.info: dict = {}
+
+    def _grow(self):
+        extra = max(16, self.capacity)
+        for name in ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X",
+                     "element_loads"):
+            a = getattr(self, name)
+            pad = np.full((extra,) + a.shape[1:], np.nan)
+            setattr(self, name, np.concatenate([a, pad]))
+        for k, a in self.extras.items():
+            pad = np.full((extra,) + a.shape[1:], np.nan)
+            self.extras[k] = np.concatenate([a, pad])
+        self.capacity += extra
+
+    def add(self, t, q=None, qd=None, qdd=None, joint_pos=None, joint_vel=None,
+            joint_acc=None, X=None, element_loads=None, **extras):
+        if self.count >= self.capacity:
+            self._grow()
+        i = self.count
+        self.t[i] = t
+        for name, val in (("q", q), ("qd", qd), ("qdd", qdd), ("joint_pos", joint_pos),
+                          ("joint_vel", joint_vel), ("joint_acc", joint_acc), ("X", X),
+                          ("element_loads", element_loads)):
+            if val is not None:
+                getattr(self, name)[i] = val
+        for k, v in extras.items():
+            v = np.asarray(v, dtype=float)
+            if k not in self.extras:
+                self.extras[k] = np.full((self.capacity,) + v.shape, np.nan)
+            self.extras[k][i] = v
+        self.count += 1
+
+    def build(self, partial: bool = False, message: str = "") -> Results:
+        n = self.count
+        return Results(
+            kind=self.kind, t=self.t[:n].copy(), q=self.q[:n].copy(), qd=self.qd[:n].copy(),
+            qdd=self.qdd[:n].copy(), joint_pos=self.joint_pos[:n].copy(),
+            joint_vel=self.joint_vel[:n].copy(), joint_acc=self.joint_acc[:n].copy(),
+            X=self.X[:n].copy(), element_loads=self.element_loads[:n].copy(),
+            extras={k: v[:n].copy() for k, v in self.extras.items()},
+            extra_labels=dict(self.extra_labels), joint_numbers=self.joint_numbers,
+            element_numbers=self.element_numbers, partial=partial, message=message,
+            warnings=list(self.warnings), info=dict(self.info))

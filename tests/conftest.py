@@ -1,0 +1,36 @@
+"""Shared fixtures: the thesis decks, the shipped examples, fresh Qt settings."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+
+def _find_shared() -> Path:
+    for base in (ROOT.parent / "shared", ROOT / "shared"):
+        if (base / "thesis-decks").is_dir():
+            return base
+    return ROOT.parent / "shared"
+
+
+SHARED = _find_shared()
+THESIS_DECKS = SHARED / "thesis-decks"
+
+
+def thesis_deck(name: str) -> Path:
+    """Path of a thesis deck by its stem prefix, e.g. 'ex5' -> ex5-3r-...dat."""
+    hits = sorted(THESIS_DECKS.glob(f"{name}*.dat"))
+    if not hits:
+        pytest.skip(f"thesis deck {name} not found under {THESIS_DECKS}")
+    return hits[0]
+
+
+@pytest.fixture
+def deck():
+    return thesis_deck
