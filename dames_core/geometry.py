@@ -1,0 +1,186 @@
+"""Element vectors, loop terms and joint paths (thesis 3.1.1), vectorised.
+
+Every element is the vector ``v_e = L_e (cos th_e, sin th_e)`` with
+
+    L_e  = cl_e  + sL_e * phi[kL_e]           (eq. 3; no term when ivl = 0)
+    th_e = alc_e * pi/180 + sA_e * phi[kA_e]  (eq. 4; no term when ialv = 0)
+
+Both are linear in phi, so dL/dphi = ``SL`` and dth/dphi = ``SA`` are constant
+(nel, M) matrices with one entry per row at most.  A loop is the signed sum of its
+element vectors (eq. 1-2): ``C @ v`` with the loop incidence ``C`` (nl, nel); a
+joint's position is the signed sum along its path: ``P @ v`` with ``P`` (nj, nel).
+Velocities and accelerations follow from
+
+    dv/dt   = Ld e + L thd n
+    d2v/dt2 = (Ldd - L thd^2) e + (L thdd + 2 Ld thd) n,    e = (cos, sin), n = (-sin, cos)
+
+which also gives the loop Jacobian (eq. 5-8) and the J-dot * phi-dot term of the
+acceleration equation (eq. 9-12 contracted with phi-dot, exact).
+
+Index arrays are built once per model; nothing here loops over elements.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+DEG = np.pi / 180.0
+_DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
+
+
+def _signed_index(n: int) -> tuple[int, float]:
+    """A signed 1-based coordinate number -> (0-based index or -1, sign)."""
+    n = int(n)
+    if n == 0:
+        return -1, 0.0
+    return abs(n) - 1, (1.0 if n > 0 else -1.0)
+
+
+def _coordinate_matrix(signed_numbers, M: int):
+    """(nel, M) matrix with sign at column |n|-1 of each row, from signed numbers."""
+    rows, cols, vals = [], [], []
+    for r, n in enumerate(signed_numbers):
+        k, s = _signed_index(n)
+        if 0 <= k < M:
+            rows.append(r); cols.append(k); vals.append(s)
+    return rows, cols, vals
+
+
+class Geometry:
+    """The model's topology as index arrays, and its vectorised geometric terms."""
+
+    def __init__(self, model):
+        els = list(model.elements)
+        self.M = M = int(model.char.nco)
+        self.nel = nel = len(els)
+        self.element_numbers = [int(e.ne) for e in els]
+        self.joint_numbers = [int(j.jn) for j in model.joints]
+        self.nj = nj = len(self.joint_numbers)
+        self.nl = nl = len(model.loops)
+        e_index = {ne: i for i, ne in enumerate(self.element_numbers)}
+        j_index = {jn: i for i, jn in enumerate(self.joint_numbers)}
+        self.element_index = e_index
+        self.joint_index = j_index
+
+        self.cl = np.array([float(e.cl) for e in els])
+        self.alc = np.array([float(e.alc) * DEG for e in els])
+        self.gic = np.array([float(e.gic) * DEG for e in els])
+        self.gtc = np.array([float(e.gtc) * DEG for e in els])
+        dense = nel * max(M, 1) <= _DENSE_LIMIT
+
+        def coord_matrix(numbers):
+            r, c, v = _coordinate_matrix(numbers, M)
+            m = sp.csr_array((v, (r, c)), shape=(nel, M))
+            return m.toarray() if dense else m
+
+        self.SL = coord_matrix([e.ivl for e in els])
+        self.SA = coord_matrix([e.ialv for e in els])
+        self.SGI = coord_matrix([e.igiv for e in els])
+        self.SGT = coord_matrix([e.igtv for e in els])
+
+        self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
+        self.P = self._incidence([j.path for j in model.joints], e_index, nj)
+        # joints at the ends of every element (-1 when the joint number is unknown)
+        self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
+        self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
+        self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+
+    def _incidence(self, lists, e_index, nrows):
+        rows, cols, vals = [], [], []
+        for r, signed in enumerate(lists):
+            for s in signed:
+                i = e_index.get(abs(int(s)))
+                if i is None or int(s) == 0:
+                    continue   # validate() reports unknown elements
+                rows.append(r); cols.append(i); vals.append(1.0 if int(s) > 0 else -1.0)
+        m = sp.csr_array((vals, (rows, cols)), shape=(nrows, self.nel))
+        return m.toarray() if nrows * self.nel <= _DENSE_LIMIT else m
+
+    # -- element terms -----------------------------------------------------------------
+    def lengths_angles(self, q):
+        """Element lengths L (nel,) and orientations theta (nel,) in radians."""
+        q = np.asarray(q, dtype=float)
+        return self.cl + self.SL @ q, self.alc + self.SA @ q
+
+    def freedom_angles(self, q):
+        """Orientations (radians) of the freedom axes at the initial and terminal ends."""
+        q = np.asarray(q, dtype=float)
+        return self.gic + self.SGI @ q, self.gtc + self.SGT @ q
+
+    def element_vectors(self, q):
+        """The element vectors v (nel, 2)."""
+        L, th = self.lengths_angles(q)
+        return np.column_stack((L * np.cos(th), L * np.sin(th)))
+
+    def element_derivatives(self, q, qd, qdd=None):
+        """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2)."""
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        L, th = self.lengths_angles(q)
+        Ld, thd = self.SL @ qd, self.SA @ qd
+        c, s = np.cos(th), np.sin(th)
+        v = np.column_stack((L * c, L * s))
+        w = L * thd
+        vd = np.column_stack((Ld * c - w * s, Ld * s + w * c))
+        if qdd is None:
+            return v, vd, None
+        qdd = np.asarray(qdd, dtype=float)
+        Ldd, thdd = self.SL @ qdd, self.SA @ qdd
+        a_e = Ldd - L * thd * thd
+        a_n = L * thdd + 2.0 * Ld * thd
+        vdd = np.column_stack((a_e * c - a_n * s, a_e * s + a_n * c))
+        return v, vd, vdd
+
+    def element_jacobians(self, q):
+        """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
+        L, th = self.lengths_angles(q)
+        c, s = np.cos(th), np.sin(th)
+        SL, SA = self._dense(self.SL), self._dense(self.SA)
+        dvx = c[:, None] * SL - (L * s)[:, None] * SA
+        dvy = s[:, None] * SL + (L * c)[:, None] * SA
+        return dvx, dvy
+
+    # -- loops (eq. 1-12) ----------------------------------------------------------------
+    def loop_residual(self, q):
+        """(2 nl,): for each loop its x sum then its y sum (f1k, f2k)."""
+        v = self.element_vectors(q)
+        out = np.empty(2 * self.nl)
+        out[0::2] = self.C @ v[:, 0]
+        out[1::2] = self.C @ v[:, 1]
+        return out
+
+    def loop_jacobian(self, q):
+        """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
+        dvx, dvy = self.element_jacobians(q)
+        J = np.empty((2 * self.nl, self.M))
+        J[0::2] = self.C @ dvx
+        J[1::2] = self.C @ dvy
+        return J
+
+    def loop_jdot_qd(self, q, qd):
+        """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
+        zero = np.zeros(self.M)
+        _, _, vdd0 = self.element_derivatives(q, qd, zero)
+        out = np.empty(2 * self.nl)
+        out[0::2] = self.C @ vdd0[:, 0]
+        out[1::2] = self.C @ vdd0[:, 1]
+        return out
+
+    # -- joints --------------------------------------------------------------------------
+    def joint_positions(self, q):
+        """(nj, 2): every joint's x, y from its element path."""
+        return np.asarray(self.P @ self.element_vectors(q))
+
+    def joint_kinematics(self, q, qd, qdd):
+        """Joint positions, velocities and accelerations, each (nj, 2)."""
+        v, vd, vdd = self.element_derivatives(q, qd, qdd)
+        return (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+
+    def joint_jacobians(self, q):
+        """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
+        dvx, dvy = self.element_jacobians(q)
+        return np.asarray(self.P @ dvx), np.asarray(self.P @ dvy)
+
+    @staticmethod
+    def _dense(m):
+        return m.toarray() if sp.issparse(m) else m
