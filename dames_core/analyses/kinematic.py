@@ -1,0 +1,40 @@
+"""Kinematic analysis (kd = 0, thesis 3.1): positions, velocities, accelerations.
+
+Time steps 0, dt, ..., tt.  Each step's Newton starts from the previous state
+extrapolated with its velocity and acceleration, so the mechanism keeps the
+geometric inversion that the initial estimates chose.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import AnalysisFailure, Cancelled
+from .common import Setup, time_grid
+
+
+def solve(model, opts):
+    setup = Setup(model, opts, kind="kinematic")
+    kin = setup.kinematics()
+    kin.check_counts()
+    times = time_grid(model)
+    b = setup.builder(len(times))
+    q = np.array(model.initial_coordinates(), dtype=float)
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    prev_t = None
+    try:
+        for step, t in enumerate(times):
+            if prev_t is not None:
+                h = t - prev_t
+                q = q + h * qd + 0.5 * h * h * qdd   # keeps the chosen inversion
+            st = kin.solve_state(t, q)
+            q, qd, qdd = st.q, st.qd, st.qdd
+            setup.add_row(b, t, q, qd, qdd)
+            prev_t = t
+            yield setup.progress(step + 1, len(times), t)
+    except AnalysisFailure as exc:
+        exc.partial = b.build(partial=True, message=str(exc))
+        raise
+    except Cancelled:
+        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+    return setup.finish(b)

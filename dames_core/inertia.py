@@ -1,0 +1,83 @@
+"""Lumped and variable masses (thesis chapter II steps 7-8, thesis-notes "Inertia").
+
+A joint's lumped mass ``xma`` moves with the joint; its lumped moment of inertia
+``xmoi`` turns with the *last element of the joint's path* (Example 3: joint 5,
+path 1 2 3 4, turns with the body pitch phi3).  A variable mass (record ``mnv im1
+im2 den``) adds ``den * (L_im1 + L_im2)`` at joint ``mnv`` and the moment of
+inertia of that uniform straight piece about its midpoint,
+``den * (L_im1 + L_im2)**3 / 12`` (the joint is the midpoint when the model's length
+constraints say so, as in the thesis's Figure 3); both change with the lengths.
+
+Everything is vectorised over joints; ``Geometry`` supplies the element terms.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import Geometry
+
+
+class MassModel:
+    """Masses and inertias at the joints, and the rotation each inertia follows."""
+
+    def __init__(self, model, geom: Geometry):
+        self.geom = geom
+        self.m0 = np.array([float(j.xma) for j in model.joints])
+        self.I0 = np.array([float(j.xmoi) for j in model.joints])
+        # element whose orientation the joint's inertia follows (-1: none, path empty)
+        self.rot_element = np.array(
+            [geom.element_index.get(abs(int(j.path[-1])), -1) if j.path else -1
+             for j in model.joints], dtype=int)
+        vm = list(model.variable_masses)
+        self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm], dtype=int)
+        self.vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm], dtype=int)
+        self.vm_e2 = np.array([geom.element_index.get(int(v.im2), -1) for v in vm], dtype=int)
+        self.vm_den = np.array([float(v.den) for v in vm])
+        self.gravity = float(model.char.gr)
+
+    @property
+    def has_variable(self) -> bool:
+        return self.vm_den.size > 0
+
+    def masses(self, q):
+        """(m (nj,), I (nj,)) at the configuration q (variable masses included)."""
+        m, I = self.m0.copy(), self.I0.copy()
+        if self.has_variable:
+            L, _ = self.geom.lengths_angles(q)
+            ell = L[self.vm_e1] + L[self.vm_e2]
+            np.add.at(m, self.vm_joint, self.vm_den * ell)
+            np.add.at(I, self.vm_joint, self.vm_den * ell ** 3 / 12.0)
+        return m, I
+
+    def mass_rates(self, q, qd):
+        """(dm/dt, dI/dt) per joint: nonzero only for variable masses."""
+        dm = np.zeros_like(self.m0)
+        dI = np.zeros_like(self.I0)
+        if self.has_variable:
+            L, _ = self.geom.lengths_angles(q)
+            Ld = self.geom.SL @ np.asarray(qd, float)
+            ell = L[self.vm_e1] + L[self.vm_e2]
+            elld = Ld[self.vm_e1] + Ld[self.vm_e2]
+            np.add.at(dm, self.vm_joint, self.vm_den * elld)
+            np.add.at(dI, self.vm_joint, self.vm_den * ell ** 2 * elld / 4.0)
+        return dm, dI
+
+    def joint_rotation(self, q, qd=None, qdd=None):
+        """Orientation of each joint's inertia, and its rates (0 where no path)."""
+        sel = self.rot_element >= 0
+        th = np.zeros(len(self.m0)); thd = np.zeros_like(th); thdd = np.zeros_like(th)
+        _, theta = self.geom.lengths_angles(q)
+        th[sel] = theta[self.rot_element[sel]]
+        if qd is not None:
+            thd[sel] = (self.geom.SA @ np.asarray(qd, float))[self.rot_element[sel]]
+        if qdd is not None:
+            thdd[sel] = (self.geom.SA @ np.asarray(qdd, float))[self.rot_element[sel]]
+        return th, thd, thdd
+
+    def rotation_jacobian(self):
+        """(nj, M): d theta_joint / d phi (constant: orientations are linear in phi)."""
+        SA = self.geom._dense(self.geom.SA)
+        out = np.zeros((len(self.m0), self.geom.M))
+        sel = self.rot_element >= 0
+        out[sel] = SA[self.rot_element[sel]]
+        return out
