@@ -1,0 +1,243 @@
+"""The native project file (``.dames``): human-readable JSON with named fields.
+
+Layout (``format_version`` 1)::
+
+    {"format_version": 1, "title": "...", "comments": "..." or ["line", ...],
+     "characteristic": {"nel": 1, ... "npc": 1},
+     "elements": [{"ne": 1, "cl": 1.0, ..., "N": [4, 5, 5, 1, 2, 3], ..., "ami": 1.0}],
+     "loops": [{"ln": 1, "elements": [3, 4, 5, -7]}],
+     "joints": [{"jn": 2, "xma": 1.0, "xmoi": 0.0, "path": [1]}],
+     "variable_masses": [{"mnv": .., "im1": .., "im2": .., "den": ..}],
+     "primaries": [{"k": 1, "ti": -1.4, "tiv": 0.0, "npf": 4, "elements": [1]}],
+     "estimates": [3.5174, 2.6174],
+     "code": {"uscons": [...lines...], "usload": "...", "drive": "..."},
+     "settings": {"tolerance": 1e-10, ...}}
+
+Texts with several lines are written as lists of lines (readable, diffable);
+either form is read.  Records must have every field; top-level sections and
+settings that are missing take their defaults.  Unknown keys, wrong types and a
+newer ``format_version`` are errors naming the JSON path.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+from ..errors import FileFormatError, ModelError, Problem
+from ..model import (SECTION_NAMES, Characteristic, CodeSections, Element, Joint, Loop, Model,
+                     PrimaryCoordinate, Settings, VariableMass)
+from .atomic import atomic_write_text
+
+FORMAT_VERSION = 1
+
+# Record layouts: JSON key -> kind ('int', 'real', 'ints' a list, 'ints6' six of them).
+_CHAR = {f: "int" if f in Characteristic.INTEGER_FIELDS else "real" for f in Characteristic.FIELDS}
+_ELEMENT = {"ne": "int", "cl": "real", "ivl": "int", "alc": "real", "ialv": "int",
+            "nii": "int", "nti": "int", "N": "ints6", "gic": "real", "igiv": "int",
+            "gtc": "real", "igtv": "int", "ar": "real", "ami": "real"}
+_LOOP = {"ln": "int", "elements": "ints"}
+_JOINT = {"jn": "int", "xma": "real", "xmoi": "real", "path": "ints"}
+_VMASS = {"mnv": "int", "im1": "int", "im2": "int", "den": "real"}
+_PRIMARY = {"k": "int", "ti": "real", "tiv": "real", "npf": "int", "elements": "ints"}
+#: top-level list sections: JSON key -> (record class, layout)
+_LISTS = {"elements": (Element, _ELEMENT), "loops": (Loop, _LOOP), "joints": (Joint, _JOINT),
+          "variable_masses": (VariableMass, _VMASS), "primaries": (PrimaryCoordinate, _PRIMARY)}
+_TOP = ("format_version", "title", "comments", "characteristic", *_LISTS, "estimates", "code",
+        "settings")
+
+
+# -- writing ----------------------------------------------------------------------------------
+
+def model_to_dict(model: Model) -> dict:
+    """The project's JSON object (plain Python values, in the documented key order)."""
+    d = {"format_version": FORMAT_VERSION, "title": model.title,
+         "comments": _text_out(model.comments),
+         "characteristic": {f: getattr(model.char, f) for f in _CHAR}}
+    for key, (_, layout) in _LISTS.items():
+        d[key] = [_record_out(r, layout) for r in getattr(model, key)]
+    d["estimates"] = [float(x) for x in model.estimates]
+    d["code"] = {name: _text_out(model.code.get(name)) for name in SECTION_NAMES}
+    d["settings"] = dataclasses.asdict(model.settings)
+    return d
+
+
+def format_project(model: Model) -> str:
+    """JSON text with one record per line, so a project reads like a deck."""
+    d = model_to_dict(model)
+    try:
+        parts = []
+        for key, value in d.items():
+            if key in _LISTS and value:
+                body = ",\n".join("    " + json.dumps(r, allow_nan=False) for r in value)
+                text = f"[\n{body}\n  ]"
+            elif isinstance(value, dict) or (value and isinstance(value, list)
+                                             and isinstance(value[0], str)):
+                text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")
+            else:
+                text = json.dumps(value, allow_nan=False)
+            parts.append(f"  {json.dumps(key)}: {text}")
+    except ValueError:
+        raise ModelError([Problem("model", None, None, "a number is NaN or infinite; a "
+                                  "project file can hold finite numbers only")]) from None
+    return "{\n" + ",\n".join(parts) + "\n}\n"
+
+
+def write_project(model: Model, path) -> None:
+    atomic_write_text(path, format_project(model))
+
+
+def _record_out(rec, layout: dict) -> dict:
+    out = {}
+    for key, kind in layout.items():
+        v = getattr(rec, key)
+        out[key] = ([int(x) for x in v] if kind in ("ints", "ints6") else
+                    int(v) if kind == "int" else float(v))
+    return out
+
+
+def _text_out(text: str):
+    return text.split("\n") if "\n" in text else text
+
+
+# -- reading ----------------------------------------------------------------------------------
+
+def read_project(path) -> Model:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(f"the file is not UTF-8 text ({exc.reason} at byte {exc.start})",
+                              path=str(path)) from None
+    model = parse_project(text, path=str(path))
+    model.source = str(path)
+    return model
+
+
+def parse_project(text: str, path: str | None = None) -> Model:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
+                              column=exc.colno) from None
+    return _Reader(path).model(data)
+
+
+class _Reader:
+    """Checks the JSON object field by field; errors name the JSON path."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, where: str, message: str):
+        return FileFormatError(message, path=self.path, record=where or "the top level")
+
+    def model(self, data) -> Model:
+        if not isinstance(data, dict):
+            raise self.fail("", "expected a JSON object (is this a DAMES project?)")
+        version = data.get("format_version")
+        if version is None:
+            raise self.fail("format_version", "missing (is this a DAMES project?)")
+        if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+            raise self.fail("format_version", f"expected a positive integer, got {_show(version)}")
+        if version > FORMAT_VERSION:
+            raise self.fail("format_version",
+                            f"the project was written by a newer DAMES (format_version "
+                            f"{version}); this version reads format_version {FORMAT_VERSION} "
+                            f"and older")
+        self.keys(data, "", _TOP, required=())
+        m = Model()
+        m.title = self.text(data.get("title", ""), "title")
+        m.comments = self.text(data.get("comments", ""), "comments")
+        if "characteristic" in data:
+            m.char = Characteristic(**self.record(data["characteristic"], "characteristic", _CHAR))
+        for key, (cls, layout) in _LISTS.items():
+            items = self.array(data.get(key, []), key)
+            setattr(m, key, [self.build(cls, self.record(r, f"{key}[{i}]", layout))
+                             for i, r in enumerate(items)])
+        est = self.array(data.get("estimates", []), "estimates")
+        m.estimates = [self.value(x, f"estimates[{i}]", "real") for i, x in enumerate(est)]
+        code = data.get("code", {})
+        self.keys(code, "code", SECTION_NAMES, required=())
+        m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
+        m.settings = self.settings(data.get("settings", {}))
+        return m
+
+    def keys(self, obj, where: str, known, required):
+        if not isinstance(obj, dict):
+            raise self.fail(where, f"expected an object, got {_show(obj)}")
+        unknown = [k for k in obj if k not in known]
+        if unknown:
+            raise self.fail(f"{where}.{unknown[0]}" if where else unknown[0],
+                            f"unknown key (known here: {', '.join(known)})")
+        missing = [k for k in required if k not in obj]
+        if missing:
+            raise self.fail(where, f"missing field(s) {', '.join(missing)}")
+
+    def record(self, obj, where: str, layout: dict) -> dict:
+        self.keys(obj, where, layout, required=layout)
+        return {k: self.value(obj[k], f"{where}.{k}", kind) for k, kind in layout.items()}
+
+    @staticmethod
+    def build(cls, values: dict):
+        if cls is Element:
+            values["N"] = tuple(values["N"])
+        return cls(**values)
+
+    def array(self, obj, where: str) -> list:
+        if not isinstance(obj, list):
+            raise self.fail(where, f"expected a list, got {_show(obj)}")
+        return obj
+
+    def value(self, v, where: str, kind: str):
+        if kind in ("ints", "ints6"):
+            if not isinstance(v, list) or (kind == "ints6" and len(v) != 6) or \
+                    not all(_integral(x) for x in v):
+                want = "6 integers" if kind == "ints6" else "a list of integers"
+                raise self.fail(where, f"expected {want}, got {_show(v)}")
+            return [int(x) for x in v]
+        if kind == "int":
+            if not _integral(v):
+                raise self.fail(where, f"expected an integer, got {_show(v)}")
+            return int(v)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.fail(where, f"expected a finite number, got {_show(v)}")
+        return float(v)
+
+    def text(self, v, where: str) -> str:
+        if isinstance(v, str):
+            return v
+        if isinstance(v, list) and all(isinstance(s, str) for s in v):
+            return "\n".join(v)
+        raise self.fail(where, f"expected a text or a list of lines, got {_show(v)}")
+
+    def settings(self, obj) -> Settings:
+        defaults = Settings()
+        names = [f.name for f in dataclasses.fields(Settings)]
+        self.keys(obj, "settings", names, required=())
+        out = {}
+        for k, v in obj.items():
+            want = type(getattr(defaults, k))
+            ok = (isinstance(v, bool) if want is bool else
+                  _integral(v) if want is int else
+                  isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                  if want is float else isinstance(v, want))
+            if not ok:
+                raise self.fail(f"settings.{k}", f"expected {_KIND_NAMES[want]}, got {_show(v)}")
+            out[k] = int(v) if want is int else float(v) if want is float else v
+        return Settings(**out)
+
+
+_KIND_NAMES = {bool: "true or false", int: "an integer", float: "a finite number",
+               str: "a text", dict: "an object"}
+
+
+def _integral(v) -> bool:
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            and float(v).is_integer())
+
+
+def _show(v) -> str:
+    s = json.dumps(v)
+    return s if len(s) <= 40 else s[:37] + "..."
