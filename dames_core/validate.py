@@ -1,0 +1,433 @@
+"""validate(model) -> every problem of a model at once, each with its place.
+
+A problem names the thesis record (``characteristic``, ``element``, ``loop``,
+``joint``, ``variable mass``, ``primary``, ``estimates``, ``code``), its number
+(element 3 -> 3; the record's position for variable masses; None for singletons)
+and the field: the thesis's own name (``nii``, ``N4``, ``ivl``, ``nco`` ...); an
+entry of a list field carries its 1-based position: ``lpe(3)`` is the third element
+of a loop, ``mpe(2)`` of a joint path, ``nedec(1)`` of a primary record.  Problems
+of the code sections are located as ``#uscons line 3, col 5``.
+
+Checks that build on others (loop closure, geometry, rank) are skipped for records
+already found broken, so one mistake is reported once, where it is.
+"""
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from .errors import LanguageError, Problem
+from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
+from .geometry import DEG, Geometry
+
+_RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
+_AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
+
+
+class _Report:
+    """Collects problems; knows which records are broken so later checks skip them."""
+
+    def __init__(self):
+        self.problems: list[Problem] = []
+        self.broken: set = set()   # (record, number) with an error
+
+    def error(self, record, number, field, message):
+        self.problems.append(Problem(record, number, field, message, "error"))
+        self.broken.add((record, number))
+
+    def warn(self, record, number, field, message):
+        self.problems.append(Problem(record, number, field, message, "warning"))
+
+    def ok(self, record, number) -> bool:
+        return (record, number) not in self.broken
+
+
+def validate(model) -> list[Problem]:
+    """Every problem of ``model`` (errors and warnings), in record order."""
+    r = _Report()
+    _characteristic(model, r)
+    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
+    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
+    _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
+    _element_records(model, joints, r)
+    q0 = np.asarray(model.initial_coordinates(), dtype=float)
+    geometry = Geometry(model)
+    _element_lengths(model, geometry, q0, r)
+    _loops(model, elements, r)
+    _joint_paths(model, elements, r)
+    _variable_masses(model, elements, joints, r)
+    roles = freedom_roles(model)
+    _freedoms(model, roles, geometry, q0, r)
+    _primaries(model, elements, roles, r)
+    _constraint_count(model, q0, r)
+    _loop_independence(model, geometry, q0, r)
+    return r.problems
+
+
+# -- helpers ---------------------------------------------------------------------------
+def _signed_ends(element, signed: int) -> tuple[int, int]:
+    """(start, end) joints of an element traversed with the sign of ``signed``."""
+    if signed > 0:
+        return int(element.nii), int(element.nti)
+    return int(element.nti), int(element.nii)
+
+
+def _signed_name(signed: int) -> str:
+    return f"element {signed}" if signed > 0 else f"element {-signed} (reversed)"
+
+
+def _listing(numbers) -> str:
+    numbers = [str(n) for n in numbers]
+    return numbers[0] if len(numbers) == 1 else ", ".join(numbers[:-1]) + " and " + numbers[-1]
+
+
+def _numbered(records, attr, count, record, count_field, r) -> dict:
+    """Numbers unique and in 1..count; returns number -> record for the good ones."""
+    seen = Counter(int(getattr(x, attr)) for x in records)
+    out = {}
+    for x in records:
+        n = int(getattr(x, attr))
+        if not 1 <= n <= count:
+            r.error(record, n, attr, f"{record} number {n} is outside 1..{count_field} "
+                                     f"(= {count})")
+        elif seen[n] > 1:
+            r.error(record, n, attr, f"{seen[n]} {record} records have the number {n}")
+        else:
+            out[n] = x
+    return out
+
+
+# -- the characteristic record -----------------------------------------------------------
+def _characteristic(model, r):
+    c = model.char
+    counts = (("nel", model.elements, "element records"), ("nl", model.loops, "loop records"),
+              ("nj", model.joints, "joint records"),
+              ("nvm", model.variable_masses, "variable-mass records"),
+              ("npc", model.primaries, "primary-coordinate records"))
+    for name, records, what in counts:
+        if getattr(c, name) != len(records):
+            r.error("characteristic", None, name,
+                    f"{name} = {getattr(c, name)} but there are {len(records)} {what}")
+    if c.nco < 0:
+        r.error("characteristic", None, "nco", f"nco = {c.nco} cannot be negative")
+    if c.npc > c.nco:
+        r.error("characteristic", None, "npc",
+                f"npc = {c.npc} primary coordinates exceed the nco = {c.nco} coordinates")
+    want = c.nco - len(model.primaries)
+    if want >= 0 and len(model.estimates) != want:
+        r.error("estimates", None, None,
+                f"there are {len(model.estimates)} initial estimates but nco - npc = "
+                f"{c.nco} - {len(model.primaries)} = {want} ordinary coordinates need one each")
+    if c.kd not in (0, 1, 2, 3):
+        r.error("characteristic", None, "kd", f"kd = {c.kd} is no analysis: use 0 kinematic, "
+                                               "1 dynamic, 2 static or 3 static equilibrium")
+    if c.kd in (0, 1):
+        if not c.dt > 0:
+            r.error("characteristic", None, "dt",
+                    f"the time increment dt = {c.dt} must be positive for a time history")
+        elif not c.tt >= c.dt:
+            r.error("characteristic", None, "tt",
+                    f"the total time tt = {c.tt} is shorter than one increment dt = {c.dt}")
+    elastic = [e for e in model.elements if not e.is_virtual]
+    if elastic and c.kd in (1, 2) and not c.el > 0:
+        r.error("characteristic", None, "el",
+                f"the modulus of elasticity el = {c.el} must be positive: elements "
+                f"{_listing(e.ne for e in elastic[:5])} are elastic")
+
+
+# -- element records -----------------------------------------------------------------------
+def _element_records(model, joints, r):
+    nco = model.char.nco
+    for e in model.elements:
+        ne = int(e.ne)
+        for name, what in (("nii", "initial"), ("nti", "terminal")):
+            j = int(getattr(e, name))
+            if j not in joints:
+                r.error("element", ne, name,
+                        f"element {ne} names joint {j} as its {what} joint, but there is no "
+                        f"joint {j}")
+        if int(e.nii) == int(e.nti):
+            r.error("element", ne, "nti", f"element {ne} starts and ends at joint {e.nii}")
+        for name in ("ivl", "ialv", "igiv", "igtv"):
+            k = int(getattr(e, name))
+            if abs(k) > nco:
+                r.error("element", ne, name,
+                        f"{name} = {k} names coordinate phi{abs(k)}, but there are only "
+                        f"nco = {nco} coordinates")
+        for name in ("ar", "ami"):
+            if getattr(e, name) < 0:
+                r.error("element", ne, name,
+                        f"{name} = {getattr(e, name)} of element {ne} cannot be negative")
+        for name, n in zip(SLOT_NAMES, e.N):
+            if int(n) < 0:
+                r.error("element", ne, name,
+                        f"freedom number {name} = {n} of element {ne} cannot be negative")
+            elif int(n) == 0 and not e.is_virtual:
+                r.error("element", ne, name,
+                        f"element {ne} is elastic (ar = {e.ar}, ami = {e.ami}) but has no "
+                        f"freedom number in {name}; only virtual elements (ar = ami = 0) "
+                        "may use 0")
+
+
+def _element_lengths(model, geometry, q0, r):
+    """Elastic elements need a positive length at the initial estimates.
+
+    An error where the structure is analysed (kd 1, 2); a warning for kd 0 and 3, which
+    never build it and whose position solve moves the estimates (Example 8 starts its
+    contact elements 2, 8, 14, 20 at length 0).
+    """
+    report = r.error if model.char.kd in (1, 2) else r.warn
+    L, _ = geometry.lengths_angles(q0)
+    for e, length in zip(model.elements, L):
+        if not e.is_virtual and not length > 0 and r.ok("element", int(e.ne)):
+            field = "ivl" if int(e.ivl) else "cl"
+            report("element", int(e.ne), field,
+                   f"elastic element {e.ne} has the length {length:.6g} at the initial "
+                   f"estimates (cl = {e.cl}, ivl = {e.ivl}); it must be positive")
+
+
+# -- topology ------------------------------------------------------------------------------
+def _known_elements(rec, signed_list, field, elements, r, record, number) -> bool:
+    """Every entry names an existing element; report the others."""
+    good = True
+    for pos, s in enumerate(signed_list, 1):
+        if int(s) == 0 or abs(int(s)) not in elements:
+            r.error(record, number, f"{field}({pos})",
+                    f"{record} {number} names element {s}, but there is no element "
+                    f"{abs(int(s))}")
+            good = False
+    return good
+
+
+def _loops(model, elements, r):
+    for lp in model.loops:
+        ln, signed = int(lp.ln), [int(s) for s in lp.elements]
+        if not signed:
+            r.error("loop", ln, "nle", f"loop {ln} has no elements")
+            continue
+        if not _known_elements(lp, signed, "lpe", elements, r, "loop", ln):
+            continue
+        ends = [_signed_ends(elements[abs(s)], s) for s in signed]
+        for pos in range(len(signed) - 1):
+            if ends[pos][1] != ends[pos + 1][0]:
+                r.error("loop", ln, f"lpe({pos + 2})",
+                        f"loop {ln} does not close: {_signed_name(signed[pos])} ends at joint "
+                        f"{ends[pos][1]} but {_signed_name(signed[pos + 1])} starts at joint "
+                        f"{ends[pos + 1][0]}")
+        if ends[-1][1] != ends[0][0]:
+            r.error("loop", ln, f"lpe({len(signed)})",
+                    f"loop {ln} does not close: its last {_signed_name(signed[-1])} ends at "
+                    f"joint {ends[-1][1]} but its first {_signed_name(signed[0])} starts at "
+                    f"joint {ends[0][0]}")
+
+
+def _joint_paths(model, elements, r):
+    """Every path runs from the base joint (the one with an empty path) to its joint."""
+    bases = [int(j.jn) for j in model.joints if not j.path]
+    if not bases and model.joints:
+        r.error("joint", None, "npe", "no joint has an empty path, so there is no base "
+                                      "joint at the origin")
+    elif len(bases) > 1:
+        for jn in bases[1:]:
+            r.error("joint", jn, "npe",
+                    f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
+                    "joint at the origin may have one")
+    for j in model.joints:
+        jn = int(j.jn)
+        if j.xma < 0 or j.xmoi < 0:
+            name = "xma" if j.xma < 0 else "xmoi"
+            r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
+                                       f"{name} = {getattr(j, name)} cannot be negative")
+        signed = [int(s) for s in j.path]
+        if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn):
+            continue
+        ends = [_signed_ends(elements[abs(s)], s) for s in signed]
+        if bases and ends[0][0] not in bases:
+            r.error("joint", jn, "mpe(1)",
+                    f"the path of joint {jn} must start at the base joint {bases[0]}, but "
+                    f"{_signed_name(signed[0])} starts at joint {ends[0][0]}")
+        for pos in range(len(signed) - 1):
+            if ends[pos][1] != ends[pos + 1][0]:
+                r.error("joint", jn, f"mpe({pos + 2})",
+                        f"the path of joint {jn} is broken: {_signed_name(signed[pos])} ends "
+                        f"at joint {ends[pos][1]} but {_signed_name(signed[pos + 1])} starts "
+                        f"at joint {ends[pos + 1][0]}")
+        if ends[-1][1] != jn:
+            r.error("joint", jn, f"mpe({len(signed)})",
+                    f"the path of joint {jn} ends at joint {ends[-1][1]}, not at joint {jn}")
+
+
+def _variable_masses(model, elements, joints, r):
+    for pos, vm in enumerate(model.variable_masses, 1):
+        mnv = int(vm.mnv)
+        if mnv not in joints:
+            r.error("variable mass", pos, "mnv",
+                    f"variable mass {pos} is lumped at joint {mnv}, but there is no joint {mnv}")
+        for name in ("im1", "im2"):
+            ne = int(getattr(vm, name))
+            if ne not in elements:
+                r.error("variable mass", pos, name,
+                        f"variable mass {pos} names element {ne}, but there is no element {ne}")
+            elif mnv in joints and mnv not in (int(elements[ne].nii), int(elements[ne].nti)):
+                e = elements[ne]
+                r.error("variable mass", pos, name,
+                        f"element {ne} (joints {e.nii} -> {e.nti}) does not meet joint {mnv} "
+                        f"where variable mass {pos} is lumped")
+        if vm.den < 0:
+            r.error("variable mass", pos, "den",
+                    f"the linear density den = {vm.den} cannot be negative")
+
+
+# -- freedom numbers -------------------------------------------------------------------------
+def _freedoms(model, roles, geometry, q0, r):
+    """Each active or primary freedom sits at one joint, as a rotation or one axis."""
+    gamma_i, gamma_t = geometry.freedom_angles(q0)
+    row = {int(e.ne): i for i, e in enumerate(model.elements)}
+    for n, uses in sorted(roles.uses.items()):
+        if n == roles.restrained:
+            continue
+        ne0, end0, _ = uses[0]
+        first = f"element {ne0} {_slot(end0, uses[0][2])}"
+        joints = roles.joints_of(n)
+        if len(joints) > 1:
+            r.error("element", ne0, _slot(end0, uses[0][2]),
+                    f"freedom {n} ({roles.role(n)}) is used at joints {_listing(joints)}; "
+                    f"a freedom sits at one joint ({_uses_text(uses)})")
+            continue
+        kinds = {kind == "rotation" for _, _, kind in uses}
+        if len(kinds) > 1:
+            r.error("element", ne0, _slot(end0, uses[0][2]),
+                    f"freedom {n} is used both as a rotation and as a translation "
+                    f"({_uses_text(uses)})")
+            continue
+        if uses[0][2] == "rotation":
+            continue
+        # shared translations must point the same way (Example 8's joint 27 is 0.12 deg off)
+        angles = [(gamma_i if end == "i" else gamma_t)[row[ne]] + (90 * DEG if kind == "y" else 0)
+                  for ne, end, kind in uses]
+        for (ne, end, kind), a in zip(uses[1:], angles[1:]):
+            off = np.degrees(np.angle(np.exp(1j * (a - angles[0]))))
+            if abs(off) > 1e-6:
+                text = (f"freedom {n} is a translation of {first} along "
+                        f"{np.degrees(angles[0]) % 360:.6g} deg and of element {ne} "
+                        f"{_slot(end, kind)} along {np.degrees(a) % 360:.6g} deg at the initial "
+                        f"estimates: shared translations need parallel axes (gic, gtc)")
+                report = r.error if abs(off) > _AXIS_ERROR_DEG else r.warn
+                report("element", ne, _slot(end, kind), text)
+    unused = [n for n in range(1, (roles.restrained or 0)) if roles.role(n) == "unused"]
+    if unused:
+        r.warn("element", None, None,
+               f"freedom number{'s' if len(unused) > 1 else ''} {_listing(unused)} below the "
+               f"restrained number {roles.restrained} {'are' if len(unused) > 1 else 'is'} "
+               "used by no elastic element")
+
+
+def _slot(end: str, kind: str) -> str:
+    return SLOT_NAMES[SLOTS.index((end, kind))]
+
+
+def _uses_text(uses) -> str:
+    return ", ".join(f"element {ne} {_slot(end, kind)}" for ne, end, kind in uses)
+
+
+def _primaries(model, elements, roles, r):
+    nco = model.char.nco
+    ks = Counter(int(p.k) for p in model.primaries)
+    for p in model.primaries:
+        k, npf = int(p.k), int(p.npf)
+        if not 1 <= k <= nco:
+            r.error("primary", k, "k", f"primary coordinate phi{k} is outside 1..nco (= {nco})")
+        elif ks[k] > 1:
+            r.error("primary", k, "k", f"{ks[k]} primary records name coordinate phi{k}")
+        if npf < 0:
+            r.error("primary", k, "npf", f"the primary freedom npf = {npf} cannot be negative")
+            continue
+        if npf == 0:
+            r.warn("primary", k, "npf", f"primary coordinate phi{k} names no freedom "
+                                        "(npf = 0): no driving load can act on it through "
+                                        "the structure")
+            continue
+        if npf == roles.restrained:
+            r.error("primary", k, "npf",
+                    f"the primary freedom {npf} of phi{k} is the restrained number (the "
+                    "largest freedom number used by an elastic element)")
+        if not p.elements:
+            r.error("primary", k, "nedc",
+                    f"primary coordinate phi{k} lists no element at its freedom {npf}")
+        for pos, ne in enumerate(p.elements, 1):
+            ne, field = int(ne), f"nedec({pos})"
+            if ne not in elements:
+                r.error("primary", k, field, f"primary coordinate phi{k} names element {ne}, "
+                                             f"but there is no element {ne}")
+            elif elements[ne].is_virtual:
+                r.error("primary", k, field, f"primary coordinate phi{k} names element {ne}, "
+                                             "which is virtual (ar = ami = 0)")
+            elif npf not in [int(n) for n in elements[ne].N]:
+                r.error("primary", k, field,
+                        f"element {ne} does not use the primary freedom {npf} of phi{k} "
+                        f"(its freedoms are {' '.join(str(n) for n in elements[ne].N)})")
+    last = set(range(nco - len(model.primaries) + 1, nco + 1))
+    if model.primaries and set(ks) != last and all(1 <= k <= nco for k in ks):
+        r.warn("primary", None, "k",
+               f"the primary coordinates {_listing(sorted(ks))} are not numbered last "
+               f"({_listing(sorted(last))}), as the thesis asks for forward dynamics")
+
+
+# -- counts and independence ---------------------------------------------------------------
+def _constraint_count(model, q0, r):
+    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons."""
+    c = model.char
+    if c.kd == 2 or c.kd not in (0, 1, 3):
+        return   # static analysis solves no position
+    try:
+        from .lang.usercode import UserCode
+    except ModuleNotFoundError as exc:   # the language is not built (yet)
+        if exc.name and exc.name.startswith("dames_core.lang"):
+            return
+        raise
+    try:
+        uc = UserCode.from_model(model)
+    except LanguageError as exc:
+        r.error("code", None, _code_place(exc), exc.message)
+        return
+    h, w = int(uc.ntc), int(uc.nsc)
+    for text in getattr(uc, "warnings", ()):
+        r.warn("code", None, None, text)
+    free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium") else 0)
+    if free != 2 * c.nl + h + w:
+        lhs = "nco" if free == c.nco else "nco - npc"
+        r.error("characteristic", None, "nco",
+                f"the equations do not match the unknowns: {lhs} = {free} but "
+                f"2 nl + ntc + nsc = 2*{c.nl} + {h} + {w} = {2 * c.nl + h + w} "
+                f"(nl loops, ntc and nsc from #uscons)")
+
+
+def _code_place(exc: LanguageError) -> str | None:
+    if not exc.section:
+        return None
+    place = f"#{exc.section.lstrip('#')}"
+    if exc.line is not None:
+        place += f" line {exc.line}" + (f", col {exc.column}" if exc.column is not None else "")
+    return place
+
+
+def _loop_independence(model, geometry, q0, r):
+    """The loop Jacobian at the initial estimates has rank 2 nl; else name the loop."""
+    if not model.loops or model.M == 0:
+        return
+    if not all(r.ok("loop", int(lp.ln)) for lp in model.loops) or len(q0) != model.M:
+        return
+    J = geometry.loop_jacobian(q0)
+    scale = np.linalg.norm(J, 2) if J.size else 0.0
+    rank_before = 0
+    for i, lp in enumerate(model.loops):
+        rank = int(np.linalg.matrix_rank(J[: 2 * i + 2], tol=_RANK_RTOL * scale)) if scale else 0
+        if rank - rank_before < 2:
+            others = (f" together with loop{'s' if i > 1 else ''} "
+                      f"{_listing(int(x.ln) for x in model.loops[:i])}" if i else "")
+            r.error("loop", int(lp.ln), None,
+                    f"loop {lp.ln} is not independent{others}: its two closure equations "
+                    f"add {rank - rank_before} instead of 2 to the rank of the loop Jacobian "
+                    "at the initial estimates")
+        rank_before = rank
