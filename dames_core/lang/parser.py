@@ -1,0 +1,509 @@
+"""The parser: a code section's text -> a checked syntax tree.
+
+Hand-written recursive descent over the tokens of one line at a time.  Every
+name is resolved and type-checked here (numbers versus conditions, index
+counts, who may write what), so later stages only see correct trees.  Errors
+are collected, one per bad line, so a user sees all of them at once.
+
+Precedence, loosest first:  ``|``,  ``&``,  comparisons (``= <> < > <= >=``,
+not chainable),  ``+ -``,  ``* /``,  unary ``- +``,  ``( )`` / calls.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..errors import LanguageError
+from .lexer import Token, section_lines, tokenize_line
+from .names import FUNCTIONS, KEYWORDS, VARIABLES, readable_in, suggestion
+
+#: deepest nesting of brackets, calls and unary signs in one expression
+MAX_NESTING = 60
+#: deepest syntax tree of one expression (long chains of + count too)
+MAX_DEPTH = 400
+#: deepest nesting of if blocks
+MAX_IF_NESTING = 15
+
+COMPARISONS = ("=", "<>", "<", ">", "<=", ">=")
+
+
+# -- the tree -------------------------------------------------------------------------------
+
+@dataclass(slots=True)
+class Num:
+    value: float
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Ref:
+    """A variable: ``tm``, ``ti(2)``, ``ptc(i, j)``."""
+    name: str
+    index: tuple
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Call:
+    fn: str
+    args: tuple
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Unary:
+    op: str
+    operand: object
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Bin:
+    """Arithmetic (``+ - * /``), comparison or logic (``& |``)."""
+    op: str
+    left: object
+    right: object
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Assign:
+    target: Ref
+    expr: object
+    line: int
+    col: int
+
+
+@dataclass(slots=True)
+class Goto:
+    label: int
+    line: int
+    col: int
+
+
+@dataclass(slots=True)
+class Label:
+    label: int
+    line: int
+    col: int
+
+
+@dataclass(slots=True)
+class If:
+    cond: object
+    then: list
+    orelse: list
+    line: int
+    col: int
+
+
+@dataclass(slots=True)
+class Return:
+    line: int
+    col: int
+
+
+@dataclass
+class Section:
+    """A parsed section; ``body`` holds labels only at its top level."""
+    name: str
+    body: list
+    labels: dict = field(default_factory=dict)     # label -> Label
+    written: set = field(default_factory=set)      # names assigned somewhere
+    first_write: dict = field(default_factory=dict)  # name -> (line, col) of its first write
+
+
+def is_condition(node) -> bool:
+    return isinstance(node, Bin) and (node.op in COMPARISONS or node.op in "&|")
+
+
+# -- expressions ----------------------------------------------------------------------------
+
+class _Line:
+    """Parses the tokens of one line."""
+
+    def __init__(self, toks, section, M, npc):
+        self.toks, self.pos = toks, 0
+        self.section, self.M, self.npc = section, M, npc
+        self.nesting = 0
+
+    # token helpers
+    @property
+    def tok(self) -> Token:
+        return self.toks[self.pos]
+
+    def next(self) -> Token:
+        t = self.toks[self.pos]
+        self.pos += 1
+        return t
+
+    def at(self, text) -> bool:
+        return self.tok.kind in ("op", "name") and self.tok.text == text
+
+    def error(self, message, tok=None):
+        tok = tok or self.tok
+        return LanguageError(message, section=self.section, line=tok.line, column=tok.col)
+
+    def expect(self, text, what=None):
+        if not self.at(text):
+            raise self.error(f"expected {what or repr(text)}, found {_show(self.tok)}")
+        return self.next()
+
+    def expect_eol(self, after):
+        if self.tok.kind != "eol":
+            raise self.error(f"expected the end of the line after {after}, found "
+                             f"{_show(self.tok)} (one statement a line)")
+
+    # grammar
+    def expression(self):
+        return self._or()
+
+    def number(self, what):
+        node = self.expression()
+        if is_condition(node):
+            raise LanguageError(f"{what} must be a number, not a condition", section=self.section,
+                                line=node.line, column=node.col)
+        return node
+
+    def condition(self, what):
+        node = self.expression()
+        if not is_condition(node):
+            raise LanguageError(f"{what} must be a condition (a comparison such as x>0, "
+                                f"joined by & or |)", section=self.section, line=node.line,
+                                column=node.col)
+        return node
+
+    def _binary(self, ops, operand, want_cond, chain=True):
+        left = operand()
+        while self.tok.kind == "op" and self.tok.text in ops:
+            t = self.next()
+            right = operand()
+            for side in (left, right):
+                if is_condition(side) != want_cond:
+                    kind = "a condition" if want_cond else "a number"
+                    raise LanguageError(f"the operands of '{t.text}' must be {kind}",
+                                        section=self.section, line=side.line, column=side.col)
+            left = self._node(Bin(t.text, left, right, t.line, t.col), left, right)
+            if not chain and self.tok.kind == "op" and self.tok.text in ops:
+                raise self.error("comparisons cannot be chained: write (a<b) & (b<c)")
+        return left
+
+    def _node(self, node, *kids):
+        node.depth = 1 + max(k.depth for k in kids)
+        if node.depth > MAX_DEPTH:
+            raise self.error("the expression is too long or too deeply nested; split it "
+                             "over several statements")
+        return node
+
+    def _or(self):
+        return self._binary(("|",), self._and, True)
+
+    def _and(self):
+        return self._binary(("&",), self._compare, True)
+
+    def _compare(self):
+        return self._binary(COMPARISONS, self._sum, False, chain=False)
+
+    def _sum(self):
+        return self._binary(("+", "-"), self._term, False)
+
+    def _term(self):
+        return self._binary(("*", "/"), self._unary, False)
+
+    def _nest(self):
+        self.nesting += 1
+        if self.nesting > MAX_NESTING:
+            raise self.error(f"brackets, calls and signs are nested more than {MAX_NESTING} "
+                             f"deep")
+
+    def _unary(self):
+        if self.tok.kind == "op" and self.tok.text in "-+":
+            t = self.next()
+            self._nest()
+            operand = self._unary()
+            self.nesting -= 1
+            if is_condition(operand):
+                raise self.error(f"'{t.text}' needs a number, not a condition", t)
+            return self._node(Unary(t.text, operand, t.line, t.col), operand)
+        return self._primary()
+
+    def _primary(self):
+        t = self.tok
+        if t.kind == "num":
+            self.next()
+            return Num(t.value, t.line, t.col)
+        if t.kind == "op" and t.text == "(":
+            self.next()
+            self._nest()
+            node = self.expression()
+            self.nesting -= 1
+            self.expect(")", "')'")
+            return node
+        if t.kind == "name":
+            self.next()
+            return self._named(t)
+        raise self.error(f"expected a number, a name or '(', found {_show(t)}")
+
+    def _args(self, t, what):
+        self.expect("(", f"'(' after {what}")
+        self._nest()
+        args = [self.number(f"an argument of {t.text}")]
+        while self.at(","):
+            self.next()
+            args.append(self.number(f"an argument of {t.text}"))
+        self.nesting -= 1
+        self.expect(")", "')' or ','")
+        return tuple(args)
+
+    def _named(self, t):
+        name = t.text
+        if name in FUNCTIONS:
+            if not self.at("("):
+                raise self.error(f"{name} is a function: write {name}(x)", t)
+            args = self._args(t, name)
+            if len(args) != FUNCTIONS[name]:
+                want = FUNCTIONS[name]
+                raise self.error(f"{name} takes {want} argument{'s' * (want > 1)}, "
+                                 f"got {len(args)}", t)
+            return self._node(Call(name, args, t.line, t.col), *args)
+        return self.reference(t, writing=False)
+
+    def reference(self, t, writing):
+        """A variable named by token ``t``, its indices parsed and checked."""
+        name, sec = t.text, self.section
+        var = VARIABLES.get(name)
+        if var is None:
+            if name in KEYWORDS:
+                raise self.error(f"'{name}' must begin its own line", t)
+            if name in FUNCTIONS:
+                raise self.error(f"{name} is a function, it cannot be assigned", t)
+            raise self.error(f"unknown name '{name}'{suggestion(name, sec)}", t)
+        if writing and sec not in var.writable_in:
+            if var.kind == "input":
+                where = (" except in #" + ", #".join(var.writable_in)) if var.writable_in else ""
+                raise self.error(f"{name} is read-only{where} ({var.meaning})", t)
+            raise self.error(f"{name} cannot be assigned in #{sec}: it belongs to "
+                             f"#{var.writable_in[0]}", t)
+        if not readable_in(var, sec):
+            raise self.error(f"{name} cannot be used in #{sec}: it belongs to "
+                             f"#{var.writable_in[0]}", t)
+        index = ()
+        if self.at("("):
+            if var.rank == 0:
+                raise self.error(f"{name} takes no index", self.tok)
+            index = self._args(t, name)
+        if len(index) != var.rank:
+            raise self.error(f"{name} needs {var.rank} ind{'ices' if var.rank > 1 else 'ex'}: "
+                             f"write {var.signature()}", t)
+        for k, ix in enumerate(index):
+            self._check_constant_index(var, k, ix)
+        return self._node(Ref(name, index, t.line, t.col), *index) if index else \
+            Ref(name, index, t.line, t.col)
+
+    def _check_constant_index(self, var, k, ix):
+        if not isinstance(ix, Num):
+            return   # checked when it runs
+        v = ix.value
+        err = None
+        if v != int(v) or v < 1:
+            err = f"an index must be a whole number from 1 up, got {_fmt(v)}"
+        elif k in var.coord_axis and self.M is not None and v > self.M:
+            err = f"{var.name}: coordinate {_fmt(v)} does not exist (there are {self.M})"
+        elif var.name == "fpc" and self.npc is not None and v > self.npc:
+            err = (f"fpc({_fmt(v)}): there are {self.npc} primary coordinates, so "
+                   f"fpc(1) .. fpc({self.npc})")
+        if err:
+            raise LanguageError(err, section=self.section, line=ix.line, column=ix.col)
+
+
+def _fmt(v: float) -> str:
+    return str(int(v)) if v == int(v) else repr(v)
+
+
+def _show(t: Token) -> str:
+    return "the end of the line" if t.kind == "eol" else f"'{t.text}'"
+
+
+# -- statements and blocks ------------------------------------------------------------------
+
+@dataclass
+class _Frame:
+    node: If
+    chained: bool        # this if came straight after an else (an else-if)
+    in_else: bool = False
+
+
+def _line_kind(toks) -> str:
+    t = toks[0]
+    if t.kind == "name" and t.text in ("if", "else", "endif") and \
+            (t.text != "if" or toks[1].text == "("):
+        return t.text
+    return "other"
+
+
+def parse_section(text: str, section: str, M: int | None = None, npc: int | None = None):
+    """(Section, errors): the checked tree and every error found (a list)."""
+    section = section.lstrip("#").lower()
+    errors, lines = [], []
+    try:
+        raw_lines = section_lines(text, section)
+    except LanguageError as e:
+        return Section(section, []), [e]
+    for no, raw in raw_lines:
+        try:
+            lines.append(tokenize_line(raw, no, section))
+        except LanguageError as e:
+            errors.append(e)
+    kinds = [_line_kind(t) for t in lines]
+    # endifs and ifs still to come after each line, for the else-if chaining rule
+    ifs_after, endifs_after = [0] * len(lines), [0] * len(lines)
+    for i in range(len(lines) - 2, -1, -1):
+        ifs_after[i] = ifs_after[i + 1] + (kinds[i + 1] == "if")
+        endifs_after[i] = endifs_after[i + 1] + (kinds[i + 1] == "endif")
+
+    sec = Section(section, [])
+    stack: list = []
+    gotos = []
+    after_else = False
+
+    def block():
+        if not stack:
+            return sec.body
+        f = stack[-1]
+        return f.node.orelse if f.in_else else f.node.then
+
+    for i, toks in enumerate(lines):
+        head = toks[0]
+        p = _Line(toks, section, M, npc)
+        kind = kinds[i]
+        chained, after_else = after_else, False
+        try:
+            if kind == "if":
+                node = If(None, [], [], head.line, head.col)
+                block().append(node)
+                stack.append(_Frame(node, chained))
+                if len(stack) > MAX_IF_NESTING:
+                    raise p.error(f"if blocks are nested more than {MAX_IF_NESTING} deep",
+                                  head)
+                p.next()
+                p.expect("(")
+                p.pos -= 1     # the condition's own brackets: if((a)&(b)) and if(a)
+                node.cond = p.condition("the if condition")
+                p.expect_eol("if(...)")
+            elif kind == "else":
+                p.next()
+                p.expect_eol("else")
+                if not stack:
+                    raise p.error("else without a matching if", head)
+                if stack[-1].in_else:
+                    raise p.error(f"a second else for the if at line {stack[-1].node.line}",
+                                  head)
+                stack[-1].in_else = True
+                after_else = True
+            elif kind == "endif":
+                p.next()
+                p.expect_eol("endif")
+                if not stack:
+                    raise p.error("endif without a matching if", head)
+                for _ in range(_endifs_closed(stack, ifs_after[i], endifs_after[i])):
+                    stack.pop()
+            else:
+                stmt = _statement(p, sec)
+                if isinstance(stmt, Label):
+                    if stack:
+                        raise p.error(f"label {stmt.label}: is inside the if block of line "
+                                      f"{stack[0].node.line}; labels must stand outside if "
+                                      f"... endif", head)
+                    if stmt.label in sec.labels:
+                        raise p.error(f"label {stmt.label}: is defined twice (first at line "
+                                      f"{sec.labels[stmt.label].line})", head)
+                    sec.labels[stmt.label] = stmt
+                if isinstance(stmt, Goto):
+                    gotos.append(stmt)
+                block().append(stmt)
+        except LanguageError as e:
+            errors.append(e)
+    for f in stack:
+        errors.append(LanguageError(f"the if at line {f.node.line} has no endif",
+                                    section=section, line=f.node.line, column=f.node.col))
+    for g in gotos:
+        if g.label not in sec.labels:
+            have = ", ".join(f"{k}:" for k in sorted(sec.labels)) or "none"
+            errors.append(LanguageError(f"goto {g.label}: there is no label {g.label}: "
+                                        f"(labels here: {have})", section=section,
+                                        line=g.line, column=g.col))
+    errors.sort(key=lambda e: (e.line or 0, e.column or 0))
+    return sec, errors
+
+
+def _endifs_closed(stack, ifs_after, endifs_after) -> int:
+    """How many open ifs an endif closes (the else-if chaining rule, docs/language.md).
+
+    Plain nesting closes one.  An endif ending an else-if chain closes the chain's
+    enclosing ifs too when the endifs left would be too few otherwise.
+    """
+    chain = 1
+    while chain < len(stack) and stack[-chain].chained:
+        chain += 1
+    need = (len(stack) - 1) + ifs_after
+    short = need - endifs_after
+    return 1 + min(chain - 1, short) if short > 0 else 1
+
+
+def _statement(p: _Line, sec: Section):
+    t = p.tok
+    if t.kind == "num":
+        p.next()
+        p.expect(":", "':' after a label number")
+        p.expect_eol("a label")
+        return Label(_label(p, t), t.line, t.col)
+    if t.kind != "name":
+        raise p.error(f"a statement begins with a name, found {_show(t)}")
+    if t.text == "goto":
+        p.next()
+        n = p.tok
+        if n.kind != "num":
+            raise p.error(f"goto needs a label number, found {_show(n)}")
+        p.next()
+        p.expect_eol("goto")
+        return Goto(_label(p, n), t.line, t.col)
+    if t.text == "return":
+        p.next()
+        p.expect_eol("return")
+        return Return(t.line, t.col)
+    if t.text == "if":
+        raise p.error("write the condition in brackets: if(condition)")
+    if t.text in KEYWORDS:
+        raise p.error(f"'{t.text}' is misplaced here")
+    p.next()
+    target = p.reference(t, writing=True)
+    p.expect("=", "'=' (an assignment)")
+    expr = p.number(f"the value assigned to {t.text}")
+    p.expect_eol("the expression")
+    sec.written.add(target.name)
+    sec.first_write.setdefault(target.name, (t.line, t.col))
+    return Assign(target, expr, t.line, t.col)
+
+
+def _label(p: _Line, t: Token) -> int:
+    if t.value != int(t.value) or "." in t.text or "e" in t.text.lower():
+        raise p.error(f"a label is a whole number, got {t.text}", t)
+    return int(t.value)
+
+
+def walk(stmts):
+    """Every statement, nested ones included, in order."""
+    for s in stmts:
+        yield s
+        if isinstance(s, If):
+            yield from walk(s.then)
+            yield from walk(s.orelse)
