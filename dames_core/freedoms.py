@@ -55,13 +55,14 @@ class FreedomRoles:
             return "active"
         return "unused"
 
+    def joint_at(self, use) -> int:
+        """The joint of one use (ne, end, kind): the element's nii or nti."""
+        nii, nti = self.element_joints[use[0]]
+        return nii if use[1] == "i" else nti
+
     def joints_of(self, n: int) -> list:
         """Sorted joints where non-virtual elements use freedom n."""
-        out = set()
-        for ne, end, _ in self.uses.get(n, ()):
-            nii, nti = self.element_joints[ne]
-            out.add(nii if end == "i" else nti)
-        return sorted(out)
+        return sorted({self.joint_at(u) for u in self.uses.get(n, ())})
 
     def kinds_of(self, n: int) -> list:
         """Sorted kinds ('rotation', 'x', 'y') in which freedom n is used."""

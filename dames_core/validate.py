@@ -13,7 +13,6 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
-from collections import Counter
 
 import numpy as np
 
@@ -30,16 +29,19 @@ class _Report:
 
     def __init__(self):
         self.problems: list[Problem] = []
-        self.broken: set = set()   # (record, number) with an error
+        self.broken: set = set()   # (record, number) and (record, number, field) with an error
 
     def error(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "error"))
-        self.broken.add((record, number))
+        self.broken.update({(record, number), (record, number, field)})
 
     def warn(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "warning"))
 
-    def ok(self, record, number) -> bool:
+    def ok(self, record, number, *fields) -> bool:
+        """No error on the record (or, when fields are given, on those fields)."""
+        if fields:
+            return not any((record, number, f) in self.broken for f in fields)
         return (record, number) not in self.broken
 
 
@@ -83,18 +85,20 @@ def _listing(numbers) -> str:
 
 
 def _numbered(records, attr, count, record, count_field, r) -> dict:
-    """Numbers unique and in 1..count; returns number -> record for the good ones."""
-    seen = Counter(int(getattr(x, attr)) for x in records)
+    """Numbers unique and in 1..count; returns number -> (first) record of that number.
+
+    Misnumbered records stay in the map, so references to them are not reported again.
+    """
     out = {}
     for x in records:
         n = int(getattr(x, attr))
+        if n in out:
+            r.error(record, n, attr, f"two {record} records have the number {n}")
+            continue
         if not 1 <= n <= count:
             r.error(record, n, attr, f"{record} number {n} is outside 1..{count_field} "
                                      f"(= {count})")
-        elif seen[n] > 1:
-            r.error(record, n, attr, f"{seen[n]} {record} records have the number {n}")
-        else:
-            out[n] = x
+        out[n] = x
     return out
 
 
@@ -200,13 +204,19 @@ def _known_elements(rec, signed_list, field, elements, r, record, number) -> boo
     return good
 
 
+def _ends_known(signed, r) -> bool:
+    """The elements' joints are valid (else their element record was reported)."""
+    return all(r.ok("element", abs(s), "nii", "nti") for s in signed)
+
+
 def _loops(model, elements, r):
     for lp in model.loops:
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
             r.error("loop", ln, "nle", f"loop {ln} has no elements")
             continue
-        if not _known_elements(lp, signed, "lpe", elements, r, "loop", ln):
+        if not _known_elements(lp, signed, "lpe", elements, r, "loop", ln) or \
+                not _ends_known(signed, r):
             continue
         ends = [_signed_ends(elements[abs(s)], s) for s in signed]
         for pos in range(len(signed) - 1):
@@ -240,7 +250,8 @@ def _joint_paths(model, elements, r):
             r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
                                        f"{name} = {getattr(j, name)} cannot be negative")
         signed = [int(s) for s in j.path]
-        if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn):
+        if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
+                not _ends_known(signed, r):
             continue
         ends = [_signed_ends(elements[abs(s)], s) for s in signed]
         if bases and ends[0][0] not in bases:
@@ -291,13 +302,15 @@ def _freedoms(model, roles, geometry, q0, r):
         first = f"element {ne0} {_slot(end0, uses[0][2])}"
         joints = roles.joints_of(n)
         if len(joints) > 1:
-            r.error("element", ne0, _slot(end0, uses[0][2]),
-                    f"freedom {n} ({roles.role(n)}) is used at joints {_listing(joints)}; "
-                    f"a freedom sits at one joint ({_uses_text(uses)})")
+            ne, end, kind = next(u for u in uses if roles.joint_at(u) != roles.joint_at(uses[0]))
+            r.error("element", ne, _slot(end, kind),
+                    f"freedom {n} ({roles.role(n)}) is used at joints {_listing(joints)}, but a "
+                    f"freedom sits at one joint ({_uses_text(uses)})")
             continue
-        kinds = {kind == "rotation" for _, _, kind in uses}
-        if len(kinds) > 1:
-            r.error("element", ne0, _slot(end0, uses[0][2]),
+        odd = [u for u in uses if (u[2] == "rotation") != (uses[0][2] == "rotation")]
+        if odd:
+            ne, end, kind = odd[0]
+            r.error("element", ne, _slot(end, kind),
                     f"freedom {n} is used both as a rotation and as a translation "
                     f"({_uses_text(uses)})")
             continue
@@ -333,13 +346,13 @@ def _uses_text(uses) -> str:
 
 def _primaries(model, elements, roles, r):
     nco = model.char.nco
-    ks = Counter(int(p.k) for p in model.primaries)
-    for p in model.primaries:
+    ks = [int(p.k) for p in model.primaries]
+    for pos, p in enumerate(model.primaries):
         k, npf = int(p.k), int(p.npf)
         if not 1 <= k <= nco:
             r.error("primary", k, "k", f"primary coordinate phi{k} is outside 1..nco (= {nco})")
-        elif ks[k] > 1:
-            r.error("primary", k, "k", f"{ks[k]} primary records name coordinate phi{k}")
+        elif k in ks[:pos]:
+            r.error("primary", k, "k", f"two primary records name coordinate phi{k}")
         if npf < 0:
             r.error("primary", k, "npf", f"the primary freedom npf = {npf} cannot be negative")
             continue
@@ -416,7 +429,9 @@ def _loop_independence(model, geometry, q0, r):
     """The loop Jacobian at the initial estimates has rank 2 nl; else name the loop."""
     if not model.loops or model.M == 0:
         return
-    if not all(r.ok("loop", int(lp.ln)) for lp in model.loops) or len(q0) != model.M:
+    coordinates_ok = all(r.ok("element", int(e.ne), "ivl", "ialv") for e in model.elements)
+    loops_ok = all(r.ok("loop", int(lp.ln)) for lp in model.loops)
+    if not (coordinates_ok and loops_ok) or len(q0) != model.M:
         return
     J = geometry.loop_jacobian(q0)
     scale = np.linalg.norm(J, 2) if J.size else 0.0
