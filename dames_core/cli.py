@@ -1,0 +1,211 @@
+"""The ``dames`` command: check a model, run its analysis, convert between formats.
+
+Exit codes: 0 done, 1 bad model or file, 2 bad usage, 3 the analysis failed
+(or was stopped; the partial results are written then).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from . import api
+from .errors import AnalysisFailure, Cancelled, DamesError, UsageError
+from .io import model_format
+from .io.results_files import FORMATS, write_results
+
+EXIT_OK, EXIT_BAD_MODEL, EXIT_USAGE, EXIT_FAILED = 0, 1, 2, 3
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:          # argparse: 2 on bad usage, 0 after --help
+        return int(exc.code or 0)
+    try:
+        return args.command(args)
+    except DamesError as exc:
+        _error(str(exc))
+        return exc.exit_code
+    except OSError as exc:
+        name = f"{exc.filename}: " if exc.filename else ""
+        _error(f"{name}{exc.strerror or exc}")
+        return EXIT_BAD_MODEL
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return EXIT_FAILED
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="dames", description="DAMES - Dynamic Analysis of "
+                                "MEchanical Systems (planar mechanisms of elastic line elements)")
+    sub = p.add_subparsers(dest="name", required=True, metavar="{check,run,convert}")
+
+    c = sub.add_parser("check", help="load and validate a model, print every problem")
+    c.add_argument("model", help="a deck (.dat) or a project (.dames)")
+    c.set_defaults(command=_check)
+
+    r = sub.add_parser("run", help="run the model's analysis and write the results")
+    r.add_argument("model", help="a deck (.dat) or a project (.dames)")
+    r.add_argument("--out", metavar="DIR", help="where to write (default: next to the model)")
+    r.add_argument("--format", default=",".join(FORMATS), type=_formats,
+                   help=f"comma-separated result formats from {','.join(FORMATS)} "
+                        f"(default: all)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--integrator", help="forward dynamics: adaptive, rk4 or thesis")
+    r.add_argument("--rtol", type=float, help="relative tolerance of the adaptive integrator")
+    r.add_argument("--atol", type=float, help="absolute tolerance of the adaptive integrator")
+    r.add_argument("--tolerance", type=float, help="Newton tolerance")
+    r.set_defaults(command=_run)
+
+    v = sub.add_parser("convert", help="convert a deck to a project or back (by extension)")
+    v.add_argument("source", help="the model to read (.dat or .dames)")
+    v.add_argument("target", help="the file to write (.dat or .dames)")
+    v.set_defaults(command=_convert)
+    return p
+
+
+def _formats(text: str) -> tuple:
+    chosen = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in chosen if f not in FORMATS]
+    if bad or not chosen:
+        raise argparse.ArgumentTypeError(f"unknown format(s) {', '.join(bad) or text!r}; "
+                                         f"choose from {','.join(FORMATS)}")
+    return chosen
+
+
+# -- check ------------------------------------------------------------------------------------
+
+def _check(args) -> int:
+    model = api.load(args.model)
+    problems, notes = [], []
+    validate = _optional("dames_core.validate", "validate")
+    if validate is None:
+        notes.append("note: the model validator is not available in this version")
+    else:
+        problems += validate(model)
+    check_code = _optional("dames_core.lang", "check_model_code")
+    if check_code is None:
+        notes.append("note: the code sections were not checked (no language checker)")
+    else:
+        problems += check_code(model)
+    for p in problems:
+        print(p)
+    for n in notes:
+        print(n)
+    errors = [p for p in problems if getattr(p, "severity", "error") == "error"]
+    c = model.char
+    print(f"{args.model}: {model.kind} analysis, {c.nel} elements, {c.nl} loops, {c.nco} "
+          f"coordinates, {c.nj} joints: {len(errors)} error(s), "
+          f"{len(problems) - len(errors)} warning(s)")
+    return EXIT_BAD_MODEL if errors else EXIT_OK
+
+
+def _optional(module: str, name: str):
+    """A function another part of DAMES provides, or None while it is not there yet."""
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name == module:
+            return None
+        raise
+    return getattr(mod, name, None)
+
+
+# -- run --------------------------------------------------------------------------------------
+
+def _run(args) -> int:
+    path = Path(args.model)
+    model = api.load(path)
+    out_dir = Path(args.out) if args.out else path.parent
+    options = {k: getattr(args, k) for k in ("integrator", "rtol", "atol", "tolerance")
+               if getattr(args, k) is not None}
+    bar = _ProgressBar(disabled=args.quiet)
+    try:
+        results = api.run(model, progress=bar.update, **options)
+    except DamesError as exc:
+        bar.close()
+        # a failed or stopped run (an EvaluationError may carry partial results too)
+        if isinstance(exc, (AnalysisFailure, Cancelled)) or getattr(exc, "partial", None):
+            return _stopped(exc, model, out_dir, path.stem, args.format)
+        raise
+    finally:
+        bar.close()
+    written = write_results(results, out_dir, path.stem, args.format, model)
+    print(_summary(path, results, written, out_dir))
+    return EXIT_OK
+
+
+def _stopped(exc: DamesError, model, out_dir: Path, fname: str, formats) -> int:
+    """A failed or stopped run: say what and where, keep what was computed."""
+    _error(str(exc))
+    for key, value in (getattr(exc, "details", None) or {}).items():
+        print(f"  {key}: {value}", file=sys.stderr)
+    partial = getattr(exc, "partial", None)
+    if partial is not None and partial.n > 0:
+        partial.partial = True
+        partial.message = partial.message or str(exc)
+        written = write_results(partial, out_dir, fname, formats, model)
+        print(f"partial results ({partial.n} step(s)) written: "
+              f"{', '.join(p.name for p in written)} in {out_dir}", file=sys.stderr)
+    return exc.exit_code
+
+
+def _summary(path: Path, results, written: list, out_dir: Path) -> str:
+    label = results.time_label
+    span = (f" from {label} = {results.t[0]:.6g} to {results.t[-1]:.6g}" if results.n else "")
+    text = (f"{path.name}: {results.kind} analysis, {results.n} "
+            f"{'iteration(s)' if results.kind == 'equilibrium' else 'step(s)'}{span}.")
+    if results.message:
+        text += f" {results.message}."
+    text += f" Wrote {', '.join(p.name for p in written)} into {out_dir}."
+    if results.warnings:
+        text += f" {len(results.warnings)} warning(s):\n" + "\n".join(
+            f"  warning: {w}" for w in results.warnings)
+    return text
+
+
+class _ProgressBar:
+    """A tqdm bar on stderr that shows itself only when a run takes more than a moment."""
+
+    def __init__(self, disabled: bool):
+        self.disabled, self.bar = disabled, None
+
+    def update(self, p) -> None:
+        if self.disabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=p.total, file=sys.stderr, delay=0.5, mininterval=0.2,
+                            unit="step", leave=False, dynamic_ncols=True)
+        if p.time is not None:
+            self.bar.set_postfix_str(f"t={p.time:.4g}", refresh=False)
+        self.bar.update(p.step - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+# -- convert ----------------------------------------------------------------------------------
+
+def _convert(args) -> int:
+    for name in (args.source, args.target):
+        model_format(name)       # an unknown extension is a usage error, before any work
+    if Path(args.source).resolve() == Path(args.target).resolve():
+        raise UsageError("the source and the target are the same file")
+    model = api.load(args.source)
+    api.save(model, args.target)
+    print(f"converted {args.source} -> {args.target}")
+    return EXIT_OK
+
+
+def _error(message: str) -> None:
+    print(f"dames: error: {message}", file=sys.stderr)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

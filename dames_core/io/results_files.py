@@ -1,0 +1,202 @@
+"""Results on disk: the thesis's FNAME.BK1..BK6 files, CSV tables and an NPZ archive.
+
+The six BK files follow thesis section 4.3: 1-3 positions, velocities and
+accelerations of the coordinates, 4 the joints' x and y (positions, then
+velocities, then accelerations), 5 the elastic displacements X, 6 the element
+loads Pe (a table per step for a static analysis).  For kd = 3 the time column
+is the iteration number and only BK1 and BK4 (positions) are written, as in the
+thesis.  Columns that hold only NaN (not computed) are left out of BK and CSV
+files; the NPZ keeps every array as it is and reads back with :func:`read_npz`.
+Every file is written atomically.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import UsageError
+from ..results import Results
+from .atomic import atomic_open
+
+FORMATS = ("bk", "csv", "npz")
+_ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "element_loads")
+_META = ("kind", "partial", "message", "joint_numbers", "element_numbers", "extra_labels",
+         "warnings", "info")
+#: the quantities in BK order: (CSV name, BK number, what the file holds)
+QUANTITIES = (("positions", 1, "positions of the coordinates"),
+              ("velocities", 2, "velocities of the coordinates"),
+              ("accelerations", 3, "accelerations of the coordinates"),
+              ("joints", 4, "x and y of the joints: positions, then velocities, then accelerations"),
+              ("displacements", 5, "elastic displacements X of the active freedoms"),
+              ("element_loads", 6, "element loads Pe (N1..N6 order) of the elastic elements"))
+
+
+def write_results(results: Results, out_dir, fname: str, formats=FORMATS, model=None) -> list:
+    """Write ``results`` in the chosen formats into ``out_dir``; the paths written.
+
+    ``model`` (optional) tells the virtual elements, which BK6 and the CSV leave out.
+    """
+    unknown = [f for f in formats if f not in FORMATS]
+    if unknown:
+        raise UsageError(f"unknown results format(s) {', '.join(unknown)} (known: "
+                         f"{', '.join(FORMATS)})")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    if "bk" in formats:
+        paths += write_bk(results, out, fname, model)
+    if "csv" in formats:
+        paths += write_csv(results, out, fname, model)
+    if "npz" in formats:
+        paths.append(write_npz(results, out / f"{fname}.npz"))
+    return paths
+
+
+def tables(results: Results, model=None) -> dict:
+    """quantity name -> (column labels, (n, k) array), time column first, NaN columns dropped.
+
+    The one home of the column layout, shared by the BK and CSV writers.
+    """
+    r = results
+    n = r.n
+    joints = _numbers(r.joint_numbers, r.joint_pos.shape[1])
+    elements = _numbers(r.element_numbers, r.element_loads.shape[1])
+    q_labels = [f"phi{k}" for k in range(1, r.q.shape[1] + 1)]
+    out = {
+        "positions": (q_labels, r.q),
+        "velocities": (q_labels, r.qd),
+        "accelerations": (q_labels, r.qdd),
+        "joints": ([f"{p}{a}_j{j}" for p in ("", "v", "a") for j in joints for a in "xy"],
+                   np.concatenate([a.reshape(n, -1) for a in (r.joint_pos, r.joint_vel,
+                                                                r.joint_acc)], axis=1)),
+        "displacements": ([f"X{i}" for i in range(1, r.X.shape[1] + 1)], r.X),
+    }
+    keep = _elastic(elements, model)
+    loads = r.element_loads[:, keep, :]
+    out["element_loads"] = ([f"P{i}_e{e}" for e, k in zip(elements, keep) if k
+                             for i in range(1, 7)], loads.reshape(n, -1))
+    if r.kind == "equilibrium":
+        # thesis 4.3: for kd = 3 only the coordinates and the joint positions are saved
+        labels, data = out["joints"]
+        nj2 = 2 * len(joints)
+        out = {"positions": out["positions"], "joints": (labels[:nj2], data[:, :nj2])}
+    for name, arr in r.extras.items():
+        arr = np.asarray(arr, dtype=float).reshape(n, -1)
+        labels = list(r.extra_labels.get(name, []))
+        if len(labels) != arr.shape[1]:
+            labels = [name] if arr.shape[1] == 1 else [f"{name}{i}" for i in
+                                                      range(1, arr.shape[1] + 1)]
+        out.setdefault(name, (labels, arr))
+    time = r.time_label
+    result = {}
+    for name, (labels, data) in out.items():
+        data = np.asarray(data, dtype=float).reshape(n, -1)
+        cols = [i for i in range(data.shape[1]) if not np.all(np.isnan(data[:, i]))]
+        if cols:
+            result[name] = ([time] + [labels[i] for i in cols],
+                            np.column_stack([r.t, data[:, cols]]))
+    return result
+
+
+def write_bk(results: Results, out_dir, fname: str, model=None) -> list:
+    """FNAME.BK1..BK6 as in thesis 4.3 (only the files that have data)."""
+    tabs = tables(results, model)
+    paths = []
+    for name, number, what in QUANTITIES:
+        if name not in tabs:
+            continue
+        path = Path(out_dir) / f"{fname}.BK{number}"
+        labels, data = tabs[name]
+        with atomic_open(path) as f:
+            for line in _partial_note(results):
+                f.write(f"; {line}\n")
+            f.write(f"; DAMES {results.kind} analysis, file {number}: {what}\n")
+            if number == 6 and results.kind == "static":
+                _write_static_table(f, labels, data)
+            else:
+                f.write("; " + " ".join(labels) + "\n")
+                for row in data.tolist():
+                    f.write(" ".join(map(repr, row)) + "\n")
+        paths.append(path)
+    return paths
+
+
+def _write_static_table(f, labels, data):
+    """Static analysis: one line per element (number and its six loads), a block per step."""
+    elements = [lab.split("_e", 1)[1] for lab in labels[1::6]]
+    f.write("; element P1 P2 P3 P4 P5 P6\n")
+    for row in data:
+        f.write(f"; t = {row[0]!r}\n")
+        for k, e in enumerate(elements):
+            f.write(e + " " + " ".join(map(repr, row[1 + 6 * k: 7 + 6 * k].tolist())) + "\n")
+
+
+def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
+    """One CSV per quantity (and per extra): FNAME_<quantity>.csv with a header row."""
+    paths = []
+    for name, (labels, data) in tables(results, model).items():
+        path = Path(out_dir) / f"{fname}_{name}.csv"
+        buf = io.StringIO()
+        for line in _partial_note(results):
+            buf.write(f"# {line}\n")
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(labels)
+        w.writerows([repr(x) for x in row] for row in data.tolist())
+        with atomic_open(path) as f:
+            f.write(buf.getvalue())
+        paths.append(path)
+    return paths
+
+
+def write_npz(results: Results, path) -> Path:
+    """Every array of the Results (extras as ``extra_<name>``) and its metadata as JSON."""
+    arrays = {name: np.asarray(getattr(results, name)) for name in _ARRAYS}
+    arrays.update({f"extra_{k}": np.asarray(v) for k, v in results.extras.items()})
+    meta = {k: getattr(results, k) for k in _META}
+    arrays["meta"] = np.array(json.dumps(meta, default=_jsonable))
+    path = Path(path)
+    with atomic_open(path, "wb") as f:
+        np.savez(f, **arrays)
+    return path
+
+
+def read_npz(path) -> Results:
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        return Results(**{k: z[k] for k in _ARRAYS},
+                       extras={k[len("extra_"):]: z[k] for k in z.files if k.startswith("extra_")},
+                       **meta)
+
+
+def _partial_note(results: Results) -> list:
+    if not results.partial:
+        return []
+    return [f"PARTIAL results: {results.message or 'the run stopped early'}"]
+
+
+def _numbers(given, count: int) -> list:
+    return list(given) if len(given) == count else list(range(1, count + 1))
+
+
+def _elastic(elements: list, model) -> list:
+    """Which elements get columns in BK6: all, unless the model says some are virtual."""
+    if model is None:
+        return [True] * len(elements)
+    virtual = {e.ne for e in model.elements if e.is_virtual}
+    return [e not in virtual for e in elements]
+
+
+def _jsonable(o):
+    """info may hold numpy scalars and arrays (eigenvalues...): store them as lists."""
+    if isinstance(o, np.ndarray):
+        return (o.tolist() if not np.iscomplexobj(o) else
+                {"real": o.real.tolist(), "imag": o.imag.tolist()})
+    if isinstance(o, np.generic):
+        return _jsonable(o.item()) if isinstance(o.item(), complex) else o.item()
+    if isinstance(o, complex):
+        return [o.real, o.imag]
+    return str(o)

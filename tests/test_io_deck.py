@@ -1,0 +1,255 @@
+"""The deck reader and writer against deck-format.md and the eleven thesis decks."""
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+
+from conftest import THESIS_DECKS, thesis_deck
+from dames_core.errors import FileFormatError, ModelError
+from dames_core.io import read_model, write_model
+from dames_core.io.deck import MAX_COUNT, format_deck, parse_deck
+
+DECKS = sorted(THESIS_DECKS.glob("*.dat"))
+
+# (nel, nl, nco, nj, kd, ntf, nvm, npc) as printed in Appendix A (NOTES.md for the repairs)
+COUNTS = {
+    "ex1a": (1, 0, 1, 2, 1, 3, 0, 1), "ex1b": (1, 0, 1, 2, 1, 3, 0, 1),
+    "ex1c": (1, 0, 1, 2, 1, 3, 0, 1), "ex2": (2, 0, 2, 3, 1, 6, 0, 2),
+    "ex3": (8, 1, 7, 8, 1, 11, 0, 2), "ex4": (2, 0, 2, 3, 1, 1, 0, 0),
+    "ex5": (9, 2, 6, 8, 1, 21, 0, 0), "ex6": (5, 1, 3, 5, 3, 12, 0, 1),
+    "ex7": (7, 1, 5, 7, 3, 22, 0, 3), "ex8a": (31, 5, 15, 27, 3, 90, 0, 5),
+    "ex8b": (31, 5, 15, 27, 3, 90, 0, 5),
+}
+
+# A small deck (thesis example 1) to damage in the error tests; line numbers matter.
+GOOD = """\
+; a pendulum
+1 0 1 2 0.005 2.5 1 3 9.81 2.07e8 0 1
+1 1.0 0 0.0 1 1 2 4 5 5 1 2 3
+  0.0 0 0.0 0 1.0 1.0
+1 0 0 0
+2 1 0 1 1
+1 -1.4 0 4 1 1
+#uscons
+ntc=0
+return
+#end
+"""
+
+
+def damaged(line: int, old: str, new: str, occurrence: int = 0) -> tuple:
+    """GOOD with the ``occurrence``-th token ``old`` on ``line`` replaced; (text, column)."""
+    lines = GOOD.splitlines()
+    starts = [m.start() for m in re.finditer(r"[^\s,]+", lines[line - 1])
+              if m.group() == old]
+    col = starts[occurrence]
+    lines[line - 1] = lines[line - 1][:col] + new + lines[line - 1][col + len(old):]
+    return "\n".join(lines) + "\n", col + 1
+
+
+def deck_error(text: str) -> FileFormatError:
+    with pytest.raises(FileFormatError) as info:
+        parse_deck(text, path="bad.dat")
+    return info.value
+
+
+def assert_at(err: FileFormatError, line: int, col: int, record: str, field: str | None):
+    assert (err.line, err.column, err.record, err.field) == (line, col, record, field)
+    where = f"bad.dat, line {line}, col {col}: {record}" + (f", field {field}" if field else "")
+    assert str(err).startswith(where + ": "), str(err)
+
+
+@pytest.mark.parametrize("path", DECKS, ids=lambda p: p.stem)
+def test_every_thesis_deck_loads_with_its_counts(path):
+    m = read_model(path)
+    c = m.char
+    key = path.stem.split("-")[0]
+    assert (c.nel, c.nl, c.nco, c.nj, c.kd, c.ntf, c.nvm, c.npc) == COUNTS[key]
+    assert [len(m.elements), len(m.loops), len(m.joints), len(m.variable_masses),
+            len(m.primaries), len(m.estimates)] == [c.nel, c.nl, c.nj, c.nvm, c.npc,
+                                                    c.nco - c.npc]
+    assert [e.ne for e in m.elements] == list(range(1, c.nel + 1))
+    assert [j.jn for j in m.joints] == list(range(1, c.nj + 1))
+    assert m.code.uscons.strip().endswith("return")
+    assert m.comments.startswith("DAMES deck -- thesis Example")
+    assert m.source == str(path)
+
+
+def test_thesis_values_are_read_as_printed(deck):
+    ex1 = read_model(deck("ex1a"))
+    assert ex1.primaries[0].ti == -1.4 and ex1.char.el == 207000000.0
+    assert ex1.elements[0].N == (4, 5, 5, 1, 2, 3)
+    ex7 = read_model(deck("ex7"))     # NOTES.md 4.2: npf = 0 with two elements must load
+    p = ex7.primaries[0]
+    assert (p.k, p.ti, p.npf, p.elements) == (3, 4.5124, 0, [1, 2])
+    assert ex7.estimates == [3.5174, 2.6174]
+    assert ex7.loops[0].elements == [3, 4, 5, -7]
+    ex8 = read_model(deck("ex8a"))
+    assert ex8.elements[3].alc == -60.0 and ex8.elements[4].cl == 9.5999998e-01
+    assert ex8.joints[10].path == [30, 1, 2, 7, 8]
+    ex6 = read_model(deck("ex6"))     # the clamp is kept verbatim in #uscons
+    assert "if(ti(3)>45)\nti(3)=45.0\nendif\n" in ex6.code.uscons
+    assert ex6.code.drive.startswith(";") and "fpc(1)" in ex6.code.drive
+
+
+@pytest.mark.parametrize("path", DECKS, ids=lambda p: p.stem)
+def test_deck_round_trip_is_exact(path, tmp_path):
+    m = read_model(path)
+    out = tmp_path / "again.dat"
+    write_model(m, out)
+    m2 = read_model(out)
+    m2.source = m.source
+    assert m2 == m
+    assert out.read_text() == format_deck(m2)
+
+
+def test_separators_wrapping_and_shared_lines():
+    one_line = ("1,0,1,2, 0.005,2.5,1,3,9.81,2.07e8,0,1 1 1.0 0 0.0 1 1 2 4,5,5,1,2,3,0.0 0 0.0 "
+                "0 1.0 1.0 1 0 0 0 2 1 0 1 1 1 -1.4 0 4 1 1\n#uscons\nntc=0\nreturn\n#end\n")
+    a, b = parse_deck(GOOD), parse_deck(one_line)
+    b.comments = a.comments
+    assert a == b
+
+
+def test_integral_fields_accept_integral_spellings():
+    text, _ = damaged(3, "1", "1.0", occurrence=3)   # N4
+    text = text.replace(" 4 5 5 ", " 4e0 5.0 5 ")
+    e = parse_deck(text).elements[0]
+    assert e.N == (4, 5, 5, 1, 2, 3) and all(type(n) is int for n in e.N)
+
+
+@pytest.mark.parametrize("token, message", [
+    ("3.5", "expected an integer, got '3.5'"),
+    ("x", "expected an integer, got 'x'"),
+])
+def test_non_integer_in_integral_field(token, message):
+    text, col = damaged(3, "1", token, occurrence=3)   # line 3, element 1, N4
+    err = deck_error(text)
+    assert_at(err, 3, col, "element 1", "N4")
+    assert err.message == message
+
+
+@pytest.mark.parametrize("token", ["1.0.0", "abc", "1_0", "0x10", "--1"])
+def test_bad_token_in_real_field(token):
+    text, col = damaged(3, "1.0", token)                # element 1, cl
+    err = deck_error(text)
+    assert_at(err, 3, col, "element 1", "cl")
+    assert err.message == f"expected a number, got '{token}'"
+
+
+def test_truncated_file_names_the_missing_record():
+    lines = GOOD.splitlines()
+    text = "\n".join(lines[:6] + lines[7:]) + "\n"       # drop the primary record
+    err = deck_error(text)
+    assert_at(err, 7, 1, "primary coordinate 1", "k")   # line 7 is now #uscons
+    assert "unexpected end of the numeric data" in err.message
+    cut = "\n".join(GOOD.splitlines()[:3]) + "\n"       # ends inside element 1, no code part
+    err = deck_error(cut)
+    assert_at(err, 3, 1, "element 1", "gic")
+    assert "the file ends" in err.message
+
+
+def test_extra_numbers_before_the_code_part():
+    text = GOOD.replace("1 -1.4 0 4 1 1", "1 -1.4 0 4 1 1 7 8")
+    err = deck_error(text)
+    assert_at(err, 7, 16, "end of the numeric data", None)
+    assert "2 extra number(s)" in err.message and "'7'" in err.message
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("nel", str(MAX_COUNT + 1), f"nel = {MAX_COUNT + 1} is more than DAMES can hold"),
+    ("nel", "10000000000000000000000", "is more than DAMES can hold"),
+    ("nj", "-1", "nj = -1 cannot be negative"),
+    ("npc", "2", "npc = 2 is more than nco = 1"),
+])
+def test_absurd_counts_are_refused_at_once(field, value, message):
+    names = "nel nl nco nj dt tt kd ntf gr el nvm npc".split()
+    tokens = GOOD.splitlines()[1].split()
+    tokens[names.index(field)] = value
+    line = " ".join(tokens)
+    text = GOOD.replace(GOOD.splitlines()[1], line)
+    col = len(" ".join(tokens[:names.index(field)] + [""])) + 1
+    start = time.perf_counter()
+    err = deck_error(text)
+    assert time.perf_counter() - start < 0.5      # refused before allocating anything
+    assert_at(err, 2, col, "characteristic record", field)
+    assert message in err.message
+
+
+@pytest.mark.parametrize("token, message", [
+    ("nan", "expected a finite number, got 'nan'"),
+    ("-Inf", "expected a finite number, got '-Inf'"),
+    ("1e999", "the number '1e999' is too large"),
+])
+def test_non_finite_numbers(token, message):
+    text, col = damaged(2, "9.81", token)               # gr
+    err = deck_error(text)
+    assert_at(err, 2, col, "characteristic record", "gr")
+    assert err.message == message
+
+
+def test_nested_record_fields_are_named():
+    text, col = damaged(6, "1", "q", occurrence=2)      # joint 2, path element p1
+    assert_at(deck_error(text), 6, col, "joint 2", "p1")
+    text, col = damaged(7, "-1.4", "?")                 # primary 1, ti
+    assert_at(deck_error(text), 7, col, "primary coordinate 1", "ti")
+
+
+def test_code_sections_are_kept_verbatim_and_absent_ones_are_empty():
+    code = ("#drive\n; the torque\nfpc(1)=0.5*6.264184*tiv(1)\t ; damped\nreturn\n#end\n"
+            "\n; between sections\n#uscons  ; the constraints\nntc=0\n\nreturn\n#END\n")
+    m = parse_deck(GOOD.split("#uscons")[0] + code)
+    assert m.code.drive == "; the torque\nfpc(1)=0.5*6.264184*tiv(1)\t ; damped\nreturn\n"
+    assert m.code.uscons == "ntc=0\n\nreturn\n"
+    assert m.code.usload == ""
+
+
+@pytest.mark.parametrize("code, line, message", [
+    ("#uscons\nntc=0\nreturn\n", 8, "#uscons has no #end"),
+    ("#uscons\nreturn\n#end\n#uscons\n#end\n", 11, "a second #uscons section"),
+    ("#uscons\nreturn\n#usload\n#end\n", 10, "#uscons (line 8) has no #end before #usload"),
+    ("#uscons\nreturn\n#end\nfpc(1)=0\n", 11, "'fpc(1)=0' is outside any code section"),
+])
+def test_code_part_errors(code, line, message):
+    err = deck_error(GOOD.split("#uscons")[0] + code)
+    assert err.line == line and err.column == 1
+    assert message in err.message
+
+
+def test_comments_and_title_round_trip():
+    m = parse_deck(GOOD)
+    assert m.comments == "a pendulum" and m.title == ""
+    m.title = "Simple pendulum"
+    m.comments = "first line\n\n    indented line"
+    text = format_deck(m)
+    assert text.startswith("; title: Simple pendulum\n; first line\n;\n;     indented line\n")
+    assert parse_deck(text) == m
+
+
+def test_reals_are_written_exactly():
+    m = parse_deck(GOOD)
+    m.char.dt = 0.1 + 0.2
+    m.elements[0].cl = 1e-300
+    m.primaries[0].ti = -2.8048001e+02
+    m.joints[1].xma = 1 / 3
+    back = parse_deck(format_deck(m))
+    assert (back.char.dt, back.elements[0].cl, back.primaries[0].ti, back.joints[1].xma) == \
+           (0.1 + 0.2, 1e-300, -2.8048001e+02, 1 / 3)
+
+
+def test_writer_refuses_a_model_whose_counts_would_not_read_back(tmp_path):
+    m = parse_deck(GOOD)
+    m.char.nel = 2
+    m.estimates = [0.5]
+    target = tmp_path / "x.dat"
+    with pytest.raises(ModelError) as info:
+        write_model(m, target)
+    fields = {(p.record, p.field) for p in info.value.problems}
+    assert fields == {("characteristic", "nel"), ("estimates", None)}
+    assert not target.exists()
+    m = parse_deck(GOOD)
+    m.elements[0].N = (4, 5, 5.5, 1, 2, 3)
+    with pytest.raises(ModelError, match="N3"):
+        format_deck(m)
