@@ -209,6 +209,20 @@ def _ends_known(signed, r) -> bool:
     return all(r.ok("element", abs(s), "nii", "nti") for s in signed)
 
 
+def _chain(signed, elements, r, record, number, field, failure) -> list:
+    """Report every link where one element does not start where the previous one ends.
+
+    Returns the (start, end) joints of the signed elements.
+    """
+    ends = [_signed_ends(elements[abs(s)], s) for s in signed]
+    for pos in range(len(signed) - 1):
+        if ends[pos][1] != ends[pos + 1][0]:
+            r.error(record, number, f"{field}({pos + 2})",
+                    f"{failure}: {_signed_name(signed[pos])} ends at joint {ends[pos][1]} but "
+                    f"{_signed_name(signed[pos + 1])} starts at joint {ends[pos + 1][0]}")
+    return ends
+
+
 def _loops(model, elements, r):
     for lp in model.loops:
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
@@ -218,13 +232,7 @@ def _loops(model, elements, r):
         if not _known_elements(lp, signed, "lpe", elements, r, "loop", ln) or \
                 not _ends_known(signed, r):
             continue
-        ends = [_signed_ends(elements[abs(s)], s) for s in signed]
-        for pos in range(len(signed) - 1):
-            if ends[pos][1] != ends[pos + 1][0]:
-                r.error("loop", ln, f"lpe({pos + 2})",
-                        f"loop {ln} does not close: {_signed_name(signed[pos])} ends at joint "
-                        f"{ends[pos][1]} but {_signed_name(signed[pos + 1])} starts at joint "
-                        f"{ends[pos + 1][0]}")
+        ends = _chain(signed, elements, r, "loop", ln, "lpe", f"loop {ln} does not close")
         if ends[-1][1] != ends[0][0]:
             r.error("loop", ln, f"lpe({len(signed)})",
                     f"loop {ln} does not close: its last {_signed_name(signed[-1])} ends at "
@@ -253,17 +261,13 @@ def _joint_paths(model, elements, r):
         if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
                 not _ends_known(signed, r):
             continue
-        ends = [_signed_ends(elements[abs(s)], s) for s in signed]
-        if bases and ends[0][0] not in bases:
+        start = _signed_ends(elements[abs(signed[0])], signed[0])[0]
+        if bases and start not in bases:
             r.error("joint", jn, "mpe(1)",
                     f"the path of joint {jn} must start at the base joint {bases[0]}, but "
-                    f"{_signed_name(signed[0])} starts at joint {ends[0][0]}")
-        for pos in range(len(signed) - 1):
-            if ends[pos][1] != ends[pos + 1][0]:
-                r.error("joint", jn, f"mpe({pos + 2})",
-                        f"the path of joint {jn} is broken: {_signed_name(signed[pos])} ends "
-                        f"at joint {ends[pos][1]} but {_signed_name(signed[pos + 1])} starts "
-                        f"at joint {ends[pos + 1][0]}")
+                    f"{_signed_name(signed[0])} starts at joint {start}")
+        ends = _chain(signed, elements, r, "joint", jn, "mpe",
+                      f"the path of joint {jn} is broken")
         if ends[-1][1] != jn:
             r.error("joint", jn, f"mpe({len(signed)})",
                     f"the path of joint {jn} ends at joint {ends[-1][1]}, not at joint {jn}")
