@@ -53,15 +53,18 @@ def validate(model) -> list[Problem]:
     joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
     _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
     _element_records(model, joints, r)
-    q0 = np.asarray(model.initial_coordinates(), dtype=float)
-    geometry = Geometry(model)
-    _element_lengths(model, geometry, q0, r)
     _loops(model, elements, r)
     _joint_paths(model, elements, r)
     _variable_masses(model, elements, joints, r)
     roles = freedom_roles(model)
-    _freedoms(model, roles, geometry, q0, r)
+    _freedom_places(roles, r)
     _primaries(model, elements, roles, r)
+    if model.char.nco < 0:
+        return r.problems   # reported; there is no geometry to look at
+    q0 = np.asarray(model.initial_coordinates(), dtype=float)
+    geometry = Geometry(model)
+    _element_lengths(model, geometry, q0, r)
+    _freedom_axes(model, roles, geometry, q0, r)
     _constraint_count(model, q0, r)
     _loop_independence(model, geometry, q0, r)
     return r.problems
@@ -115,7 +118,7 @@ def _characteristic(model, r):
                     f"{name} = {getattr(c, name)} but there are {len(records)} {what}")
     if c.nco < 0:
         r.error("characteristic", None, "nco", f"nco = {c.nco} cannot be negative")
-    if c.npc > c.nco:
+    elif c.npc > c.nco:
         r.error("characteristic", None, "npc",
                 f"npc = {c.npc} primary coordinates exceed the nco = {c.nco} coordinates")
     want = c.nco - len(model.primaries)
@@ -155,7 +158,7 @@ def _element_records(model, joints, r):
             r.error("element", ne, "nti", f"element {ne} starts and ends at joint {e.nii}")
         for name in ("ivl", "ialv", "igiv", "igtv"):
             k = int(getattr(e, name))
-            if abs(k) > nco:
+            if abs(k) > nco >= 0:   # a negative nco is reported once, above
                 r.error("element", ne, name,
                         f"{name} = {k} names coordinate phi{abs(k)}, but there are only "
                         f"nco = {nco} coordinates")
@@ -295,15 +298,11 @@ def _variable_masses(model, elements, joints, r):
 
 
 # -- freedom numbers -------------------------------------------------------------------------
-def _freedoms(model, roles, geometry, q0, r):
-    """Each active or primary freedom sits at one joint, as a rotation or one axis."""
-    gamma_i, gamma_t = geometry.freedom_angles(q0)
-    row = {int(e.ne): i for i, e in enumerate(model.elements)}
+def _freedom_places(roles, r):
+    """Each active or primary freedom sits at one joint, either as a rotation or a shift."""
     for n, uses in sorted(roles.uses.items()):
         if n == roles.restrained:
             continue
-        ne0, end0, _ = uses[0]
-        first = f"element {ne0} {_slot(end0, uses[0][2])}"
         joints = roles.joints_of(n)
         if len(joints) > 1:
             ne, end, kind = next(u for u in uses if roles.joint_at(u) != roles.joint_at(uses[0]))
@@ -317,10 +316,23 @@ def _freedoms(model, roles, geometry, q0, r):
             r.error("element", ne, _slot(end, kind),
                     f"freedom {n} is used both as a rotation and as a translation "
                     f"({_uses_text(uses)})")
-            continue
-        if uses[0][2] == "rotation":
-            continue
-        # shared translations must point the same way (Example 8's joint 27 is 0.12 deg off)
+    unused = [n for n in range(1, (roles.restrained or 0)) if roles.role(n) == "unused"]
+    if unused:
+        r.warn("element", None, None,
+               f"freedom number{'s' if len(unused) > 1 else ''} {_listing(unused)} below the "
+               f"restrained number {roles.restrained} {'are' if len(unused) > 1 else 'is'} "
+               "used by no elastic element")
+
+
+def _freedom_axes(model, roles, geometry, q0, r):
+    """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
+    gamma_i, gamma_t = geometry.freedom_angles(q0)
+    row = {int(e.ne): i for i, e in enumerate(model.elements)}
+    for n, uses in sorted(roles.uses.items()):
+        if n == roles.restrained or uses[0][2] == "rotation" or \
+                any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
+            continue   # restrained, a rotation, or already reported
+        first = f"element {uses[0][0]} {_slot(uses[0][1], uses[0][2])}"
         angles = [(gamma_i if end == "i" else gamma_t)[row[ne]] + (90 * DEG if kind == "y" else 0)
                   for ne, end, kind in uses]
         for (ne, end, kind), a in zip(uses[1:], angles[1:]):
@@ -332,12 +344,6 @@ def _freedoms(model, roles, geometry, q0, r):
                         f"estimates: shared translations need parallel axes (gic, gtc)")
                 report = r.error if abs(off) > _AXIS_ERROR_DEG else r.warn
                 report("element", ne, _slot(end, kind), text)
-    unused = [n for n in range(1, (roles.restrained or 0)) if roles.role(n) == "unused"]
-    if unused:
-        r.warn("element", None, None,
-               f"freedom number{'s' if len(unused) > 1 else ''} {_listing(unused)} below the "
-               f"restrained number {roles.restrained} {'are' if len(unused) > 1 else 'is'} "
-               "used by no elastic element")
 
 
 def _slot(end: str, kind: str) -> str:
