@@ -1,0 +1,153 @@
+"""Results files: BK1..BK6 (thesis 4.3), CSV and NPZ from a hand-made Results."""
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from dames_core.io import read_model
+from dames_core.io.results_files import read_npz, write_results
+from dames_core.results import ResultsBuilder
+
+RNG = np.random.default_rng(7)
+
+
+def made(kind="inverse", n=4, M=2, nj=3, Np=3, nel=2, with_X=True, with_loads=True):
+    """Rows of known random values (awkward reals, so exactness is tested)."""
+    b = ResultsBuilder(kind, n, M, nj, Np, nel, joint_numbers=[1, 2, 5][:nj],
+                       element_numbers=list(range(1, nel + 1)))
+    rows = []
+    for i in range(n):
+        row = dict(t=0.005 * i if kind != "equilibrium" else i + 1,
+                   q=RNG.normal(size=M), qd=RNG.normal(size=M), qdd=RNG.normal(size=M),
+                   joint_pos=RNG.normal(size=(nj, 2)), joint_vel=RNG.normal(size=(nj, 2)),
+                   joint_acc=RNG.normal(size=(nj, 2)))
+        if with_X:
+            row["X"] = RNG.normal(size=Np)
+        if with_loads:
+            row["element_loads"] = RNG.normal(size=(nel, 6))
+        row["energy"] = RNG.normal()
+        row["reactions"] = RNG.normal(size=2)
+        b.add(**row)
+        rows.append(row)
+    b.extra_labels["reactions"] = ["Rx_j1", "Ry_j1"]
+    b.info["eigenvalues"] = np.array([1.5, -2.0])
+    return b, rows
+
+
+def read_bk(path):
+    lines = path.read_text().splitlines()
+    comments = [ln for ln in lines if ln.startswith(";")]
+    data = np.array([[float(x) for x in ln.split()] for ln in lines if not ln.startswith(";")])
+    return comments, data
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = [r for r in csv.reader(f) if not r[0].startswith("#")]
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_bk_files_hold_the_thesis_columns(tmp_path):
+    b, rows = made()
+    written = write_results(b.build(), tmp_path, "ROBOT", formats=("bk",))
+    assert [p.name for p in written] == [f"ROBOT.BK{i}" for i in range(1, 7)]
+    t = np.array([r["t"] for r in rows])
+    for number, key in ((1, "q"), (2, "qd"), (3, "qdd")):
+        comments, data = read_bk(tmp_path / f"ROBOT.BK{number}")
+        assert comments[-1] == "; t phi1 phi2"
+        assert np.array_equal(data, np.column_stack([t, [r[key] for r in rows]]))
+    comments, data = read_bk(tmp_path / "ROBOT.BK4")
+    assert comments[-1].split()[1:8] == ["t", "x_j1", "y_j1", "x_j2", "y_j2", "x_j5", "y_j5"]
+    assert comments[-1].split()[8:10] == ["vx_j1", "vy_j1"]
+    assert comments[-1].split()[-1] == "ay_j5"
+    r1 = rows[1]
+    assert np.array_equal(data[1], np.concatenate([[r1["t"]], r1["joint_pos"].ravel(),
+                                                   r1["joint_vel"].ravel(),
+                                                   r1["joint_acc"].ravel()]))
+    _, data = read_bk(tmp_path / "ROBOT.BK5")
+    assert np.array_equal(data[:, 1:], [r["X"] for r in rows])
+    comments, data = read_bk(tmp_path / "ROBOT.BK6")
+    assert comments[-1].split()[1:4] == ["t", "P1_e1", "P2_e1"]
+    assert np.array_equal(data[2, 7:13], rows[2]["element_loads"][1])
+
+
+def test_csv_and_npz_round_trip_every_value(tmp_path):
+    b, rows = made()
+    res = b.build()
+    write_results(res, tmp_path, "m", formats=("csv", "npz"))
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["m.npz", "m_accelerations.csv", "m_displacements.csv",
+                     "m_element_loads.csv", "m_energy.csv", "m_joints.csv", "m_positions.csv",
+                     "m_reactions.csv", "m_velocities.csv"]
+    header, data = read_csv(tmp_path / "m_velocities.csv")
+    assert header == ["t", "phi1", "phi2"] and np.array_equal(data[:, 1:], res.qd)
+    header, data = read_csv(tmp_path / "m_joints.csv")
+    assert header[:3] == ["t", "x_j1", "y_j1"] and len(header) == 1 + 3 * 3 * 2
+    assert np.array_equal(data[:, 7:13], res.joint_vel.reshape(4, 6))
+    header, data = read_csv(tmp_path / "m_reactions.csv")
+    assert header == ["t", "Rx_j1", "Ry_j1"]
+    assert np.array_equal(data[:, 1:], [r["reactions"] for r in rows])
+    assert read_csv(tmp_path / "m_energy.csv")[0] == ["t", "energy"]
+    back = read_npz(tmp_path / "m.npz")
+    for name in ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X",
+                 "element_loads"):
+        assert np.array_equal(getattr(back, name), getattr(res, name)), name
+    assert set(back.extras) == {"energy", "reactions"}
+    assert np.array_equal(back.extras["reactions"], res.extras["reactions"])
+    assert (back.kind, back.joint_numbers, back.extra_labels) == \
+           ("inverse", [1, 2, 5], {"reactions": ["Rx_j1", "Ry_j1"]})
+    assert back.info == {"eigenvalues": [1.5, -2.0]}
+
+
+def test_not_computed_quantities_are_left_out(tmp_path):
+    b, _ = made(kind="kinematic", with_X=False, with_loads=False)
+    names = [p.name for p in write_results(b.build(), tmp_path, "k", formats=("bk", "csv"))]
+    assert "k.BK5" not in names and "k.BK6" not in names
+    assert "k_displacements.csv" not in names and "k_positions.csv" in names
+    back = read_npz(write_results(b.build(), tmp_path, "k", formats=("npz",))[0])
+    assert back.X.shape == (4, 3) and np.isnan(back.X).all()    # the NPZ keeps them
+
+
+def test_equilibrium_writes_only_bk1_and_joint_positions(tmp_path):
+    b, rows = made(kind="equilibrium")
+    names = [p.name for p in write_results(b.build(), tmp_path, "ex7", formats=("bk",))]
+    assert names == ["ex7.BK1", "ex7.BK4"]
+    comments, data = read_bk(tmp_path / "ex7.BK4")
+    assert comments[-1].split()[1:] == ["iteration", "x_j1", "y_j1", "x_j2", "y_j2", "x_j5",
+                                        "y_j5"]
+    assert data[:, 0].tolist() == [1, 2, 3, 4]
+    assert read_csv(write_results(b.build(), tmp_path, "ex7", formats=("csv",))[0])[0][0] == \
+        "iteration"
+
+
+def test_static_bk6_is_a_table_of_elastic_elements(tmp_path, deck):
+    model = read_model(deck("ex6"))         # elements 1 and 5 are virtual
+    virtual = [e.ne for e in model.elements if e.is_virtual]
+    assert virtual, "ex6 has virtual elements"
+    b, rows = made(kind="static", n=1, nel=5)
+    write_results(b.build(), tmp_path, "s", formats=("bk",), model=model)
+    lines = (tmp_path / "s.BK6").read_text().splitlines()
+    assert "; element P1 P2 P3 P4 P5 P6" in lines
+    table = [ln.split() for ln in lines if not ln.startswith(";")]
+    elastic = [e.ne for e in model.elements if not e.is_virtual]
+    assert [int(r[0]) for r in table] == elastic
+    for r in table:
+        assert [float(x) for x in r[1:]] == rows[0]["element_loads"][int(r[0]) - 1].tolist()
+
+
+def test_partial_results_say_so_first(tmp_path):
+    b, _ = made()
+    res = b.build(partial=True, message="no convergence at t = 0.015")
+    for p in write_results(res, tmp_path, "f", formats=("bk", "csv")):
+        first = p.read_text().splitlines()[0]
+        assert first[0] in ";#" and "PARTIAL results: no convergence at t = 0.015" in first
+    back = read_npz(write_results(res, tmp_path, "f", formats=("npz",))[0])
+    assert back.partial and back.message == "no convergence at t = 0.015"
+
+
+def test_unknown_format_is_a_usage_error(tmp_path):
+    from dames_core.errors import UsageError
+    with pytest.raises(UsageError, match="xlsx"):
+        write_results(made()[0].build(), tmp_path, "x", formats=("xlsx",))
