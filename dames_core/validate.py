@@ -166,6 +166,11 @@ def _element_records(model, joints, r):
             if getattr(e, name) < 0:
                 r.error("element", ne, name,
                         f"{name} = {getattr(e, name)} of element {ne} cannot be negative")
+        if (e.ar == 0) != (e.ami == 0) and e.ar >= 0 and e.ami >= 0:
+            zero = "ar" if e.ar == 0 else "ami"
+            r.warn("element", ne, zero,
+                   f"element {ne} has {zero} = 0 but is not virtual (ar = {e.ar}, ami = "
+                   f"{e.ami}): it has no {'axial' if zero == 'ar' else 'bending'} stiffness")
         for name, n in zip(SLOT_NAMES, e.N):
             if int(n) < 0:
                 r.error("element", ne, name,

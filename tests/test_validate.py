@@ -84,6 +84,19 @@ def test_counts_must_match_the_records(field, value):
     assert f"{field} = {value} but there are" in msg
 
 
+def test_negative_nco_is_reported_once():
+    m = deck("ex5")
+    m.char.nco = -1
+    assert only_error(m, "characteristic", None, "nco") == "nco = -1 cannot be negative"
+
+
+def test_half_virtual_element_is_a_warning():
+    m = deck("ex1a")
+    m.elements[0].ami = 0.0                   # a bar: area but no bending stiffness
+    problems = validate(m)
+    assert where(problems) == [] and where(problems, "warning") == [("element", 1, "ami")]
+
+
 def test_estimates_count():
     m = deck("ex5")
     m.estimates.pop()
