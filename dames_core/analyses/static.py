@@ -1,0 +1,73 @@
+"""Static analysis (kd = 2, thesis 3.3): the structure under usl loads and gravity.
+
+One configuration: the initial coordinates, with the loops and constraints solved
+first when the model has any.  Then K X = P with P = usl + weights, and the
+deflections X, the element loads Pe, the natural loads and the reactions, as one
+row at t = 0.  ``StructureStep`` is the part shared with the inverse dynamics.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import AnalysisFailure, Cancelled
+from ..structure import Structure
+from ..structure_loads import LoadVector
+from .common import Setup
+
+
+class StructureStep:
+    """Loads and solve of the structure at one state, as Results row extras."""
+
+    def __init__(self, setup: Setup):
+        self.setup = setup
+        self.structure = Structure(setup.model, setup.geom)
+        self.loads = LoadVector(setup.model, self.structure)
+        st = self.structure
+        setup.n_free = st.n_active
+
+    def label(self, builder):
+        """Column names of X and of the extras this step adds."""
+        st, g = self.structure, self.setup.geom
+        builder.extra_labels["X"] = list(st.roles.active)
+        builder.extra_labels["loads"] = list(st.roles.active)
+        builder.extra_labels["reactions"] = list(st.reaction_labels)
+        builder.extra_labels["driving_loads"] = list(st.driving_labels)
+        builder.extra_labels["natural_loads"] = [
+            f"{name} e{ne}" for ne in g.element_numbers for name in ("N", "Mi", "Mt")]
+
+    def row(self, t, q, qd, qdd):
+        """dict of add_row keywords: X, element_loads and the extras at this state."""
+        uc = self.setup.uc
+        usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
+        P, P_held = self.loads.assemble(t, q, qd, qdd, usl)
+        sol = self.structure.solve(q, P, P_held, t=t)
+        Pe = np.where(np.isnan(sol.Pe), 0.0, sol.Pe)   # virtual elements: 0
+        return dict(X=sol.X, element_loads=Pe, loads=P, reactions=sol.reactions,
+                    driving_loads=self.structure.driving_loads(sol.reactions),
+                    natural_loads=sol.natural.ravel())
+
+    def finish(self, builder, message=""):
+        builder.warnings.extend(w for w in self.loads.warnings if w not in builder.warnings)
+        return self.setup.finish(builder, message)
+
+
+def solve(model, opts):
+    setup = Setup(model, opts, kind="static")
+    step = StructureStep(setup)
+    b = setup.builder(1)
+    step.label(b)
+    q = np.array(model.initial_coordinates(), dtype=float)
+    zero = np.zeros_like(q)
+    try:
+        if setup.system.m:
+            kin = setup.kinematics()
+            kin.check_counts()
+            q, _ = kin.solve_position(0.0, q)
+        setup.add_row(b, 0.0, q, zero, zero, **step.row(0.0, q, zero, zero))
+        yield setup.progress(1, 1, 0.0)
+    except AnalysisFailure as exc:
+        exc.partial = b.build(partial=True, message=str(exc))
+        raise
+    except Cancelled:
+        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+    return step.finish(b)

@@ -1,0 +1,277 @@
+"""The line-element structure (thesis 3.2.1-3.2.3, 3.3): Ke = A S A^T, K X = P, Pe.
+
+Every non-virtual element is an Euler-Bernoulli beam with axial stiffness.  Its
+six freedoms (N1..N6) are the rotation (CCW positive) and the translations along
+the x', y' axes of its initial end (axes at angle gamma_i from global x), then the
+same at its terminal end (gamma_t).  With the element direction e = (cos a, sin a),
+its normal n = (-sin a, cos a) and the end displacements u = X_x' c(gamma) +
+X_y' c(gamma + 90 deg), the natural deformations are
+
+    d   = (u_t - u_i) . e             axial extension
+    b_i = X1 - psi,  b_t = X4 - psi   end rotations relative to the chord,
+    psi = (u_t - u_i) . n / L         chord rotation,
+
+so (d, b_i, b_t) = A^T Xe, and the natural loads (axial force N, initial and terminal
+moments M_i, M_t) = S (d, b_i, b_t) with S = diag(EA/L, EI/L [[4, 2], [2, 4]]).
+Virtual work gives Pe = A (N, M_i, M_t) = A S A^T Xe = Ke Xe: the loads acting *on
+the element* at its six freedoms (docs/theory_parts/30-structure.md derives it).
+
+``Structure`` builds the index arrays once (active rows of every element slot,
+the groups of held slots that make the reactions) and then, per configuration,
+the element matrices for all elements at once, K over the active freedoms (dense
+when small, scipy.sparse CSC when large), the solve, Pe and the reactions.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .errors import AnalysisFailure
+from .freedoms import SLOTS, freedom_roles
+from .geometry import DEG, Geometry
+
+#: above this many active freedoms K is assembled and factored as a sparse matrix
+SPARSE_FROM = 200
+#: reciprocal condition number (of the diagonally scaled K) below which K is singular
+RCOND_SINGULAR = 1e-12
+_KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
+
+
+# -- the element ------------------------------------------------------------------------
+def statics_matrix(L, alpha, gamma_i, gamma_t):
+    """A (n, 6, 3): column j maps natural load j (N, M_i, M_t) to the six end loads."""
+    L = np.asarray(L, float)
+    ci, si = np.cos(alpha - gamma_i), np.sin(alpha - gamma_i)
+    ct, st = np.cos(alpha - gamma_t), np.sin(alpha - gamma_t)
+    A = np.zeros(L.shape + (6, 3))
+    A[..., 1, 0], A[..., 2, 0] = -ci, -si            # d = (u_t - u_i) . e
+    A[..., 4, 0], A[..., 5, 0] = ct, st
+    chord = np.stack([-si / L, ci / L, st / L, -ct / L], axis=-1)   # -psi per X2 X3 X5 X6
+    for col in (1, 2):
+        A[..., [1, 2, 4, 5], col] = chord
+    A[..., 0, 1] = 1.0                               # b_i = X1 - psi
+    A[..., 3, 2] = 1.0                               # b_t = X4 - psi
+    return A
+
+
+def natural_stiffness(E, area, inertia, L):
+    """S (n, 3, 3): (N, M_i, M_t) = S (d, b_i, b_t), Euler-Bernoulli with axial stiffness."""
+    L = np.asarray(L, float)
+    S = np.zeros(L.shape + (3, 3))
+    ea, ei = E * np.asarray(area, float) / L, E * np.asarray(inertia, float) / L
+    S[..., 0, 0] = ea
+    S[..., 1, 1] = S[..., 2, 2] = 4.0 * ei
+    S[..., 1, 2] = S[..., 2, 1] = 2.0 * ei
+    return S
+
+
+def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
+    """Ke = A S A^T (n, 6, 6) and A (n, 6, 3), for all elements at once."""
+    A = statics_matrix(L, alpha, gamma_i, gamma_t)
+    S = natural_stiffness(E, area, inertia, L)
+    return np.einsum("nij,njk,nlk->nil", A, S, A), A, S
+
+
+# -- the solved structure ------------------------------------------------------------------
+@dataclass
+class Solution:
+    """One solved configuration (arrays over all elements, NaN for virtual ones)."""
+
+    X: np.ndarray          # (Np,) displacements of the active freedoms (roles.active order)
+    Xe: np.ndarray         # (nel, 6) element displacements N1..N6 (0 at held freedoms)
+    Pe: np.ndarray         # (nel, 6) loads on each element at its freedoms, Ke Xe
+    natural: np.ndarray    # (nel, 3) axial force N, moments M_i, M_t
+    reactions: np.ndarray  # (n_reactions,) loads of the supports on the structure
+
+
+class Structure:
+    """The elastic model of a mechanism: index arrays once, K and Pe per configuration."""
+
+    def __init__(self, model, geom: Geometry | None = None, roles=None):
+        self.geom = g = geom or Geometry(model)
+        self.roles = roles or freedom_roles(model)
+        self.E = float(model.char.el)
+        self.n_active = self.roles.n_active
+        self.elastic = np.flatnonzero(~g.virtual)          # elements in the structure
+        els = [model.elements[i] for i in self.elastic]
+        self.N = np.array([[int(n) for n in e.N] for e in els], dtype=int).reshape(-1, 6)
+        self.area = np.array([float(e.ar) for e in els])
+        self.inertia = np.array([float(e.ami) for e in els])
+        self.rows = np.vectorize(lambda n: self.roles.index.get(n, -1), otypes=[int])(
+            self.N) if self.N.size else self.N.copy()
+        self.end_joint = np.stack([g.nii[self.elastic], g.nti[self.elastic]], axis=1) \
+            if self.elastic.size else np.zeros((0, 2), int)
+        self._build_assembly()
+        self._build_reaction_groups(els)
+
+    # -- index arrays ------------------------------------------------------------------
+    def _build_assembly(self):
+        """Flat positions of the Ke entries that land in K (both rows active)."""
+        r = self.rows
+        ok = (r[:, :, None] >= 0) & (r[:, None, :] >= 0)
+        self._k_sel = np.flatnonzero(ok.ravel())            # into Ke (ne, 6, 6) raveled
+        ri = np.broadcast_to(r[:, :, None], ok.shape).ravel()[self._k_sel]
+        ci = np.broadcast_to(r[:, None, :], ok.shape).ravel()[self._k_sel]
+        self._k_rows, self._k_cols = ri, ci
+        self._k_flat = ri * self.n_active + ci
+        self.sparse = self.n_active > SPARSE_FROM
+
+    def _build_reaction_groups(self, els):
+        """Held slots (restrained or primary) grouped by freedom, joint, kind and axes.
+
+        Slots of several elements that hold the same direction at the same joint
+        make one reaction; translations with differently defined axes stay apart.
+        """
+        keys, labels, group = {}, [], np.full(self.N.shape, -1, dtype=int)
+        g = self.geom
+        for k, e in enumerate(els):
+            for s, (end, kind) in enumerate(SLOTS):
+                if self.rows[k, s] >= 0:
+                    continue
+                n = int(self.N[k, s])
+                j = int(e.nii if end == "i" else e.nti)
+                axes = None if kind == "rotation" else (
+                    (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
+                key = (n, j, kind, axes)
+                if key not in keys:
+                    keys[key] = len(labels)
+                    labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
+                group[k, s] = keys[key]
+        seen = {}
+        for i, lab in enumerate(labels):             # same text for different axes: say so
+            seen.setdefault(lab, []).append(i)
+        for lab, idx in seen.items():
+            if len(idx) > 1:
+                for m, i in enumerate(idx):
+                    labels[i] = f"{lab} #{m + 1}"
+        self.reaction_keys = list(keys)
+        self.reaction_labels = labels
+        self.slot_group = group
+        self.n_reactions = len(labels)
+        self._held = np.flatnonzero(group.ravel() >= 0)
+        # driving loads: held rotations of restrained number on elements turned by a coordinate
+        turned = np.array([int(e.ialv) != 0 for e in els], dtype=bool)
+        drive, dlabels = [], []
+        for i, (n, j, kind, _) in enumerate(self.reaction_keys):
+            if kind != "rotation" or n != self.roles.restrained:
+                continue
+            members = np.flatnonzero((group == i).any(axis=1) & turned)
+            if members.size:
+                names = ", ".join(str(int(g.element_numbers[self.elastic[m]])) for m in members)
+                drive.append(i)
+                dlabels.append(f"T at joint {j} (rotation {n}, element {names})")
+        self.driving_groups = np.array(drive, dtype=int)
+        self.driving_labels = dlabels
+
+    # -- per configuration ----------------------------------------------------------------
+    def element_matrices(self, q, t=None):
+        """Ke (ne, 6, 6), A (ne, 6, 3), S (ne, 3, 3) of the elastic elements at q."""
+        L, theta = self.geom.lengths_angles(q)
+        gi, gt = self.geom.freedom_angles(q)
+        k = self.elastic
+        if np.any(L[k] <= 0):
+            bad = [self.geom.element_numbers[i] for i in k[L[k] <= 0]]
+            raise AnalysisFailure(f"element(s) {', '.join(map(str, bad))} have zero or negative "
+                                  f"length: no stiffness can be formed",
+                                  time=t, details={"elements": bad})
+        return element_stiffness(L[k], theta[k], gi[k], gt[k], self.E, self.area,
+                                 self.inertia)
+
+    def slot_angles(self, q):
+        """(ne, 6): global angle of each slot's axis (x' at gamma, y' at gamma + 90 deg)."""
+        gi, gt = self.geom.freedom_angles(q)
+        gi, gt = gi[self.elastic], gt[self.elastic]
+        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
+
+    def stiffness(self, Ke):
+        """K over the active freedoms: dense (Np, Np) or sparse CSC."""
+        n = self.n_active
+        data = Ke.ravel()[self._k_sel]
+        if self.sparse:
+            return sp.csc_array((data, (self._k_rows, self._k_cols)), shape=(n, n))
+        return np.bincount(self._k_flat, weights=data, minlength=n * n).reshape(n, n)
+
+    def solve(self, q, P, P_held=None, t=None) -> Solution:
+        """K X = P, then Xe, Pe = Ke Xe, the natural loads and the reactions.
+
+        ``P`` (Np,) are the loads on the active freedoms, ``P_held`` (n_reactions,)
+        the applied loads that fall on held freedoms (they go to the reactions).
+        """
+        Ke, A, S = self.element_matrices(q, t)
+        K = self.stiffness(Ke)
+        X = self._solve_linear(K, np.asarray(P, float), t)
+        Xe = np.where(self.rows >= 0, X[np.maximum(self.rows, 0)] if X.size else 0.0, 0.0)
+        Pe = np.einsum("nij,nj->ni", Ke, Xe)
+        nat = np.einsum("nij,njk,nk->ni", S, A.transpose(0, 2, 1), Xe)
+        R = np.bincount(self.slot_group.ravel()[self._held], weights=Pe.ravel()[self._held],
+                        minlength=self.n_reactions)
+        if P_held is not None:
+            R = R - P_held
+        nel = self.geom.nel
+        Xe_all, Pe_all, nat_all = (np.full((nel, w), np.nan) for w in (6, 6, 3))
+        Xe_all[self.elastic], Pe_all[self.elastic], nat_all[self.elastic] = Xe, Pe, nat
+        return Solution(X=X, Xe=Xe_all, Pe=Pe_all, natural=nat_all, reactions=R)
+
+    def driving_loads(self, reactions):
+        """The torques of the motors at held rotations of elements turned by a coordinate."""
+        return np.asarray(reactions)[self.driving_groups]
+
+    # -- the linear solve and its diagnosis ---------------------------------------------------
+    def _solve_linear(self, K, P, t):
+        n = self.n_active
+        if n == 0:
+            return np.zeros(0)
+        d = K.diagonal()
+        scale = d.max(initial=0.0)
+        zero = np.flatnonzero(d <= 1e-14 * scale) if scale > 0 else np.arange(n)
+        if zero.size:
+            raise self._mechanism(zero, t, "they have no stiffness at all")
+        s = 1.0 / np.sqrt(d)                 # symmetric scaling: units of rotations vs lengths
+        Ps = P * s
+        if self.sparse:
+            Ks = (sp.diags_array(s) @ K @ sp.diags_array(s)).tocsc()
+            try:
+                lu = spla.splu(Ks)
+            except RuntimeError:
+                raise self._mechanism(self._null_freedoms(Ks), t) from None
+            u = np.abs(lu.U.diagonal())
+            if u.min(initial=np.inf) < RCOND_SINGULAR * u.max(initial=0.0):
+                raise self._mechanism(self._null_freedoms(Ks), t)
+            return lu.solve(Ps) * s
+        Ks = K * np.outer(s, s)
+        lu, piv = sla.lu_factor(Ks, check_finite=False)
+        anorm = np.abs(Ks).sum(axis=0).max()
+        rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0]
+        if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
+            raise self._mechanism(self._null_freedoms(Ks), t)
+        return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
+
+    def _null_freedoms(self, Ks):
+        """Rows of the freedoms that move in the near-null space of the scaled K."""
+        Kd = Ks.toarray() if sp.issparse(Ks) else Ks
+        w, V = np.linalg.eigh(0.5 * (Kd + Kd.T))
+        tol = max(RCOND_SINGULAR * 10 * np.abs(w).max(initial=0.0), 1e-300)
+        null = V[:, np.abs(w) <= tol]
+        if null.shape[1] == 0:
+            null = V[:, :1]
+        weight = np.sqrt((null ** 2).sum(axis=1))
+        return np.flatnonzero(weight > 0.1 * weight.max())
+
+    def _mechanism(self, rows, t, why=None):
+        nums = [self.roles.active[i] for i in rows]
+        where = "; ".join(self._describe(n) for n in nums[:12])
+        more = f" and {len(nums) - 12} more" if len(nums) > 12 else ""
+        msg = (f"freedoms {', '.join(map(str, nums))} ({where}{more}) are not restrained: "
+               f"the structure is a mechanism under these loads (the stiffness matrix is "
+               f"singular{': ' + why if why else ''}). Restrain them (give them the "
+               f"restrained number {self.roles.restrained}) or connect them to the structure")
+        return AnalysisFailure(msg, time=t, details={"freedoms": nums})
+
+    def _describe(self, n):
+        kinds = "/".join(_KIND_TEXT[k] for k in self.roles.kinds_of(n))
+        joints = ", ".join(map(str, self.roles.joints_of(n)))
+        return f"{kinds} at joint {joints}"

@@ -1,0 +1,138 @@
+"""The load vector P of the structure (thesis 3.2.2, thesis-notes "Inertia").
+
+Three kinds of load, each put on the freedoms of one element end:
+
+* ``usl(i)`` from #usload: a force along freedom i's axis, or a moment when i is a
+  rotation.  On a held freedom it goes to that freedom's reaction when it names one
+  support only; otherwise it is ignored with a warning.
+* the weight -m g (global -y) and the d'Alembert force -m a of each joint's lumped
+  mass (variable masses included, re-evaluated at every configuration): the global
+  force is resolved on the x', y' axes of the *first non-virtual element end* at
+  that joint (element order, initial end before terminal end).  Joined ends share
+  their translational freedoms, so any end would do; the first one is a rule.
+* -I theta_ddot of the lumped moment of inertia, on the rotational freedom of the
+  *last element of the joint's path*, at its end at that joint (the element the
+  inertia turns with; a virtual one falls back to the first non-virtual end).
+
+Loads that land on held (restrained or primary) freedoms are returned apart in
+``P_held``, one entry per reaction of :class:`~dames_core.structure.Structure`:
+the supports take them, so they are subtracted from the reactions.
+
+The lumped masses move with the joints' accelerations d2r/dt2 from the rigid
+kinematics; for a variable mass the momentum flux (dm/dt) v is not included,
+as in the thesis (see docs/theory_parts/30-structure.md).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import AnalysisFailure
+from .inertia import MassModel
+from .structure import Structure
+
+
+class LoadVector:
+    """Assembles P (active freedoms) and P_held (reactions) at one configuration."""
+
+    def __init__(self, model, structure: Structure, masses: MassModel | None = None):
+        self.st = st = structure
+        g = st.geom
+        self.masses = masses or MassModel(model, g)
+        self.gravity = float(model.char.gr)
+        nj = g.nj
+        # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
+        self.trans_slot = np.full((nj, 2), -1, dtype=int)
+        for k in range(len(st.elastic)):
+            for end in (0, 1):
+                j = st.end_joint[k, end]
+                if j >= 0 and self.trans_slot[j, 0] < 0:
+                    self.trans_slot[j] = (k, 3 * end)
+        self.rot_slot = self._rotation_slots(model)
+        self.usl_target = self._usl_targets()
+        self.warnings: list = []
+
+    def _rotation_slots(self, model):
+        """(nj, 2): the element end whose rotation takes the joint's -I theta_ddot."""
+        st, g = self.st, self.st.geom
+        pos = {int(i): k for k, i in enumerate(st.elastic)}
+        out = self.trans_slot.copy()
+        for j, joint in enumerate(model.joints):
+            if not joint.path:
+                continue
+            e = g.element_index.get(abs(int(joint.path[-1])))
+            if e is None or e not in pos:
+                continue
+            k = pos[e]
+            if st.end_joint[k, 1] == j:
+                out[j] = (k, 3)
+            elif st.end_joint[k, 0] == j:
+                out[j] = (k, 0)
+        return out
+
+    def _usl_targets(self):
+        """freedom number -> ('active', row) | ('held', reaction) | ('ambiguous', groups)."""
+        st = self.st
+        out = {n: ("active", r) for n, r in st.roles.index.items()}
+        held = {}
+        for gi, key in enumerate(st.reaction_keys):
+            held.setdefault(key[0], []).append(gi)
+        for n, groups in held.items():
+            out[n] = ("held", groups[0]) if len(groups) == 1 else ("ambiguous", groups)
+        return out
+
+    def _warn(self, text):
+        if text not in self.warnings:
+            self.warnings.append(text)
+
+    # -- assembly ------------------------------------------------------------------------
+    def assemble(self, t, q, qd, qdd, usl=None):
+        """(P (Np,), P_held (n_reactions,)) at one state; qd = qdd = 0 for statics."""
+        st = self.st
+        P = np.zeros(st.n_active)
+        P_held = np.zeros(st.n_reactions)
+        for n, value in (usl or {}).items():
+            target = self.usl_target.get(int(n))
+            if target is None:
+                self._warn(f"usl({n}) names no freedom of the structure: ignored")
+            elif target[0] == "active":
+                P[target[1]] += value
+            elif target[0] == "held":
+                P_held[target[1]] += value
+            else:
+                self._warn(f"usl({n}) acts on a held freedom number shared by several "
+                           f"supports ({len(target[1])}): the supports take it; ignored")
+        m, I = self.masses.masses(q)
+        _, _, acc = st.geom.joint_kinematics(q, qd, qdd)
+        force = -m[:, None] * np.asarray(acc)
+        force[:, 1] -= m * self.gravity
+        _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
+        moment = -I * thdd
+        angles = st.slot_angles(q)
+        self._check_homeless(force, moment, t)
+        j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
+        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
+        for axis in (1, 2):      # x' then y': the global force's component on each axis
+            a = angles[k, off + axis]
+            value = force[j, 0] * np.cos(a) + force[j, 1] * np.sin(a)
+            self._put(P, P_held, k, off + axis, value)
+        j = np.flatnonzero(self.rot_slot[:, 0] >= 0)
+        self._put(P, P_held, self.rot_slot[j, 0], self.rot_slot[j, 1], moment[j])
+        return P, P_held
+
+    def _put(self, P, P_held, k, s, value):
+        s = np.broadcast_to(s, k.shape)
+        rows = self.st.rows[k, s]
+        act = rows >= 0
+        np.add.at(P, rows[act], value[act])
+        np.add.at(P_held, self.st.slot_group[k[~act], s[~act]], value[~act])
+
+    def _check_homeless(self, force, moment, t):
+        """A joint with a load but no elastic element: the load has nowhere to go."""
+        lost = (self.trans_slot[:, 0] < 0) & ((np.abs(force).sum(axis=1) > 0) |
+                                               (np.abs(moment) > 0))
+        if lost.any():
+            names = [str(self.st.geom.joint_numbers[j]) for j in np.flatnonzero(lost)]
+            raise AnalysisFailure(
+                f"joint(s) {', '.join(names)} carry a mass or inertia load but no "
+                f"non-virtual element ends there: the structure cannot take the load",
+                time=t, details={"joints": names})
