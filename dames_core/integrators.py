@@ -1,0 +1,106 @@
+"""Time integration of a first-order state y' = f(t, y), output on a fixed time grid.
+
+The state of forward dynamics is ``y = (x, v, w)``: ``n`` positions, their ``n``
+velocities (so f gives ``(v, a, p)``) and any number of quadrature states ``w``
+(work integrals).  Three methods, chosen per run:
+
+* ``thesis``: the thesis's own update (eq. 40-41), one evaluation per step,
+  ``x += dt v + dt^2/2 a``, ``v += dt a`` (and ``w += dt p``);
+* ``rk4``: classical fourth-order Runge-Kutta at the fixed step dt;
+* ``adaptive``: scipy's error-controlled ``OdeSolver`` classes (DOP853 by default,
+  Radau/BDF/LSODA for stiff models), stepped one step at a time so that every
+  output time is reported as soon as it is passed (dense output), which keeps
+  the caller's generator able to show progress and to be cancelled.
+
+``integrate`` is a generator of ``(t, y)`` at the grid times, the first one being
+``(grid[0], y0)``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import integrate as sint
+
+from .errors import UsageError
+
+INTEGRATORS = ("adaptive", "rk4", "thesis")
+ADAPTIVE_METHODS = {"DOP853": sint.DOP853, "RK45": sint.RK45, "RK23": sint.RK23,
+                    "Radau": sint.Radau, "BDF": sint.BDF, "LSODA": sint.LSODA}
+
+
+class IntegrationError(RuntimeError):
+    """The adaptive solver gave up (step size too small); the caller names the time."""
+
+    def __init__(self, message, t):
+        self.t = t
+        super().__init__(message)
+
+
+def thesis_step(f, t, y, dt, n, dy=None):
+    """One step of eq. 40-41 from (t, y); ``dy = f(t, y)`` may be passed when known."""
+    dy = f(t, y) if dy is None else dy
+    out = y + dt * dy
+    out[:n] += 0.5 * dt * dt * dy[n:2 * n]   # positions take the acceleration term too
+    return out
+
+
+def rk4_step(f, t, y, dt, dy=None):
+    """One classical Runge-Kutta step."""
+    k1 = f(t, y) if dy is None else dy
+    k2 = f(t + 0.5 * dt, y + 0.5 * dt * k1)
+    k3 = f(t + 0.5 * dt, y + 0.5 * dt * k2)
+    k4 = f(t + dt, y + dt * k3)
+    return y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def check_choice(integrator: str, method: str = "DOP853"):
+    """A clear UsageError for an unknown integrator or solve_ivp method."""
+    if integrator not in INTEGRATORS:
+        raise UsageError(f"unknown integrator '{integrator}'; choose one of "
+                         f"{', '.join(INTEGRATORS)}")
+    if integrator == "adaptive" and method not in ADAPTIVE_METHODS:
+        raise UsageError(f"unknown adaptive method '{method}'; choose one of "
+                         f"{', '.join(ADAPTIVE_METHODS)}")
+
+
+def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rtol=1e-10,
+              atol=1e-10, max_step=np.inf):
+    """Yield ``(t, y)`` at every time of ``grid``, starting with ``(grid[0], y0)``.
+
+    ``n`` (the number of positions) is needed by ``thesis`` only.  Fixed-step
+    methods take the grid spacing as their step.
+    """
+    check_choice(integrator, method)
+    grid = np.asarray(grid, dtype=float)
+    y = np.array(y0, dtype=float)
+    yield float(grid[0]), y.copy()
+    if grid.size < 2:
+        return
+    if integrator == "adaptive":
+        yield from _adaptive(f, grid, y, method, rtol, atol, max_step)
+        return
+    if integrator == "thesis" and n is None:
+        raise UsageError("the thesis integrator needs the number of positions n")
+    for t0, t1 in zip(grid[:-1], grid[1:]):
+        h = t1 - t0
+        y = thesis_step(f, t0, y, h, n) if integrator == "thesis" else rk4_step(f, t0, y, h)
+        yield float(t1), y.copy()
+
+
+def _adaptive(f, grid, y0, method, rtol, atol, max_step):
+    solver = ADAPTIVE_METHODS[method](f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
+                                      max_step=max_step)
+    i = 1
+    while i < grid.size:
+        if solver.status != "running":
+            raise IntegrationError(f"the {method} integrator stopped: "
+                                   f"{solver.status}", solver.t)
+        message = solver.step()
+        if solver.status == "failed":
+            raise IntegrationError(f"the {method} integrator failed: {message}", solver.t)
+        # every output time passed by this step comes from its dense output
+        if i < grid.size and grid[i] <= solver.t:
+            dense = solver.dense_output()
+            while i < grid.size and grid[i] <= solver.t:
+                yield float(grid[i]), (solver.y.copy() if grid[i] == solver.t
+                                       else np.asarray(dense(grid[i]), dtype=float))
+                i += 1
