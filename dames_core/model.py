@@ -169,6 +169,9 @@ class Settings:
     rtol: float = 1e-10
     atol: float = 1e-10
     formulation: str = "reduced"    #: forward dynamics: 'reduced' or 'thesis'
+    #: equilibrium (kd = 3): 'exact' Jacobian of D, or 'thesis' (sixth-order differences)
+    equilibrium_derivatives: str = "exact"
+    equilibrium_line_search: bool = True   #: backtrack on |D| so sketched guesses converge
     gui: dict = field(default_factory=dict)  #: window layout, chosen curves ...
 
 

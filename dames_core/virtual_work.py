@@ -107,9 +107,12 @@ class GeneralizedForces:
     def _user_values(self, t, q, qd, qdd=None):
         """(usl dict, fpc array) from #usload and #drive at one state."""
         qdd = np.zeros(self.M) if qdd is None else qdd
-        loads = self.uc.loads(t, q, qd, qdd) if self.uc is not None else {}
-        drives = (np.asarray(self.uc.drives(t, q, qd), float) if self.uc is not None
-                  and len(self.fpc_index) else np.zeros(0))
+        loads = self.uc.loads(t, q, qd, qdd)
+        drives = np.zeros(len(self.fpc_index))
+        if len(self.fpc_index):
+            given = np.asarray(self.uc.drives(t, q, qd), float).ravel()
+            n = min(given.size, drives.size)
+            drives[:n] = given[:n]
         return {int(k): float(v) for k, v in loads.items() if float(v) != 0.0}, drives
 
     # -- C and its parts ---------------------------------------------------------------
@@ -130,7 +133,7 @@ class GeneralizedForces:
                 g = self._axis_angle(q, tg)
                 usl += P * (np.cos(g) * dX[tg[1]] + np.sin(g) * dY[tg[1]])
         fpc = np.zeros(self.M)
-        np.add.at(fpc, self.fpc_index, drives[:len(self.fpc_index)])
+        np.add.at(fpc, self.fpc_index, drives)
         return {"weights": weights, "loads": usl, "drives": fpc}
 
     def applied(self, t, q, qd, qdd=None) -> np.ndarray:
@@ -208,5 +211,5 @@ class GeneralizedForces:
                 if d:
                     dloads.setdefault(n, np.zeros(ncol))[j] = d
             if len(self.fpc_index):
-                ddrives[:, j] = (dp[:len(self.fpc_index)] - dm[:len(self.fpc_index)]) / (2 * h)
+                ddrives[:, j] = (dp - dm) / (2.0 * h)
         return dloads, ddrives
