@@ -18,8 +18,12 @@ import scipy.linalg as sla
 from .constraints import ConstraintSystem
 from .errors import AnalysisFailure
 
-#: reciprocal condition number below which a position counts as singular
-RCOND_SINGULAR = 1e-13
+#: reciprocal condition number (of the row- and column-equilibrated Jacobian) below
+#: which a position counts as singular.  1e-8 is a velocity amplification of 1e8: no
+#: mechanism is usable there.  It is raised to 100 * tolerance because Newton converges
+#: only linearly into a toggle (a double root) and stops within about a tolerance of it,
+#: where the reciprocal condition number is of the order of the tolerance itself.
+RCOND_SINGULAR = 1e-8
 
 
 @dataclass
@@ -31,6 +35,20 @@ class State:
     qd: np.ndarray
     qdd: np.ndarray
     iterations: int = 0
+
+
+def _inverse_max(m):
+    """1/m, with 1 where m is 0 (an all-zero row or column stays as it is: singular)."""
+    out = np.ones_like(m)
+    np.divide(1.0, m, out=out, where=m > 0)
+    return out
+
+
+def _equilibrated(Ju):
+    """(Js, r, c) with Js = diag(r) Ju diag(c): rows, then columns, scaled to unit max."""
+    r = _inverse_max(np.abs(Ju).max(axis=1, initial=0.0))
+    c = _inverse_max(np.abs(Ju * r[:, None]).max(axis=0, initial=0.0))
+    return Ju * r[:, None] * c[None, :], r, c
 
 
 class Kinematics:
@@ -46,6 +64,8 @@ class Kinematics:
         self.known = np.flatnonzero(mask)
         self.tol = float(tolerance)
         self.max_iter = int(max_iterations)
+        self.rcond_min = max(RCOND_SINGULAR, 100.0 * self.tol)
+        self.rcond = None   # of the last factor(), for reports
         self.labels = system.labels()
         self._lu = None
 
@@ -64,19 +84,34 @@ class Kinematics:
     # -- positions (eq. 15-16) -------------------------------------------------------
     def solve_position(self, t, q_guess, qd=None):
         """Newton-Raphson on the unknown coordinates; returns (q, iterations)."""
+        q, its, _ = self._newton(t, q_guess, qd)
+        return q, its
+
+    def _newton(self, t, q_guess, qd=None):
+        """Newton (eq. 15-16) until the correction is below the tolerance and the residual
+        is small.  Returns q, the number of corrections and (F, J, F_t) evaluated at the
+        returned q: the evaluation that confirms convergence also serves the velocity and
+        acceleration solves, so no step evaluates the constraints twice at one position."""
         q = np.array(q_guess, dtype=float)
         qd = np.zeros_like(q) if qd is None else np.array(qd, dtype=float)
         u = self.unknown
         history = []
         scale = 1.0 + np.abs(q).max(initial=0.0)
-        for it in range(1, self.max_iter + 1):
-            F, J, _ = self.sys.evaluate(t, q, qd)
+        small_step = False
+        F = np.zeros(0)
+        for it in range(self.max_iter + 1):
+            F, J, Ft = self.sys.evaluate(t, q, qd)
             Ju = J[:, u]
             if not np.all(np.isfinite(F)) or not np.all(np.isfinite(Ju)):
                 bad = [self.labels[i] for i in np.flatnonzero(~np.isfinite(F))]
                 raise AnalysisFailure(
                     f"the constraint equations gave NaN or inf ({', '.join(bad) or 'Jacobian'})"
                     f" at Newton iteration {it}", time=t, details={"equations": bad})
+            residual = float(np.abs(F).max(initial=0.0))
+            if small_step and residual <= max(1e3 * self.tol * scale, 1e-8):
+                return q, it, (F, J, Ft)
+            if it == self.max_iter:
+                break
             try:
                 dq = np.linalg.solve(Ju, -F)
             except np.linalg.LinAlgError:
@@ -84,36 +119,46 @@ class Kinematics:
                                      "solve") from None
             q[u] += dq
             step = float(np.abs(dq).max(initial=0.0))
-            history.append((it, float(np.abs(F).max(initial=0.0)), step))
-            if step <= self.tol * scale and np.isfinite(step):
-                F2, _, _ = self.sys.evaluate(t, q, qd)
-                if np.abs(F2).max(initial=0.0) <= max(1e3 * self.tol * scale, 1e-8):
-                    return q, it
+            history.append((it + 1, residual, step))
+            small_step = step <= self.tol * scale
             if not np.isfinite(step) or step > 1e12 * scale:
                 break
-        F, J, _ = self.sys.evaluate(t, q, qd)
         worst = int(np.argmax(np.abs(F))) if F.size else 0
+        worst_label = self.labels[worst] if F.size else None
         hist = "; ".join(f"it {i}: |F| {f:.3g}, |dq| {s:.3g}" for i, f, s in history[-6:])
         raise AnalysisFailure(
             f"Newton did not converge in {len(history)} iterations (tolerance {self.tol:g}); "
-            f"worst equation {self.labels[worst] if F.size else '-'} with residual "
+            f"worst equation {worst_label or '-'} with residual "
             f"{abs(F[worst]) if F.size else 0:.3g}. History: {hist}. The mechanism may not "
             f"be assemblable here, or the estimates are too far off.",
-            time=t, details={"history": history,
-                             "worst_equation": self.labels[worst] if F.size else None})
+            time=t, details={"history": history, "worst_equation": worst_label})
 
     # -- velocities and accelerations (eq. 17, 19) ------------------------------------
     def factor(self, t, J):
-        """LU of J[:, unknown]; a singular (toggle, dead-centre) position fails here."""
+        """LU of J[:, unknown], equilibrated; a singular (toggle, dead-centre) position
+        fails here.
+
+        Rows and columns are scaled to unit largest entry first, so the reciprocal
+        condition number measures the geometry, not the units (metres against
+        millimetres, lengths against angles)."""
         Ju = J[:, self.unknown]
-        lu, piv = sla.lu_factor(Ju, check_finite=False)
-        anorm = np.abs(Ju).sum(axis=0).max(initial=0.0)
-        rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0] if Ju.size else 1.0
-        if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
+        Js, r, c = _equilibrated(Ju)
+        lu, piv = sla.lu_factor(Js, check_finite=False)
+        anorm = np.abs(Js).sum(axis=0).max(initial=0.0)
+        rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0] if Js.size else 1.0
+        if not np.isfinite(rcond) or rcond < self.rcond_min:
             raise self._singular(t, Ju, "the position is singular (a toggle or dead-centre "
                                  "position: the constraints lose rank)")
-        self._lu = (lu, piv)
+        self._lu = (lu, piv, r, c)
+        self.rcond = float(rcond)
         return self._lu
+
+    def _lu_solve(self, rhs):
+        """x with J[:, unknown] x = rhs, from the last factor() (rhs (m,) or (m, k))."""
+        lu, piv, r, c = self._lu
+        scale_r = r if rhs.ndim == 1 else r[:, None]
+        scale_c = c if rhs.ndim == 1 else c[:, None]
+        return scale_c * sla.lu_solve((lu, piv), scale_r * rhs, check_finite=False)
 
     def solve_velocity(self, t, q, qd_known=None, J=None, Ft=None):
         """qd with the known coordinates' velocities given (0 when None)."""
@@ -122,13 +167,15 @@ class Kinematics:
             qd[self.known] = np.asarray(qd_known, dtype=float)[self.known]
         if J is None:
             _, J, Ft = self.sys.evaluate(t, q.copy(), qd)
-        lu = self.factor(t, J)
+        self.factor(t, J)
         rhs = -Ft - J[:, self.known] @ qd[self.known]
-        qd[self.unknown] = sla.lu_solve(lu, rhs, check_finite=False)
+        qd[self.unknown] = self._lu_solve(rhs)
         return qd
 
     def solve_acceleration(self, t, q, qd, qdd_known=None, J=None):
-        """qdd with the known coordinates' accelerations given (0 when None)."""
+        """qdd with the known coordinates' accelerations given (0 when None).
+
+        With ``J`` given, the factorisation of the last solve_velocity() is reused."""
         qdd = np.zeros(self.sys.M)
         if qdd_known is not None:
             qdd[self.known] = np.asarray(qdd_known, dtype=float)[self.known]
@@ -137,14 +184,13 @@ class Kinematics:
             self.factor(t, J)
         r = self.sys.acceleration_rhs(t, q, qd)
         rhs = r - J[:, self.known] @ qdd[self.known]
-        qdd[self.unknown] = sla.lu_solve(self._lu, rhs, check_finite=False)
+        qdd[self.unknown] = self._lu_solve(rhs)
         return qdd
 
     def solve_state(self, t, q_guess, qd_known=None, qdd_known=None) -> State:
-        """Positions by Newton, then velocities and accelerations (one LU)."""
-        q, its = self.solve_position(t, q_guess, qd_known)
-        qd0 = np.zeros(self.sys.M) if qd_known is None else np.asarray(qd_known, float)
-        _, J, Ft = self.sys.evaluate(t, q, qd0.copy())
+        """Positions by Newton, then velocities and accelerations (one LU, and the
+        constraints evaluated once at the solved position)."""
+        q, its, (_, J, Ft) = self._newton(t, q_guess, qd_known)
         qd = self.solve_velocity(t, q, qd_known, J=J, Ft=Ft)
         qdd = self.solve_acceleration(t, q, qd, qdd_known, J=J)
         return State(t, q, qd, qdd, its)
@@ -153,28 +199,36 @@ class Kinematics:
         """B (M, n_known): dq = B dq_known on the constraint manifold (thesis eq. 49)."""
         qd = np.zeros(self.sys.M) if qd is None else qd
         _, J, _ = self.sys.evaluate(t, q.copy(), qd.copy())
-        lu = self.factor(t, J)
+        self.factor(t, J)
         B = np.zeros((self.sys.M, len(self.known)))
         B[self.known, np.arange(len(self.known))] = 1.0
         if len(self.unknown):
-            B[self.unknown] = -sla.lu_solve(lu, J[:, self.known], check_finite=False)
+            B[self.unknown] = -self._lu_solve(J[:, self.known])
         return B
 
     # -- diagnostics -----------------------------------------------------------------
     def _singular(self, t, Ju, why):
-        """An AnalysisFailure naming the condition number and the coordinates involved."""
-        s = np.linalg.svd(Ju, compute_uv=True)
-        U, sv, Vt = s
+        """An AnalysisFailure naming the condition number and the coordinates involved.
+
+        Both come from the SVD of the equilibrated Jacobian (the same scaling as the
+        test in factor()); the null vector, mapped back to the coordinates, says which
+        coordinates can move without violating the constraints to first order, the left
+        null vector which equations have become dependent."""
+        Js, _, c = _equilibrated(Ju)
+        U, sv, Vt = np.linalg.svd(Js)
         cond = sv[0] / sv[-1] if sv.size and sv[-1] > 0 else np.inf
-        null = Vt[-1] if sv.size else np.zeros(0)
-        big = np.flatnonzero(np.abs(null) > 0.2 * np.abs(null).max(initial=0.0)) \
-            if null.size else []
-        coords = [f"phi{self.unknown[i] + 1}" for i in big]
+        null = c * Vt[-1] if sv.size else np.zeros(0)
         left = U[:, -1] if sv.size else np.zeros(0)
-        eqs = [self.labels[i] for i in np.flatnonzero(np.abs(left) > 0.2 *
-                                                       np.abs(left).max(initial=0.0))]
+        coords = [f"phi{self.unknown[i] + 1}" for i in _dominant(null)]
+        eqs = [self.labels[i] for i in _dominant(left)]
         return AnalysisFailure(
             f"{why}: condition number {cond:.3g}; the coordinates involved "
             f"(null vector) are {', '.join(coords) or '-'}; the equations that lose rank are "
             f"{', '.join(eqs) or '-'}",
             time=t, details={"condition": cond, "coordinates": coords, "equations": eqs})
+
+
+def _dominant(v, share=0.2):
+    """Indices of the entries of v larger than ``share`` of its largest entry."""
+    a = np.abs(v)
+    return np.flatnonzero(a > share * a.max(initial=0.0)) if a.size else np.zeros(0, int)

@@ -1,21 +1,21 @@
 """Kinematic analysis (kd = 0, thesis 3.1): positions, velocities, accelerations.
 
 Time steps 0, dt, ..., tt.  Each step's Newton starts from the previous state
-extrapolated with its velocity and acceleration, so the mechanism keeps the
-geometric inversion that the initial estimates chose.
+extrapolated with its velocity and acceleration (a second-order Taylor step), so
+the mechanism keeps the geometric inversion that the initial estimates chose and
+Newton usually needs one or two corrections.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..errors import AnalysisFailure, Cancelled
+from ..errors import AnalysisFailure, Cancelled, EvaluationError
 from .common import Setup, time_grid
 
 
 def solve(model, opts):
     setup = Setup(model, opts, kind="kinematic")
     kin = setup.kinematics()
-    kin.check_counts()
     times = time_grid(model)
     b = setup.builder(len(times))
     q = np.array(model.initial_coordinates(), dtype=float)
@@ -23,6 +23,7 @@ def solve(model, opts):
     qdd = np.zeros_like(q)
     prev_t = None
     try:
+        kin.check_counts()
         for step, t in enumerate(times):
             if prev_t is not None:
                 h = t - prev_t
@@ -32,7 +33,9 @@ def solve(model, opts):
             setup.add_row(b, t, q, qd, qdd)
             prev_t = t
             yield setup.progress(step + 1, len(times), t)
-    except AnalysisFailure as exc:
+    except (AnalysisFailure, EvaluationError) as exc:
+        # the rows solved so far go with the failure (an EvaluationError of the user
+        # code carries them too, as ``partial``)
         exc.partial = b.build(partial=True, message=str(exc))
         raise
     except Cancelled:
