@@ -1,0 +1,76 @@
+"""``dames-gui [MODEL] [--run] [--screenshots DIR]``: the desktop program.
+
+With ``--screenshots`` it runs headless: opens the model, runs the analysis to the
+end when ``--run`` is given, saves PNGs of every window and page into DIR, and
+exits (1 when the model could not be opened or the run failed).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from PySide6.QtCore import QEventLoop
+from PySide6.QtWidgets import QApplication
+
+from . import messages
+
+ORGANIZATION = APPLICATION = "DAMES"
+
+
+def configure_application(app) -> None:
+    from .main_window import icon
+    app.setOrganizationName(ORGANIZATION)
+    app.setApplicationName(APPLICATION)
+    app.setWindowIcon(icon("simulation"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="dames-gui", description="DAMES desktop program")
+    p.add_argument("model", nargs="?", help="a project (.dames) or a deck (.dat)")
+    p.add_argument("--run", action="store_true", help="run the analysis after opening")
+    p.add_argument("--screenshots", metavar="DIR", type=Path,
+                   help="save PNGs of the windows into DIR and exit")
+    return p
+
+
+def run_to_end(window) -> None:
+    """Start the run and turn the event loop until it is done."""
+    loop = QEventLoop()
+    window.start_run()
+    if window.worker is None:
+        return
+    window.worker.done.connect(lambda *_: loop.quit())
+    loop.exec()
+    QApplication.processEvents()   # deliver the queued done() to the window too
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    configure_application(app)
+    from .main_window import MainWindow
+    window = MainWindow()
+    if not args.screenshots:
+        window.project.offer_recovery()
+    ok = True
+    if args.model:
+        ok = window.project.open_path(args.model, ask=False)
+    window.show()
+    if args.run and ok:
+        run_to_end(window)
+        ok = window.last_run_error is None
+    if args.screenshots is None:
+        return app.exec()
+    from .screenshots import save_screenshots
+    for path in save_screenshots(window, args.screenshots):
+        print(path)
+    if messages.last_error:
+        print(f"{messages.last_error[0]}: {messages.last_error[1]}", file=sys.stderr)
+    window.close_without_asking()
+    window.deleteLater()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

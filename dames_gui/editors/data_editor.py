@@ -1,0 +1,142 @@
+"""The numerical data editor: one table page per record kind, and the live
+picture of the mechanism beside them (redrawn after each edit; the element or
+joint selected in a table is highlighted)."""
+from __future__ import annotations
+
+from PySide6.QtCore import QItemSelectionModel, Qt, QTimer
+from PySide6.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel,
+                               QPushButton, QSplitter, QTableView, QTabWidget, QVBoxLayout,
+                               QWidget)
+
+from .. import records as rk
+from ..views.mechanism_view import MechanismView
+from .table_models import RecordDelegate, RecordTableModel
+
+REDRAW_DELAY_MS = 150
+
+
+class RecordPage(QWidget):
+    """A table of one record kind with buttons to add, remove and reorder rows."""
+
+    def __init__(self, doc, kind: rk.RecordKind, parent=None):
+        super().__init__(parent)
+        self.kind = kind
+        self.table_model = RecordTableModel(doc, kind, self)
+        self.view = QTableView()
+        self.view.setModel(self.table_model)
+        self.view.setItemDelegate(RecordDelegate(kind, self.view))
+        self.view.setSelectionMode(QAbstractItemView.SingleSelection)
+        self.view.setAlternatingRowColors(True)
+        self.view.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
+        self.view.horizontalHeader().setMinimumSectionSize(46)
+        if kind.columns[-1].kind == rk.INTS:
+            self.view.horizontalHeader().setStretchLastSection(True)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(self.view)
+        if kind.key != "char":
+            buttons = QHBoxLayout()
+            for text, tip, slot in (
+                    ("Add", "add a row after the selected one", self.add_row),
+                    ("Remove", "remove the selected row", self.remove_row),
+                    ("Up", "move the selected row up", lambda: self.move_row(-1)),
+                    ("Down", "move the selected row down", lambda: self.move_row(+1))):
+                b = QPushButton(text)
+                b.setToolTip(tip)
+                b.clicked.connect(slot)
+                buttons.addWidget(b)
+            buttons.addStretch()
+            layout.addLayout(buttons)
+
+    def current_row(self) -> int:
+        idx = self.view.currentIndex()
+        return idx.row() if idx.isValid() else -1
+
+    def add_row(self):
+        row = self.current_row()
+        row = self.table_model.add_row(None if row < 0 else row + 1)
+        self.select(row, 0)
+
+    def remove_row(self):
+        self.table_model.remove_row(self.current_row())
+
+    def move_row(self, delta: int):
+        row, col = self.current_row(), max(0, self.view.currentIndex().column())
+        if self.table_model.move_row(row, delta):
+            self.select(row + delta, col)
+
+    def select(self, row: int, col: int):
+        idx = self.table_model.index(row, col)
+        self.view.selectionModel().setCurrentIndex(idx, QItemSelectionModel.ClearAndSelect)
+        self.view.scrollTo(idx)
+
+
+class DataEditor(QWidget):
+    def __init__(self, doc, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.tabs = QTabWidget()
+        self.pages: dict[str, RecordPage] = {}
+        for kind in rk.KINDS:
+            page = RecordPage(doc, kind)
+            self.pages[kind.key] = page
+            self.tabs.addTab(page, kind.tab)
+            self.tabs.setTabToolTip(self.tabs.count() - 1, kind.title)
+            page.view.selectionModel().currentChanged.connect(
+                lambda cur, _prev, k=kind: self._selected(k, cur.row()))
+        self.tabs.currentChanged.connect(lambda _i: self._selected_from_page())
+        self.picture = MechanismView()
+        self.caption = QLabel()
+        self.caption.setWordWrap(True)
+        right = QWidget()
+        rl = QVBoxLayout(right)
+        rl.setContentsMargins(0, 0, 0, 0)
+        rl.addWidget(self.picture)
+        rl.addWidget(self.caption)
+        split = QSplitter(Qt.Horizontal)
+        split.addWidget(self.tabs)
+        split.addWidget(right)
+        split.setStretchFactor(0, 3)
+        split.setStretchFactor(1, 2)
+        self.splitter = split
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(split)
+        self._redraw_timer = QTimer(self, singleShot=True, interval=REDRAW_DELAY_MS)
+        self._redraw_timer.timeout.connect(self.redraw)
+        doc.changed.connect(lambda *_: self._redraw_timer.start())
+        doc.reset.connect(self.redraw)
+        self.redraw()
+
+    def redraw(self):
+        self._redraw_timer.stop()
+        self.picture.set_model(self.doc.model)
+        note = self.picture.note
+        self.caption.setText(
+            note or "The configuration at t = 0, solved from the initial estimates. "
+                    "Dashed: virtual elements; filled discs: lumped masses.")
+
+    def select_cell(self, key: str, row: int, col: int):
+        page = self.pages[key]
+        self.tabs.setCurrentWidget(page)
+        page.select(row, col)
+
+    def _selected_from_page(self):
+        page = self.tabs.currentWidget()
+        self._selected(page.kind, page.current_row())
+
+    def _selected(self, kind: rk.RecordKind, row: int):
+        recs = rk.rows(self.doc.model, kind)
+        if not 0 <= row < len(recs):
+            self.picture.highlight()
+        elif kind.key == "elements":
+            self.picture.highlight(element=recs[row].ne)
+        elif kind.key == "joints":
+            self.picture.highlight(joint=recs[row].jn)
+        elif kind.key == "variable_masses":
+            self.picture.highlight(joint=recs[row].mnv)
+        else:
+            self.picture.highlight()
+
+    def shutdown(self):
+        self._redraw_timer.stop()

@@ -1,0 +1,354 @@
+"""The main window: the thesis's seven-button toolbar (thesis 4.3, Figure 11.A),
+the menus, the two editors as pages, the problems panel and the run status.
+
+File handling lives in ``project_actions``; the editors, the run and the picture
+each have their own module; this one lays them out and wires them together.
+"""
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Qt
+from PySide6.QtGui import QAction, QIcon, QKeySequence
+from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QStackedWidget)
+
+from dames_core.errors import Cancelled, LanguageError
+from dames_core.model import ANALYSIS_NAMES
+
+from . import messages
+from . import records as rk
+from .document import Document
+from .editors.code_editor import ExpressionEditor
+from .editors.data_editor import DataEditor
+from .guide import GuideDialog
+from .problems_panel import ProblemsPanel
+from .project_actions import ProjectActions
+from .run_worker import RunPanel, RunWorker
+
+ICONS = Path(__file__).resolve().parents[1] / "resources" / "icons"
+DATA_PAGE, CODE_PAGE = 0, 1
+
+
+def icon(name: str) -> QIcon:
+    return QIcon(str(ICONS / f"{name}.svg"))
+
+
+def _optional_window(module: str, cls: str):
+    """Part 2's windows, if they are installed (None otherwise)."""
+    try:
+        return getattr(importlib.import_module(module), cls)
+    except (ImportError, AttributeError):
+        return None
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setObjectName("DAMESMainWindow")
+        self.doc = Document(parent=self)
+        self.worker: RunWorker | None = None
+        self.last_run_error = None
+        self.child_windows: list = []
+        self._force_close = False
+        self.pages = QStackedWidget()
+        self.data_editor = DataEditor(self.doc)
+        self.code_editor = ExpressionEditor(self.doc)
+        self.pages.addWidget(self.data_editor)
+        self.pages.addWidget(self.code_editor)
+        self.setCentralWidget(self.pages)
+        self.problems = ProblemsPanel(self.doc)
+        self.problems.chosen.connect(self.show_problem)
+        self.problems_dock = QDockWidget("Problems", self)
+        self.problems_dock.setObjectName("problemsDock")
+        self.problems_dock.setWidget(self.problems)
+        self.addDockWidget(Qt.BottomDockWidgetArea, self.problems_dock)
+        self.status_label = QLabel()
+        self.note_label = QLabel()   # the last file action; kept apart from the summary
+        self.run_panel = RunPanel()
+        self.statusBar().addWidget(self.status_label, 1)
+        self.statusBar().addPermanentWidget(self.note_label)
+        self.statusBar().addPermanentWidget(self.run_panel)
+        self.project = ProjectActions(self)
+        self._build_actions()
+        self._build_toolbar()
+        self._build_menus()
+        self.doc.state_changed.connect(self.update_title)
+        self.doc.problems_changed.connect(self.update_status)
+        self.doc.results_changed.connect(self.update_actions)
+        self.doc.reset.connect(self.update_status)
+        self.resize(1280, 800)
+        self.resizeDocks([self.problems_dock], [110], Qt.Vertical)
+        self.restore_layout()
+        self.update_title()
+        self.update_status()
+        self.update_actions()
+
+    # -- actions -------------------------------------------------------------------
+    def _action(self, text, slot, shortcut=None, tip=None, icon_name=None) -> QAction:
+        a = QAction(text, self)
+        if icon_name:
+            a.setIcon(icon(icon_name))
+        if shortcut is not None:
+            a.setShortcut(QKeySequence(shortcut))
+        if tip:
+            a.setToolTip(tip)
+            a.setStatusTip(tip)
+        a.triggered.connect(slot)
+        return a
+
+    def _build_actions(self):
+        p = self.project
+        self.act_new = self._action("&New", p.new, QKeySequence.New, "start a new model")
+        self.act_open = self._action("&Open...", p.open_dialog, QKeySequence.Open,
+                                     "open a saved project (.dames) or a deck (.dat)", "open")
+        self.act_save = self._action("&Save", p.save, QKeySequence.Save,
+                                     "save the current data", "save")
+        self.act_save_as = self._action("Save &As...", p.save_as, QKeySequence.SaveAs)
+        self.act_import = self._action("&Import deck...", p.import_dialog, None,
+                                       "read a thesis deck (.dat) into a new project")
+        self.act_export = self._action("&Export deck...", p.export_dialog, None,
+                                       "write the model as a deck (.dat)")
+        self.act_print = self._action("&Print...", p.print_picture, QKeySequence.Print,
+                                      "print the picture of the mechanism")
+        self.act_quit = self._action("&Quit", self.close, QKeySequence.Quit)
+        self.act_data = self._action("&Numerical data editor", self.show_data_editor,
+                                     "Ctrl+1", "edit the numerical data (thesis 4.1)", "data")
+        self.act_code = self._action("&Expression editor", self.show_code_editor, "Ctrl+2",
+                                     "edit the constraints, loads and driving forces "
+                                     "(thesis 4.2)", "expressions")
+        self.act_run = self._action("&Run analysis", self.start_run, "F5",
+                                    "run the analysis chosen by kd", "run")
+        self.act_cancel = self._action("&Cancel analysis", self.cancel_run, "Esc",
+                                       "stop the running analysis")
+        self.act_results = self._action("Re&sults", self.show_results, "Ctrl+R",
+                                        "plots and tables of the results", "results")
+        self.act_simulation = self._action("Si&mulation", self.show_simulation, "Ctrl+M",
+                                           "animated simulation of the mechanism",
+                                           "simulation")
+        self.act_undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
+        self.act_undo.setShortcut(QKeySequence.Undo)
+        self.act_redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
+        self.act_redo.setShortcut(QKeySequence.Redo)
+        self.act_about = self._action("&About DAMES", self.about)
+        self.act_guide = self._action("Modeling &guide", self.show_guide, QKeySequence.HelpContents,
+                                      "the thesis's twelve modeling steps")
+
+    def _build_toolbar(self):
+        bar = self.addToolBar("Main")
+        bar.setObjectName("mainToolBar")
+        bar.setToolButtonStyle(Qt.ToolButtonTextUnderIcon)
+        for a in (self.act_open, self.act_save, self.act_data, self.act_code, self.act_run,
+                  self.act_results, self.act_simulation):
+            bar.addAction(a)
+        self.toolbar = bar
+
+    def _build_menus(self):
+        mb = self.menuBar()
+        f = mb.addMenu("&File")
+        f.addActions([self.act_new, self.act_open])
+        self.examples_menu = f.addMenu("Open e&xample")
+        self.project.fill_examples(self.examples_menu)
+        self.recent_menu = f.addMenu("&Recent files")
+        self.recent_menu.aboutToShow.connect(lambda: self.project.fill_recent(self.recent_menu))
+        self.project.fill_recent(self.recent_menu)
+        f.addSeparator()
+        f.addActions([self.act_save, self.act_save_as])
+        f.addSeparator()
+        f.addActions([self.act_import, self.act_export])
+        f.addSeparator()
+        f.addActions([self.act_print])
+        f.addSeparator()
+        f.addAction(self.act_quit)
+        e = mb.addMenu("&Edit")
+        e.addActions([self.act_undo, self.act_redo])
+        v = mb.addMenu("&View")
+        v.addActions([self.act_data, self.act_code])
+        v.addSeparator()
+        v.addAction(self.problems_dock.toggleViewAction())
+        v.addAction(self.toolbar.toggleViewAction())
+        r = mb.addMenu("&Analysis")
+        r.addActions([self.act_run, self.act_cancel])
+        r.addSeparator()
+        r.addActions([self.act_results, self.act_simulation])
+        h = mb.addMenu("&Help")
+        h.addActions([self.act_guide, self.act_about])
+
+    # -- pages ---------------------------------------------------------------------
+    def show_data_editor(self):
+        self.pages.setCurrentIndex(DATA_PAGE)
+
+    def show_code_editor(self):
+        self.pages.setCurrentIndex(CODE_PAGE)
+
+    def show_page(self, key: str):
+        """A records.KINDS key opens that table page; 'code:<section>' a code section."""
+        if key.startswith("code:"):
+            self.show_code_editor()
+            self.code_editor.show_section(key[5:])
+        elif key in rk.KIND:
+            self.show_data_editor()
+            self.data_editor.tabs.setCurrentWidget(self.data_editor.pages[key])
+
+    def show_problem(self, problem):
+        """Select the cell, or the code line, a problem is about."""
+        if isinstance(problem, LanguageError):
+            self.show_code_editor()
+            self.code_editor.show_section(problem.section or "uscons", problem.line,
+                                          problem.column)
+            return
+        cell = rk.cell_of_problem(self.doc.model, problem)
+        if cell:
+            self.show_data_editor()
+            self.data_editor.select_cell(cell[0].key, cell[1], cell[2])
+
+    # -- state shown -----------------------------------------------------------------
+    def notify(self, text: str):
+        self.note_label.setText(text)
+
+    def update_title(self):
+        title = self.doc.model.title.strip()
+        self.setWindowTitle(f"{self.doc.name}[*]" + (f" - {title}" if title else "")
+                            + " - DAMES")
+        self.setWindowModified(self.doc.dirty)
+
+    def update_status(self):
+        m = self.doc.model
+        n_err = sum(p.severity == "error" for p in self.doc.problems) + len(
+            self.doc.code_errors)
+        n_warn = sum(p.severity != "error" for p in self.doc.problems)
+        kind = ANALYSIS_NAMES.get(m.char.kd, f"kd = {m.char.kd}")
+        self.status_label.setText(
+            f"{kind} ({m.kind}): {len(m.elements)} elements, {len(m.joints)} joints, "
+            f"{m.M} coordinates; {n_err} error(s), {n_warn} warning(s)")
+        self.update_title()
+
+    def update_actions(self):
+        running = self.worker is not None
+        self.act_run.setEnabled(not running)
+        self.act_cancel.setEnabled(running)
+        for act, module, cls, what in (
+                (self.act_results, "dames_gui.views.results_window", "ResultsWindow",
+                 "results"),
+                (self.act_simulation, "dames_gui.views.simulation_window",
+                 "SimulationWindow", "simulation")):
+            available = _optional_window(module, cls) is not None
+            has = self.doc.results is not None
+            act.setEnabled(available and has and not running)
+            if not available:
+                act.setToolTip(f"the {what} window is coming in a later version")
+            elif not has:
+                act.setToolTip(f"not available yet: run an analysis first")
+            else:
+                act.setToolTip(act.statusTip())
+
+    # -- run -------------------------------------------------------------------------
+    def start_run(self):
+        if self.worker is not None:
+            return
+        self.code_editor.commit_all()
+        self.last_run_error = None
+        self.worker = RunWorker(self.doc.model, self)
+        self.worker.done.connect(self._run_done)
+        self.run_panel.attach(self.worker)
+        self.status_label.setText(f"running the {self.doc.model.kind} analysis...")
+        self.update_actions()
+        self.worker.start()
+
+    def cancel_run(self):
+        if self.worker is not None:
+            self.worker.cancel()
+
+    def _run_done(self, results, error):
+        worker, self.worker = self.worker, None
+        if worker is not None:
+            worker.wait()
+            worker.deleteLater()
+        partial = getattr(error, "partial", None) if error is not None else None
+        if results is not None or partial is not None:
+            self.doc.set_results(results if results is not None else partial)
+        self.update_status()
+        self.update_actions()
+        if isinstance(error, Cancelled):
+            self.last_run_error = error
+            kept = partial.n if partial is not None else 0
+            self.status_label.setText(f"the analysis was cancelled; {kept} step(s) kept")
+        elif error is not None:
+            self.last_run_error = error
+            messages.show_error(self, "The analysis stopped", error)
+        else:
+            n = results.n if results is not None else 0
+            self.status_label.setText(f"the {self.doc.model.kind} analysis finished: "
+                                      f"{n} output steps")
+
+    def show_results(self):
+        self._open_child("dames_gui.views.results_window", "ResultsWindow")
+
+    def show_simulation(self):
+        self._open_child("dames_gui.views.simulation_window", "SimulationWindow")
+
+    def _open_child(self, module, cls):
+        window_cls = _optional_window(module, cls)
+        if window_cls is None or self.doc.results is None:
+            self.update_actions()
+            return None
+        w = window_cls(self.doc.results, self.doc.model)
+        self.child_windows.append(w)
+        w.show()
+        return w
+
+    # -- help ------------------------------------------------------------------------
+    def about(self):
+        QMessageBox.about(self, "About DAMES",
+                          "<b>DAMES</b> - Dynamic Analysis of MEchanical Systems.<p>Kinematic, "
+                          "dynamic and static analysis of planar mechanisms modelled by "
+                          "elastic line elements, after the 1993 MSc thesis.</p>")
+
+    def show_guide(self):
+        dlg = GuideDialog(self)
+        dlg.page_requested.connect(self.show_page)
+        dlg.show()
+        self.child_windows.append(dlg)
+        return dlg
+
+    # -- layout and closing ------------------------------------------------------------
+    def restore_layout(self):
+        s = QSettings()
+        geometry, state = s.value("window/geometry"), s.value("window/state")
+        if geometry is not None:
+            self.restoreGeometry(geometry)
+        if state is not None:
+            self.restoreState(state)
+
+    def save_layout(self):
+        s = QSettings()
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/state", self.saveState())
+
+    def closeEvent(self, event):
+        if self.worker is not None:
+            self.worker.cancel()
+            self.worker.wait()
+        if not self._force_close and not self.project.maybe_keep_changes():
+            event.ignore()
+            return
+        self.save_layout()
+        self.shutdown()
+        event.accept()
+
+    def close_without_asking(self):
+        """Close and drop unsaved changes (headless runs, tests)."""
+        self._force_close = True
+        self.close()
+
+    def shutdown(self):
+        """Stop timers, the run and the recovery copy: the window is going away."""
+        if self.worker is not None:
+            self.worker.cancel()
+            self.worker.wait()
+        self.doc.shutdown()
+        self.data_editor.shutdown()
+        self.code_editor.shutdown()
+        self.doc.remove_recovery()
+        for w in self.child_windows:
+            w.close()

@@ -1,0 +1,188 @@
+"""File menu behaviour: new, open, save, decks, examples, recent files, print and
+crash recovery.  Every failure becomes a message that says what and where."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Qt
+from PySide6.QtGui import QPainter
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+from dames_core.errors import DamesError
+from dames_core.model import Model
+
+from . import messages
+from .document import discard_recovery, pending_recoveries
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+PROJECT_FILTER = "DAMES projects (*.dames);;Decks (*.dat);;All files (*)"
+DECK_FILTER = "Decks (*.dat);;All files (*)"
+MAX_RECENT = 10
+RECENT_KEY = "recentFiles"
+
+
+def shipped_examples() -> list[Path]:
+    """The *.dames and *.dat files in the examples folder beside the package."""
+    return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat")))
+
+
+def recent_files() -> list[str]:
+    value = QSettings().value(RECENT_KEY, [])
+    if isinstance(value, str):   # one entry comes back as a plain string from ini files
+        value = [value]
+    return [v for v in (value or []) if v]
+
+
+def remember(path) -> None:
+    items = [str(Path(path).resolve())]
+    items += [p for p in recent_files() if p != items[0]]
+    QSettings().setValue(RECENT_KEY, items[:MAX_RECENT])
+
+
+class ProjectActions:
+    def __init__(self, window):
+        self.window = window
+
+    @property
+    def doc(self):
+        return self.window.doc
+
+    # -- asking ----------------------------------------------------------------------
+    def maybe_keep_changes(self) -> bool:
+        """True when it is fine to drop the current model (saved, or the user agreed)."""
+        self.window.code_editor.commit_all()
+        if not self.doc.dirty:
+            return True
+        answer = messages.ask(self.window, "Unsaved changes",
+                              f"{self.doc.name} has unsaved changes. Save them first?",
+                              QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel,
+                              QMessageBox.Save)
+        if answer == QMessageBox.Save:
+            return self.save()
+        return answer == QMessageBox.Discard
+
+    # -- files -----------------------------------------------------------------------
+    def new(self):
+        if self.maybe_keep_changes():
+            self.doc.remove_recovery()
+            self.doc.set_model(Model(), None)
+
+    def open_path(self, path, ask: bool = True) -> bool:
+        if ask and not self.maybe_keep_changes():
+            return False
+        self.doc.remove_recovery()
+        try:
+            self.doc.open(path)
+        except (DamesError, OSError, ValueError) as exc:
+            messages.show_error(self.window, "Cannot open the file", exc)
+            return False
+        remember(path)
+        self.window.notify(f"opened {Path(path).name}")
+        return True
+
+    def open_dialog(self):
+        path, _ = QFileDialog.getOpenFileName(self.window, "Open a project or a deck",
+                                              self._folder(), PROJECT_FILTER)
+        if path:
+            self.open_path(path)
+
+    def import_dialog(self):
+        path, _ = QFileDialog.getOpenFileName(self.window, "Import a deck", self._folder(),
+                                              DECK_FILTER)
+        if path:
+            self.open_path(path)
+
+    def save(self) -> bool:
+        if self.doc.path is None:
+            return self.save_as()
+        return self._save_to(self.doc.path)
+
+    def save_as(self) -> bool:
+        start = str(self.doc.path or Path(self._folder()) / "untitled.dames")
+        path, _ = QFileDialog.getSaveFileName(self.window, "Save the project", start,
+                                              "DAMES projects (*.dames)")
+        return bool(path) and self._save_to(Path(path))
+
+    def _save_to(self, path: Path) -> bool:
+        self.window.code_editor.commit_all()
+        try:
+            self.doc.save(path)
+        except (DamesError, OSError, ValueError) as exc:
+            messages.show_error(self.window, "Cannot save the project", exc)
+            return False
+        remember(self.doc.path)
+        self.window.notify(f"saved {self.doc.path.name}")
+        return True
+
+    def export_dialog(self):
+        start = str((self.doc.path or Path(self._folder()) / "untitled").with_suffix(".dat"))
+        path, _ = QFileDialog.getSaveFileName(self.window, "Export a deck", start, DECK_FILTER)
+        if path:
+            self.export_to(path)
+
+    def export_to(self, path) -> bool:
+        self.window.code_editor.commit_all()
+        try:
+            self.doc.export_deck(path)
+        except (DamesError, OSError, ValueError) as exc:
+            messages.show_error(self.window, "Cannot export the deck", exc)
+            return False
+        return True
+
+    def _folder(self) -> str:
+        recent = recent_files()
+        return str(Path(recent[0]).parent) if recent else str(Path.home())
+
+    # -- menus -----------------------------------------------------------------------
+    def fill_examples(self, menu):
+        menu.clear()
+        examples = shipped_examples()
+        for path in examples:
+            menu.addAction(path.name, lambda p=path: self.open_path(p))
+        if not examples:
+            menu.addAction("(no examples installed)").setEnabled(False)
+
+    def fill_recent(self, menu):
+        menu.clear()
+        for path in recent_files():
+            menu.addAction(path, lambda p=path: self.open_path(p))
+        if menu.isEmpty():
+            menu.addAction("(none yet)").setEnabled(False)
+
+    # -- print -----------------------------------------------------------------------
+    def print_picture(self):
+        from PySide6.QtPrintSupport import QPrintDialog, QPrinter
+        printer = QPrinter(QPrinter.HighResolution)
+        dialog = QPrintDialog(printer, self.window)
+        if dialog.exec() != QPrintDialog.Accepted:
+            return
+        picture = self.window.data_editor.picture
+        painter = QPainter(printer)
+        rect = painter.viewport()
+        size = picture.size()
+        size.scale(rect.size(), Qt.KeepAspectRatio)
+        painter.setViewport(rect.x(), rect.y(), size.width(), size.height())
+        painter.setWindow(picture.rect())
+        picture.render(painter)
+        painter.end()
+
+    # -- crash recovery ----------------------------------------------------------------
+    def offer_recovery(self) -> bool:
+        """Offer back each recovery copy a crashed session left; True if one was loaded."""
+        for path, original in pending_recoveries():
+            name = Path(original).name if original else "an untitled model"
+            answer = messages.ask(
+                self.window, "Recover unsaved changes",
+                f"DAMES did not end normally last time. Unsaved changes to {name} were "
+                f"kept ({path.name}). Recover them?",
+                QMessageBox.Yes | QMessageBox.No, QMessageBox.Yes)
+            if answer != QMessageBox.Yes:
+                discard_recovery(path)
+                continue
+            try:
+                self.doc.recover_from(path, original)
+            except (DamesError, OSError, ValueError) as exc:
+                messages.show_error(self.window, "Cannot recover the changes", exc)
+                continue
+            return True
+        return False

@@ -1,0 +1,50 @@
+"""PNG pictures of every window and page, for the docs and for headless checks."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtWidgets import QApplication
+
+from . import records as rk
+
+
+def _settle(rounds: int = 5) -> None:
+    """Let layouts, timers of zero delay and repaints run before grabbing."""
+    for _ in range(rounds):
+        QApplication.processEvents()
+
+
+def grab(widget, path: Path) -> Path:
+    _settle()
+    if not widget.grab().save(str(path)):
+        raise OSError(f"cannot write the screenshot {path}")
+    return path
+
+
+def save_screenshots(window, folder, *, expression_section: str | None = None) -> list[Path]:
+    """The main window, each data editor page, the expression editor, and the results
+    and simulation windows when there are results (and part 2 is installed)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    window.show()
+    window.data_editor.redraw()
+    shots = []
+    window.show_page("char")
+    shots.append(grab(window, folder / "main-window.png"))
+    for kind in rk.KINDS:
+        window.show_page(kind.key)
+        shots.append(grab(window, folder / f"data-{kind.key}.png"))
+    window.show_page(f"code:{expression_section or 'uscons'}")
+    shots.append(grab(window, folder / "expression-editor.png"))
+    window.show_data_editor()
+    for name, opener in (("results", window.show_results),
+                         ("simulation", window.show_simulation)):
+        if window.doc.results is None:
+            continue
+        before = len(window.child_windows)
+        opener()
+        if len(window.child_windows) > before:
+            child = window.child_windows[-1]
+            child.resize(1100, 750)
+            shots.append(grab(child, folder / f"{name}.png"))
+    return shots

@@ -1,0 +1,203 @@
+"""One drawing of the mechanism, for the editor's live preview, the animation and print.
+
+Elements are lines between their joints (virtual ones dashed), joints are numbered
+dots, lumped masses filled discs sized by mass, and joints at the origin (an empty
+path: the fixed frame) carry a ground symbol.  ``set_model`` builds the items once;
+``set_positions`` only moves them, so an animation can call it every frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+
+from dames_core.errors import DamesError
+
+ELEMENT_PEN = pg.mkPen((30, 60, 140), width=3)
+VIRTUAL_PEN = pg.mkPen((120, 120, 120), width=1.5, style=Qt.DashLine)
+HIGHLIGHT_PEN = pg.mkPen((230, 90, 0), width=6)
+GROUND_PEN = pg.mkPen((60, 60, 60), width=1.5)
+
+
+@dataclass
+class Configuration:
+    """Joint positions (nj, 2) in model.joints order, and how they were found."""
+
+    positions: np.ndarray | None
+    note: str = ""        # '' when solved from the initial estimates, else why not
+    q: np.ndarray | None = None   # the coordinates it was drawn at
+
+
+def solve_configuration(model) -> Configuration:
+    """The configuration at t = 0, solved from the initial estimates by the core.
+
+    The ordinary coordinates are solved for (primary ones held at ti).  When the
+    core cannot solve (missing parts, bad counts, no convergence) the joints are
+    drawn at the raw estimates and ``note`` says why.
+    """
+    try:
+        from dames_core.geometry import Geometry
+        geom = Geometry(model)
+        q0 = np.array(model.initial_coordinates(), dtype=float)
+    except (DamesError, ImportError, ValueError, KeyError, IndexError) as exc:
+        return Configuration(None, f"cannot draw the mechanism: {exc}")
+    try:
+        q = _solve_positions(model, geom, q0)
+        note = ""
+    except (DamesError, ImportError, ValueError, np.linalg.LinAlgError) as exc:
+        q, note = q0, f"drawn at the initial estimates, not solved: {exc}"
+    pos = np.asarray(geom.joint_positions(q), dtype=float)
+    if not np.all(np.isfinite(pos)):
+        return Configuration(None, "cannot draw the mechanism: joint positions are not finite")
+    return Configuration(pos, note, q)
+
+
+def _solve_positions(model, geom, q0):
+    from dames_core.constraints import ConstraintSystem
+    from dames_core.kinematics import Kinematics
+    from dames_core.lang import UserCode
+    uc = UserCode.from_model(model, derive=model.settings.derive, check=False)
+    system = ConstraintSystem(model, uc, geom)
+    primary = {p.k - 1 for p in model.primaries}
+    unknown = [k for k in range(geom.M) if k not in primary]
+    kin = Kinematics(system, unknown, tolerance=model.settings.tolerance,
+                     max_iterations=model.settings.max_iterations)
+    kin.check_counts()
+    q, _iterations = kin.solve_position(0.0, q0)
+    return q
+
+
+class MechanismView(pg.PlotWidget):
+    """The drawing; ``highlight(element=ne)`` or ``highlight(joint=jn)`` marks one part."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent, background="w")
+        self.setAspectLocked(True)
+        self.showGrid(x=True, y=True, alpha=0.15)
+        self.setMenuEnabled(False)
+        self.note = ""   # why the drawing is not the solved configuration, if it is not
+        self.model = None
+        self.positions = None
+        self._build_items()
+
+    def _build_items(self):
+        self.real = pg.PlotCurveItem(connect="pairs", pen=ELEMENT_PEN)
+        self.virtual = pg.PlotCurveItem(connect="pairs", pen=VIRTUAL_PEN)
+        self.ground = pg.PlotCurveItem(connect="pairs", pen=GROUND_PEN)
+        self.hilite = pg.PlotCurveItem(connect="pairs", pen=HIGHLIGHT_PEN)
+        self.joints = pg.ScatterPlotItem(size=8, brush=pg.mkBrush("w"),
+                                         pen=pg.mkPen((30, 30, 30), width=1.5))
+        self.masses = pg.ScatterPlotItem(brush=pg.mkBrush(40, 40, 40), pen=None)
+        self.joint_hilite = pg.ScatterPlotItem(size=18, brush=None,
+                                               pen=pg.mkPen((230, 90, 0), width=3))
+        for item in (self.ground, self.virtual, self.real, self.hilite, self.masses,
+                     self.joints, self.joint_hilite):
+            self.addItem(item)
+        self.labels: list[pg.TextItem] = []
+        self.element_labels: list[pg.TextItem] = []
+        self._selected = (None, None)
+
+    # -- building ------------------------------------------------------------------
+    def set_model(self, model, config: Configuration | None = None) -> None:
+        """Draw a model; its configuration is solved unless one is given."""
+        config = config or solve_configuration(model)
+        self.model = model
+        for item in self.labels + self.element_labels:
+            self.removeItem(item)
+        self.labels = [pg.TextItem(str(j.jn), color=(0, 0, 0), anchor=(-0.2, 1.1))
+                       for j in model.joints]
+        self.element_labels = [pg.TextItem(str(e.ne), color=(30, 60, 140), anchor=(0.5, 0.5))
+                               for e in model.elements]
+        for item in self.labels + self.element_labels:
+            self.addItem(item)
+        self.note = config.note
+        if config.positions is None:
+            self.positions = None
+            for item in (self.real, self.virtual, self.ground, self.hilite):
+                item.setData([], [])
+            self.joints.setData([], [])
+            self.masses.setData([], [])
+            self.joint_hilite.setData([], [])
+            return
+        self.set_positions(config.positions)
+        self.autoRange(padding=0.15)
+
+    def set_positions(self, positions) -> None:
+        """Move every item to new joint positions (nj, 2): one call per animation frame."""
+        pos = np.asarray(positions, dtype=float)
+        self.positions = pos
+        model = self.model
+        index = {j.jn: i for i, j in enumerate(model.joints)}
+        real, virtual = [], []
+        for e, label in zip(model.elements, self.element_labels):
+            ends = self._ends(e, index, pos)
+            if ends is None:
+                label.setVisible(False)
+                continue
+            (virtual if e.is_virtual else real).extend(ends)
+            label.setVisible(True)
+            label.setPos(*((ends[0] + ends[1]) / 2))
+        self._lines(self.real, real)
+        self._lines(self.virtual, virtual)
+        self.joints.setData(pos=pos)
+        masses = [(p, j.xma) for p, j in zip(pos, model.joints) if j.xma > 0]
+        if masses:
+            mmax = max(m for _, m in masses)
+            self.masses.setData(pos=np.array([p for p, _ in masses]),
+                                size=[10 + 10 * np.sqrt(m / mmax) for _, m in masses])
+        else:
+            self.masses.setData([], [])
+        for p, label in zip(pos, self.labels):
+            label.setPos(*p)
+        self._lines(self.ground, self._ground_segments(pos))
+        self.highlight(*self._selected)
+
+    @staticmethod
+    def _ends(e, index, pos):
+        a, b = index.get(e.nii), index.get(e.nti)
+        if a is None or b is None:
+            return None
+        return [pos[a], pos[b]]
+
+    @staticmethod
+    def _lines(item, points):
+        if points:
+            arr = np.asarray(points)
+            item.setData(arr[:, 0], arr[:, 1])
+        else:
+            item.setData([], [])
+
+    def _ground_segments(self, pos):
+        """A small hatched base under every joint fixed at the origin (empty path)."""
+        span = float(np.ptp(pos, axis=0).max()) if len(pos) > 1 else 1.0
+        s = 0.04 * (span or 1.0)
+        segs = []
+        for p, j in zip(pos, self.model.joints):
+            if j.path:
+                continue
+            x, y = p
+            segs += [(x, y), (x - s, y - 1.5 * s), (x, y), (x + s, y - 1.5 * s),
+                     (x - 1.6 * s, y - 1.5 * s), (x + 1.6 * s, y - 1.5 * s)]
+            for k in range(4):
+                hx = x - 1.4 * s + k * 0.9 * s
+                segs += [(hx, y - 1.5 * s), (hx - 0.6 * s, y - 2.2 * s)]
+        return segs
+
+    # -- selection -----------------------------------------------------------------
+    def highlight(self, element: int | None = None, joint: int | None = None) -> None:
+        self._selected = (element, joint)
+        if self.positions is None or self.model is None:
+            return
+        index = {j.jn: i for i, j in enumerate(self.model.joints)}
+        segs = []
+        if element is not None:
+            for e in self.model.elements:
+                if e.ne == element:
+                    segs = self._ends(e, index, self.positions) or []
+        self._lines(self.hilite, segs)
+        if joint is not None and joint in index:
+            self.joint_hilite.setData(pos=self.positions[[index[joint]]])
+        else:
+            self.joint_hilite.setData([], [])

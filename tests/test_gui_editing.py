@@ -1,0 +1,177 @@
+"""The numerical data editor: every example opens, edits are undoable, problems
+point to their cells, and the picture is the solved configuration."""
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QValidator
+
+from dames_gui import messages
+from dames_gui import records as rk
+from dames_gui.project_actions import shipped_examples
+from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
+from dames_gui.testing import requires_core
+
+pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
+              pytest.mark.qt_log_ignore("propagateSizeHints")]
+
+
+def _page(win, key):
+    return win.data_editor.pages[key]
+
+
+def _cell(win, key, row, name):
+    page = _page(win, key)
+    return page.table_model.index(row, page.kind.column_index(name))
+
+
+def test_every_example_and_thesis_deck_opens(main_window, deck):
+    paths = shipped_examples() + sorted(deck("ex1a").parent.glob("*.dat"))
+    assert len(paths) >= 11
+    for path in paths:
+        assert main_window.project.open_path(path, ask=False), messages.last_error
+        m = main_window.doc.model
+        assert _page(main_window, "elements").table_model.rowCount() == len(m.elements)
+        assert _page(main_window, "joints").table_model.rowCount() == len(m.joints)
+        assert _page(main_window, "estimates").table_model.rowCount() == len(m.estimates)
+        assert not main_window.doc.dirty
+    assert messages.last_error is None
+
+
+def test_edit_a_cell_then_undo_and_redo(main_window, deck):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    tm = _page(main_window, "elements").table_model
+    idx = _cell(main_window, "elements", 0, "cl")
+    before = main_window.doc.model.elements[0].cl
+    assert tm.setData(idx, "10.5")
+    assert main_window.doc.model.elements[0].cl == 10.5
+    assert tm.data(idx) == "10.5"
+    assert main_window.isWindowModified() and "[*]" in main_window.windowTitle()
+    main_window.act_undo.trigger()
+    assert main_window.doc.model.elements[0].cl == before
+    assert not main_window.isWindowModified()
+    main_window.act_redo.trigger()
+    assert main_window.doc.model.elements[0].cl == 10.5
+    # a freedom number lives in the N tuple
+    assert tm.setData(_cell(main_window, "elements", 1, "N5"), "42")
+    assert main_window.doc.model.elements[1].N[4] == 42
+    main_window.act_undo.trigger()
+    assert main_window.doc.model.elements[1].N[4] != 42
+
+
+def test_integral_fields_refuse_decimals(main_window, deck):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    page = _page(main_window, "elements")
+    idx = _cell(main_window, "elements", 0, "nii")
+    depth = main_window.doc.undo_stack.count()
+    assert not page.table_model.setData(idx, "1.5")
+    assert "whole number" in page.table_model.last_error
+    assert main_window.doc.undo_stack.count() == depth
+    editor = page.view.itemDelegate().createEditor(page.view, None, idx)
+    assert editor.validator().validate("1.5", 0)[0] == QValidator.Invalid
+    assert editor.validator().validate("-7", 0)[0] == QValidator.Acceptable
+    lpe = _page(main_window, "loops").view.itemDelegate().createEditor(
+        page.view, None, _cell(main_window, "loops", 0, "lpe"))
+    assert lpe.validator().validate("1 2 -7", 0)[0] == QValidator.Acceptable
+    assert lpe.validator().validate("1 2.", 0)[0] == QValidator.Invalid
+    loops = _page(main_window, "loops").table_model
+    assert loops.setData(_cell(main_window, "loops", 0, "lpe"), "1 2 -7")
+    assert main_window.doc.model.loops[0].elements == [1, 2, -7]
+
+
+def test_rows_added_removed_and_moved_keep_their_count(main_window, deck):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    page = _page(main_window, "joints")
+    nj = doc.model.char.nj
+    page.select(1, 0)
+    page.add_row()
+    assert len(doc.model.joints) == nj + 1 and doc.model.char.nj == nj + 1
+    assert doc.model.joints[2].jn == max(j.jn for j in doc.model.joints)
+    main_window.act_undo.trigger()     # one step undoes the row and its count
+    assert len(doc.model.joints) == nj and doc.model.char.nj == nj
+    first, second = doc.model.joints[0].jn, doc.model.joints[1].jn
+    page.select(0, 0)
+    page.move_row(+1)
+    assert [j.jn for j in doc.model.joints[:2]] == [second, first]
+    assert page.current_row() == 1
+    main_window.act_undo.trigger()
+    assert [j.jn for j in doc.model.joints[:2]] == [first, second]
+    page.select(0, 0)
+    page.remove_row()
+    assert doc.model.char.nj == nj - 1 and doc.model.joints[0].jn == second
+    main_window.act_undo.trigger()
+    assert doc.model.joints[0].jn == first and doc.model.char.nj == nj
+
+
+def test_problems_are_listed_live_and_select_their_cell(main_window, deck, qtbot):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    assert not [p for p in doc.problems if p.severity == "error"]
+    with qtbot.waitSignal(doc.problems_changed, timeout=3000):
+        _page(main_window, "elements").table_model.setData(
+            _cell(main_window, "elements", 2, "nti"), "99")
+    hits = [p for p in doc.problems if p.record == "element" and p.number == 3]
+    assert hits and hits[0].field == "nti"
+    panel = main_window.problems
+    items = [panel.item(i) for i in range(panel.count())
+             if "element 3" in panel.item(i).text()]
+    assert items
+    main_window.show_code_editor()
+    panel.itemClicked.emit(items[0])
+    assert main_window.pages.currentWidget() is main_window.data_editor
+    page = _page(main_window, "elements")
+    assert main_window.data_editor.tabs.currentWidget() is page
+    cur = page.view.currentIndex()
+    assert (cur.row(), page.kind.columns[cur.column()].name) == (2, "nti")
+    tm = page.table_model
+    assert tm.data(cur, Qt.BackgroundRole) is not None      # the bad cell is coloured
+    assert hits[0].message in tm.data(cur, Qt.ToolTipRole)
+
+
+def test_picture_is_the_solved_configuration(main_window, deck):
+    requires_core("dames_core.lang", "UserCode")
+    from dames_core.geometry import Geometry
+    from dames_gui.views.mechanism_view import solve_configuration
+    main_window.project.open_path(deck("ex5"), ask=False)
+    model = main_window.doc.model
+    config = solve_configuration(model)
+    assert config.note == "" and config.positions is not None
+    # ex5's tc(1) = 2 pi sin(.3927 tm) + 1.5708 - ti(3) fixes phi3 at t = 0
+    assert config.q[2] == pytest.approx(1.5708, abs=1e-9)
+    # the loops close: every element's drawn ends are exactly its own vector apart
+    index = {j.jn: i for i, j in enumerate(model.joints)}
+    pos = config.positions
+    drawn = np.array([pos[index[e.nti]] - pos[index[e.nii]] for e in model.elements])
+    assert np.allclose(drawn, Geometry(model).element_vectors(config.q), atol=1e-8)
+    # ... which the raw estimates do not do (so the solve mattered)
+    raw = Geometry(model).joint_positions(np.array(model.initial_coordinates()))
+    raw_drawn = np.array([raw[index[e.nti]] - raw[index[e.nii]] for e in model.elements])
+    assert not np.allclose(raw_drawn, Geometry(model).element_vectors(
+        np.array(model.initial_coordinates())), atol=1e-6)
+    assert np.allclose(main_window.data_editor.picture.positions, pos)
+
+
+def test_selected_element_and_joint_are_highlighted(main_window, deck):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    view = main_window.data_editor.picture
+    assert view.positions is not None, view.note
+    model = main_window.doc.model
+    index = {j.jn: i for i, j in enumerate(model.joints)}
+    main_window.data_editor.select_cell("elements", 3, 0)
+    e = model.elements[3]
+    x, y = view.hilite.getData()
+    assert np.allclose(np.c_[x, y], view.positions[[index[e.nii], index[e.nti]]])
+    main_window.data_editor.select_cell("joints", 2, 0)
+    pts = np.array([[p.pos().x(), p.pos().y()] for p in view.joint_hilite.points()])
+    assert np.allclose(pts, view.positions[[2]])
+
+
+def test_picture_is_redrawn_after_an_edit(main_window, deck, qtbot):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    view = main_window.data_editor.picture
+    before = None if view.positions is None else view.positions.copy()
+    row = next(i for i, e in enumerate(main_window.doc.model.elements) if e.ne == 1)
+    _page(main_window, "elements").table_model.setData(
+        _cell(main_window, "elements", row, "cl"), "20")
+    qtbot.waitUntil(lambda: view.positions is not None and (
+        before is None or not np.allclose(view.positions, before)), timeout=3000)
