@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import time
 from pathlib import Path
 
 from . import api
@@ -170,16 +171,21 @@ def _summary(path: Path, results, written: list, out_dir: Path) -> str:
 class _ProgressBar:
     """A tqdm bar on stderr that shows itself only when a run takes more than a moment."""
 
+    DELAY = 0.5   # seconds from the start of the run
+
     def __init__(self, disabled: bool):
         self.disabled, self.bar = disabled, None
+        self.start = time.monotonic()
 
     def update(self, p) -> None:
         if self.disabled:
             return
         if self.bar is None:
+            if time.monotonic() - self.start < self.DELAY:
+                return
             from tqdm import tqdm
-            self.bar = tqdm(total=p.total, file=sys.stderr, delay=0.5, mininterval=0.2,
-                            unit="step", leave=False, dynamic_ncols=True)
+            self.bar = tqdm(total=p.total, file=sys.stderr, mininterval=0.2, unit="step",
+                            leave=False, dynamic_ncols=True)
         if p.time is not None:
             self.bar.set_postfix_str(f"t={p.time:.4g}", refresh=False)
         self.bar.update(p.step - self.bar.n)

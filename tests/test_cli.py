@@ -1,0 +1,220 @@
+"""The ``dames`` command, run in-process: exit codes, messages, files written."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, THESIS_DECKS
+from dames_core import analyses, cli
+from dames_core.api import Progress
+from dames_core.cli import main
+from dames_core.errors import AnalysisFailure, Cancelled
+from dames_core.io import read_model
+from dames_core.io.deck import format_deck
+from dames_core.io.results_files import read_npz
+from dames_core.results import ResultsBuilder
+
+DECKS = sorted(THESIS_DECKS.glob("*.dat"))
+
+
+def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None):
+    """Stand in for the analyses (written elsewhere): phi = sin(t) on a fixed grid."""
+    def solve(model, opts):
+        if seen is not None:
+            seen.update(opts)
+        b = ResultsBuilder(model.kind, steps, model.M, model.char.nj, 0, model.char.nel)
+        try:
+            for i in range(steps):
+                t = 0.1 * i
+                if i == fail_at:
+                    raise AnalysisFailure("Newton did not converge", time=t,
+                                          partial=b.build(partial=True),
+                                          details={"equation": "loop 1, x", "coordinate": "phi2"})
+                b.add(t, q=np.full(model.M, np.sin(t)), qd=np.full(model.M, np.cos(t)))
+                time.sleep(pause)
+                yield Progress(i + 1, steps, t)
+        except Cancelled:
+            raise Cancelled(partial=b.build(partial=True)) from None
+        return b.build()
+    monkeypatch.setattr(analyses, "solver_for", lambda kind: solve)
+
+
+@pytest.fixture
+def ex2(tmp_path, deck):
+    return shutil.copy(deck("ex2"), tmp_path / "ex2.dat")
+
+
+# -- check ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("path", DECKS, ids=lambda p: p.stem)
+def test_check_passes_on_every_thesis_deck(path, capsys):
+    assert main(["check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"{path}: {read_model(path).kind} analysis" in out and "0 error(s)" in out
+
+
+def test_check_reports_a_deck_syntax_error_with_its_place(tmp_path, deck, capsys):
+    bad = tmp_path / "bad.dat"
+    text = deck("ex1a").read_text().replace("1 1.0000000e+00 0 0.0000000e+00 1 1 2 4 5 5 1 2 3",
+                                            "1 1.0000000e+00 0 0.0000000e+00 1 1 2 4 5 5 x 2 3")
+    bad.write_text(text)
+    col = text.splitlines()[10].index(" x ") + 2
+    assert main(["check", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}, line 11, col {col}: element 1, field N4: expected an integer, got 'x'" in err
+    assert "Traceback" not in err
+
+
+def test_check_lists_model_problems_and_fails(tmp_path, deck, capsys):
+    model = read_model(deck("ex2"))
+    model.elements[1].nti = 9                    # a joint that does not exist
+    bad = tmp_path / "bad.dat"
+    bad.write_text(format_deck(model))
+    assert main(["check", str(bad)]) == 1
+    out = capsys.readouterr().out
+    assert "error: element 2, field nti" in out and "0 error(s)" not in out
+
+
+def test_check_reports_code_errors_when_the_language_checker_exists(tmp_path, deck, capsys):
+    if cli._optional("dames_core.lang", "check_model_code") is None:
+        pytest.skip("dames_core.lang.check_model_code is not written yet")
+    model = read_model(deck("ex1a"))
+    model.code.drive = "fpc(1)=(1+\nreturn\n"
+    bad = tmp_path / "bad.dat"
+    bad.write_text(format_deck(model))
+    assert main(["check", str(bad)]) == 1
+    assert "#drive" in capsys.readouterr().out
+
+
+# -- convert ----------------------------------------------------------------------------------
+
+def test_convert_round_trip(tmp_path, deck, capsys):
+    src = deck("ex5")
+    project, back = tmp_path / "robot.dames", tmp_path / "robot.dat"
+    assert main(["convert", str(src), str(project)]) == 0
+    assert main(["convert", str(project), str(back)]) == 0
+    original = read_model(src)
+    assert back.read_text() == format_deck(original)
+    again = read_model(back)
+    again.source = original.source
+    assert again == original
+    assert "converted" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [
+    [], ["frobnicate"], ["run"], ["check", "a.dat", "b.dat"],
+    ["run", "x.dat", "--format", "bk,xlsx"], ["run", "x.dat", "--rtol", "tiny"],
+    ["convert", "a.dat", "b.txt"], ["convert", "a.dames", "a.dames"],
+])
+def test_bad_usage_exits_2(argv, capsys):
+    assert main(argv) == 2
+    assert capsys.readouterr().err
+
+
+def test_missing_file_exits_1_with_a_clear_message(tmp_path, capsys):
+    missing = tmp_path / "nowhere.dat"
+    assert main(["check", str(missing)]) == 1
+    err = capsys.readouterr().err
+    assert err == f"dames: error: {missing}: No such file or directory\n"
+
+
+def test_newer_project_exits_1(tmp_path, capsys):
+    p = tmp_path / "new.dames"
+    p.write_text('{"format_version": 99}')
+    assert main(["convert", str(p), str(tmp_path / "x.dat")]) == 1
+    assert "newer DAMES" in capsys.readouterr().err
+
+
+# -- run --------------------------------------------------------------------------------------
+
+def test_unimplemented_analysis_exits_3(ex2, monkeypatch, capsys):
+    monkeypatch.setitem(analyses.MODULES, "forward", "no_such_analysis")
+    assert main(["run", str(ex2), "--quiet"]) == 3
+    assert "the forward analysis is not implemented yet" in capsys.readouterr().err
+
+
+def test_run_writes_the_chosen_formats_next_to_the_model(ex2, monkeypatch, capsys):
+    seen = {}
+    fake_analysis(monkeypatch, seen=seen)
+    assert main(["run", str(ex2), "--format", "bk,npz", "--tolerance", "1e-8",
+                 "--integrator", "rk4"]) == 0
+    assert (seen["tolerance"], seen["integrator"]) == (1e-8, "rk4")
+    folder = ex2.parent
+    assert sorted(p.name for p in folder.iterdir()) == ["ex2.BK1", "ex2.BK2", "ex2.dat",
+                                                        "ex2.npz"]
+    res = read_npz(folder / "ex2.npz")
+    assert np.allclose(res.q[:, 0], np.sin(0.1 * np.arange(5))) and not res.partial
+    out = capsys.readouterr().out
+    assert out.startswith("ex2.dat: forward analysis, 5 step(s) from t = 0 to 0.4.")
+    assert "Wrote ex2.BK1, ex2.BK2, ex2.npz" in out
+
+
+def test_failure_exits_3_says_where_and_keeps_partial_results(ex2, monkeypatch, tmp_path,
+                                                              capsys):
+    fake_analysis(monkeypatch, fail_at=3)
+    out = tmp_path / "out"
+    assert main(["run", str(ex2), "--out", str(out), "--format", "csv", "--quiet"]) == 3
+    err = capsys.readouterr().err
+    assert "dames: error: t = 0.3: Newton did not converge" in err
+    assert "  equation: loop 1, x" in err and "  coordinate: phi2" in err
+    lines = (out / "ex2_positions.csv").read_text().splitlines()
+    assert lines[0] == "# PARTIAL results: t = 0.3: Newton did not converge"
+    assert len(lines) == 2 + 3                   # comment, header, the three steps done
+
+
+def test_ctrl_c_stops_the_run_and_writes_partial_results(ex2, monkeypatch, tmp_path, capsys):
+    fake_analysis(monkeypatch)
+
+    def interrupt_at_step_2(self, p):
+        if p.step == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli._ProgressBar, "update", interrupt_at_step_2)
+    assert main(["run", str(ex2), "--out", str(tmp_path), "--format", "npz"]) == 3
+    assert "interrupted at step 2" in capsys.readouterr().err
+    res = read_npz(tmp_path / "ex2.npz")
+    assert res.partial and res.n == 2
+
+
+def test_progress_bar_only_for_runs_that_take_a_moment(ex2, monkeypatch, capsys):
+    fake_analysis(monkeypatch, steps=3, pause=0.2)
+    assert main(["run", str(ex2), "--format", "npz"]) == 0
+    assert "/3 [" in capsys.readouterr().err      # a tqdm bar "n/3 [elapsed..."
+    fake_analysis(monkeypatch, steps=3)
+    assert main(["run", str(ex2), "--format", "npz"]) == 0
+    assert capsys.readouterr().err == ""
+    fake_analysis(monkeypatch, steps=3, pause=0.2)
+    assert main(["run", str(ex2), "--format", "npz", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_kinematic_run_of_the_cam_follows_the_cycloidal_rise(deck, tmp_path, capsys):
+    try:
+        from dames_core.lang import UserCode  # noqa: F401
+    except ImportError:
+        pytest.skip("dames_core.lang.UserCode is not written yet")
+    model = read_model(deck("ex4"))
+    model.char.kd = 0                          # Example 4's motion, as a kinematic analysis
+    path = tmp_path / "cam.dat"
+    path.write_text(format_deck(model))
+    assert main(["run", str(path), "--format", "npz", "--quiet"]) == 0
+    res = read_npz(tmp_path / "cam.npz")
+    # chapter V: R = C + h (x - sin(2 pi x) / 2 pi), x = (theta - pi/2) / (pi/2), theta = 2 pi t
+    rise = (res.t > 0.25) & (res.t < 0.5)
+    x = 4 * res.t[rise] - 1
+    h, C = 0.0381, 0.032
+    assert np.allclose(res.q[rise, 0], C + h * (x - np.sin(2 * np.pi * x) / (2 * np.pi)),
+                       atol=1e-9)
+    assert np.allclose(res.qd[rise, 0], 4 * h * (1 - np.cos(2 * np.pi * x)), atol=1e-7)
+    assert np.allclose(res.q[:, 0] + res.q[:, 1], 0.140, atol=1e-9)
+
+
+def test_python_dash_m_is_the_same_command():
+    proc = subprocess.run([sys.executable, "-m", "dames_core", "--help"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "{check,run,convert}" in proc.stdout
