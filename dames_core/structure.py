@@ -259,7 +259,7 @@ class Structure:
         if null.shape[1] == 0:
             null = V[:, :1]
         weight = np.sqrt((null ** 2).sum(axis=1))
-        return np.flatnonzero(weight > 0.1 * weight.max())
+        return np.flatnonzero(weight > 1e-6 * weight.max())
 
     def _mechanism(self, rows, t, why=None):
         nums = [self.roles.active[i] for i in rows]
