@@ -135,7 +135,7 @@ def _run(args) -> int:
     finally:
         bar.close()
     written = write_results(results, out_dir, path.stem, args.format, model)
-    print(_summary(path, results, written, out_dir))
+    print(_summary(path, results, _listing(written, path.stem), out_dir))
     return EXIT_OK
 
 
@@ -149,23 +149,34 @@ def _stopped(exc: DamesError, model, out_dir: Path, fname: str, formats) -> int:
         partial.partial = True
         partial.message = partial.message or str(exc)
         written = write_results(partial, out_dir, fname, formats, model)
-        print(f"partial results ({partial.n} step(s)) written: "
-              f"{', '.join(p.name for p in written)} in {out_dir}", file=sys.stderr)
+        print(f"partial results ({partial.n} step(s)) written: {_listing(written, fname)} "
+              f"in {out_dir}", file=sys.stderr)
     return exc.exit_code
 
 
-def _summary(path: Path, results, written: list, out_dir: Path) -> str:
+def _summary(path: Path, results, written: str, out_dir: Path) -> str:
     label = results.time_label
     span = (f" from {label} = {results.t[0]:.6g} to {results.t[-1]:.6g}" if results.n else "")
     text = (f"{path.name}: {results.kind} analysis, {results.n} "
             f"{'iteration(s)' if results.kind == 'equilibrium' else 'step(s)'}{span}.")
     if results.message:
         text += f" {results.message}."
-    text += f" Wrote {', '.join(p.name for p in written)} into {out_dir}."
+    text += f" Wrote {written} into {out_dir}."
     if results.warnings:
         text += f" {len(results.warnings)} warning(s):\n" + "\n".join(
             f"  warning: {w}" for w in results.warnings)
     return text
+
+
+def _listing(paths: list, fname: str) -> str:
+    """'ex4.BK# (1, 2, 4), 9 CSV tables (ex4_*.csv), ex4.npz': short, whatever was written."""
+    bk = [p.suffix[3:] for p in paths if p.suffix.upper().startswith(".BK")]
+    csvs = [p.name for p in paths if p.suffix == ".csv"]
+    parts = [f"{fname}.BK# ({', '.join(bk)})"] if bk else []
+    if csvs:
+        parts.append(f"{len(csvs)} CSV tables ({fname}_*.csv)" if len(csvs) > 1 else csvs[0])
+    parts += [p.name for p in paths if p.suffix == ".npz"]
+    return ", ".join(parts)
 
 
 class _ProgressBar:

@@ -151,7 +151,7 @@ def test_run_writes_the_chosen_formats_next_to_the_model(ex2, monkeypatch, capsy
     assert np.allclose(res.q[:, 0], np.sin(0.1 * np.arange(5))) and not res.partial
     out = capsys.readouterr().out
     assert out.startswith("ex2.dat: forward analysis, 5 step(s) from t = 0 to 0.4.")
-    assert "Wrote ex2.BK1, ex2.BK2, ex2.npz" in out
+    assert "Wrote ex2.BK# (1, 2), ex2.npz into" in out
 
 
 def test_failure_exits_3_says_where_and_keeps_partial_results(ex2, monkeypatch, tmp_path,

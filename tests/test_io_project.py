@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from conftest import THESIS_DECKS
+from conftest import ROOT, THESIS_DECKS
 from dames_core.errors import FileFormatError
 from dames_core.io import read_model, write_model
 from dames_core.io.deck import format_deck
@@ -140,3 +140,15 @@ def test_integral_floats_and_int_reals_are_accepted(ex7_dict):
 def test_deck_text_after_project_equals_first_deck_text(deck):
     m = read_model(deck("ex8b"))
     assert format_deck(parse_project(format_project(m))) == format_deck(m)
+
+
+SHIPPED = sorted((ROOT / "examples").glob("*.dames"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_example_projects_load_and_round_trip(path):
+    m = read_model(path)
+    back = parse_project(format_project(m))
+    back.source = m.source
+    assert back == m
+    assert format_project(back) == format_project(m)

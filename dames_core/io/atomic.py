@@ -14,7 +14,8 @@ from pathlib import Path
 
 
 @contextlib.contextmanager
-def atomic_open(path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = "\n"):
+def atomic_open(path, mode: str = "w", *, encoding: str | None = "utf-8",
+                newline: str | None = "\n"):
     """``with atomic_open(p) as f: f.write(...)`` - replaces ``p`` only when the block succeeds."""
     path = Path(path)
     binary = "b" in mode

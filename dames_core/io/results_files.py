@@ -30,7 +30,8 @@ _META = ("kind", "partial", "message", "joint_numbers", "element_numbers", "extr
 QUANTITIES = (("positions", 1, "positions of the coordinates"),
               ("velocities", 2, "velocities of the coordinates"),
               ("accelerations", 3, "accelerations of the coordinates"),
-              ("joints", 4, "x and y of the joints: positions, then velocities, then accelerations"),
+              ("joints", 4, "x and y of the joints: positions, then velocities, "
+                          "then accelerations"),
               ("displacements", 5, "elastic displacements X of the active freedoms"),
               ("element_loads", 6, "element loads Pe (N1..N6 order) of the elastic elements"))
 
@@ -119,8 +120,8 @@ def write_bk(results: Results, out_dir, fname: str, model=None) -> list:
                 _write_static_table(f, labels, data)
             else:
                 f.write("; " + " ".join(labels) + "\n")
-                for row in data.tolist():
-                    f.write(" ".join(map(repr, row)) + "\n")
+                for row in _texts(data, results):
+                    f.write(" ".join(row) + "\n")
         paths.append(path)
     return paths
 
@@ -145,7 +146,7 @@ def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
             buf.write(f"# {line}\n")
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(labels)
-        w.writerows([repr(x) for x in row] for row in data.tolist())
+        w.writerows(_texts(data, results))
         with atomic_open(path) as f:
             f.write(buf.getvalue())
         paths.append(path)
@@ -170,6 +171,14 @@ def read_npz(path) -> Results:
         return Results(**{k: z[k] for k in _ARRAYS},
                        extras={k[len("extra_"):]: z[k] for k in z.files if k.startswith("extra_")},
                        **meta)
+
+
+def _texts(data: np.ndarray, results: Results):
+    """Rows as exact texts (repr); the iteration numbers of kd = 3 as integers."""
+    count = results.time_label == "iteration"
+    for row in data.tolist():
+        first = str(int(row[0])) if count and float(row[0]).is_integer() else repr(row[0])
+        yield [first] + [repr(x) for x in row[1:]]
 
 
 def _partial_note(results: Results) -> list:
