@@ -251,5 +251,17 @@ def test_writer_refuses_a_model_whose_counts_would_not_read_back(tmp_path):
     assert not target.exists()
     m = parse_deck(GOOD)
     m.elements[0].N = (4, 5, 5.5, 1, 2, 3)
-    with pytest.raises(ModelError, match="N3"):
+    m.joints[1].xma = float("nan")
+    m.primaries[0].npf = True
+    with pytest.raises(ModelError) as info:
         format_deck(m)
+    assert {(p.record, p.number, p.field) for p in info.value.problems} == \
+        {("element", 1, "N3"), ("joint", 2, "xma"), ("primary", 1, "npf")}
+
+
+def test_crlf_bom_and_latin1_decks_read(tmp_path):
+    p = tmp_path / "dos.dat"
+    p.write_bytes(b"\xef\xbb\xbf" + GOOD.replace("\n", "\r\n").encode())
+    assert read_model(p).code.uscons == "ntc=0\nreturn\n"
+    p.write_bytes(GOOD.replace("a pendulum", "Pendel f\xfcr Tests").encode("latin-1"))
+    assert read_model(p).comments == "Pendel f\u00fcr Tests"

@@ -236,14 +236,14 @@ def _read_text(path: Path) -> str:
 
 def write_deck(model: Model, path) -> None:
     """Write ``model`` as a deck, atomically; it reads back to an equal model."""
-    _check_counts(model)
+    _check_writable(model)
     with atomic_open(path, "w") as f:
         for line in deck_lines(model):
             f.write(line + "\n")
 
 
 def format_deck(model: Model) -> str:
-    _check_counts(model)
+    _check_writable(model)
     return "".join(line + "\n" for line in deck_lines(model))
 
 
@@ -295,15 +295,18 @@ def _ints(values) -> str:
 
 
 def _as_int(v) -> str:
-    return str(int(v))  # _check_counts has made sure it is integral
+    return str(int(v))  # _check_writable has made sure it is integral
+
+
+def _is_finite(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _is_integral(v) -> bool:
-    return (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
-            and float(v).is_integer())
+    return _is_finite(v) and float(v).is_integer()
 
 
-def _check_counts(model: Model) -> None:
+def _check_writable(model: Model) -> None:
     """A deck is read by count, so counts and records must agree or it will not read back."""
     c = model.char
     have = {"nel": len(model.elements), "nl": len(model.loops), "nj": len(model.joints),
@@ -316,31 +319,36 @@ def _check_counts(model: Model) -> None:
         problems.append(Problem("estimates", None, None,
                                 f"{len(model.estimates)} initial estimate(s) but nco - npc = "
                                 f"{c.nco - c.npc}; a deck would not read back"))
-    for rec, number, name, v in _integral_fields(model):
-        if not _is_integral(v):
+    for rec, number, name, v, integral in _fields(model):
+        if integral and not _is_integral(v):
             problems.append(Problem(rec, number, name, f"must be an integer, not {v!r}"))
+        elif not integral and not _is_finite(v):
+            problems.append(Problem(rec, number, name, f"must be a finite number, not {v!r}"))
     if problems:
         raise ModelError(problems)
 
 
-def _integral_fields(model: Model):
+def _fields(model: Model):
+    """(record, number, field, value, integral?) for every number a deck would hold."""
     c = model.char
-    for f in Characteristic.INTEGER_FIELDS:
-        yield "characteristic", None, f, getattr(c, f)
+    for f in Characteristic.FIELDS:
+        yield "characteristic", None, f, getattr(c, f), f in Characteristic.INTEGER_FIELDS
     for i, e in enumerate(model.elements, 1):
         for f, v in zip(Element.FIELDS, e.values()):
-            if f in Element.INTEGER_FIELDS:
-                yield "element", i, f, v
+            yield "element", i, f, v, f in Element.INTEGER_FIELDS
     for i, lp in enumerate(model.loops, 1):
         for j, v in enumerate([lp.ln, *lp.elements]):
-            yield "loop", i, f"e{j}" if j else "ln", v
+            yield "loop", i, f"e{j}" if j else "ln", v, True
     for i, jt in enumerate(model.joints, 1):
+        yield from (("joint", i, f, v, False) for f, v in (("xma", jt.xma), ("xmoi", jt.xmoi)))
         for j, v in enumerate([jt.jn, *jt.path]):
-            yield "joint", i, f"p{j}" if j else "jn", v
+            yield "joint", i, f"p{j}" if j else "jn", v, True
     for i, vm in enumerate(model.variable_masses, 1):
-        for f in ("mnv", "im1", "im2"):
-            yield "variable mass", i, f, getattr(vm, f)
+        for f in ("mnv", "im1", "im2", "den"):
+            yield "variable mass", i, f, getattr(vm, f), f != "den"
     for i, p in enumerate(model.primaries, 1):
-        for f, v in [("k", p.k), ("npf", p.npf)] + [(f"e{j}", e) for j, e in
-                                                    enumerate(p.elements, 1)]:
-            yield "primary", i, f, v
+        for f, v in [("k", p.k), ("ti", p.ti), ("tiv", p.tiv), ("npf", p.npf)] + \
+                [(f"e{j}", e) for j, e in enumerate(p.elements, 1)]:
+            yield "primary", i, f, v, f not in ("ti", "tiv")
+    for j, v in enumerate(model.estimates, 1):
+        yield "estimates", None, f"phi{j}", v, False
