@@ -263,5 +263,9 @@ def test_crlf_bom_and_latin1_decks_read(tmp_path):
     p = tmp_path / "dos.dat"
     p.write_bytes(b"\xef\xbb\xbf" + GOOD.replace("\n", "\r\n").encode())
     assert read_model(p).code.uscons == "ntc=0\nreturn\n"
-    p.write_bytes(GOOD.replace("a pendulum", "Pendel f\xfcr Tests").encode("latin-1"))
+    p.write_bytes(GOOD.replace("a pendulum", "Pendel f\xfcr Tests").replace("1 0 0 0\n",
+                  "1 0 0 0\n\x0c\n").encode("latin-1"))     # a DOS page break: not a line end
+    text, col = damaged(7, "-1.4", "?")
+    assert_at(deck_error(text.replace("1 0 0 0\n", "1 0 0 0 \x0c\n")), 7, col,
+              "primary coordinate 1", "ti")
     assert read_model(p).comments == "Pendel f\u00fcr Tests"

@@ -113,7 +113,11 @@ def read_deck(path) -> Model:
 
 
 def parse_deck(text: str, path: str | None = None) -> Model:
-    lines = text.splitlines()
+    # only CR/LF end a line (str.splitlines would also split at form feeds, and the line
+    # numbers in messages would no longer match the user's editor)
+    lines = re.split(r"\r\n|\r|\n", text)
+    if lines and lines[-1] == "":
+        lines.pop()
     code_start = next((i for i, ln in enumerate(lines) if _first_word(ln).lower() in _HEADERS),
                       len(lines))
     tokens = [_Token(m.group(), i + 1, m.start() + 1)
