@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from conftest import THESIS_DECKS, thesis_deck
+from conftest import THESIS_DECKS
 from dames_core.errors import FileFormatError, ModelError
 from dames_core.io import read_model, write_model
 from dames_core.io.deck import MAX_COUNT, format_deck, parse_deck
