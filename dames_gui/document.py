@@ -133,10 +133,14 @@ class Document(QObject):
     def validate(self) -> None:
         """Every problem of the model and its code, at once (see the module doc)."""
         self._validate_timer.stop()
-        self.problems = _run_check("dames_core.validate", "validate", self.model,
-                                   lambda msg: Problem("model", None, None, msg))
+        problems = _run_check("dames_core.validate", "validate", self.model,
+                              lambda msg: Problem("model", None, None, msg))
         self.code_errors = _run_check("dames_core.lang", "check_model_code", self.model,
                                       lambda msg: LanguageError(msg))
+        if self.code_errors:   # validate repeats them, without their line and column
+            problems = [p for p in problems
+                        if not (p.record == "code" and p.severity == "error")]
+        self.problems = problems
         self.problems_changed.emit()
 
     def validate_soon(self) -> None:

@@ -7,6 +7,7 @@ each have their own module; this one lays them out and wires them together.
 from __future__ import annotations
 
 import importlib
+import re
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt
@@ -28,6 +29,8 @@ from .run_worker import RunPanel, RunWorker
 
 ICONS = Path(__file__).resolve().parents[1] / "resources" / "icons"
 DATA_PAGE, CODE_PAGE = 0, 1
+#: how validation places a code problem: '#uscons line 20, col 37'
+CODE_PLACE = re.compile(r"#(?P<section>\w+) line (?P<line>\d+)(?:, col (?P<col>\d+))?")
 
 
 def icon(name: str) -> QIcon:
@@ -196,6 +199,12 @@ class MainWindow(QMainWindow):
             self.show_code_editor()
             self.code_editor.show_section(problem.section or "uscons", problem.line,
                                           problem.column)
+            return
+        place = CODE_PLACE.match(problem.field or "") if problem.record == "code" else None
+        if place:
+            self.show_code_editor()
+            self.code_editor.show_section(place["section"], int(place["line"]),
+                                          int(place["col"] or 0) or None)
             return
         cell = rk.cell_of_problem(self.doc.model, problem)
         if cell:

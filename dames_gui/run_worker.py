@@ -11,6 +11,8 @@ import threading
 import time
 import weakref
 
+import shiboken6
+
 from PySide6.QtCore import QElapsedTimer, QThread, QTimer, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 
@@ -22,7 +24,7 @@ _LIVE: "weakref.WeakSet[RunWorker]" = weakref.WeakSet()
 
 def live_workers() -> list:
     """Workers whose thread still runs (tests check that none is left behind)."""
-    return [w for w in list(_LIVE) if w.isRunning()]
+    return [w for w in list(_LIVE) if shiboken6.isValid(w) and w.isRunning()]
 
 
 class RunWorker(QThread):

@@ -1,0 +1,94 @@
+"""Run analysis in the worker: the window keeps turning, the results are the
+thesis's motion, a cancel keeps the partial results, a failure is a message."""
+import numpy as np
+import pytest
+from PySide6.QtCore import QTimer
+
+from dames_core.errors import AnalysisFailure, Cancelled, ModelError
+from dames_gui import messages
+from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
+from dames_gui.testing import requires_core
+
+pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
+              pytest.mark.qt_log_ignore("propagateSizeHints")]
+
+
+def _kinematic_ex5(win, deck):
+    """Thesis Example 5's robot, analysed kinematically (its motion is all tc/sc)."""
+    requires_core("dames_core.analyses.kinematic", "solve")
+    assert win.project.open_path(deck("ex5"), ask=False)
+    win.doc.model.char.kd = 0
+    return win.doc.model
+
+
+def test_run_in_the_worker_gives_the_prescribed_motion(main_window, deck, qtbot):
+    model = _kinematic_ex5(main_window, deck)
+    ticks, steps = [], []
+    ticker = QTimer(main_window, interval=5)
+    ticker.timeout.connect(lambda: ticks.append(1))
+    ticker.start()
+    main_window.act_run.trigger()
+    worker = main_window.worker
+    assert worker is not None and not main_window.act_run.isEnabled()
+    worker.progressed.connect(lambda p: steps.append(p.step))
+    assert main_window.run_panel.isVisible()
+    with qtbot.waitSignal(worker.done, timeout=30000):
+        pass
+    ticker.stop()
+    qtbot.waitUntil(lambda: main_window.worker is None, timeout=3000)
+    results = main_window.doc.results
+    assert results is not None and not results.partial and main_window.last_run_error is None
+    n = int(round(model.char.tt / model.char.dt)) + 1
+    assert results.n == n and steps[-1] == n
+    assert ticks, "the event loop did not turn during the run"
+    # tc(1): phi3 = 6.2832 sin(.3927 t) + 1.5708 (thesis 4.2.1 and Example 5)
+    t = results.t
+    assert np.allclose(results.q[:, 2], 2 * np.pi * np.sin(.3927 * t) + 1.5708, atol=1e-9)
+    assert np.allclose(results.qd[:, 2], 2 * np.pi * .3927 * np.cos(.3927 * t), atol=1e-7)
+    assert main_window.act_run.isEnabled() and not main_window.run_panel.isVisible()
+    assert "finished" in main_window.status_label.text()
+
+
+def test_cancel_a_long_run_keeps_the_partial_results(main_window, deck, qtbot):
+    model = _kinematic_ex5(main_window, deck)
+    model.char.dt, model.char.tt = 1e-3, 200.0      # 200 001 steps: minutes of work
+    main_window.start_run()
+    worker = main_window.worker
+    with qtbot.waitSignal(worker.progressed, timeout=10000):
+        pass
+    assert main_window.run_panel.bar.maximum() == 200001
+    with qtbot.waitSignal(worker.done, timeout=10000) as blocker:
+        main_window.run_panel.cancel_button.click()
+    results, error = blocker.args
+    assert results is None and isinstance(error, Cancelled)
+    qtbot.waitUntil(lambda: main_window.worker is None, timeout=3000)
+    partial = main_window.doc.results
+    assert partial is not None and partial.partial and 1 <= partial.n < 200001
+    assert np.allclose(partial.q[:, 2], 2 * np.pi * np.sin(.3927 * partial.t) + 1.5708)
+    assert messages.last_error is None         # a cancel is no error
+    assert "cancelled" in main_window.status_label.text()
+
+
+def test_a_model_error_is_a_message_that_says_where(main_window, deck, qtbot):
+    _kinematic_ex5(main_window, deck)
+    main_window.doc.model.elements[2].nti = 99
+    main_window.start_run()
+    with qtbot.waitSignal(main_window.worker.done, timeout=10000) as blocker:
+        pass
+    assert isinstance(blocker.args[1], ModelError)
+    qtbot.waitUntil(lambda: messages.last_error is not None, timeout=3000)
+    title, text = messages.last_error
+    assert "element 3" in text and "nti" in text and "Traceback" not in text
+
+
+def test_a_failed_analysis_is_a_message_with_the_time(main_window, deck, qtbot):
+    model = _kinematic_ex5(main_window, deck)
+    # a crank as long as the frame is wide cannot close loop 1 at every time step
+    model.elements[0].cl = 500.0
+    main_window.start_run()
+    with qtbot.waitSignal(main_window.worker.done, timeout=20000) as blocker:
+        pass
+    assert isinstance(blocker.args[1], AnalysisFailure)
+    qtbot.waitUntil(lambda: messages.last_error is not None, timeout=3000)
+    title, text = messages.last_error
+    assert "t = " in text and "Traceback" not in text
