@@ -153,11 +153,11 @@ def _newton_step(Jd, D):
 
 
 def _try(eq: Equilibrium, pt: Point, dq):
-    """The moved point, or None when the mechanism cannot be assembled there."""
+    """(moved point, None), or (None, why) when the mechanism cannot be assembled there."""
     try:
-        return eq.moved(pt, dq)
-    except (AnalysisFailure, EvaluationError):
-        return None
+        return eq.moved(pt, dq), None
+    except (AnalysisFailure, EvaluationError) as exc:
+        return None, str(exc)
 
 
 def solve(model, opts):
@@ -197,6 +197,7 @@ def solve(model, opts):
             raise fail(f"the initial guesses do not assemble the mechanism: {exc}", 0,
                        None) from None
         record(0, pt, 0.0)
+        force_scale = 1.0 + np.abs(pt.C).max(initial=0.0)
         yield setup.progress(0, max_iter, None)
         converged = pt.D.size == 0
         while not converged:
@@ -208,17 +209,23 @@ def solve(model, opts):
             small = np.abs(p).max(initial=0.0) <= tol * (
                 1.0 + np.abs(pt.q[eq.independent]).max(initial=0.0))
             # a correction below tolerance is taken whole: |D| is at round-off there
-            new, alpha = (_try(eq, pt, p), 1.0) if small else _line_search(eq, pt, p, search)
+            if small or not search:
+                (new, why), alpha = _try(eq, pt, p), 1.0
+            else:
+                new, alpha = _line_search(eq, pt, p)
+                why = "no step along the Newton direction reduces |D|"
             if new is None:
-                raise fail(f"iteration {it + 1}: no step along the Newton direction reduces "
-                           f"|D| (last |D| = {pt.norm:.3g}); the configuration may be near a "
-                           f"singular or unloaded position, or the guesses too far off",
+                raise fail(f"iteration {it + 1}: {why} (last |D| = {pt.norm:.3g}); the "
+                           f"position may be near a singular or unloaded one, or the guesses "
+                           f"too far off" + ("" if search else " (the line search is off)"),
                            it, pt)
             it += 1
             pt = new
             record(it, pt, alpha)
             yield setup.progress(it, max_iter, None)
-            converged = small or pt.norm == 0.0
+            # a tiny correction with a large |D| is a singular B (a toggle), not a root
+            converged = (small and np.abs(pt.D).max() <= np.sqrt(tol) * force_scale) \
+                or pt.norm == 0.0
     except Cancelled:
         raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
     except AnalysisFailure as exc:
@@ -227,18 +234,23 @@ def solve(model, opts):
         raise
     b.info.update({"converged": True, "iterations": it, "residual": pt.norm})
     b.info.update(eq.stability(pt))
+    if not b.info["stable"]:
+        b.warnings.append("the equilibrium found is not stable: the reduced stiffness has "
+                          f"eigenvalues {', '.join(f'{e:.4g}' for e in b.info['eigenvalues'])}"
+                          "; other guesses may lead to a stable one")
     return setup.finish(b, message=f"equilibrium after {it} iterations, |D| = {pt.norm:.3g}")
 
 
-def _line_search(eq: Equilibrium, pt: Point, p, search: bool):
-    """(new point, fraction): Armijo backtracking on |D|^2 along p (full step if off)."""
-    if not search:
-        new = _try(eq, pt, p)
-        return new, 1.0
+def _line_search(eq: Equilibrium, pt: Point, p):
+    """(new point, fraction): Armijo backtracking on |D|^2 along the Newton step p.
+
+    Along p the slope of |D|^2 / 2 is -|D|^2, so the test is
+    |D(alpha)|^2 <= (1 - 2 c alpha) |D|^2; unassemblable trial points are halved too.
+    """
     f0 = pt.norm ** 2
     alpha = 1.0
     while alpha >= _MIN_STEP:
-        new = _try(eq, pt, alpha * p)
+        new, _ = _try(eq, pt, alpha * p)
         if new is not None and new.norm ** 2 <= (1.0 - 2.0 * _ARMIJO * alpha) * f0:
             return new, alpha
         alpha *= 0.5
