@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from . import api
-from .errors import AnalysisFailure, Cancelled, DamesError, UsageError
+from .errors import AnalysisFailure, Cancelled, DamesError, Problem, UsageError
 from .io import model_format
 from .io.results_files import FORMATS, write_results
 
@@ -91,9 +91,12 @@ def _check(args) -> int:
     if check_code is None:
         notes.append("note: the code sections were not checked (no language checker)")
     else:
-        problems += check_code(model)
+        # validate reports the first compile error already; list the others only once
+        told = [p.message for p in problems if p.record == "code"]
+        problems += [e for e in check_code(model)
+                     if not any(m.startswith(e.message) for m in told)]
     for p in problems:
-        print(p)
+        print(p if isinstance(p, Problem) else f"error: {p}")   # a LanguageError
     for n in notes:
         print(n)
     errors = [p for p in problems if getattr(p, "severity", "error") == "error"]

@@ -85,10 +85,14 @@ def test_check_reports_code_errors_when_the_language_checker_exists(tmp_path, de
         pytest.skip("dames_core.lang.check_model_code is not written yet")
     model = read_model(deck("ex1a"))
     model.code.drive = "fpc(1)=(1+\nreturn\n"
+    model.code.usload = "usl(1)=*2\nreturn\n"
     bad = tmp_path / "bad.dat"
     bad.write_text(format_deck(model))
     assert main(["check", str(bad)]) == 1
-    assert "#drive" in capsys.readouterr().out
+    out = capsys.readouterr().out.splitlines()
+    assert [ln for ln in out if "#usload" in ln] and "error: #drive, line 1, col 11: " in out[1]
+    assert len([ln for ln in out if "#drive" in ln or "#usload" in ln]) == 2   # once each
+    assert out[-1].endswith(": 2 error(s), 0 warning(s)")
 
 
 # -- convert ----------------------------------------------------------------------------------
