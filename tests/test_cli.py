@@ -13,7 +13,7 @@ from conftest import ROOT, THESIS_DECKS
 from dames_core import analyses, cli
 from dames_core.api import Progress
 from dames_core.cli import main
-from dames_core.errors import AnalysisFailure, Cancelled
+from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError
 from dames_core.io import read_model
 from dames_core.io.deck import format_deck
 from dames_core.io.results_files import read_npz
@@ -22,7 +22,7 @@ from dames_core.results import ResultsBuilder
 DECKS = sorted(THESIS_DECKS.glob("*.dat"))
 
 
-def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None):
+def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None, error=None):
     """Stand in for the analyses (written elsewhere): phi = sin(t) on a fixed grid."""
     def solve(model, opts):
         if seen is not None:
@@ -31,6 +31,8 @@ def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None):
         try:
             for i in range(steps):
                 t = 0.1 * i
+                if i == fail_at and error is not None:
+                    raise error
                 if i == fail_at:
                     raise AnalysisFailure("Newton did not converge", time=t,
                                           partial=b.build(partial=True),
@@ -169,6 +171,33 @@ def test_failure_exits_3_says_where_and_keeps_partial_results(ex2, monkeypatch, 
     lines = (out / "ex2_positions.csv").read_text().splitlines()
     assert lines[0] == "# PARTIAL results: t = 0.3: Newton did not converge"
     assert len(lines) == 2 + 3                   # comment, header, the three steps done
+
+
+def test_evaluation_error_exits_3_with_its_place(ex2, monkeypatch, capsys):
+    fake_analysis(monkeypatch, fail_at=2,
+                  error=EvaluationError("division by zero", section="drive", line=2, column=9))
+    assert main(["run", str(ex2), "--quiet"]) == 3
+    err = capsys.readouterr().err
+    assert err == "dames: error: #drive, line 2, col 9: division by zero\n"
+
+
+def test_code_that_does_not_compile_exits_1_before_running(tmp_path, deck, capsys):
+    model = read_model(deck("ex2"))
+    model.code.drive = "fpc(1)=sin(\nreturn\n"
+    bad = tmp_path / "bad.dat"
+    bad.write_text(format_deck(model))
+    assert main(["run", str(bad), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "#drive" in err and "line 1" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.dat"]
+
+
+def test_unwritable_output_exits_1(ex2, monkeypatch, tmp_path, capsys):
+    fake_analysis(monkeypatch)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["run", str(ex2), "--out", str(blocker / "sub"), "--quiet"]) == 1
+    assert capsys.readouterr().err.startswith(f"dames: error: {blocker / 'sub'}: ")
 
 
 def test_ctrl_c_stops_the_run_and_writes_partial_results(ex2, monkeypatch, tmp_path, capsys):
