@@ -156,6 +156,11 @@ class Kinematics:
     def _lu_solve(self, rhs):
         """x with J[:, unknown] x = rhs, from the last factor() (rhs (m,) or (m, k))."""
         lu, piv, r, c = self._lu
+        if rhs.ndim == 2 and rhs.shape[0] <= 64:
+            # column by column: multi-column LAPACK solves of small systems are slowed
+            # down 100-fold by OpenBLAS threads on a busy machine (one-column ones are not)
+            return np.column_stack([self._lu_solve(col) for col in rhs.T]) if rhs.size \
+                else np.zeros(rhs.shape)
         scale_r = r if rhs.ndim == 1 else r[:, None]
         scale_c = c if rhs.ndim == 1 else c[:, None]
         return scale_c * sla.lu_solve((lu, piv), scale_r * rhs, check_finite=False)
@@ -195,11 +200,14 @@ class Kinematics:
         qdd = self.solve_acceleration(t, q, qd, qdd_known, J=J)
         return State(t, q, qd, qdd, its)
 
-    def variation_matrix(self, t, q, qd=None):
-        """B (M, n_known): dq = B dq_known on the constraint manifold (thesis eq. 49)."""
+    def variation_matrix(self, t, q, qd=None, J=None):
+        """B (M, n_known): dq = B dq_known on the constraint manifold (thesis eq. 49).
+
+        With ``J`` given, the factorisation of the last solve_velocity() is reused."""
         qd = np.zeros(self.sys.M) if qd is None else qd
-        _, J, _ = self.sys.evaluate(t, q.copy(), qd.copy())
-        self.factor(t, J)
+        if J is None:
+            _, J, _ = self.sys.evaluate(t, q.copy(), qd.copy())
+            self.factor(t, J)
         B = np.zeros((self.sys.M, len(self.known)))
         B[self.known, np.arange(len(self.known))] = 1.0
         if len(self.unknown):

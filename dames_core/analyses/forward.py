@@ -1,0 +1,214 @@
+"""Forward dynamics (kd = 1 with primary coordinates, thesis 3.4): the motion of known loads.
+
+The state is (phi_p, phidot_p) of the primary coordinates, plus two work integrals.
+Every evaluation re-solves the ordinary coordinates by Newton from the previous
+solution (coordinate partitioning), so each output satisfies the constraints.
+The primary accelerations come from
+
+* ``formulation='reduced'`` (default): d'Alembert in virtual work,
+  (B^T Mq B) qdd_p = B^T (C - f0)  (:mod:`dames_core.dynamics`), no stiffness solve;
+* ``formulation='thesis'``: steps 2-7 of thesis 3.4 -- the structure with the primary
+  freedoms held, loaded by P_g1 + P_I2 qdd_p (eq. 29), solved (eq. 31-36), and the
+  element loads at the primary freedoms equated to fpc(k) (eq. 37-38).
+
+``integrator`` 'adaptive' (solve_ivp's ``method``, rtol, atol; dt is then the output
+interval only), 'rk4' or 'thesis' (eq. 40-41) at the step dt (:mod:`dames_core.integrators`).
+At every output step the structure is solved as in inverse dynamics with the
+accelerations found (X, Pe, reactions); the rows also carry ``drives`` (fpc),
+``primary_loads`` (the element loads at the primary freedoms, eq. 37 with the
+accelerations found) and ``energy`` (kinetic, potential, work of the loads usl+fpc,
+work of the rheonomic constraints, and the total that must stay constant).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics import EquationsOfMotion
+from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
+    UsageError
+from ..freedoms import freedom_roles
+from ..inertia import MassModel
+from ..integrators import IntegrationError, check_choice, integrate
+from ..virtual_work import GeneralizedForces
+from .common import Setup, time_grid
+from .static import StructureStep
+
+FORMULATIONS = ("reduced", "thesis")
+ENERGY_LABELS = ["kinetic", "potential", "work of loads", "work of constraints", "total"]
+
+
+class Forward:
+    """The pieces of one forward-dynamics run, built once from a model snapshot."""
+
+    def __init__(self, setup: Setup):
+        model, opts = setup.model, setup.opts
+        self.setup = setup
+        self.formulation = opts.get("formulation", "reduced")
+        if self.formulation not in FORMULATIONS:
+            raise UsageError(f"unknown formulation '{self.formulation}'; choose one of "
+                             f"{', '.join(FORMULATIONS)}")
+        check_choice(opts.get("integrator", "adaptive"), opts.get("method", "DOP853"))
+        g = setup.geom
+        self.primary = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
+        mask = np.ones(g.M, bool)
+        mask[self.primary] = False
+        self.ordinary = np.flatnonzero(mask)
+        self.kin = setup.kinematics(unknown=self.ordinary)
+        self.kin.check_counts()
+        self.roles = freedom_roles(model)
+        self.masses = MassModel(model, g)
+        self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
+        self.eom = EquationsOfMotion(g, self.masses, self.forces,
+                                     self.kin if self.ordinary.size else None, self.primary)
+        self.structure_step = StructureStep(setup)   # sets setup.n_free
+        self.structure_ok = True
+        self._slots = self._primary_slots(model)
+        self.n = self.primary.size
+        self.evaluations = 0
+        self._memo = None
+
+    # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
+    def _primary_slots(self, model):
+        """For each primary record: (elastic element rows, slot columns) at its freedom npf."""
+        st = self.structure_step.structure
+        pos = {int(i): k for k, i in enumerate(st.elastic)}
+        out, problems = [], []
+        for i, p in enumerate(model.primaries, start=1):
+            rows, cols = [], []
+            for ne in p.elements:
+                e = self.setup.geom.element_index.get(abs(int(ne)))
+                k = pos.get(e) if e is not None else None
+                if k is None:
+                    continue
+                for s in np.flatnonzero(st.N[k] == int(p.npf)):
+                    rows.append(k); cols.append(int(s))
+            if not rows and self.formulation == "thesis":
+                problems.append(Problem("primary", i, "npf",
+                                        f"no listed element ({', '.join(map(str, p.elements))}) "
+                                        f"has freedom {p.npf}: the thesis formulation cannot "
+                                        f"equate fpc({i}) to an element load"))
+            out.append((np.array(rows, int), np.array(cols, int)))
+        if problems:
+            raise ModelError(problems)
+        return out
+
+    def primary_loads(self, Pe):
+        """(npc,) the loads on the listed elements at their primary freedom (eq. 37)."""
+        return np.array([Pe[r, c].sum() for r, c in self._slots])
+
+    # -- the thesis formulation (steps 2-7) --------------------------------------------------
+    def thesis_accelerations(self, t, q, qd, qdd0, B, parts):
+        st = self.structure_step.structure
+        lv = self.structure_step.loads
+        zero = np.zeros_like(q)
+        usl = self.setup.uc.loads(t, q.copy(), qd.copy(), zero.copy())
+
+        def element_loads(P, P_held):
+            return st.solve(q, P, P_held, t=t)
+
+        # P_g1: loads with the primary accelerations zero; P_I2 column by column (linear)
+        sol0 = element_loads(*lv.assemble(t, q, qd, qdd0, usl))
+        Pd1 = self.primary_loads(sol0.Pe[st.elastic])
+        Pg, Hg = lv.assemble(t, q, zero, zero, None)
+        Pd2 = np.empty((self.n, self.n))
+        for k in range(self.n):
+            P, H = lv.assemble(t, q, zero, B[:, k], None)
+            Pd2[:, k] = self.primary_loads(element_loads(P - Pg, H - Hg).Pe[st.elastic])
+        fpc = parts["drives"][self.primary]
+        try:
+            return np.linalg.solve(Pd2, fpc - Pd1)
+        except np.linalg.LinAlgError:
+            raise AnalysisFailure("the thesis formulation's matrix P_d2 (eq. 38) is singular: "
+                                  "the element loads at the primary freedoms do not depend "
+                                  "on every primary acceleration", time=t) from None
+
+    # -- the right-hand side -------------------------------------------------------------------
+    def state(self, t, y):
+        acc = self.thesis_accelerations if self.formulation == "thesis" else None
+        self.evaluations += 1
+        return self.eom.evaluate(t, y[:self.n], y[self.n:2 * self.n], accelerations=acc)
+
+    def rhs(self, t, y):
+        """(qd_p, qdd_p, work rates); the last evaluation is kept for the output row."""
+        if self._memo is not None and self._memo[0] == t and np.array_equal(self._memo[1], y):
+            return self._memo[3]
+        s = self.state(t, y)
+        p = self.primary
+        dy = np.concatenate([s.qd[p], s.qdd[p], [s.power_loads, s.power_constraints]])
+        self._memo = (t, y.copy(), s, dy)
+        return dy
+
+    def output(self, t, y):
+        """The add_row keywords of one output step."""
+        self.rhs(t, y)
+        s = self._memo[2]
+        T, V = self.eom.energy(s.q, s.qd)
+        energy = [T, V, y[2 * self.n], y[2 * self.n + 1], T + V - y[2 * self.n] - y[-1]]
+        row = dict(energy=energy, drives=s.parts["drives"][self.primary])
+        row.update(self._structure_row(t, s))
+        return s, row
+
+    def _structure_row(self, t, s):
+        if not self.structure_ok:
+            return {}
+        try:
+            row = self.structure_step.row(t, s.q, s.qd, s.qdd)
+        except AnalysisFailure as exc:
+            # the motion does not need the structure: say why it is missing, go on
+            self.structure_ok = False
+            self.setup.uc.warnings.append(f"no structure output from t = {t:g} on: {exc}")
+            return {}
+        st = self.structure_step.structure
+        Pe = row["element_loads"][st.elastic]
+        row["primary_loads"] = self.primary_loads(Pe)
+        return row
+
+    def initial_state(self, model):
+        q0 = np.array(model.initial_coordinates(), dtype=float)
+        qd_p = np.array([float(p.tiv) for p in model.primaries])
+        return np.concatenate([q0[self.primary], qd_p, [0.0, 0.0]]), q0
+
+    def label(self, b, model):
+        self.structure_step.label(b)
+        b.extra_labels["energy"] = list(ENERGY_LABELS)
+        names = [f"fpc({i}) on phi{p.k} at freedom {p.npf}"
+                 for i, p in enumerate(model.primaries, start=1)]
+        b.extra_labels["drives"] = names
+        b.extra_labels["primary_loads"] = [
+            f"P at freedom {p.npf} of element(s) {', '.join(map(str, p.elements))}"
+            for p in model.primaries]
+
+
+def solve(model, opts):
+    setup = Setup(model, opts, kind="forward")
+    fwd = Forward(setup)
+    times = time_grid(model)
+    b = setup.builder(len(times))
+    fwd.label(b, model)
+    y0, q0 = fwd.initial_state(model)
+    fwd.eom.q_last = q0
+    integrator = opts.get("integrator", "adaptive")
+    b.info.update(integrator=integrator, formulation=fwd.formulation,
+                  method=opts.get("method") if integrator == "adaptive" else None)
+    residual = 0.0
+    t = float(times[0])
+    try:
+        gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
+                        method=opts.get("method", "DOP853"), rtol=float(opts.get("rtol", 1e-10)),
+                        atol=float(opts.get("atol", 1e-10)))
+        for step, (t, y) in enumerate(gen):
+            s, row = fwd.output(t, y)
+            F, _, _ = setup.system.evaluate(t, s.q.copy(), s.qd.copy())
+            residual = max(residual, float(np.abs(F).max(initial=0.0)))
+            setup.add_row(b, t, s.q, s.qd, s.qdd, **row)
+            yield setup.progress(step + 1, len(times), t)
+    except IntegrationError as exc:
+        raise AnalysisFailure(str(exc), time=exc.t,
+                              partial=b.build(partial=True, message=str(exc))) from None
+    except (AnalysisFailure, EvaluationError) as exc:
+        exc.partial = b.build(partial=True, message=str(exc))
+        raise
+    except Cancelled:
+        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+    b.info.update(evaluations=fwd.evaluations, max_constraint_residual=residual)
+    return fwd.structure_step.finish(b)

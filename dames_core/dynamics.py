@@ -1,0 +1,212 @@
+"""The reduced equations of motion of forward dynamics (thesis 3.4 steps 1-3 and 3.5).
+
+d'Alembert's principle in virtual work: for every admissible variation
+``delta q = B delta q_p`` (eq. 49) the inertial, weight, usl and fpc loads do no work:
+
+    B^T (f_in - C) = 0,    f_in = sum_j m_j (Jx_j^T ax_j + Jy_j^T ay_j) + I_j R_j^T thdd_j
+
+with C the generalized applied forces (eq. 46, :mod:`dames_core.virtual_work`).  The
+accelerations of all coordinates in terms of the primary ones (eq. 26-27) are
+``qdd = qdd0 + B qdd_p``, qdd0 the accelerations with ``qdd_p = 0``, so f_in is
+linear in qdd_p (eq. 28): ``f_in = Mq B qdd_p + f0`` and
+
+    (B^T Mq B) qdd_p = B^T (C - f0)
+
+with the coordinate-space mass matrix ``Mq = sum_j m_j (Jx^T Jx + Jy^T Jy) + I_j R^T R``.
+Mq is formed without the (nj, M) joint Jacobians: with ``W = P^T diag(m) P``
+(nel x nel, constant unless masses vary) and the element terms of
+:mod:`dames_core.geometry` it is ``sum_ab S_a^T (W o K_ab) S_b`` (``a, b`` in length,
+angle; K_LL = cos(th_i - th_j), K_LA = L_j sin(th_i - th_j), K_AA = L_i L_j
+cos(th_i - th_j)), which costs O(nel^2) instead of O(nj nel M).
+
+Energy: ``T = 1/2 qd^T Mq qd`` and ``V = g sum m_j y_j``; the loads (usl, fpc) and the
+rheonomic constraints do the work whose rates ``power`` returns, so that
+``T + V - W_loads - W_constraints`` stays constant (docs/theory_parts/50).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from .errors import AnalysisFailure
+
+
+@dataclass
+class DynState:
+    """One evaluated state of the equations of motion."""
+
+    t: float
+    q: np.ndarray          # (M,) all coordinates, constraints satisfied
+    qd: np.ndarray         # (M,)
+    qdd: np.ndarray        # (M,)
+    B: np.ndarray          # (M, np) dq = B dq_p
+    qdd0: np.ndarray       # (M,) accelerations with the primary accelerations zero
+    parts: dict            # generalized applied forces by source, each (M,)
+    f_in: np.ndarray       # (M,) generalized inertial force sum m J^T a (+ I R^T thdd)
+    power_loads: float     # rate of work of usl and fpc
+    power_constraints: float  # rate of work of the rheonomic constraints
+
+
+class _Selector:
+    """A (nel, M) matrix with at most one +-1 per row, kept as its used rows only."""
+
+    def __init__(self, S, M):
+        S = sp.coo_array(S)
+        S.eliminate_zeros()
+        order = np.argsort(S.row, kind="stable")
+        self.rows = S.row[order]
+        self.matrix = sp.csr_array((S.data[order], (np.arange(order.size), S.col[order])),
+                                   shape=(order.size, M))
+        self.matrix_t = self.matrix.T.tocsr()
+
+
+class EquationsOfMotion:
+    """Mq, f0, the reduced equations and the energy of a model, coordinate-partitioned.
+
+    ``kin`` solves the ordinary coordinates with the primary ones held (``None``
+    when every coordinate is primary); ``forces`` is a
+    :class:`~dames_core.virtual_work.GeneralizedForces`.
+    """
+
+    def __init__(self, geom, masses, forces, kin, primary):
+        self.geom = geom
+        self.masses = masses
+        self.forces = forces
+        self.kin = kin
+        self.M = geom.M
+        self.primary = np.asarray(primary, dtype=int)
+        self.n = self.primary.size
+        self.gravity = masses.gravity
+        self._SL = _Selector(geom.SL, self.M)
+        self._SA = _Selector(geom.SA, self.M)
+        self._P = geom._dense(geom.P)
+        self._R = masses.rotation_jacobian()
+        self._W = None if masses.has_variable else self._weights(masses.m0)
+        self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
+        # every coordinate primary (a chain): B is a permutation, no product needed
+        self._all_primary = kin is None or kin.unknown.size == 0
+        self.q_last = None     # the last solution: the next Newton's starting point
+
+    def _weights(self, m):
+        return self._P.T @ (m[:, None] * self._P)
+
+    # -- Mq and f0 -----------------------------------------------------------------------
+    def mass_matrix(self, q) -> np.ndarray:
+        """Mq (M, M) = sum_j m_j (Jx_j^T Jx_j + Jy_j^T Jy_j) + I_j R_j^T R_j."""
+        if self._W is None:
+            m, I = self.masses.masses(q)
+            W, rot = self._weights(m), self._R.T @ (I[:, None] * self._R)
+        else:
+            W, rot = self._W, self._rot
+        L, th = self.geom.lengths_angles(q)
+        out = rot.copy()
+        SL, SA = self._SL, self._SA
+        if SA.rows.size:
+            a = SA.rows
+            d = th[a][:, None] - th[a][None, :]
+            K = W[np.ix_(a, a)] * np.outer(L[a], L[a]) * np.cos(d)
+            out += SA.matrix_t @ (SA.matrix_t @ K.T).T
+        if SL.rows.size:
+            r = SL.rows
+            d = th[r][:, None] - th[r][None, :]
+            K = W[np.ix_(r, r)] * np.cos(d)
+            out += SL.matrix_t @ (SL.matrix_t @ K.T).T
+            if SA.rows.size:
+                a = SA.rows
+                K = W[np.ix_(r, a)] * L[a][None, :] * np.sin(th[r][:, None] - th[a][None, :])
+                cross = SL.matrix_t @ (SA.matrix_t @ K.T).T
+                out += cross + cross.T
+        return out
+
+    def inertial_force(self, q, qd, qdd) -> np.ndarray:
+        """f_in (M,) = sum_j m_j J_j^T a_j + I_j R_j^T thdd_j at the accelerations qdd."""
+        m, I = self.masses.masses(q)
+        _, _, acc = self.geom.joint_kinematics(q, qd, qdd)
+        # J^T (m a) through the element terms: P^T first, then d v / d phi^T
+        u = self._P.T @ (m[:, None] * acc)           # (nel, 2)
+        L, th = self.geom.lengths_angles(q)
+        c, s = np.cos(th), np.sin(th)
+        along = c * u[:, 0] + s * u[:, 1]            # d v/d L . u
+        across = L * (c * u[:, 1] - s * u[:, 0])      # d v/d th . u
+        f = np.zeros(self.M)
+        if self._SL.rows.size:
+            f += self._SL.matrix_t @ along[self._SL.rows]
+        if self._SA.rows.size:
+            f += self._SA.matrix_t @ across[self._SA.rows]
+        return f + self._R.T @ (I * (self._R @ qdd))
+
+    # -- one evaluation --------------------------------------------------------------------
+    def kinematic_state(self, t, q_guess, qd_p):
+        """Coordinate partitioning: q, qd, qdd0 and B with the primaries' q and qd given."""
+        M = self.M
+        qd_full = np.zeros(M)
+        qd_full[self.primary] = qd_p
+        if self._all_primary:
+            return (np.array(q_guess, float), qd_full, np.zeros(M), self._full_identity())
+        kin = self.kin
+        q, _ = kin.solve_position(t, q_guess, qd_full)
+        _, J, Ft = kin.sys.evaluate(t, q, qd_full.copy())
+        qd = kin.solve_velocity(t, q, qd_full, J=J, Ft=Ft)     # factors J_o once
+        qdd0 = kin.solve_acceleration(t, q, qd, None, J=J)
+        B = kin.variation_matrix(t, q, qd, J=J)
+        return q, qd, qdd0, B
+
+    def _full_identity(self):
+        B = np.zeros((self.M, self.n))
+        B[self.primary, np.arange(self.n)] = 1.0
+        return B
+
+    def evaluate(self, t, y_q, y_qd, q_guess=None, accelerations=None) -> DynState:
+        """The state at (t, q_p, qd_p); ``accelerations(state0) -> qdd_p`` overrides the
+        reduced solve (the thesis formulation)."""
+        guess = (self.q_last if q_guess is None and self.q_last is not None
+                 else q_guess)
+        guess = np.array(guess, float)
+        guess[self.primary] = y_q
+        q, qd, qdd0, B = self.kinematic_state(t, guess, y_qd)
+        self.q_last = q.copy()
+        parts = self.forces.load_parts(t, q, qd.copy())
+        C = parts["weights"] + parts["loads"] + parts["drives"]
+        f0 = self.inertial_force(q, qd, qdd0)
+        if accelerations is None:
+            qdd_p = self.reduced_accelerations(t, q, B, C - f0)
+        else:
+            qdd_p = accelerations(t, q, qd, qdd0, B, parts)
+        qdd = qdd0 + B @ qdd_p
+        # the rheonomic constraints work only through the velocity they prescribe
+        qd_rheo = qd - B @ qd[self.primary]
+        f_in = self.inertial_force(q, qd, qdd)
+        p_cons = float(qd_rheo @ (f_in - C)) if np.any(qd_rheo) else 0.0
+        return DynState(t, q, qd, qdd, B, qdd0, parts, f_in,
+                        float((parts["loads"] + parts["drives"]) @ qd), p_cons)
+
+    def reduced_accelerations(self, t, q, B, rhs) -> np.ndarray:
+        """Solve (B^T Mq B) qdd_p = B^T rhs by Cholesky; a primary without inertia fails."""
+        Mq = self.mass_matrix(q)
+        Mr = Mq[np.ix_(self.primary, self.primary)] if self._all_primary else B.T @ Mq @ B
+        try:
+            cf = sla.cho_factor(Mr, check_finite=False)
+            return sla.cho_solve(cf, B.T @ rhs, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])
+            null = [f"phi{self.primary[i] + 1}" for i in
+                    np.flatnonzero(np.abs(np.diag(Mr)) <= 1e-12 * max(1.0, np.abs(Mr).max()))]
+            raise AnalysisFailure(
+                "the reduced mass matrix is singular: some primary motion moves no mass or "
+                f"inertia ({', '.join(null) or 'a combination of primaries'}; smallest "
+                f"eigenvalue {w.min():.3g})", time=t,
+                details={"coordinates": null}) from None
+
+    # -- energy ----------------------------------------------------------------------------
+    def energy(self, q, qd):
+        """(kinetic, potential) of the lumped masses and inertias."""
+        m, I = self.masses.masses(q)
+        v, vd, _ = self.geom.element_derivatives(q, qd)
+        pos, vel = self._P @ v, self._P @ vd
+        thd = self._R @ qd
+        T = 0.5 * float(m @ (vel ** 2).sum(axis=1) + I @ (thd ** 2))
+        V = self.gravity * float(m @ pos[:, 1])
+        return T, V
