@@ -8,7 +8,7 @@ import sympy
 from dames_core import api
 from dames_core.analyses.common import Setup
 from dames_core.analyses.equilibrium import Equilibrium
-from dames_core.errors import AnalysisFailure
+from dames_core.errors import AnalysisFailure, Cancelled
 from dames_core.geometry import Geometry
 from dames_core.io.deck import parse_deck
 
@@ -96,12 +96,23 @@ def test_example6_exact_jacobian_equals_sixth_order_differences():
 
 
 def test_line_search_converges_from_a_rough_sketch():
+    """Slider sketched at 14 or 16: the full Newton step cannot be assembled (14) or
+    wanders for dozens of iterations (16); backtracking on |D| converges in a few."""
     model = deck("ex6-slider-crank-equilibrium")
-    model.estimates = [1.3, 5.2]
-    model.primaries[0].ti = 25.0
+    model.estimates = [1.0, 5.8]
+    model.primaries[0].ti = 14.0
+    with pytest.raises(AnalysisFailure, match="line search is off"):
+        api.run(model, equilibrium_line_search=False)
     res = api.run(model)
-    assert res.info["stable"] and abs(ex6_reduced_condition(res.q[-1])) < 1e-9
+    assert res.n <= 10 and np.any(res.extras["step"][1:] < 1.0)
+    assert abs(ex6_reduced_condition(res.q[-1])) < 1e-9       # the root at phi3 = 9.629
+    assert res.q[-1, 2] == pytest.approx(9.6287, abs=1e-4) and not res.info["stable"]
+    model.primaries[0].ti = 16.0
+    res = api.run(model)
+    assert res.n <= 10 and np.any(res.extras["step"][1:] < 1.0)
     assert np.abs(res.q[-1] - [0.51052359, 5.95137398, 41.23205187]).max() < 1e-7
+    assert res.info["stable"]
+    assert api.run(model, equilibrium_line_search=False).n > 30
 
 
 def test_non_convergence_keeps_the_history():
@@ -233,3 +244,21 @@ def test_example7_stability_is_that_of_the_reduced_potential():
             H[i, j] = (V(ei + ej) - V(ei - ej) - V(ej - ei) + V(-ei - ej)) / (4 * h * h)
     assert np.linalg.eigvalsh(H) == pytest.approx(res.info["eigenvalues"], rel=1e-4)
     assert res.info["stable"] is False   # the guesses lead to a saddle, said so
+
+
+def test_cancel_keeps_the_iterations_done():
+    gen = api.iterate(deck("ex6-slider-crank-equilibrium"))
+    next(gen), next(gen)
+    with pytest.raises(Cancelled) as info:
+        gen.throw(Cancelled())
+    assert info.value.partial.partial and info.value.partial.n == 2
+
+
+@pytest.mark.parametrize("name", ["ex6-slider-crank-equilibrium", "ex7-3r-robot-gravity",
+                                  "ex8a-spine-load-set-1", "ex8b-spine-load-set-2"])
+def test_shipped_examples_are_the_thesis_decks(name):
+    shipped = api.load(Path(__file__).parent.parent / "examples" / f"{name}.dames")
+    original = deck(name)
+    assert shipped.title.startswith("Thesis Example")
+    shipped.title = original.title
+    assert shipped.to_dict() == original.to_dict()
