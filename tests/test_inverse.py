@@ -166,3 +166,39 @@ def test_example5_actuator_power_is_the_rate_of_energy(deck):
     assert_results_equilibrium(model, res)
     # the virtual elements 8 and 9 carry no loads
     assert np.all(res.element_loads[:, 7:9] == 0)
+
+
+@pytest.mark.parametrize("name, stem", [("ex4-disk-cam.dames", "ex4"),
+                                         ("ex5-3r-robot.dames", "ex5")])
+def test_shipped_thesis_examples_run_as_inverse_dynamics(deck, name, stem):
+    from conftest import EXAMPLES
+    shipped = api.run(api.load(EXAMPLES / name))
+    thesis = api.run(api.load(deck(stem)))
+    assert shipped.kind == "inverse" and not shipped.partial
+    assert np.allclose(shipped.element_loads, thesis.element_loads, rtol=1e-12, atol=1e-12)
+    assert np.allclose(shipped.extras["reactions"], thesis.extras["reactions"], rtol=1e-12)
+
+
+def test_cancel_keeps_the_rows_done():
+    from dames_core.errors import Cancelled
+    with pytest.raises(Cancelled) as info:
+        api.run(crank_model(), cancel=lambda: True)
+    part = info.value.partial
+    assert part.partial and part.n == 1
+    assert part.extras["driving_loads"].shape == (1, 1)
+    assert np.isfinite(part.extras["driving_loads"]).all()
+
+
+def test_failure_carries_partial_results():
+    """A crank that shrinks to zero length: the structure fails, the rows before stay."""
+    model = crank_model()
+    model.elements[0].ivl, model.char.nco = 2, 2
+    model.estimates = [0.0, 0.1]
+    model.code.uscons = ("ntc=2\nnsc=0\ntc(1)=0.4*tm-ti(1)\ntc(2)=0.2-0.5*tm-ti(2)\n"
+                         "return\n")          # L = 0.3 + phi2 reaches 0 at t = 1.0
+    model.char.tt = 1.2
+    from dames_core.errors import AnalysisFailure
+    with pytest.raises(AnalysisFailure) as info:
+        api.run(model)
+    assert "element(s) 1" in str(info.value) and info.value.time == pytest.approx(1.0)
+    assert info.value.partial.n == 20
