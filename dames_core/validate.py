@@ -65,7 +65,7 @@ def validate(model) -> list[Problem]:
     geometry = Geometry(model)
     _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, geometry, q0, r)
-    _constraint_count(model, q0, r)
+    _constraint_count(model, r)
     _loop_independence(model, geometry, q0, r)
     return r.problems
 
@@ -403,31 +403,35 @@ def _primaries(model, elements, roles, r):
 
 
 # -- counts and independence ---------------------------------------------------------------
-def _constraint_count(model, q0, r):
+def _constraint_count(model, r):
     """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons."""
     c = model.char
     if c.kd == 2 or c.kd not in (0, 1, 3):
         return   # static analysis solves no position
     try:
-        from .lang.usercode import UserCode
+        from .lang.usercode import UserCode, check_model_code
     except ModuleNotFoundError as exc:   # the language is not built (yet)
         if exc.name and exc.name.startswith("dames_core.lang"):
             return
         raise
-    try:
-        uc = UserCode.from_model(model)
+    compile_errors = check_model_code(model)
+    for exc in compile_errors:
+        r.error("code", None, _code_place(exc), exc.message)
+    if compile_errors:
+        return
+    try:   # runs #uscons once at the initial state; derivatives are the run's business
+        uc = UserCode.from_model(model, derive=False, check=False)
     except LanguageError as exc:
         r.error("code", None, _code_place(exc), exc.message)
         return
     h, w = int(uc.ntc), int(uc.nsc)
-    for text in getattr(uc, "warnings", ()):
-        r.warn("code", None, None, text)
     free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium") else 0)
-    if free != 2 * c.nl + h + w:
+    q = len(model.loops)   # the loop records, should nl disagree (reported above)
+    if free != 2 * q + h + w:
         lhs = "nco" if free == c.nco else "nco - npc"
         r.error("characteristic", None, "nco",
                 f"the equations do not match the unknowns: {lhs} = {free} but "
-                f"2 nl + ntc + nsc = 2*{c.nl} + {h} + {w} = {2 * c.nl + h + w} "
+                f"2 nl + ntc + nsc = 2*{q} + {h} + {w} = {2 * q + h + w} "
                 f"(nl loops, ntc and nsc from #uscons)")
 
 

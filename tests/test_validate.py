@@ -411,10 +411,19 @@ def test_count_uses_ntc_and_nsc_from_uscons():
 
 
 @needs_lang
-def test_code_compile_error_is_located():
+def test_every_compile_error_is_a_located_problem():
     m = deck("ex1a")
-    m.code.uscons = "ntc=0\nnsc=0\nx=(1+\nreturn"
+    m.code.uscons = "ntc=0\nnsc=0\nx=1\ntc(1)=sqrt(\nreturn"
     problems = validate(m)
     code = [p for p in problems if p.record == "code"]
-    assert len(code) == 1 and code[0].severity == "error"
-    assert code[0].field.startswith("#uscons line 3")
+    assert where(problems) == [("code", None, p.field) for p in code]
+    assert [p.field.split(",")[0] for p in code] == ["#uscons line 3", "#uscons line 4"]
+    assert "'x'" in code[0].message
+
+
+@needs_lang
+def test_evaluation_error_at_the_initial_state_is_a_problem():
+    m = deck("ex1a")                           # phi1 starts at -1.4
+    m.code.uscons = "ntc=1/(ti(1)+1.4)\nnsc=0\nreturn"
+    msg = only_error(m, "code", None, "#uscons line 1, col 6")
+    assert "division by zero" in msg
