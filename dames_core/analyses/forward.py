@@ -16,7 +16,8 @@ interval only), 'rk4' or 'thesis' (eq. 40-41) at the step dt (:mod:`dames_core.i
 At every output step the structure is solved as in inverse dynamics with the
 accelerations found (X, Pe, reactions); the rows also carry ``drives`` (fpc),
 ``primary_loads`` (the element loads at the primary freedoms, eq. 37 with the
-accelerations found) and ``energy`` (kinetic, potential, work of the loads usl+fpc,
+accelerations found), ``axial_drive_loads`` (the axial force -fpc(k) of an element
+whose length is primary coordinate k: Example 3's spring struts) and ``energy`` (kinetic, potential, work of the loads usl+fpc,
 work of the rheonomic constraints, and the total that must stay constant).
 """
 from __future__ import annotations
@@ -63,6 +64,11 @@ class Forward:
         self.structure_step = StructureStep(setup)   # sets setup.n_free
         self.structure_ok = True
         self._slots = self._primary_slots(model)
+        # elements whose length is a primary coordinate k: by virtual work their axial
+        # force is -fpc(k) * sign (a spring strut; tension positive, as natural loads)
+        rec = {int(p.k): i for i, p in enumerate(model.primaries)}
+        self._axial = [(int(e.ne), rec[abs(int(e.ivl))], 1.0 if int(e.ivl) > 0 else -1.0)
+                       for e in model.elements if abs(int(e.ivl)) in rec]
         self.n = self.primary.size
         self.evaluations = 0
         self._memo = None
@@ -144,7 +150,10 @@ class Forward:
         s = self._memo[2]
         T, V = self.eom.energy(s.q, s.qd)
         energy = [T, V, y[2 * self.n], y[2 * self.n + 1], T + V - y[2 * self.n] - y[-1]]
-        row = dict(energy=energy, drives=s.parts["drives"][self.primary])
+        drives = s.parts["drives"][self.primary]
+        row = dict(energy=energy, drives=drives)
+        if self._axial:
+            row["axial_drive_loads"] = [-sign * drives[i] for _, i, sign in self._axial]
         row.update(self._structure_row(t, s))
         return s, row
 
@@ -174,6 +183,8 @@ class Forward:
         names = [f"fpc({i}) on phi{p.k} at freedom {p.npf}"
                  for i, p in enumerate(model.primaries, start=1)]
         b.extra_labels["drives"] = names
+        b.extra_labels["axial_drive_loads"] = [
+            f"N e{ne} (phi{model.primaries[i].k})" for ne, i, _ in self._axial]
         b.extra_labels["primary_loads"] = [
             f"P at freedom {p.npf} of element(s) {', '.join(map(str, p.elements))}"
             for p in model.primaries]
