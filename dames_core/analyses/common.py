@@ -1,9 +1,12 @@
 """What every analysis needs: user code, geometry, kinematics, the time grid, rows."""
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 from ..constraints import ConstraintSystem
+from ..errors import AnalysisFailure, Cancelled, EvaluationError
 from ..geometry import Geometry
 from ..kinematics import Kinematics
 from ..results import ResultsBuilder
@@ -52,3 +55,32 @@ class Setup:
     def finish(self, b, message=""):
         b.warnings.extend(self.uc.warnings)
         return b.build(message=message)
+
+
+@contextmanager
+def keeping_partial(builder):
+    """Failures and cancels inside carry the rows built so far (``partial``)."""
+    try:
+        yield
+    except (AnalysisFailure, EvaluationError) as exc:
+        exc.partial = builder.build(partial=True, message=str(exc))
+        raise
+    except Cancelled:
+        raise Cancelled(partial=builder.build(partial=True, message="cancelled")) from None
+
+
+def prescribed_states(kin, times, q):
+    """The kinematic State at every time; each Newton starts from the previous state
+    extrapolated by a second-order Taylor step (keeps the chosen inversion)."""
+    q = np.array(q, dtype=float)
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    prev_t = None
+    for t in times:
+        if prev_t is not None:
+            h = t - prev_t
+            q = q + h * qd + 0.5 * h * h * qdd
+        st = kin.solve_state(t, q)
+        q, qd, qdd = st.q, st.qd, st.qdd
+        prev_t = t
+        yield st

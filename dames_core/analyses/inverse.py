@@ -10,10 +10,7 @@ joint 3) are read from ``element_loads``: the N1 or N4 column of the driven elem
 """
 from __future__ import annotations
 
-import numpy as np
-
-from ..errors import AnalysisFailure, Cancelled
-from .common import Setup, time_grid
+from .common import Setup, keeping_partial, prescribed_states, time_grid
 from .static import StructureStep
 
 
@@ -21,27 +18,13 @@ def solve(model, opts):
     setup = Setup(model, opts, kind="inverse")
     step = StructureStep(setup)
     kin = setup.kinematics()
-    kin.check_counts()
     times = time_grid(model)
     b = setup.builder(len(times))
     step.label(b)
-    q = np.array(model.initial_coordinates(), dtype=float)
-    qd = np.zeros_like(q)
-    qdd = np.zeros_like(q)
-    prev_t = None
-    try:
-        for n, t in enumerate(times):
-            if prev_t is not None:
-                h = t - prev_t
-                q = q + h * qd + 0.5 * h * h * qdd   # keeps the chosen inversion
-            st = kin.solve_state(t, q)
-            q, qd, qdd = st.q, st.qd, st.qdd
-            setup.add_row(b, t, q, qd, qdd, **step.row(t, q, qd, qdd))
-            prev_t = t
-            yield setup.progress(n + 1, len(times), t)
-    except AnalysisFailure as exc:
-        exc.partial = b.build(partial=True, message=str(exc))
-        raise
-    except Cancelled:
-        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+    with keeping_partial(b):
+        kin.check_counts()
+        states = prescribed_states(kin, times, model.initial_coordinates())
+        for n, st in enumerate(states):
+            setup.add_row(b, st.t, st.q, st.qd, st.qdd, **step.row(st.t, st.q, st.qd, st.qdd))
+            yield setup.progress(n + 1, len(times), st.t)
     return step.finish(b)

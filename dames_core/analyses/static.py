@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import AnalysisFailure, Cancelled
 from ..structure import Structure
 from ..structure_loads import LoadVector
-from .common import Setup
+from .common import Setup, keeping_partial
 
 
 class StructureStep:
@@ -58,16 +57,11 @@ def solve(model, opts):
     step.label(b)
     q = np.array(model.initial_coordinates(), dtype=float)
     zero = np.zeros_like(q)
-    try:
+    with keeping_partial(b):
         if setup.system.m:
             kin = setup.kinematics()
             kin.check_counts()
             q, _ = kin.solve_position(0.0, q)
         setup.add_row(b, 0.0, q, zero, zero, **step.row(0.0, q, zero, zero))
         yield setup.progress(1, 1, 0.0)
-    except AnalysisFailure as exc:
-        exc.partial = b.build(partial=True, message=str(exc))
-        raise
-    except Cancelled:
-        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
     return step.finish(b)
