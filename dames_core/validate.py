@@ -189,14 +189,17 @@ def _element_lengths(model, geometry, q0, r):
     never build it and whose position solve moves the estimates (Example 8 starts its
     contact elements 2, 8, 14, 20 at length 0).
     """
-    report = r.error if model.char.kd in (1, 2) else r.warn
+    structure = model.char.kd in (1, 2)
+    report = r.error if structure else r.warn
+    why = ("it must be positive" if structure else
+           f"the structure would need a positive one (kd = {model.char.kd} does not build it)")
     L, _ = geometry.lengths_angles(q0)
     for e, length in zip(model.elements, L):
         if not e.is_virtual and not length > 0 and r.ok("element", int(e.ne)):
             field = "ivl" if int(e.ivl) else "cl"
             report("element", int(e.ne), field,
                    f"elastic element {e.ne} has the length {length:.6g} at the initial "
-                   f"estimates (cl = {e.cl}, ivl = {e.ivl}); it must be positive")
+                   f"estimates (cl = {e.cl}, ivl = {e.ivl}); {why}")
 
 
 # -- topology ------------------------------------------------------------------------------
