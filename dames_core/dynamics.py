@@ -61,6 +61,8 @@ class _Selector:
         self.matrix = sp.csr_array((S.data[order], (np.arange(order.size), S.col[order])),
                                    shape=(order.size, M))
         self.matrix_t = self.matrix.T.tocsr()
+        if order.size * M <= 4096:      # small models: dense products have less overhead
+            self.matrix_t = self.matrix_t.toarray()
 
 
 class EquationsOfMotion:
@@ -89,6 +91,7 @@ class EquationsOfMotion:
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
         self.q_last = None     # the last solution: the next Newton's starting point
+        self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
 
     def _weights(self, m):
         return self._P.T @ (m[:, None] * self._P)
@@ -159,37 +162,55 @@ class EquationsOfMotion:
         B[self.primary, np.arange(self.n)] = 1.0
         return B
 
-    def evaluate(self, t, y_q, y_qd, q_guess=None, accelerations=None) -> DynState:
-        """The state at (t, q_p, qd_p); ``accelerations(state0) -> qdd_p`` overrides the
-        reduced solve (the thesis formulation)."""
-        guess = (self.q_last if q_guess is None and self.q_last is not None
-                 else q_guess)
-        guess = np.array(guess, float)
+    def predict(self, t, y_q):
+        """Newton's starting point: the last solution moved along B and the rheonomic
+        velocity (first order), so one or two corrections suffice."""
+        if self._last is None:
+            guess = np.array(self.q_last, float)
+        else:
+            t0, q0, qd0, B0 = self._last
+            p = self.primary
+            guess = q0 + B0 @ (y_q - q0[p]) + (qd0 - B0 @ qd0[p]) * (t - t0)
         guess[self.primary] = y_q
+        return guess
+
+    def evaluate(self, t, y_q, y_qd, q_guess=None, accelerations=None) -> DynState:
+        """The state at (t, q_p, qd_p); ``accelerations(t, q, qd, qdd0, B, parts) -> qdd_p``
+        overrides the reduced solve (the thesis formulation)."""
+        if q_guess is None:
+            guess = self.predict(t, np.asarray(y_q, float))
+        else:
+            guess = np.array(q_guess, float)
+            guess[self.primary] = y_q
         q, qd, qdd0, B = self.kinematic_state(t, guess, y_qd)
         self.q_last = q.copy()
+        self._last = (t, self.q_last, qd, B)
         parts = self.forces.load_parts(t, q, qd.copy())
         C = parts["weights"] + parts["loads"] + parts["drives"]
         f0 = self.inertial_force(q, qd, qdd0)
         if accelerations is None:
-            qdd_p = self.reduced_accelerations(t, q, B, C - f0)
+            qdd_p, Mq = self.reduced_accelerations(t, q, B, C - f0)
+            dqdd = B @ qdd_p
+            f_in = f0 + Mq @ dqdd          # f_in is linear in the accelerations
         else:
             qdd_p = accelerations(t, q, qd, qdd0, B, parts)
-        qdd = qdd0 + B @ qdd_p
+            dqdd = B @ qdd_p
+            f_in = self.inertial_force(q, qd, qdd0 + dqdd)
+        qdd = qdd0 + dqdd
         # the rheonomic constraints work only through the velocity they prescribe
         qd_rheo = qd - B @ qd[self.primary]
-        f_in = self.inertial_force(q, qd, qdd)
         p_cons = float(qd_rheo @ (f_in - C)) if np.any(qd_rheo) else 0.0
         return DynState(t, q, qd, qdd, B, qdd0, parts, f_in,
                         float((parts["loads"] + parts["drives"]) @ qd), p_cons)
 
     def reduced_accelerations(self, t, q, B, rhs) -> np.ndarray:
-        """Solve (B^T Mq B) qdd_p = B^T rhs by Cholesky; a primary without inertia fails."""
+        """(qdd_p, Mq): (B^T Mq B) qdd_p = B^T rhs by Cholesky; a primary without inertia
+        fails with the coordinates that carry none."""
         Mq = self.mass_matrix(q)
         Mr = Mq[np.ix_(self.primary, self.primary)] if self._all_primary else B.T @ Mq @ B
         try:
             cf = sla.cho_factor(Mr, check_finite=False)
-            return sla.cho_solve(cf, B.T @ rhs, check_finite=False)
+            return sla.cho_solve(cf, B.T @ rhs, check_finite=False), Mq
         except (np.linalg.LinAlgError, ValueError):
             w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])
             null = [f"phi{self.primary[i] + 1}" for i in
