@@ -92,7 +92,9 @@ def test_check_reports_code_errors_when_the_language_checker_exists(tmp_path, de
     bad.write_text(format_deck(model))
     assert main(["check", str(bad)]) == 1
     out = capsys.readouterr().out.splitlines()
-    assert [ln for ln in out if "#usload" in ln] and "error: #drive, line 1, col 11: " in out[1]
+    # validate() reports every compile error as a Problem ("code, field #drive line 1, col 11")
+    assert [ln for ln in out if "#usload" in ln] and "#drive" in out[1] and \
+        "line 1, col 11: " in out[1]
     assert len([ln for ln in out if "#drive" in ln or "#usload" in ln]) == 2   # once each
     assert out[-1].endswith(": 2 error(s), 0 warning(s)")
 
