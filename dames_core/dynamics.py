@@ -165,8 +165,8 @@ class EquationsOfMotion:
     def predict(self, t, y_q):
         """Newton's starting point: the last solution moved along B and the rheonomic
         velocity (first order), so one or two corrections suffice."""
-        if self._last is None:
-            guess = np.array(self.q_last, float)
+        if self._last is None:   # the first call: the caller's q_last (the estimates)
+            guess = np.zeros(self.M) if self.q_last is None else np.array(self.q_last, float)
         else:
             t0, q0, qd0, B0 = self._last
             p = self.primary
