@@ -1,0 +1,339 @@
+"""The numbers behind every presentation of the results window (thesis 4.3), without Qt.
+
+A presentation turns ``Results`` into named ``Series`` (x, y and their axis labels
+with units).  The same series feed the chart, the table, the CSV file and the
+printout, so all of them show exactly the same numbers.
+
+Units come from the project's unit system (``model.settings.units``, 'SI' or
+'IPS'); values are never converted, as in the thesis (consistent units).
+A coordinate is a length when some element's length varies with it (``ivl``),
+otherwise an angle (``ialv``, ``igiv``, ``igtv``).
+
+Element internal forces are read from ``element_loads`` (Pe, the loads acting on
+the element at its freedoms N1..N6, in the end axes at gamma_i / gamma_t):
+the axial force is the terminal end force along the element direction e, the shear
+the terminal end force along n = e turned +90 deg (both derived in
+docs/theory_parts/62-results-presentation.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+UNIT_SYSTEMS = ("SI", "IPS")
+_BASE = {
+    "SI": {"length": "m", "angle": "rad", "time": "s", "force": "N", "moment": "N·m",
+           "energy": "J", "": ""},
+    "IPS": {"length": "in", "angle": "rad", "time": "s", "force": "lbf", "moment": "lbf·in",
+            "energy": "lbf·in", "": ""},
+}
+_RATE = {0: "", 1: "/s", 2: "/s²"}
+
+#: element force components: key -> (name, dimension)
+FORCE_COMPONENTS = {
+    "axial": ("axial force", "force"),
+    "shear": ("shear force", "force"),
+    "Mi": ("moment at the initial end", "moment"),
+    "Mt": ("moment at the terminal end", "moment"),
+    "N1": ("N1 (moment, initial end)", "moment"),
+    "N2": ("N2 (x' force, initial end)", "force"),
+    "N3": ("N3 (y' force, initial end)", "force"),
+    "N4": ("N4 (moment, terminal end)", "moment"),
+    "N5": ("N5 (x' force, terminal end)", "force"),
+    "N6": ("N6 (y' force, terminal end)", "force"),
+}
+
+#: extras whose columns are loads (forces or moments); the rest carry no unit
+_LOAD_EXTRAS = {"loads", "reactions", "driving_loads", "natural_loads", "primary_loads",
+                "drives", "D"}
+
+
+def unit(units: str, dimension: str, rate: int = 0) -> str:
+    """'m/s²' for ('SI', 'length', 2); '' for a pure number."""
+    base = _BASE.get(units, _BASE["SI"])[dimension]
+    if not base:
+        return "1/s" if rate == 1 else ("1/s²" if rate == 2 else "")
+    return base + _RATE[rate]
+
+
+def labelled(name: str, u: str) -> str:
+    return f"{name} ({u})" if u else name
+
+
+@dataclass
+class Series:
+    """One curve: y against x, with the time of each point when x is not the time."""
+
+    name: str
+    x: np.ndarray
+    y: np.ndarray
+    x_label: str
+    y_label: str
+    t: np.ndarray | None = None     # for XY paths: the time of each point
+    t_label: str = ""
+
+
+@dataclass
+class Presentation:
+    key: str
+    title: str
+    equal_axes: bool = False        # XY paths: one scale on both axes
+
+
+def coordinate_dimension(model, k: int) -> str:
+    """'length' or 'angle' for coordinate phi_k (1-based), see the module docstring."""
+    for e in model.elements:
+        if abs(int(e.ivl)) == k:
+            return "length"
+    return "angle"
+
+
+def presentations(results, model) -> list[Presentation]:
+    """The presentations that have numbers in these results, in the thesis's order."""
+    out = []
+
+    def has(a):
+        return a.size > 0 and bool(np.isfinite(a).any())
+
+    if results.q.shape[1]:
+        out.append(Presentation("positions", "Coordinates: positions"))
+    if has(results.qd):
+        out.append(Presentation("velocities", "Coordinates: velocities"))
+    if has(results.qdd):
+        out.append(Presentation("accelerations", "Coordinates: accelerations"))
+    if results.element_loads.shape[1] and has(results.element_loads) and any(
+            not e.is_virtual for e in model.elements):
+        out.append(Presentation("forces", "Element internal forces"))
+    if has(results.X):
+        out.append(Presentation("deflections", "Joint deflections"))
+    out.append(Presentation("joints", "Joint positions"))
+    out.append(Presentation("paths", "Joint paths (XY)", equal_axes=True))
+    if results.kind == "equilibrium" and results.n:
+        out.append(Presentation("configurations", "Initial guess and equilibrium"))
+    if any(v.ndim >= 1 and v.size for v in results.extras.values()):
+        out.append(Presentation("extras", "Other results"))
+    return out
+
+
+def time_axis(results, units: str):
+    if results.kind == "equilibrium":
+        return "iteration"
+    return labelled("t", unit(units, "time"))
+
+
+# -- the curves one can choose, per presentation --------------------------------------
+def choices(results, model, key: str) -> list[str]:
+    """Names of the curves of a presentation (what the chooser lists)."""
+    if key in ("positions", "velocities", "accelerations"):
+        return [f"phi{k + 1}" for k in range(results.q.shape[1])]
+    if key == "forces":
+        return [f"element {ne}" for ne, e in zip(results.element_numbers, model.elements)
+                if not e.is_virtual]
+    if key == "deflections":
+        return [_freedom_name(model, n) for n in _x_freedoms(results, model)]
+    if key == "joints":
+        return [f"joint {jn} {c}" for jn in results.joint_numbers for c in ("x", "y")]
+    if key == "paths":
+        return [f"joint {jn}" for jn in results.joint_numbers]
+    if key == "configurations":
+        return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
+    if key == "extras":
+        return [f"{name}: {label}" for name, label, _ in _extra_columns(results)]
+    raise KeyError(key)
+
+
+def default_choice(results, model, key: str) -> list[int]:
+    """The curves shown first: a few, so a large model still gives a readable chart."""
+    n = len(choices(results, model, key))
+    if key == "configurations":
+        return list(range(n))
+    if key in ("joints", "paths"):   # the joints that move farthest, not the ground ones
+        pos = results.joint_pos
+        extent = np.nan_to_num(np.ptp(pos, axis=0).max(axis=1)) if results.n else np.zeros(0)
+        far = sorted(np.argsort(-extent, kind="stable")[:2 if key == "joints" else 3])
+        return [2 * j + c for j in far for c in (0, 1)] if key == "joints" else list(far)
+    return list(range(min(n, 3)))
+
+
+def series(results, model, key: str, chosen, component: str = "axial") -> list[Series]:
+    """The Series of the chosen curves (indices into ``choices``)."""
+    units = model.settings.units
+    chosen = list(chosen)
+    names = choices(results, model, key)
+    tl = time_axis(results, units)
+    t = results.t
+    if key in ("positions", "velocities", "accelerations"):
+        rate = {"positions": 0, "velocities": 1, "accelerations": 2}[key]
+        data = {0: results.q, 1: results.qd, 2: results.qdd}[rate]
+        out = []
+        for i in chosen:
+            u = unit(units, coordinate_dimension(model, i + 1), rate)
+            out.append(Series(names[i], t, data[:, i], tl, labelled(_RATE_NAME[rate], u)))
+        return out
+    if key == "forces":
+        name, dim = FORCE_COMPONENTS[component]
+        elastic = [i for i, e in enumerate(model.elements) if not e.is_virtual]
+        values = element_forces(results, model, component)
+        return [Series(names[i], t, values[:, elastic[i]], tl,
+                       labelled(name, unit(units, dim))) for i in chosen]
+    if key == "deflections":
+        freedoms = _x_freedoms(results, model)
+        roles = _roles(model)
+        out = []
+        for i in chosen:
+            dim = "angle" if roles.kinds_of(freedoms[i]) == ["rotation"] else "length"
+            out.append(Series(names[i], t, results.X[:, i], tl,
+                              labelled("deflection", unit(units, dim))))
+        return out
+    if key == "joints":
+        u = unit(units, "length")
+        return [Series(names[i], t, results.joint_pos[:, i // 2, i % 2], tl,
+                       labelled("position", u)) for i in chosen]
+    if key == "paths":
+        u = unit(units, "length")
+        return [Series(names[i], results.joint_pos[:, i, 0], results.joint_pos[:, i, 1],
+                       labelled("x", u), labelled("y", u), t=t, t_label=tl) for i in chosen]
+    if key == "configurations":
+        u = unit(units, "length")
+        jn = np.asarray(results.joint_numbers, dtype=float)
+        rows = {0: results.joint_pos[0, :, 0], 1: results.joint_pos[0, :, 1],
+                2: results.joint_pos[-1, :, 0], 3: results.joint_pos[-1, :, 1]}
+        return [Series(names[i], jn, rows[i], "joint", labelled("position", u))
+                for i in chosen]
+    if key == "extras":
+        cols = _extra_columns(results)
+        out = []
+        for i in chosen:
+            name, _label, y = cols[i]
+            u = unit(units, "energy") if name == "energy" else (
+                f"{unit(units, 'force')}, {unit(units, 'moment')}" if name in _LOAD_EXTRAS
+                else "")
+            out.append(Series(names[i], t, y, tl, labelled("value", u)))
+        return out
+    raise KeyError(key)
+
+
+_RATE_NAME = {0: "position", 1: "velocity", 2: "acceleration"}
+
+
+def table(series_list: list[Series]):
+    """(headers, columns) of a table of the series: one shared x column when the
+    series share their x, else for each series its x and y (and the time once)."""
+    if not series_list:
+        return [], []
+    first = series_list[0]
+    if first.t is not None:
+        headers, cols = [first.t_label], [first.t]
+        for s in series_list:
+            headers += [f"{s.name} {s.x_label}", f"{s.name} {s.y_label}"]
+            cols += [s.x, s.y]
+        return headers, cols
+    if all(s.x is first.x or np.array_equal(s.x, first.x) for s in series_list):
+        return ([first.x_label] + [f"{s.name} {s.y_label}" for s in series_list],
+                [first.x] + [s.y for s in series_list])
+    headers, cols = [], []
+    for s in series_list:
+        headers += [f"{s.name} {s.x_label}", f"{s.name} {s.y_label}"]
+        cols += [s.x, s.y]
+    return headers, cols
+
+
+# -- derived quantities ----------------------------------------------------------------
+def element_forces(results, model, component: str) -> np.ndarray:
+    """(n, nel): one component of every element's internal load (module docstring)."""
+    Pe = results.element_loads
+    if component.startswith("N"):
+        return Pe[:, :, int(component[1]) - 1]
+    if component == "Mi":
+        return Pe[:, :, 0]
+    if component == "Mt":
+        return Pe[:, :, 3]
+    from dames_core.geometry import Geometry
+    geom = Geometry(model)
+    rel = np.empty(Pe.shape[:2])
+    for i, q in enumerate(results.q):   # alpha - gamma_t at every output step
+        _, alpha = geom.lengths_angles(q)
+        _, gamma_t = geom.freedom_angles(q)
+        rel[i] = alpha - gamma_t
+    fx, fy = Pe[:, :, 4], Pe[:, :, 5]
+    c, s = np.cos(rel), np.sin(rel)
+    if component == "axial":
+        return fx * c + fy * s
+    if component == "shear":
+        return -fx * s + fy * c
+    raise KeyError(component)
+
+
+def joint_deflections(results, model) -> np.ndarray | None:
+    """(n, nj, 2): the elastic translation of every joint in global x, y, from X.
+
+    Each elastic element end gives u = X_x' c(gamma) + X_y' c(gamma + 90 deg) with
+    its freedoms' values (0 when held or primary); a joint takes the mean over the
+    element ends that meet there (their shared translations agree).  None when the
+    analysis computed no deflections.
+    """
+    X = results.X
+    if X.size == 0 or not np.isfinite(X).any():
+        return None
+    from dames_core.geometry import Geometry
+    geom = Geometry(model)
+    col = {n: i for i, n in enumerate(_x_freedoms(results, model))}
+    jindex = {jn: i for i, jn in enumerate(results.joint_numbers)}
+    Xz = np.where(np.isfinite(X), X, 0.0)
+    out = np.zeros(results.joint_pos.shape)
+    count = np.zeros(len(results.joint_numbers))
+    ends = []   # (element index, end 0/1, joint index, column of x', column of y')
+    for ei, e in enumerate(model.elements):
+        if e.is_virtual:
+            continue
+        for end, (jn, nx, ny) in enumerate(((e.nii, e.N[1], e.N[2]), (e.nti, e.N[4], e.N[5]))):
+            if int(jn) in jindex:
+                ends.append((ei, end, jindex[int(jn)], col.get(int(nx)), col.get(int(ny))))
+                count[jindex[int(jn)]] += 1
+    for i, q in enumerate(results.q):
+        gi, gt = geom.freedom_angles(q)
+        for ei, end, j, cx, cy in ends:
+            g = gi[ei] if end == 0 else gt[ei]
+            ux = Xz[i, cx] if cx is not None else 0.0
+            uy = Xz[i, cy] if cy is not None else 0.0
+            out[i, j, 0] += ux * np.cos(g) - uy * np.sin(g)
+            out[i, j, 1] += ux * np.sin(g) + uy * np.cos(g)
+    return out / np.maximum(count, 1)[None, :, None]
+
+
+def _roles(model):
+    from dames_core.freedoms import freedom_roles
+    return freedom_roles(model)
+
+
+def _x_freedoms(results, model) -> list[int]:
+    """Freedom number of each column of X (the analysis labels them; else the roles)."""
+    labels = results.extra_labels.get("X")
+    if labels is not None and len(labels) == results.X.shape[1]:
+        return [int(n) for n in labels]
+    return list(_roles(model).active)[:results.X.shape[1]]
+
+
+def _freedom_name(model, n: int) -> str:
+    roles = _roles(model)
+    kinds = roles.kinds_of(n)
+    what = {"rotation": "rotation", "x": "x'", "y": "y'"}
+    joints = roles.joints_of(n)
+    where = f" at joint {', '.join(map(str, joints))}" if joints else ""
+    return f"X{n} ({'/'.join(what[k] for k in kinds)}{where})"
+
+
+def _extra_columns(results):
+    """(extra name, column label, values) of every column of every extra."""
+    cols = []
+    for name, values in results.extras.items():
+        v = np.asarray(values, dtype=float)
+        if v.ndim == 0 or not v.size:
+            continue
+        v = v.reshape(v.shape[0], -1)
+        labels = list(results.extra_labels.get(name, []))
+        for j in range(v.shape[1]):
+            label = str(labels[j]) if j < len(labels) else str(j + 1)
+            cols.append((name, label, v[:, j]))
+    return cols
