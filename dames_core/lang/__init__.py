@@ -1,0 +1,14 @@
+"""The DAMES expression language (thesis 4.2): #uscons, #usload and #drive.
+
+``lexer`` -> ``parser`` (a checked tree) -> ``codegen`` (one compiled Python
+function per section) and ``derive`` (sympy derivatives of tc/sc); ``usercode``
+puts them together behind the contract of docs/design.md.  See docs/language.md.
+"""
+from .codegen import MAX_JUMPS, CompiledSection, compile_section
+from .derive import DerivationUnavailable, Derivatives, derive
+from .parser import parse_section
+from .usercode import UserCode, check_model_code, derivative_report
+
+__all__ = ["UserCode", "check_model_code", "derivative_report", "compile_section",
+           "CompiledSection", "parse_section", "derive", "Derivatives",
+           "DerivationUnavailable", "MAX_JUMPS"]

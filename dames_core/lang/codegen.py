@@ -121,31 +121,44 @@ class _Emitter:
         self.locs.append((node.line, node.col, what))
         return len(self.locs) - 1
 
-    # expressions -> (source, precedence)
+    # expressions -> (source, precedence); constant sub-trees are folded to one number
     def expr(self, n):
+        return self._expr(n)[:2]
+
+    def _expr(self, n):
+        """(source, precedence, value or None when not constant)."""
         if isinstance(n, Num):
-            return repr(float(n.value)), _ATOM
+            return _const(n.value)
         if isinstance(n, Ref):
-            return self.read(n), _ATOM
+            return _const(math.pi) if n.name == "pi" else (self.read(n), _ATOM, None)
         if isinstance(n, Unary):
-            s, p = self.expr(n.operand)
+            s, p, v = self._expr(n.operand)
+            if v is not None:
+                return _const(-v if n.op == "-" else v)
             if p < _UNARY_PREC:
                 s = f"({s})"
-            return (f"-{s}" if n.op == "-" else f"+{s}"), _UNARY_PREC
+            return (f"-{s}" if n.op == "-" else f"+{s}"), _UNARY_PREC, None
         if isinstance(n, Call):
-            args = [self.expr(a)[0] for a in n.args]
+            parts = [self._expr(a) for a in n.args]
+            folded = _fold(_FAST[n.fn], [v for _, _, v in parts])
+            if folded is not None:
+                return _const(folded)
+            args = [a for a, _, _ in parts]
             if self.checked:
                 args.append(str(self.loc(n, n.fn)))
-                return f"_c_{n.fn}({', '.join(args)})", _ATOM
-            return f"_f_{n.fn}({', '.join(args)})", _ATOM
+                return f"_c_{n.fn}({', '.join(args)})", _ATOM, None
+            return f"_f_{n.fn}({', '.join(args)})", _ATOM, None
         if isinstance(n, Bin):
             op = _PY_OP.get(n.op, n.op)
+            ls, lp, lv = self._expr(n.left)
+            rs, rp, rv = self._expr(n.right)
+            if op in _ARITH:
+                folded = _fold(_ARITH[op], [lv, rv])
+                if folded is not None:
+                    return _const(folded)
             if op == "/" and self.checked:
-                a, b = self.expr(n.left)[0], self.expr(n.right)[0]
-                return f"_div({a}, {b}, {self.loc(n, '/')})", _ATOM
+                return f"_div({ls}, {rs}, {self.loc(n, '/')})", _ATOM, None
             prec = _PREC[op]
-            ls, lp = self.expr(n.left)
-            rs, rp = self.expr(n.right)
             if self.checked and prec == 3:
                 ls, lp = f"_chk({ls}, {self.loc(n.left, 'a comparison')})", _ATOM
                 rs, rp = f"_chk({rs}, {self.loc(n.right, 'a comparison')})", _ATOM
@@ -153,7 +166,7 @@ class _Emitter:
                 ls = f"({ls})"
             if rp <= prec:         # left-associative: a-(b-c) keeps its brackets
                 rs = f"({rs})"
-            return f"{ls} {op} {rs}", prec
+            return f"{ls} {op} {rs}", prec, None
         raise TypeError(n)
 
     def index(self, n: Ref, write=False):
@@ -236,6 +249,7 @@ class _Emitter:
         has_goto = any(isinstance(s, Goto) for s in walk(sec.body))
         if not has_goto:
             self.stmts(sec.body, 1, ret)
+            self.emit(f"return {ret}", 1)
         else:
             blocks = [[]]
             for s in sec.body:
@@ -249,13 +263,35 @@ class _Emitter:
             for k, blk in enumerate(blocks):
                 self.emit(f"if _b == {k}:", 2)
                 self.stmts(blk, 3, ret)
-                self.emit(f"_b = {k + 1}", 3)
-        self.emit(f"return {ret}", 1)
+                last = k == len(blocks) - 1
+                self.emit(f"return {ret}" if last else f"_b = {k + 1}", 3)   # fall through
         return "\n".join(self.lines) + "\n"
 
 
 def _zero_based(key: str) -> str:
     return str(int(key) - 1) if key.isdigit() else f"{key} - 1"
+
+
+_ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
+          "/": lambda a, b: a / b}
+
+
+def _fold(fn, values):
+    """fn(*values) when all are constants and the result is finite, else None.
+
+    A constant that fails (1/0) is left to fail when it runs, with its location.
+    """
+    if any(v is None for v in values):
+        return None
+    try:
+        r = fn(*values)
+    except (ArithmeticError, ValueError):
+        return None
+    return r if r - r == 0.0 else None
+
+
+def _const(v):
+    return repr(float(v)), (_UNARY_PREC if math.copysign(1.0, v) < 0 else _ATOM), float(v)
 
 
 def _slot(name) -> str:

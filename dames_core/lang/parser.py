@@ -17,7 +17,7 @@ from .lexer import Token, section_lines, tokenize_line
 from .names import FUNCTIONS, KEYWORDS, VARIABLES, readable_in, suggestion
 
 #: deepest nesting of brackets, calls and unary signs in one expression
-MAX_NESTING = 60
+MAX_NESTING = 40
 #: deepest syntax tree of one expression (long chains of + count too)
 MAX_DEPTH = 400
 #: deepest nesting of if blocks
@@ -432,6 +432,9 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
                 block().append(stmt)
         except LanguageError as e:
             errors.append(e)
+        except RecursionError:   # a deep stack already (e.g. called from a GUI callback)
+            errors.append(LanguageError("the statement is nested too deeply", section=section,
+                                        line=head.line, column=head.col))
     for f in stack:
         errors.append(LanguageError(f"the if at line {f.node.line} has no endif",
                                     section=section, line=f.node.line, column=f.node.col))

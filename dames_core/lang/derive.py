@@ -1,0 +1,321 @@
+"""Deriving ptc, pttc, dptc, dpttc, psc, dpsc from tc and sc with sympy.
+
+#uscons is executed symbolically with nst = 1: ti(j) -> phi_j, tm -> t.  An if
+whose condition the state decides (``nst=2``, constants) takes its branch; a
+condition on ti/tm splits the state, and the branches join again as
+``sympy.Piecewise`` (so derivatives are taken branch-wise, as the user means).
+A forward goto sends its state to the label's block, where the incoming states
+join the same way.  A backward goto (a loop) stops the derivation, and so do an
+index that depends on the state, counts ntc/nsc that depend on a branch, and
+constraints that use tiv or tia: the caller then keeps the hand-written entries.
+
+The results are compiled with ``sympy.lambdify`` (plain ``math``, no ``cse`` so
+that an untaken branch is never evaluated).
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..errors import EvaluationError
+from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary
+
+T = sp.Symbol("t", real=True)
+
+
+class DerivationUnavailable(Exception):
+    """The section cannot be derived; ``str(e)`` says why."""
+
+
+def phi(j):
+    return sp.Symbol(f"phi{j}", real=True)
+
+
+def phid(j):
+    return sp.Symbol(f"phid{j}", real=True)
+
+
+def _acc(j):
+    return sp.Symbol(f"phidd{j}", real=True)
+
+
+_FUNCS = {"cos": sp.cos, "sin": sp.sin, "tan": sp.tan, "acos": sp.acos, "asin": sp.asin,
+          "atan": sp.atan, "power": lambda x, y: x ** y, "log": sp.log,
+          "sqr": lambda x: x ** 2, "sqrt": sp.sqrt, "exp": sp.exp, "abs": sp.Abs}
+_REL = {"=": sp.Eq, "<>": sp.Ne, "<": sp.Lt, ">": sp.Gt, "<=": sp.Le, ">=": sp.Ge}
+_ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
+          "/": lambda a, b: a / b}
+_INPUT_SYMBOL = {"ti": phi, "tiv": phid, "tia": _acc}
+
+
+def number(v: float):
+    """An exact Integer for whole numbers (so sin(2*pi) is 0), else the float itself."""
+    return sp.Integer(int(v)) if v == int(v) and abs(v) < 1e15 else sp.Float(v)
+
+
+@dataclass
+class _State:
+    pc: object    # the path condition
+    env: dict     # (name, index tuple) -> expression
+
+
+def _default(key):
+    name, idx = key
+    make = _INPUT_SYMBOL.get(name)
+    return make(idx[0]) if make else sp.Integer(0)
+
+
+def _join(states, conds=None):
+    """One state from disjoint ones: values differing between them become Piecewise."""
+    if len(states) == 1:
+        return states[0]
+    conds = conds or [s.pc for s in states]
+    env = {}
+    for key in set().union(*(s.env for s in states)):
+        vals = [s.env.get(key, _default(key)) for s in states]
+        if all(v == vals[0] for v in vals[1:]):
+            env[key] = vals[0]
+        else:
+            env[key] = sp.Piecewise(*zip(vals[:-1], conds[:-1]), (vals[-1], True))
+    return _State(sp.Or(*(s.pc for s in states)), env)
+
+
+class _Executor:
+    def __init__(self, tree, nst):
+        self.tree, self.nst = tree, nst
+        self.incoming = defaultdict(list)
+        self.exits = []
+
+    def fail(self, node, why):
+        raise DerivationUnavailable(f"line {node.line}: {why}")
+
+    # expressions
+    def value(self, n, env):
+        if isinstance(n, Num):
+            return number(n.value)
+        if isinstance(n, Ref):
+            if n.name == "pi":
+                return sp.pi
+            if n.name == "tm":
+                return T
+            if n.name == "nst":
+                return sp.Integer(self.nst)
+            key = (n.name, self.indices(n, env))
+            return env.get(key, _default(key))
+        if isinstance(n, Unary):
+            v = self.value(n.operand, env)
+            return -v if n.op == "-" else v
+        if isinstance(n, Call):
+            return _FUNCS[n.fn](*(self.value(a, env) for a in n.args))
+        if isinstance(n, Bin):
+            a, b = self.value(n.left, env), self.value(n.right, env)
+            if n.op in _ARITH:
+                return _ARITH[n.op](a, b)
+            if n.op in _REL:
+                return _REL[n.op](a, b)
+            return sp.And(a, b) if n.op == "&" else sp.Or(a, b)
+        raise TypeError(n)
+
+    def indices(self, ref, env):
+        out = []
+        for ix in ref.index:
+            v = self.value(ix, env)
+            if not (v.is_number and v.is_real and v == int(v)):
+                self.fail(ix, f"the index of {ref.name} depends on the state")
+            out.append(int(v))
+        return tuple(out)
+
+    # statements
+    def run(self, stmts, st, block):
+        for s in stmts:
+            if st is None:
+                return None   # unreachable after a goto or return
+            if isinstance(s, Assign):
+                st.env[(s.target.name, self.indices(s.target, st.env))] = \
+                    self.value(s.expr, st.env)
+            elif isinstance(s, If):
+                st = self.branch(s, st, block)
+            elif isinstance(s, Goto):
+                target = self.block_of[s.label]
+                if target <= block:
+                    self.fail(s, f"goto {s.label} jumps backwards (a loop)")
+                self.incoming[target].append(st)
+                return None
+            elif isinstance(s, Return):
+                self.exits.append(st)
+                return None
+        return st
+
+    def branch(self, s, st, block):
+        c = self.value(s.cond, st.env)
+        if c in (sp.true, True):
+            return self.run(s.then, st, block)
+        if c in (sp.false, False):
+            return self.run(s.orelse, st, block)
+        a = self.run(s.then, _State(sp.And(st.pc, c), dict(st.env)), block)
+        b = self.run(s.orelse, _State(sp.And(st.pc, sp.Not(c)), dict(st.env)), block)
+        alive = [x for x in (a, b) if x is not None]
+        if len(alive) == 2:
+            return _join(alive, [c, True])
+        return alive[0] if alive else None
+
+    def execute(self):
+        blocks, self.block_of = [[]], {}
+        for s in self.tree.body:
+            if isinstance(s, Label):
+                self.block_of[s.label] = len(blocks)
+                blocks.append([])
+            else:
+                blocks[-1].append(s)
+        live = _State(sp.true, {})
+        for k, blk in enumerate(blocks):
+            arriving = ([live] if live is not None else []) + self.incoming.pop(k, [])
+            live = self.run(blk, _join(arriving), k) if arriving else None
+        if live is not None:
+            self.exits.append(live)
+        if not self.exits:
+            raise DerivationUnavailable("the section never ends")
+        return _join(self.exits).env
+
+
+def _count(env, name):
+    v = env.get((name, ()), sp.Integer(0))
+    if not (v.is_number and v == int(v) and v >= 0):
+        raise DerivationUnavailable(f"{name} is not a fixed whole number ({v})")
+    return int(v)
+
+
+def _ddt(e, M):
+    """The total time derivative of e(phi, t) along phidot."""
+    free = e.free_symbols
+    return sum((sp.diff(e, phi(k)) * phid(k) for k in range(1, M + 1) if phi(k) in free),
+               sp.Integer(0)) + sp.diff(e, T)
+
+
+@dataclass
+class Derivatives:
+    """The derived entries and their compiled evaluators.
+
+    ``exprs[name]`` maps each index (as in the language: ``(i, j)`` or ``i``) to
+    its expression, zero entries left out.  ``position(t, q, qd) -> (G, gt)`` and
+    ``acceleration(t, q, qd) -> (Gdot, gtdot)`` use the row layout of UserCode
+    (tc rows first, then sc rows).
+    """
+    ntc: int
+    nsc: int
+    M: int
+    exprs: dict
+
+    def __post_init__(self):
+        e, rows = self.exprs, self._row
+        self._pos = self._compile([("G", e["ptc"], rows, "ptc"), ("G", e["psc"], rows, "psc"),
+                                   ("gt", e["pttc"], rows, "pttc")])
+        self._acc = self._compile([("G", e["dptc"], rows, "dptc"),
+                                   ("G", e["dpsc"], rows, "dpsc"),
+                                   ("gt", e["dpttc"], rows, "dpttc")])
+
+    def _row(self, name, i) -> int:
+        return i - 1 + (self.ntc if name in ("psc", "dpsc") else 0)
+
+    def _compile(self, parts):
+        """parts: (kind, entries, rows, name), the matrix ('G') parts before the vector."""
+        n, M = self.ntc + self.nsc, self.M
+        mat_r, mat_c, vec_r, exprs, names = [], [], [], [], []
+        for kind, entries, rows, name in parts:
+            for key, ex in entries.items():
+                if kind == "G":
+                    i, j = key
+                    mat_r.append(rows(name, i))
+                    mat_c.append(j - 1)
+                else:
+                    vec_r.append(rows(name, key))
+                exprs.append(ex)
+                names.append(_entry_name(name, key))
+        args = (T, [phi(k) for k in range(1, M + 1)], [phid(k) for k in range(1, M + 1)])
+        fn = sp.lambdify(args, exprs, modules="math", cse=False) if exprs else None
+        nm = len(mat_r)
+        mat_r, mat_c, vec_r = np.array(mat_r, int), np.array(mat_c, int), np.array(vec_r, int)
+
+        def evaluate(t, q, qd):
+            G, g = np.zeros((n, M)), np.zeros(n)
+            if fn is None:
+                return G, g
+            try:
+                vals = np.array(fn(float(t), q.tolist(), qd.tolist()), dtype=float)
+            except (ArithmeticError, ValueError, TypeError) as exc:
+                raise EvaluationError(f"a derived derivative cannot be evaluated at tm = "
+                                      f"{t!r}: {exc}", section="uscons") from None
+            if not np.isfinite(vals).all():
+                bad = names[int(np.flatnonzero(~np.isfinite(vals))[0])]
+                raise EvaluationError(f"the derived {bad} is not finite at tm = {t!r}",
+                                      section="uscons")
+            G[mat_r, mat_c] = vals[:nm]
+            g[vec_r] = vals[nm:]
+            return G, g
+        evaluate.names = names
+        return evaluate
+
+    def position(self, t, q, qd):
+        return self._pos(t, q, qd)
+
+    def acceleration(self, t, q, qd):
+        return self._acc(t, q, qd)
+
+
+def _entry_name(name, key) -> str:
+    idx = key if isinstance(key, tuple) else (key,)
+    return f"{name}({','.join(str(i) for i in idx)})"
+
+
+def derive(tree, M: int) -> Derivatives:
+    """Symbolic tc/sc of a #uscons tree and their derivatives (DerivationUnavailable)."""
+    try:
+        env = _Executor(tree, nst=1).execute()
+        ntc, nsc = _count(env, "ntc"), _count(env, "nsc")
+        tc = [env.get(("tc", (i,)), sp.Integer(0)) for i in range(1, ntc + 1)]
+        sc = [env.get(("sc", (i,)), sp.Integer(0)) for i in range(1, nsc + 1)]
+        allowed = {T} | {phi(k) for k in range(1, M + 1)}
+        for name, vals in (("tc", tc), ("sc", sc)):
+            for i, e in enumerate(vals, start=1):
+                extra = e.free_symbols - allowed
+                if extra:
+                    raise DerivationUnavailable(
+                        f"{name}({i}) uses {', '.join(sorted(map(str, extra)))}: only "
+                        f"ti(1..{M}) and tm can be derived")
+                if e.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+                    raise DerivationUnavailable(f"{name}({i}) is not finite: {e}")
+        ex = {k: {} for k in ("ptc", "pttc", "dptc", "dpttc", "psc", "dpsc")}
+        for i, g in enumerate(tc, start=1):
+            for j in range(1, M + 1):
+                d = sp.diff(g, phi(j))
+                if d != 0:
+                    ex["ptc"][(i, j)] = d
+                    dd = _ddt(d, M)
+                    if dd != 0:
+                        ex["dptc"][(i, j)] = dd
+            gt = sp.diff(g, T)
+            if gt != 0:
+                ex["pttc"][i] = gt
+                dgt = _ddt(gt, M)
+                if dgt != 0:
+                    ex["dpttc"][i] = dgt
+        for i, s in enumerate(sc, start=1):
+            for j in range(1, M + 1):
+                d = sp.diff(s, phi(j))
+                if d != 0:
+                    ex["psc"][(i, j)] = d
+                    dd = _ddt(d, M)
+                    if dd != 0:
+                        ex["dpsc"][(i, j)] = dd
+        return Derivatives(ntc, nsc, M, ex)
+    except DerivationUnavailable:
+        raise
+    except (ArithmeticError, TypeError, ValueError, RecursionError, NotImplementedError,
+            AttributeError) as exc:
+        raise DerivationUnavailable(f"sympy could not derive the section: {exc}") from None
+
+
+__all__ = ["derive", "Derivatives", "DerivationUnavailable", "phi", "phid", "T"]

@@ -1,0 +1,224 @@
+"""The user code of a model, compiled once per run (docs/design.md, "The user code contract").
+
+Rows of g, G, gt are tc(1..ntc) then sc(1..nsc); columns of G are phi1..phiM.
+With ``derive`` on (and the derivation possible) ptc ... dpsc come from sympy and
+the hand-written entries are only compared (one warning per entry); otherwise the
+hand-written entries are used and missing ones are 0, as in the thesis.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import EvaluationError, LanguageError
+from ..model import SECTION_NAMES
+from .codegen import CompiledSection
+from .derive import DerivationUnavailable, derive as derive_tree
+from .parser import parse_section
+
+#: a hand-written entry u differs from the derived d when |u-d| > ATOL + RTOL*max(|u|,|d|).
+#: RTOL allows the thesis's constants rounded to 4-5 digits (Example 5: 2.4674 = 2*pi*0.3927)
+ATOL, RTOL = 1e-6, 1e-4
+
+
+def _initial_state(model):
+    M = model.char.nco
+    q = np.array(model.initial_coordinates(), dtype=float).reshape(M)
+    qd = np.zeros(M)
+    for p in model.primaries:
+        if 1 <= p.k <= M:
+            qd[p.k - 1] = float(p.tiv)
+    return q, qd
+
+
+def _compile_all(model):
+    """({section: CompiledSection}, [every LanguageError])."""
+    M, npc = int(model.char.nco), int(model.char.npc)
+    compiled, errors = {}, []
+    for name in SECTION_NAMES:
+        tree, errs = parse_section(model.code.get(name) or "", name, M, npc)
+        if errs:
+            errors.extend(errs)
+            continue
+        try:
+            compiled[name] = CompiledSection(tree, M, npc)
+        except LanguageError as e:
+            errors.append(e)
+    return compiled, errors
+
+
+def check_model_code(model) -> list:
+    """Every compile error of the model's three sections (an empty list when all is well)."""
+    return _compile_all(model)[1]
+
+
+class UserCode:
+    """The three sections of a model, ready to evaluate (see the module docstring)."""
+
+    def __init__(self, model, sections, derive=True, check=True):
+        self.M, self.npc = int(model.char.nco), int(model.char.npc)
+        self.sections = sections
+        self.check = check
+        self.warnings: list = []
+        self._warned: set = set()
+        self._zeros = [0.0] * self.M
+        cons = sections["uscons"]
+        self._cons, self._load, self._drive = cons, sections["usload"], sections["drive"]
+        self._slot = cons.slot
+        q, qd = _initial_state(model)
+        out = self._run(cons, 0.0, q, qd, 1.0)
+        self.ntc, self.nsc = (self._count(out, n) for n in ("ntc", "nsc"))
+        self.n = self.ntc + self.nsc
+        self.derivatives, self.derivation_note = None, "derivation is off"
+        if derive:
+            try:
+                self.derivatives = derive_tree(cons.tree, self.M)
+                self.derivation_note = "derived with sympy"
+            except DerivationUnavailable as e:
+                self.derivation_note = str(e)
+                self.warnings.append(f"#uscons: the derivatives could not be derived "
+                                     f"({e}); the hand-written entries are used")
+            if self.derivatives and (self.derivatives.ntc, self.derivatives.nsc) != \
+                    (self.ntc, self.nsc):
+                self.derivation_note = "the derived counts differ from the initial run"
+                self.warnings.append(f"#uscons: {self.derivation_note}; the hand-written "
+                                     f"entries are used")
+                self.derivatives = None
+
+    @classmethod
+    def from_model(cls, model, derive=True, check=True) -> "UserCode":
+        sections, errors = _compile_all(model)
+        if errors:
+            first = errors[0]
+            if len(errors) > 1:
+                first = LanguageError(f"{first.message} (and {len(errors) - 1} more error(s) "
+                                      f"in the code)", section=first.section, line=first.line,
+                                      column=first.column)
+            raise first
+        return cls(model, sections, derive=derive, check=check)
+
+    # -- running a section ------------------------------------------------------------------
+    def _run(self, sec: CompiledSection, t, q, qd, nst, qdd=None):
+        ti, tiv = q.tolist(), qd.tolist()
+        tia = qdd.tolist() if qdd is not None else self._zeros
+        out = sec(ti, tiv, tia, float(t), nst)
+        if sec.writes_state:
+            q[:] = ti
+            qd[:] = tiv
+        return out
+
+    @staticmethod
+    def _output(sec, out, name) -> dict:
+        k = sec.slot.get(name)
+        return out[k] if k is not None else {}
+
+    def _get(self, out, name):
+        k = self._slot.get(name)
+        return out[k] if k is not None else {}
+
+    def _count(self, out, name) -> int:
+        v = out[self._slot[name]] if name in self._slot else 0.0
+        if v != int(v) or v < 0:
+            line, col = self._cons.tree.first_write.get(name, (None, None))
+            raise EvaluationError(f"{name} must be a whole number >= 0, got {v!r}",
+                                  section="uscons", line=line, column=col)
+        return int(v)
+
+    def _rows(self, name, entries, count, offset, vec, mat=None):
+        """Put tc/sc-style entries (row i, or (i, j)) into vec or mat rows offset+i-1."""
+        for key, v in entries.items():
+            i = key[0] if mat is not None else key
+            if i > count:
+                line, col = self._cons.tree.first_write.get(name, (None, None))
+                what = "ntc" if offset == 0 else "nsc"
+                raise EvaluationError(f"{name}({i}{',' + str(key[1]) if mat is not None else ''}"
+                                      f") is assigned but {what} = {count}", section="uscons",
+                                      line=line, column=col)
+            if mat is None:
+                vec[offset + i - 1] = v
+            else:
+                mat[offset + i - 1, key[1] - 1] = v
+
+    def _matrix(self, out, tname, sname, vname):
+        G, gv = np.zeros((self.n, self.M)), np.zeros(self.n)
+        self._rows(tname, self._get(out, tname), self.ntc, 0, None, G)
+        self._rows(sname, self._get(out, sname), self.nsc, self.ntc, None, G)
+        self._rows(vname, self._get(out, vname), self.ntc, 0, gv)
+        return G, gv
+
+    def _compare(self, t, out, G, gv, names):
+        for name, arr in zip(names, (G, G, gv)):
+            offset = self.ntc if name in ("psc", "dpsc") else 0
+            for key, u in self._get(out, name).items():
+                idx = key if isinstance(key, tuple) else (key,)
+                label = f"{name}({','.join(map(str, idx))})"
+                if label in self._warned:
+                    continue
+                row = offset + idx[0] - 1
+                if row >= self.n or (len(idx) == 2 and idx[1] > self.M):
+                    continue   # reported by the hand-written path when it is used
+                d = arr[row, idx[1] - 1] if len(idx) == 2 else arr[row]
+                if abs(u - d) > ATOL + RTOL * max(abs(u), abs(d)):
+                    self._warned.add(label)
+                    self.warnings.append(f"#uscons: the hand-written {label} = {float(u):.10g} "
+                                         f"differs from the derived {float(d):.10g} at tm = "
+                                         f"{float(t):.6g} (the derived value is used)")
+
+    # -- the contract ---------------------------------------------------------------------
+    def position(self, t, q, qd):
+        """(g, G, gt) at nst = 1; clamps the section makes are written into q and qd."""
+        out = self._run(self._cons, t, q, qd, 1.0)
+        g = np.zeros(self.n)
+        self._rows("tc", self._get(out, "tc"), self.ntc, 0, g)
+        self._rows("sc", self._get(out, "sc"), self.nsc, self.ntc, g)
+        if self.derivatives is None:
+            G, gt = self._matrix(out, "ptc", "psc", "pttc")
+        else:
+            G, gt = self.derivatives.position(t, q, qd)
+            if self.check:
+                self._compare(t, out, G, gt, ("ptc", "psc", "pttc"))
+        return g, G, gt
+
+    def acceleration_terms(self, t, q, qd):
+        """(Gdot, gtdot) at nst = 2: G qdd + Gdot qd + gtdot = 0."""
+        der = self.derivatives
+        if der is not None and not self.check and not self._cons.writes_state:
+            return der.acceleration(t, q, qd)
+        out = self._run(self._cons, t, q, qd, 2.0)
+        if der is None:
+            return self._matrix(out, "dptc", "dpsc", "dpttc")
+        Gd, gtd = der.acceleration(t, q, qd)
+        if self.check:
+            self._compare(t, out, Gd, gtd, ("dptc", "dpsc", "dpttc"))
+        return Gd, gtd
+
+    def loads(self, t, q, qd, qdd=None) -> dict:
+        """{freedom number: usl(i)}."""
+        out = self._run(self._load, t, np.asarray(q, float), np.asarray(qd, float), 1.0,
+                        None if qdd is None else np.asarray(qdd, float))
+        return {int(k): float(v) for k, v in self._output(self._load, out, "usl").items()}
+
+    def drives(self, t, q, qd) -> np.ndarray:
+        """fpc(1..npc) as an array."""
+        out = self._run(self._drive, t, np.asarray(q, float), np.asarray(qd, float), 1.0)
+        f = np.zeros(self.npc)
+        for k, v in self._output(self._drive, out, "fpc").items():
+            f[k - 1] = v      # k <= npc is checked when compiling or running
+        return f
+
+
+def derivative_report(model, t, q, qd) -> list:
+    """The hand-written derivatives that differ from the derived ones at one state.
+
+    Each item is a sentence; when nothing can be derived the one item says why.
+    """
+    uc = UserCode.from_model(model, derive=True, check=True)
+    if uc.derivatives is None:
+        return [f"#uscons: nothing was derived: {uc.derivation_note}"]
+    start = len(uc.warnings)
+    q, qd = np.array(q, float), np.array(qd, float)
+    uc.position(t, q.copy(), qd.copy())
+    uc.acceleration_terms(t, q.copy(), qd.copy())
+    return uc.warnings[start:]
+
+
+__all__ = ["UserCode", "check_model_code", "derivative_report", "ATOL", "RTOL"]
