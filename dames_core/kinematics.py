@@ -13,7 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
+# the LAPACK routines themselves: scipy.linalg's wrappers cost more than the 3x3 to 30x30
+# solves of a time step
+from scipy.linalg import lapack
 
 from .constraints import ConstraintSystem
 from .errors import AnalysisFailure
@@ -39,16 +41,16 @@ class State:
 
 def _inverse_max(m):
     """1/m, with 1 where m is 0 (an all-zero row or column stays as it is: singular)."""
-    out = np.ones_like(m)
-    np.divide(1.0, m, out=out, where=m > 0)
-    return out
+    m[m == 0] = 1.0
+    return 1.0 / m
 
 
 def _equilibrated(Ju):
     """(Js, r, c) with Js = diag(r) Ju diag(c): rows, then columns, scaled to unit max."""
-    r = _inverse_max(np.abs(Ju).max(axis=1, initial=0.0))
-    c = _inverse_max(np.abs(Ju * r[:, None]).max(axis=0, initial=0.0))
-    return Ju * r[:, None] * c[None, :], r, c
+    a = np.abs(Ju)
+    r = _inverse_max(a.max(axis=1, initial=0.0))
+    c = _inverse_max((a * r[:, None]).max(axis=0, initial=0.0))
+    return Ju * r[:, None] * c, r, c
 
 
 class Kinematics:
@@ -112,11 +114,14 @@ class Kinematics:
                 return q, it, (F, J, Ft)
             if it == self.max_iter:
                 break
-            try:
-                dq = np.linalg.solve(Ju, -F)
-            except np.linalg.LinAlgError:
+            if Ju.shape[0] != Ju.shape[1] or not Ju.size:
+                self.check_counts()          # a non-square system is a counting error
+                dq, info = np.zeros(0), 0    # nothing to solve: every coordinate is known
+            else:
+                _, _, dq, info = lapack.dgesv(Ju, -F)
+            if info > 0:
                 raise self._singular(t, Ju, "the Jacobian is singular during the position "
-                                     "solve") from None
+                                     "solve")
             q[u] += dq
             step = float(np.abs(dq).max(initial=0.0))
             history.append((it + 1, residual, step))
@@ -142,10 +147,16 @@ class Kinematics:
         condition number measures the geometry, not the units (metres against
         millimetres, lengths against angles)."""
         Ju = J[:, self.unknown]
+        if Ju.shape[0] != Ju.shape[1]:
+            self.check_counts()
         Js, r, c = _equilibrated(Ju)
-        lu, piv = sla.lu_factor(Js, check_finite=False)
+        if not Js.size:                      # every coordinate is known
+            self._lu = None
+            self.rcond = 1.0
+            return self._lu
+        lu, piv, _ = lapack.dgetrf(Js)
         anorm = np.abs(Js).sum(axis=0).max(initial=0.0)
-        rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0] if Js.size else 1.0
+        rcond = lapack.dgecon(lu, anorm, norm="1")[0]
         if not np.isfinite(rcond) or rcond < self.rcond_min:
             raise self._singular(t, Ju, "the position is singular (a toggle or dead-centre "
                                  "position: the constraints lose rank)")
@@ -155,6 +166,8 @@ class Kinematics:
 
     def _lu_solve(self, rhs):
         """x with J[:, unknown] x = rhs, from the last factor() (rhs (m,) or (m, k))."""
+        if self._lu is None:
+            return np.zeros((0,) + rhs.shape[1:])
         lu, piv, r, c = self._lu
         if rhs.ndim == 2 and rhs.shape[0] <= 64:
             # column by column: multi-column LAPACK solves of small systems are slowed
@@ -163,7 +176,7 @@ class Kinematics:
                 else np.zeros(rhs.shape)
         scale_r = r if rhs.ndim == 1 else r[:, None]
         scale_c = c if rhs.ndim == 1 else c[:, None]
-        return scale_c * sla.lu_solve((lu, piv), scale_r * rhs, check_finite=False)
+        return scale_c * lapack.dgetrs(lu, piv, scale_r * rhs)[0]
 
     def solve_velocity(self, t, q, qd_known=None, J=None, Ft=None):
         """qd with the known coordinates' velocities given (0 when None)."""
