@@ -1,5 +1,5 @@
 """Files made from what a window shows: PNG, SVG, PDF of a chart or drawing, CSV of a
-table, GIF or MP4 of an animation (imageio; MP4 needs the imageio-ffmpeg plugin)."""
+table, GIF (Pillow) or MP4 (imageio with the imageio-ffmpeg plugin) of an animation."""
 from __future__ import annotations
 
 import csv
@@ -82,30 +82,44 @@ def image_array(widget) -> np.ndarray:
 def save_animation(path, frames, fps: float) -> int:
     """Write the frames (an iterable of RGB arrays) as a GIF or MP4; returns their count.
 
-    MP4 frames are cropped to even sizes (what the H.264 encoder needs).
+    GIF frames are quantized with Pillow's fast octree (imageio's own Pillow backend
+    quantizes by median cut, ten times slower for no visible gain on line drawings);
+    MP4 goes through imageio's ffmpeg plugin, with frames cropped to even sizes (what
+    the H.264 encoder needs).
     """
-    import imageio.v2 as imageio
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".gif":
-        writer = imageio.get_writer(str(path), mode="I", duration=1000.0 / fps, loop=0)
-    elif suffix == ".mp4":
-        try:
-            writer = imageio.get_writer(str(path), fps=fps, macro_block_size=1)
-        except (ImportError, RuntimeError, ValueError) as exc:
-            raise DamesError(f"cannot write MP4 video: {exc} (install imageio-ffmpeg)") from None
-    else:
+        return _save_gif(path, frames, fps)
+    if suffix != ".mp4":
         raise DamesError(f"unknown animation format {suffix!r}: use .gif or .mp4")
+    import imageio.v2 as imageio
+    try:
+        writer = imageio.get_writer(str(path), fps=fps, macro_block_size=1)
+    except (ImportError, RuntimeError, ValueError) as exc:
+        raise DamesError(f"cannot write MP4 video: {exc} (install imageio-ffmpeg)") from None
     count = 0
     try:
         for frame in frames:
-            if suffix == ".mp4":
-                h, w = frame.shape[0] // 2 * 2, frame.shape[1] // 2 * 2
-                frame = frame[:h, :w]
-            writer.append_data(frame)
+            h, w = frame.shape[0] // 2 * 2, frame.shape[1] // 2 * 2
+            writer.append_data(np.ascontiguousarray(frame[:h, :w]))
             count += 1
     except OSError as exc:
         raise DamesError(f"cannot write {path}: {exc}") from None
     finally:
         writer.close()
     return count
+
+
+def _save_gif(path: Path, frames, fps: float) -> int:
+    from PIL import Image
+    images = [Image.fromarray(f).quantize(colors=255, method=Image.Quantize.FASTOCTREE)
+              for f in frames]
+    if not images:
+        raise DamesError("there are no frames to write")
+    try:
+        images[0].save(path, save_all=True, append_images=images[1:], loop=0,
+                       duration=int(round(1000.0 / fps)), optimize=False)
+    except OSError as exc:
+        raise DamesError(f"cannot write {path}: {exc}") from None
+    return len(images)

@@ -1,0 +1,357 @@
+"""The simulation window (thesis 4.3, Figure 11.D): the mechanism animated from the results.
+
+The drawing is part 1's ``MechanismView`` (virtual elements dashed, numbered joints,
+ground marks, mass discs scaled by mass); each frame only moves its items.  Play
+runs in real time times the speed (0.1x to 10x; for kd = 3 one iteration per
+second), with loop, single steps and a time slider.  Traces draw the chosen joints'
+paths up to the current time; the view is fitted once to the whole motion.  Where
+the analysis computed elastic deflections, they can be drawn exaggerated by a scale
+factor over the rigid drawing.  The animation exports to GIF or MP4, a frame to PNG.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QElapsedTimer, Qt, QTimer
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFileDialog,
+                               QHBoxLayout, QLabel, QListWidget, QListWidgetItem,
+                               QMainWindow, QSlider, QSplitter, QToolButton, QVBoxLayout,
+                               QWidget)
+
+from dames_core.errors import DamesError
+
+from .. import exporting, messages
+from .mechanism_view import Configuration, MechanismView
+from .plots import colour
+from .result_series import joint_deflections
+
+SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
+FRAME_MS = 33                      # about 30 frames a second on screen
+MAX_EXPORT_FRAMES = 300            # longer runs are exported with every k-th step
+DEFLECTED_PEN = pg.mkPen((213, 94, 0), width=2)
+
+
+class AnimatedMechanismView(MechanismView):
+    """The mechanism drawing plus an overlay of the deflected shape (additive)."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.deflected = pg.PlotCurveItem(connect="pairs", pen=DEFLECTED_PEN)
+        self.deflected.setZValue(5)
+        self.addItem(self.deflected)
+
+    def set_overlay(self, positions) -> None:
+        """Elastic elements drawn at these joint positions (None: no overlay)."""
+        if positions is None or self.model is None:
+            self.deflected.setData([], [])
+            return
+        index = {j.jn: i for i, j in enumerate(self.model.joints)}
+        segs = []
+        for e in self.model.elements:
+            ends = None if e.is_virtual else self._ends(e, index, positions)
+            segs.extend(ends or [])
+        self._lines(self.deflected, segs)
+
+
+class SimulationWindow(QMainWindow):
+    """``SimulationWindow(results, model)``; see the module docstring."""
+
+    def __init__(self, results, model, document=None, parent=None):
+        super().__init__(parent)
+        self.setObjectName("DAMESSimulationWindow")
+        self.results, self.model, self.document = results, model, document
+        # results rows -> model.joints order (the drawing's order)
+        self.order = [results.joint_numbers.index(j.jn) for j in model.joints]
+        self.pos = results.joint_pos[:, self.order]
+        defl = joint_deflections(results, model)
+        self.defl = None if defl is None else defl[:, self.order]
+        self.t = np.asarray(results.t, dtype=float)
+        self.frame = 0
+        self.clock = float(self.t[0]) if results.n else 0.0
+        self._elapsed = QElapsedTimer()
+        self.timer = QTimer(self, interval=FRAME_MS)
+        self.timer.timeout.connect(self._tick)
+        self._build()
+        self.view.set_model(model, Configuration(self.pos[0], "", results.q[0]))
+        self.traces: dict[int, pg.PlotCurveItem] = {}
+        self.time_text = pg.TextItem(color=(0, 0, 0), anchor=(0, 0))
+        self.view.addItem(self.time_text, ignoreBounds=True)
+        self.fit_all()
+        self.set_frame(0)
+        self.setWindowTitle(f"Simulation - {model.title.strip() or 'untitled'} - DAMES")
+        self.resize(1100, 750)
+
+    # -- layout ------------------------------------------------------------------------
+    def _build(self):
+        self.view = AnimatedMechanismView()
+        self.play_button = QToolButton(text="Play", checkable=True)
+        self.play_button.toggled.connect(lambda on: self.play() if on else self.pause())
+        self.back_button = QToolButton(text="◀ Step")
+        self.back_button.clicked.connect(lambda: self.step(-1))
+        self.step_button = QToolButton(text="Step ▶")
+        self.step_button.clicked.connect(lambda: self.step(1))
+        self.slider = QSlider(Qt.Horizontal, minimum=0, maximum=max(self.results.n - 1, 0))
+        self.slider.valueChanged.connect(self._slider_moved)
+        self.speed_box = QComboBox()
+        for s in SPEEDS:
+            self.speed_box.addItem(f"{s:g}x", s)
+        self.speed_box.setCurrentIndex(SPEEDS.index(1.0))
+        self.loop_box = QCheckBox("Loop")
+        self.time_label = QLabel()
+        controls = QHBoxLayout()
+        for w in (self.play_button, self.back_button, self.step_button):
+            controls.addWidget(w)
+        controls.addWidget(self.slider, 1)
+        controls.addWidget(self.time_label)
+        controls.addWidget(QLabel("Speed"))
+        controls.addWidget(self.speed_box)
+        controls.addWidget(self.loop_box)
+
+        side = QWidget()
+        col = QVBoxLayout(side)
+        col.addWidget(QLabel("Trace the paths of joints:"))
+        self.trace_list = QListWidget()
+        for j in self.model.joints:
+            item = QListWidgetItem(f"joint {j.jn}")
+            item.setFlags(item.flags() | Qt.ItemIsUserCheckable)
+            item.setCheckState(Qt.Unchecked)
+            self.trace_list.addItem(item)
+        self.trace_list.itemChanged.connect(self._traces_ticked)
+        col.addWidget(self.trace_list, 1)
+        self.deflection_box = QCheckBox("Show elastic deflections, scale")
+        self.scale_box = QDoubleSpinBox(decimals=2, minimum=0.01, maximum=1e12,
+                                        value=self.default_scale())
+        self.scale_box.setStepType(QDoubleSpinBox.AdaptiveDecimalStepType)
+        has = self.defl is not None
+        self.deflection_box.setEnabled(has)
+        self.scale_box.setEnabled(has)
+        if not has:
+            self.deflection_box.setToolTip("this analysis computed no elastic deflections")
+        self.deflection_box.toggled.connect(lambda _: self.set_frame(self.frame))
+        self.scale_box.valueChanged.connect(lambda _: self.set_frame(self.frame))
+        col.addWidget(self.deflection_box)
+        col.addWidget(self.scale_box)
+
+        centre = QWidget()
+        lay = QVBoxLayout(centre)
+        lay.addWidget(self.view, 1)
+        lay.addLayout(controls)
+        split = QSplitter()
+        split.addWidget(side)
+        split.addWidget(centre)
+        split.setStretchFactor(1, 1)
+        split.setSizes([220, 880])
+        self.setCentralWidget(split)
+
+        bar = self.addToolBar("Simulation")
+        bar.setObjectName("simulationToolbar")
+        bar.addAction("Export animation...", self.export_animation_dialog)
+        bar.addAction("Save frame as PNG...", self.save_frame_dialog)
+
+    def default_scale(self) -> float:
+        """A 1-2-5 scale that shows the largest deflection as a tenth of the motion's size."""
+        if self.defl is None:
+            return 1.0
+        biggest = float(np.nanmax(np.hypot(self.defl[..., 0], self.defl[..., 1])))
+        extent = float(np.nanmax(np.ptp(self.pos.reshape(-1, 2), axis=0)))
+        if not biggest > 0 or not extent > 0:
+            return 1.0
+        raw = 0.1 * extent / biggest
+        decade = 10.0 ** np.floor(np.log10(raw))
+        return float(max(m for m in (1, 2, 5, 10) if m * decade <= raw * 1.0000001) * decade)
+
+    # -- the frame shown ---------------------------------------------------------------------
+    @property
+    def speed(self) -> float:
+        return float(self.speed_box.currentData())
+
+    def set_speed(self, speed: float):
+        self.speed_box.setCurrentIndex(SPEEDS.index(speed))
+
+    def positions(self, i: int) -> np.ndarray:
+        return self.pos[i]
+
+    def deflected_positions(self, i: int) -> np.ndarray | None:
+        if self.defl is None or not self.deflection_box.isChecked():
+            return None
+        return self.pos[i] + self.scale_box.value() * self.defl[i]
+
+    def set_frame(self, i: int):
+        """Draw output step i (moves the items; nothing is rebuilt)."""
+        n = self.results.n
+        if n == 0:
+            return
+        i = int(np.clip(i, 0, n - 1))
+        self.frame = i
+        self.view.set_positions(self.pos[i])
+        self.view.set_overlay(self.deflected_positions(i))
+        for j, curve in self.traces.items():
+            curve.setData(self.pos[: i + 1, j, 0], self.pos[: i + 1, j, 1])
+        text = self.time_text_of(i)
+        self.time_text.setText(text)
+        self.time_label.setText(text)
+        if self.slider.value() != i:
+            self.slider.blockSignals(True)
+            self.slider.setValue(i)
+            self.slider.blockSignals(False)
+
+    def time_text_of(self, i: int) -> str:
+        if self.results.kind == "equilibrium":
+            return f"iteration {int(self.t[i])} of {int(self.t[-1])}"
+        return f"t = {self.t[i]:.4g} s"
+
+    def _slider_moved(self, i):
+        self.clock = float(self.t[i])
+        self.set_frame(i)
+
+    def seek(self, time: float):
+        """Move the slider to the output step nearest ``time``."""
+        i = int(np.argmin(np.abs(self.t - time)))
+        self.slider.setValue(i)   # -> set_frame
+
+    def step(self, delta: int):
+        self.pause()
+        i = int(np.clip(self.frame + delta, 0, self.results.n - 1))
+        self.clock = float(self.t[i])
+        self.set_frame(i)
+
+    def fit_all(self):
+        """One view range for the whole motion (and the deflections at their scale)."""
+        pts = self.pos.reshape(-1, 2)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if not len(pts):
+            return
+        (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
+        self.view.disableAutoRange()
+        self.view.setRange(xRange=(x0, x1), yRange=(y0, y1), padding=0.12)
+        vx, vy = self.view.viewRange()
+        self.time_text.setPos(vx[0], vy[1])
+
+    # -- playing -------------------------------------------------------------------------------
+    def play(self):
+        if self.results.n < 2:
+            return
+        if self.frame >= self.results.n - 1 and not self.loop_box.isChecked():
+            self.clock = float(self.t[0])   # play again from the start
+        self._elapsed.start()
+        self.timer.start()
+        self._set_play_button(True)
+
+    def pause(self):
+        self.timer.stop()
+        self._set_play_button(False)
+
+    @property
+    def playing(self) -> bool:
+        return self.timer.isActive()
+
+    def _set_play_button(self, on: bool):
+        self.play_button.blockSignals(True)
+        self.play_button.setChecked(on)
+        self.play_button.setText("Pause" if on else "Play")
+        self.play_button.blockSignals(False)
+
+    def _tick(self):
+        self.advance(self._elapsed.restart() / 1000.0)
+
+    def advance(self, wall_seconds: float):
+        """Move the clock on by wall time times the speed; loop or stop at the end."""
+        t0, t1 = float(self.t[0]), float(self.t[-1])
+        self.clock += wall_seconds * self.speed
+        if self.clock > t1:
+            if self.loop_box.isChecked() and t1 > t0:
+                self.clock = t0 + (self.clock - t0) % (t1 - t0)
+            else:
+                self.clock = t1
+                self.pause()
+        i = int(np.searchsorted(self.t, self.clock + 1e-12 * max(abs(t1), 1.0),
+                                side="right")) - 1
+        self.set_frame(max(i, 0))
+
+    # -- traces -----------------------------------------------------------------------------------
+    def set_traces(self, joint_numbers):
+        """Trace the paths of these joints (replacing the traces shown)."""
+        wanted = {[j.jn for j in self.model.joints].index(jn) for jn in joint_numbers}
+        for j in list(self.traces):
+            if j not in wanted:
+                self.view.removeItem(self.traces.pop(j))
+        for j in sorted(wanted - set(self.traces)):
+            curve = pg.PlotCurveItem(pen=pg.mkPen(colour(len(self.traces)), width=1.5))
+            curve.setZValue(-1)
+            self.view.addItem(curve)
+            self.traces[j] = curve
+        self.trace_list.blockSignals(True)
+        for k in range(self.trace_list.count()):
+            self.trace_list.item(k).setCheckState(Qt.Checked if k in wanted else Qt.Unchecked)
+        self.trace_list.blockSignals(False)
+        self.set_frame(self.frame)
+
+    def _traces_ticked(self, _item):
+        self.set_traces([self.model.joints[k].jn for k in range(self.trace_list.count())
+                         if self.trace_list.item(k).checkState() == Qt.Checked])
+
+    # -- export ----------------------------------------------------------------------------------
+    def export_stride(self) -> int:
+        return max(1, -(-self.results.n // MAX_EXPORT_FRAMES))
+
+    def export_fps(self, stride: int) -> float:
+        """Frames a second that play the exported steps at the chosen speed."""
+        if self.results.n < 2:
+            return 10.0
+        dt = (self.t[-1] - self.t[0]) / (self.results.n - 1)
+        return float(np.clip(self.speed / (dt * stride), 1.0, 50.0)) if dt > 0 else 10.0
+
+    def export_animation(self, path, stride: int | None = None) -> int:
+        """Write every ``stride``-th output step as a GIF or MP4 frame; returns the count."""
+        stride = stride or self.export_stride()
+        was = self.frame
+        self.pause()
+
+        def frames():
+            for i in range(0, self.results.n, stride):
+                self.set_frame(i)
+                yield exporting.image_array(self.view)
+
+        try:
+            return exporting.save_animation(path, frames(), self.export_fps(stride))
+        finally:
+            self.set_frame(was)
+
+    def save_frame(self, path) -> Path:
+        return exporting.save_png(self.view, path)
+
+    def export_animation_dialog(self):
+        path, _ = QFileDialog.getSaveFileName(self, "Export animation", "",
+                                              "GIF animation (*.gif);;MP4 video (*.mp4)")
+        if path:
+            self._guarded(self.export_animation, path)
+
+    def save_frame_dialog(self):
+        path, _ = QFileDialog.getSaveFileName(self, "Save frame", "", "PNG picture (*.png)")
+        if path:
+            self._guarded(self.save_frame, path)
+
+    def _guarded(self, action, path):
+        try:
+            action(path)
+        except DamesError as exc:
+            messages.show_error(self, "Export failed", exc)
+
+    # -- pictures for the docs -----------------------------------------------------------------
+    def save_screenshots(self, folder, stem: str = "simulation") -> list[Path]:
+        """The window at the start, the middle and the end of the motion."""
+        from ..screenshots import grab
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        shots = []
+        for name, i in (("start", 0), ("middle", self.results.n // 2),
+                        ("end", self.results.n - 1)):
+            self.set_frame(i)
+            shots.append(grab(self, folder / f"{stem}-{name}.png"))
+        return shots
+
+    def closeEvent(self, event):
+        self.timer.stop()
+        super().closeEvent(event)
