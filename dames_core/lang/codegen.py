@@ -347,7 +347,8 @@ class CompiledSection:
         self._line_map = checked.line_map
         self._fast = _build(self.source, f"<#{self.name}>")
         self._checked = _build(self.checked_source, f"<#{self.name} checked>")
-        self._kinds = [(k, bool(VARIABLES[n].rank)) for k, n in enumerate(self.outputs)]
+        self._finite = _build(_finite_source(self.outputs, self.writes_state), "<finite>",
+                              "_finite")
 
     def __call__(self, ti, tiv, tia, tm, nst=1.0):
         saved = (list(ti), list(tiv)) if self.writes_state else None
@@ -379,17 +380,6 @@ class CompiledSection:
         err.time = tm
         raise err
 
-    def _finite(self, out, ti, tiv) -> bool:
-        for k, is_dict in self._kinds:
-            v = out[k]
-            s = sum(v.values()) if is_dict else v
-            if s - s != 0.0:
-                return False
-        if self.writes_state:
-            s = sum(ti) + sum(tiv)
-            return s - s == 0.0
-        return True
-
     def run(self, ti=(), tiv=(), tia=(), tm=0.0, nst=1.0) -> dict:
         """Convenience: the outputs as a dict name -> value (copies the inputs)."""
         ti, tiv = [float(x) for x in ti], [float(x) for x in tiv]
@@ -402,10 +392,28 @@ class CompiledSection:
         return res
 
 
-def _build(source: str, filename: str):
+def _finite_source(outputs, writes_state) -> str:
+    """A function telling whether every output (and ti/tiv) is finite: one sum, one test.
+
+    inf - inf gives nan, so a sum is finite only if every term is (or it overflows,
+    which merely sends the run through the checked version).
+    """
+    terms = [f"sum(_o[{k}].values())" if VARIABLES[n].rank else f"_o[{k}]"
+             for k, n in enumerate(outputs)]
+    if writes_state:
+        terms += ["sum(_ti)", "sum(_tiv)"]
+    return (f"def _finite(_o, _ti, _tiv):\n    _s = {' + '.join(terms) or '0.0'}\n"
+            f"    return _s - _s == 0.0\n")
+
+
+def _build(source: str, filename: str, name="_run"):
     ns = dict(_NAMESPACE)
-    exec(compile(source, filename, "exec"), ns)   # our generated source only
-    return ns["_run"]
+    try:
+        exec(compile(source, filename, "exec"), ns)   # our generated source only
+    except (SyntaxError, RecursionError, MemoryError) as e:
+        raise LanguageError(f"the section is too complex to compile ({type(e).__name__})",
+                            section=filename.strip("<>#").split()[0]) from None
+    return ns[name]
 
 
 def compile_section(text: str, section: str, M: int | None = None,
