@@ -151,6 +151,18 @@ def test_kinematic_results_fill_motion_and_leave_loads_nan(fourbar_results):
     assert np.allclose(np.hypot(*r.joint_vel[:, 1].T), A * 2 * np.pi, atol=1e-13, rtol=0)
 
 
+def test_kinematic_results_go_to_bk1_to_bk4(tmp_path, fourbar_results):
+    """Thesis 4.3: BK1-BK3 the coordinates, BK4 the joints; no X or loads in kd = 0."""
+    from dames_core.io.results_files import write_bk
+    paths = write_bk(fourbar_results, tmp_path, "fourbar")
+    assert sorted(p.name for p in paths) == [f"fourbar.BK{i}" for i in (1, 2, 3, 4)]
+    for i, name in ((1, "q"), (2, "qd"), (3, "qdd")):
+        table = np.loadtxt(tmp_path / f"fourbar.BK{i}", comments=";")
+        assert np.allclose(table[:, 1:], getattr(fourbar_results, name), rtol=1e-14, atol=0)
+    joints = np.loadtxt(tmp_path / "fourbar.BK4", comments=";")
+    assert np.allclose(joints[:, 1:11], fourbar_results.joint_pos.reshape(101, 10), rtol=1e-14)
+
+
 # -- the slider-crank ----------------------------------------------------------------------
 SA, SB, SE = 0.10, 0.30, 0.02     # crank, rod, offset of the slider line (examples/slider-crank)
 
@@ -183,20 +195,29 @@ INVERTED_SLIDER_CRANK = """\
 3 0 0 1 2
 1.0 0.21 2.7
 """
-CRANK_SQUARED = [   # phi1 = 2 pi t + 1 written as phi1^2 = (2 pi t + 1)^2: dptc is not zero
-    "ntc=1\nnsc=0\ntc(1)=power(ti(1),2)-power(2*pi*tm+1,2)\nreturn\n",
-    "ntc=1\nnsc=0\nif(nst=2)\ngoto 10\nendif\ntc(1)=power(ti(1),2)-power(2*pi*tm+1,2)\n"
-    "ptc(1,1)=2*ti(1)\npttc(1)=-2*(2*pi*tm+1)*2*pi\ngoto 20\n10:\ndptc(1,1)=2*tiv(1)\n"
-    "dpttc(1)=-8*pi*pi\n20:\nreturn\n",
-]
+# phi1 = 2 pi t + 1 written so that the user row's J-dot qd is not zero: quadratic in
+# phi1 (dptc = 2 phi1'), and with a mixed term in phi1 and t (dptc = 1, and dpttc, the
+# total time derivative of pttc, holds phi1')
+CRANK_CODES = {
+    "squared, derived": (True, "ntc=1\nnsc=0\ntc(1)=power(ti(1),2)-power(2*pi*tm+1,2)\n"
+                               "return\n"),
+    "squared, hand-written": (False, "ntc=1\nnsc=0\nif(nst=2)\ngoto 10\nendif\n"
+                                     "tc(1)=power(ti(1),2)-power(2*pi*tm+1,2)\nptc(1,1)=2*ti(1)\n"
+                                     "pttc(1)=-2*(2*pi*tm+1)*2*pi\ngoto 20\n10:\n"
+                                     "dptc(1,1)=2*tiv(1)\ndpttc(1)=-8*pi*pi\n20:\nreturn\n"),
+    "mixed, derived": (True, "ntc=1\nnsc=0\ntc(1)=(ti(1)-2*pi*tm-1)*(1+tm)\nreturn\n"),
+    "mixed, hand-written": (False, "ntc=1\nnsc=0\nif(nst=2)\ngoto 10\nendif\n"
+                                   "tc(1)=(ti(1)-2*pi*tm-1)*(1+tm)\nptc(1,1)=1+tm\n"
+                                   "pttc(1)=ti(1)-2*pi*tm-1-2*pi*(1+tm)\ngoto 20\n10:\n"
+                                   "dptc(1,1)=1\ndpttc(1)=tiv(1)-4*pi\n20:\nreturn\n"),
+}
 
 
-@pytest.mark.parametrize("derive, code", [(True, CRANK_SQUARED[0]), (False, CRANK_SQUARED[1])],
-                         ids=["derived", "hand-written"])
+@pytest.mark.parametrize("derive, code", CRANK_CODES.values(), ids=CRANK_CODES.keys())
 def test_lever_of_varying_length_and_angle_follows_its_closed_form(tmp_path, derive, code):
     """The lever from its pivot to the crank pin: z = a e^{i phi1} - d, phi2 = |z|,
     phi3 = arg z.  Its acceleration needs the Coriolis term 2 L' th' of J-dot qd, and
-    the user row's dptc * qd (tc is quadratic in phi1)."""
+    the user row's dptc * qd + dpttc."""
     deck = tmp_path / "inverted.dat"
     deck.write_text(INVERTED_SLIDER_CRANK + "#uscons\n" + code + "#end\n")
     m = load(deck)
