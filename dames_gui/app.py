@@ -37,12 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
 def run_to_end(window) -> None:
     """Start the run and turn the event loop until it is done."""
     loop = QEventLoop()
+    window.run_finished.connect(loop.quit)
     window.start_run()
-    if window.worker is None:
-        return
-    window.worker.done.connect(lambda *_: loop.quit())
-    loop.exec()
-    QApplication.processEvents()   # deliver the queued done() to the window too
+    if window.worker is not None:
+        loop.exec()
+    window.run_finished.disconnect(loop.quit)
 
 
 def main(argv=None) -> int:

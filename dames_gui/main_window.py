@@ -10,7 +10,7 @@ import importlib
 import re
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt
+from PySide6.QtCore import QSettings, Qt, Signal
 from PySide6.QtGui import QAction, QIcon, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QStackedWidget)
 
@@ -46,6 +46,9 @@ def _optional_window(module: str, cls: str):
 
 
 class MainWindow(QMainWindow):
+    #: a run ended (results or None, error or None); emitted in the GUI thread
+    run_finished = Signal(object, object)
+
     def __init__(self, parent=None):
         super().__init__(parent)
         self.setObjectName("DAMESMainWindow")
@@ -81,7 +84,6 @@ class MainWindow(QMainWindow):
         self.doc.results_changed.connect(self.update_actions)
         self.doc.reset.connect(self.update_status)
         self.resize(1280, 800)
-        self.resizeDocks([self.problems_dock], [110], Qt.Vertical)
         self.restore_layout()
         self.update_title()
         self.update_status()
@@ -242,7 +244,7 @@ class MainWindow(QMainWindow):
                 (self.act_simulation, "dames_gui.views.simulation_window",
                  "SimulationWindow", "simulation")):
             available = _optional_window(module, cls) is not None
-            has = self.doc.results is not None
+            has = self.doc.results is not None and self.doc.results.n > 0
             act.setEnabled(available and has and not running)
             if not available:
                 act.setToolTip(f"the {what} window is coming in a later version")
@@ -274,8 +276,10 @@ class MainWindow(QMainWindow):
             worker.wait()
             worker.deleteLater()
         partial = getattr(error, "partial", None) if error is not None else None
-        if results is not None or partial is not None:
-            self.doc.set_results(results if results is not None else partial)
+        if results is not None:
+            self.doc.set_results(results)
+        elif partial is not None and partial.n > 0:   # what was computed before it stopped
+            self.doc.set_results(partial)
         self.update_status()
         self.update_actions()
         if isinstance(error, Cancelled):
@@ -289,6 +293,7 @@ class MainWindow(QMainWindow):
             n = results.n if results is not None else 0
             self.status_label.setText(f"the {self.doc.model.kind} analysis finished: "
                                       f"{n} output steps")
+        self.run_finished.emit(results, error)
 
     def show_results(self):
         self._open_child("dames_gui.views.results_window", "ResultsWindow")
@@ -298,10 +303,14 @@ class MainWindow(QMainWindow):
 
     def _open_child(self, module, cls):
         window_cls = _optional_window(module, cls)
-        if window_cls is None or self.doc.results is None:
+        if window_cls is None or self.doc.results is None or self.doc.results.n == 0:
             self.update_actions()
             return None
-        w = window_cls(self.doc.results, self.doc.model)
+        try:
+            w = window_cls(self.doc.results, self.doc.model)
+        except Exception as exc:  # noqa: BLE001 - a failing view must not take the editor down
+            messages.show_error(self, f"Cannot open the {cls}", exc)
+            return None
         self.child_windows.append(w)
         w.show()
         return w
@@ -341,7 +350,8 @@ class MainWindow(QMainWindow):
         if not self._force_close and not self.project.maybe_keep_changes():
             event.ignore()
             return
-        self.save_layout()
+        if not self._force_close:   # a headless or test close keeps the user's layout
+            self.save_layout()
         self.shutdown()
         event.accept()
 

@@ -2,7 +2,7 @@
 Activating one asks the window to show the cell or the code line it is about."""
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QSize, Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QListWidget, QListWidgetItem
 
@@ -18,6 +18,9 @@ class ProblemsPanel(QListWidget):
         self.itemClicked.connect(self._chosen)
         doc.problems_changed.connect(self.refresh)
         self.refresh()
+
+    def sizeHint(self):
+        return QSize(400, 100)   # a few lines: the editors need the room
 
     def refresh(self):
         self.clear()

@@ -26,6 +26,7 @@ def save_screenshots(window, folder, *, expression_section: str | None = None) -
     and simulation windows when there are results (and part 2 is installed)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    window.resize(1280, 800)
     window.show()
     window.data_editor.redraw()
     shots = []
@@ -48,3 +49,47 @@ def save_screenshots(window, folder, *, expression_section: str | None = None) -
             child.resize(1100, 750)
             shots.append(grab(child, folder / f"{name}.png"))
     return shots
+
+
+def break_expression(window, section: str = "uscons") -> None:
+    """Put a syntax error in a section (for the picture of an error marked)."""
+    editor = window.code_editor.editors[section]
+    lines = editor.toPlainText().splitlines()
+    at = next((i for i, t in enumerate(lines) if "=" in t and not t.lstrip().startswith(";")),
+              0)
+    lines[at] = lines[at] + " *) 2"
+    editor.setPlainText("\n".join(lines) + "\n")
+    window.code_editor.commit(section)
+    window.doc.validate()
+
+
+def main(argv=None) -> int:
+    """``python -m dames_gui.screenshots DIR MODEL``: the pictures in docs/screenshots."""
+    import argparse
+    import sys
+    from .app import configure_application, run_to_end
+    from .main_window import MainWindow
+    p = argparse.ArgumentParser(prog="python -m dames_gui.screenshots")
+    p.add_argument("folder", type=Path)
+    p.add_argument("model")
+    p.add_argument("--run", action="store_true")
+    args = p.parse_args(argv)
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    configure_application(app)
+    window = MainWindow()
+    if not window.project.open_path(args.model, ask=False):
+        return 1
+    window.show()
+    if args.run:
+        run_to_end(window)
+    for path in save_screenshots(window, args.folder):
+        print(path)
+    break_expression(window)
+    window.show_page("code:uscons")
+    print(grab(window, args.folder / "expression-editor-error.png"))
+    window.close_without_asking()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

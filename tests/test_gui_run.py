@@ -23,24 +23,24 @@ def _kinematic_ex5(win, deck):
 
 def test_run_in_the_worker_gives_the_prescribed_motion(main_window, deck, qtbot):
     model = _kinematic_ex5(main_window, deck)
-    ticks, steps = [], []
+    ticks, shown_while_running = [], []
     ticker = QTimer(main_window, interval=5)
     ticker.timeout.connect(lambda: ticks.append(1))
     ticker.start()
-    main_window.act_run.trigger()
-    worker = main_window.worker
-    assert worker is not None and not main_window.act_run.isEnabled()
-    worker.progressed.connect(lambda p: steps.append(p.step))
-    assert main_window.run_panel.isVisible()
-    with qtbot.waitSignal(worker.done, timeout=30000):
-        pass
+    main_window.run_panel.bar.valueChanged.connect(
+        lambda v: shown_while_running.append(main_window.worker is not None))
+    with qtbot.waitSignal(main_window.run_finished, timeout=30000) as blocker:
+        main_window.act_run.trigger()
+        assert main_window.worker is not None and not main_window.act_run.isEnabled()
+        assert main_window.run_panel.isVisible()
     ticker.stop()
-    qtbot.waitUntil(lambda: main_window.worker is None, timeout=3000)
-    results = main_window.doc.results
-    assert results is not None and not results.partial and main_window.last_run_error is None
+    results, error = blocker.args
+    assert error is None and main_window.worker is None
+    assert results is main_window.doc.results and not results.partial
     n = int(round(model.char.tt / model.char.dt)) + 1
-    assert results.n == n and steps[-1] == n
-    assert ticks, "the event loop did not turn during the run"
+    assert results.n == n and main_window.run_panel.bar.value() == n
+    # the GUI thread handled progress (and timers) while the worker was still running
+    assert any(shown_while_running) and ticks, "the event loop did not turn during the run"
     # tc(1): phi3 = 6.2832 sin(.3927 t) + 1.5708 (thesis 4.2.1 and Example 5)
     t = results.t
     assert np.allclose(results.q[:, 2], 2 * np.pi * np.sin(.3927 * t) + 1.5708, atol=1e-9)
@@ -53,15 +53,14 @@ def test_cancel_a_long_run_keeps_the_partial_results(main_window, deck, qtbot):
     model = _kinematic_ex5(main_window, deck)
     model.char.dt, model.char.tt = 1e-3, 200.0      # 200 001 steps: minutes of work
     main_window.start_run()
-    worker = main_window.worker
-    with qtbot.waitSignal(worker.progressed, timeout=10000):
-        pass
-    assert main_window.run_panel.bar.maximum() == 200001
-    with qtbot.waitSignal(worker.done, timeout=10000) as blocker:
+    bar = main_window.run_panel.bar
+    qtbot.waitUntil(lambda: bar.value() >= 2, timeout=10000)
+    assert bar.maximum() == 200001
+    assert main_window.run_panel.elapsed_label.text().endswith(" s")
+    with qtbot.waitSignal(main_window.run_finished, timeout=10000) as blocker:
         main_window.run_panel.cancel_button.click()
     results, error = blocker.args
     assert results is None and isinstance(error, Cancelled)
-    qtbot.waitUntil(lambda: main_window.worker is None, timeout=3000)
     partial = main_window.doc.results
     assert partial is not None and partial.partial and 1 <= partial.n < 200001
     assert np.allclose(partial.q[:, 2], 2 * np.pi * np.sin(.3927 * partial.t) + 1.5708)
@@ -72,11 +71,9 @@ def test_cancel_a_long_run_keeps_the_partial_results(main_window, deck, qtbot):
 def test_a_model_error_is_a_message_that_says_where(main_window, deck, qtbot):
     _kinematic_ex5(main_window, deck)
     main_window.doc.model.elements[2].nti = 99
-    main_window.start_run()
-    with qtbot.waitSignal(main_window.worker.done, timeout=10000) as blocker:
-        pass
+    with qtbot.waitSignal(main_window.run_finished, timeout=10000) as blocker:
+        main_window.start_run()
     assert isinstance(blocker.args[1], ModelError)
-    qtbot.waitUntil(lambda: messages.last_error is not None, timeout=3000)
     title, text = messages.last_error
     assert "element 3" in text and "nti" in text and "Traceback" not in text
 
@@ -85,10 +82,8 @@ def test_a_failed_analysis_is_a_message_with_the_time(main_window, deck, qtbot):
     model = _kinematic_ex5(main_window, deck)
     # a crank as long as the frame is wide cannot close loop 1 at every time step
     model.elements[0].cl = 500.0
-    main_window.start_run()
-    with qtbot.waitSignal(main_window.worker.done, timeout=20000) as blocker:
-        pass
+    with qtbot.waitSignal(main_window.run_finished, timeout=20000) as blocker:
+        main_window.start_run()
     assert isinstance(blocker.args[1], AnalysisFailure)
-    qtbot.waitUntil(lambda: messages.last_error is not None, timeout=3000)
     title, text = messages.last_error
     assert "t = " in text and "Traceback" not in text

@@ -37,6 +37,8 @@ def solve_configuration(model) -> Configuration:
     core cannot solve (missing parts, bad counts, no convergence) the joints are
     drawn at the raw estimates and ``note`` says why.
     """
+    if not model.joints:
+        return Configuration(None, "no joints yet: add joint records to see the mechanism")
     try:
         from dames_core.geometry import Geometry
         geom = Geometry(model)
@@ -44,10 +46,13 @@ def solve_configuration(model) -> Configuration:
     except (DamesError, ImportError, ValueError, KeyError, IndexError) as exc:
         return Configuration(None, f"cannot draw the mechanism: {exc}")
     try:
-        q = _solve_positions(model, geom, q0)
+        q = _solve_positions(model, geom, q0) if geom.M else q0
         note = ""
     except (DamesError, ImportError, ValueError, np.linalg.LinAlgError) as exc:
         q, note = q0, f"drawn at the initial estimates, not solved: {exc}"
+    except Exception as exc:  # noqa: BLE001 - a preview must survive a core bug
+        q, note = q0, (f"drawn at the initial estimates; the position solve failed "
+                       f"({type(exc).__name__}: {exc})")
     pos = np.asarray(geom.joint_positions(q), dtype=float)
     if not np.all(np.isfinite(pos)):
         return Configuration(None, "cannot draw the mechanism: joint positions are not finite")
