@@ -270,6 +270,15 @@ def _entry_name(name, key) -> str:
     return f"{name}({','.join(str(i) for i in idx)})"
 
 
+def _put(ex, name, dname, key, d, M):
+    """Store a partial and its total time derivative, leaving zeros out."""
+    if d != 0:
+        ex[name][key] = d
+        dd = _ddt(d, M)
+        if dd != 0:
+            ex[dname][key] = dd
+
+
 def derive(tree, M: int) -> Derivatives:
     """Symbolic tc/sc of a #uscons tree and their derivatives (DerivationUnavailable)."""
     try:
@@ -290,26 +299,11 @@ def derive(tree, M: int) -> Derivatives:
         ex = {k: {} for k in ("ptc", "pttc", "dptc", "dpttc", "psc", "dpsc")}
         for i, g in enumerate(tc, start=1):
             for j in range(1, M + 1):
-                d = sp.diff(g, phi(j))
-                if d != 0:
-                    ex["ptc"][(i, j)] = d
-                    dd = _ddt(d, M)
-                    if dd != 0:
-                        ex["dptc"][(i, j)] = dd
-            gt = sp.diff(g, T)
-            if gt != 0:
-                ex["pttc"][i] = gt
-                dgt = _ddt(gt, M)
-                if dgt != 0:
-                    ex["dpttc"][i] = dgt
+                _put(ex, "ptc", "dptc", (i, j), sp.diff(g, phi(j)), M)
+            _put(ex, "pttc", "dpttc", i, sp.diff(g, T), M)
         for i, s in enumerate(sc, start=1):
             for j in range(1, M + 1):
-                d = sp.diff(s, phi(j))
-                if d != 0:
-                    ex["psc"][(i, j)] = d
-                    dd = _ddt(d, M)
-                    if dd != 0:
-                        ex["dpsc"][(i, j)] = dd
+                _put(ex, "psc", "dpsc", (i, j), sp.diff(s, phi(j)), M)
         return Derivatives(ntc, nsc, M, ex)
     except DerivationUnavailable:
         raise
