@@ -262,3 +262,47 @@ def test_shipped_examples_are_the_thesis_decks(name):
     assert shipped.title.startswith("Thesis Example")
     shipped.title = original.title
     assert shipped.to_dict() == original.to_dict()
+
+
+# Bars 2 and 1.5 from the pivot (phi1, phi2), masses 4 and 2.5 at the knee and the tip,
+# a spring on phi1 (fpc), and the tip held on the vertical line x = 2.5 by sc(1).
+TIP_ON_A_LINE = """\
+2 0 2 3 0 0 3 8 9.81 2.0e11 0 1
+1 2.0 0 0.0 1 1 2 1 9 9 2 3 4   0 0 0 0 1e-4 1e-8
+2 1.5 0 0.0 2 2 3 5 3 4 6 7 8   0 0 0 0 1e-4 1e-8
+1 0 0 0
+2 4.0 0 1 1
+3 2.5 0 2 1 2
+1 0.9 0 1 1 1
+-0.6
+#uscons
+ntc=0
+nsc=1
+sc(1)=2*cos(ti(1))+1.5*cos(ti(2))-2.5
+return
+#end
+#drive
+fpc(1)=-300*(ti(1)-0.7)
+return
+#end
+"""
+
+
+def test_user_constraint_rows_in_the_exact_jacobian():
+    """sc rows enter through lambda (dG/dq v) (acceleration_terms): the exact Jacobian
+    equals the sixth-order one, and the stiffness is V'' on the constraint (sympy)."""
+    model = parse_deck(TIP_ON_A_LINE)
+    eq = equilibrium_of(model)
+    pt = eq.point([0.9, -0.6])
+    assert np.any(pt.lam != 0.0)
+    assert eq.exact_jacobian(pt) == pytest.approx(eq.thesis_jacobian(pt), rel=1e-7)
+    res = api.run(model)
+    p1, p2 = res.q[-1]
+    assert abs(2 * np.cos(p1) + 1.5 * np.cos(p2) - 2.5) < 1e-10
+    x = sympy.Symbol("x")
+    phi2 = -sympy.acos((2.5 - 2 * sympy.cos(x)) / 1.5)      # the branch of the guess
+    V = 9.81 * (4.0 * 2 * sympy.sin(x) + 2.5 * (2 * sympy.sin(x) + 1.5 * sympy.sin(phi2))) \
+        + 150 * (x - 0.7) ** 2
+    assert float(sympy.diff(V, x).subs(x, p1)) == pytest.approx(0.0, abs=1e-8)
+    assert res.info["eigenvalues"][0] == pytest.approx(
+        float(sympy.diff(V, x, 2).subs(x, p1)), rel=1e-7)
