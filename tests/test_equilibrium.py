@@ -8,7 +8,7 @@ import sympy
 from dames_core import api
 from dames_core.analyses.common import Setup
 from dames_core.analyses.equilibrium import Equilibrium
-from dames_core.errors import AnalysisFailure, Cancelled
+from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError
 from dames_core.geometry import Geometry
 from dames_core.io.deck import parse_deck
 
@@ -306,3 +306,12 @@ def test_user_constraint_rows_in_the_exact_jacobian():
     assert float(sympy.diff(V, x).subs(x, p1)) == pytest.approx(0.0, abs=1e-8)
     assert res.info["eigenvalues"][0] == pytest.approx(
         float(sympy.diff(V, x, 2).subs(x, p1)), rel=1e-7)
+
+
+def test_user_code_errors_keep_their_location_and_the_history():
+    """A load on the restrained freedom (5) has nowhere to act: #usload is named."""
+    model = pendulum(150.0, 0.1, 0.3)
+    model.code.usload = "usl(5)=1.0\nreturn\n"
+    with pytest.raises(EvaluationError, match="restrained") as info:
+        api.run(model)
+    assert info.value.section == "usload" and info.value.partial.n == 0

@@ -228,8 +228,9 @@ def solve(model, opts):
                 or pt.norm == 0.0
     except Cancelled:
         raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
-    except AnalysisFailure as exc:
-        if exc.partial is None:
+    except (AnalysisFailure, EvaluationError) as exc:
+        # a user-code error keeps its type (section, line) and gets the history too
+        if getattr(exc, "partial", None) is None:
             exc.partial = b.build(partial=True, message=str(exc))
         raise
     b.info.update({"converged": True, "iterations": it, "residual": pt.norm})
