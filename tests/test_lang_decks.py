@@ -252,3 +252,11 @@ def test_derivative_report_at_one_state():
     assert derivative_report(m, 0.1, [0.03, 0.1], [0.0, 0.0]) == []
     report = derivative_report(m, 0.8, [0.03, 0.1], [0.0, 0.0])
     assert len(report) == 1 and "pttc(1)" in report[0]
+
+
+def test_a_hand_entry_beyond_nsc_is_an_error_with_derivation_too():
+    code = dict(deck_sections("ex5"), uscons="ntc=0\nnsc=1\nsc(1)=ti(1)\npsc(2,1)=1")
+    uc = UserCode.from_model(model_for("ex5", code=code))
+    assert uc.derivatives is not None
+    with pytest.raises(EvaluationError, match=r"psc\(2,1\) is assigned but nsc = 1"):
+        uc.position(0.0, np.zeros(6), np.zeros(6))

@@ -18,6 +18,7 @@ from .parser import parse_section
 #: a hand-written entry u differs from the derived d when |u-d| > ATOL + RTOL*max(|u|,|d|).
 #: RTOL allows the thesis's constants rounded to 4-5 digits (Example 5: 2.4674 = 2*pi*0.3927)
 ATOL, RTOL = 1e-6, 1e-4
+_SPATIAL = ("sc", "psc", "dpsc")   # rows after the ntc time-dependent ones
 
 
 def _initial_state(model):
@@ -128,15 +129,18 @@ class UserCode:
         for key, v in entries.items():
             i = key[0] if mat is not None else key
             if i > count:
-                line, col = self._cons.tree.first_write.get(name, (None, None))
-                what = "ntc" if offset == 0 else "nsc"
-                raise EvaluationError(f"{name}({i}{',' + str(key[1]) if mat is not None else ''}"
-                                      f") is assigned but {what} = {count}", section="uscons",
-                                      line=line, column=col)
+                raise self._row_error(name, key)
             if mat is None:
                 vec[offset + i - 1] = v
             else:
                 mat[offset + i - 1, key[1] - 1] = v
+
+    def _row_error(self, name, key) -> EvaluationError:
+        idx = key if isinstance(key, tuple) else (key,)
+        line, col = self._cons.tree.first_write.get(name, (None, None))
+        what, count = ("nsc", self.nsc) if name in _SPATIAL else ("ntc", self.ntc)
+        return EvaluationError(f"{name}({','.join(map(str, idx))}) is assigned but {what} = "
+                               f"{count}", section="uscons", line=line, column=col)
 
     def _matrix(self, out, tname, sname, vname):
         G, gv = np.zeros((self.n, self.M)), np.zeros(self.n)
@@ -147,15 +151,15 @@ class UserCode:
 
     def _compare(self, t, out, G, gv, names):
         for name, arr in zip(names, (G, G, gv)):
-            offset = self.ntc if name in ("psc", "dpsc") else 0
+            offset = self.ntc if name in _SPATIAL else 0
             for key, u in self._get(out, name).items():
                 idx = key if isinstance(key, tuple) else (key,)
                 label = f"{name}({','.join(map(str, idx))})"
                 if label in self._warned:
                     continue
+                if idx[0] > (self.nsc if name in _SPATIAL else self.ntc):
+                    raise self._row_error(name, key)
                 row = offset + idx[0] - 1
-                if row >= self.n or (len(idx) == 2 and idx[1] > self.M):
-                    continue   # reported by the hand-written path when it is used
                 d = arr[row, idx[1] - 1] if len(idx) == 2 else arr[row]
                 if abs(u - d) > ATOL + RTOL * max(abs(u), abs(d)):
                     self._warned.add(label)
