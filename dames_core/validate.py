@@ -13,7 +13,6 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
-
 import numpy as np
 
 from .errors import LanguageError, Problem
@@ -46,7 +45,7 @@ class _Report:
 
 
 def validate(model) -> list[Problem]:
-    """Every problem of ``model`` (errors and warnings), in record order."""
+    """Every problem of ``model``: errors and warnings, grouped by check."""
     r = _Report()
     _characteristic(model, r)
     elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
