@@ -221,40 +221,34 @@ class Derivatives:
         return i - 1 + (self.ntc if name in ("psc", "dpsc") else 0)
 
     def _compile(self, parts):
-        """parts: (kind, entries, rows, name), the matrix ('G') parts before the vector."""
+        """parts: (kind, entries, rows, name); one lambdified list, the (n, M) matrix
+        row by row and then the n-vector, so one numpy call shapes both."""
         n, M = self.ntc + self.nsc, self.M
-        mat_r, mat_c, vec_r, exprs, names = [], [], [], [], []
+        flat = [sp.Integer(0)] * (n * M + n)
+        names = [""] * len(flat)
         for kind, entries, rows, name in parts:
             for key, ex in entries.items():
-                if kind == "G":
-                    i, j = key
-                    mat_r.append(rows(name, i))
-                    mat_c.append(j - 1)
-                else:
-                    vec_r.append(rows(name, key))
-                exprs.append(ex)
-                names.append(_entry_name(name, key))
+                k = rows(name, key[0]) * M + key[1] - 1 if kind == "G" else \
+                    n * M + rows(name, key)
+                flat[k], names[k] = ex, _entry_name(name, key)
         args = (T, [phi(k) for k in range(1, M + 1)], [phid(k) for k in range(1, M + 1)])
-        fn = sp.lambdify(args, exprs, modules="math", cse=False) if exprs else None
-        nm = len(mat_r)
-        mat_r, mat_c, vec_r = np.array(mat_r, int), np.array(mat_c, int), np.array(vec_r, int)
+        fn = sp.lambdify(args, flat, modules="math", cse=False) if any(flat) else None
 
         def evaluate(t, q, qd):
-            G, g = np.zeros((n, M)), np.zeros(n)
             if fn is None:
-                return G, g
+                return np.zeros((n, M)), np.zeros(n)
             try:
-                vals = np.array(fn(float(t), q.tolist(), qd.tolist()), dtype=float)
+                vals = fn(float(t), q.tolist(), qd.tolist())
             except (ArithmeticError, ValueError, TypeError) as exc:
                 raise EvaluationError(f"a derived derivative cannot be evaluated at tm = "
                                       f"{t!r}: {exc}", section="uscons") from None
-            if not np.isfinite(vals).all():
-                bad = names[int(np.flatnonzero(~np.isfinite(vals))[0])]
+            s = sum(vals)
+            if s - s != 0.0:
+                bad = next(nm for nm, v in zip(names, vals) if v - v != 0.0)
                 raise EvaluationError(f"the derived {bad} is not finite at tm = {t!r}",
                                       section="uscons")
-            G[mat_r, mat_c] = vals[:nm]
-            g[vec_r] = vals[nm:]
-            return G, g
+            a = np.array(vals, dtype=float)
+            return a[:n * M].reshape(n, M), a[n * M:]
         evaluate.names = names
         return evaluate
 

@@ -64,7 +64,6 @@ class UserCode:
         self._zeros = [0.0] * self.M
         cons = sections["uscons"]
         self._cons, self._load, self._drive = cons, sections["usload"], sections["drive"]
-        self._slot = cons.slot
         q, qd = _initial_state(model)
         out = self._run(cons, 0.0, q, qd, 1.0)
         self.ntc, self.nsc = (self._count(out, n) for n in ("ntc", "nsc"))
@@ -112,12 +111,9 @@ class UserCode:
         k = sec.slot.get(name)
         return out[k] if k is not None else {}
 
-    def _get(self, out, name):
-        k = self._slot.get(name)
-        return out[k] if k is not None else {}
-
     def _count(self, out, name) -> int:
-        v = out[self._slot[name]] if name in self._slot else 0.0
+        k = self._cons.slot.get(name)
+        v = out[k] if k is not None else 0.0
         if v != int(v) or v < 0:
             line, col = self._cons.tree.first_write.get(name, (None, None))
             raise EvaluationError(f"{name} must be a whole number >= 0, got {v!r}",
@@ -144,25 +140,26 @@ class UserCode:
 
     def _matrix(self, out, tname, sname, vname):
         G, gv = np.zeros((self.n, self.M)), np.zeros(self.n)
-        self._rows(tname, self._get(out, tname), self.ntc, 0, None, G)
-        self._rows(sname, self._get(out, sname), self.nsc, self.ntc, None, G)
-        self._rows(vname, self._get(out, vname), self.ntc, 0, gv)
+        self._rows(tname, self._output(self._cons, out, tname), self.ntc, 0, None, G)
+        self._rows(sname, self._output(self._cons, out, sname), self.nsc, self.ntc, None, G)
+        self._rows(vname, self._output(self._cons, out, vname), self.ntc, 0, gv)
         return G, gv
 
     def _compare(self, t, out, G, gv, names):
         for name, arr in zip(names, (G, G, gv)):
             offset = self.ntc if name in _SPATIAL else 0
-            for key, u in self._get(out, name).items():
-                idx = key if isinstance(key, tuple) else (key,)
-                label = f"{name}({','.join(map(str, idx))})"
-                if label in self._warned:
+            count = self.nsc if name in _SPATIAL else self.ntc
+            for key, u in self._output(self._cons, out, name).items():
+                if (name, key) in self._warned:
                     continue
-                if idx[0] > (self.nsc if name in _SPATIAL else self.ntc):
+                two = isinstance(key, tuple)
+                i = key[0] if two else key
+                if i > count:
                     raise self._row_error(name, key)
-                row = offset + idx[0] - 1
-                d = arr[row, idx[1] - 1] if len(idx) == 2 else arr[row]
+                d = arr[offset + i - 1, key[1] - 1] if two else arr[offset + i - 1]
                 if abs(u - d) > ATOL + RTOL * max(abs(u), abs(d)):
-                    self._warned.add(label)
+                    self._warned.add((name, key))
+                    label = f"{name}({','.join(map(str, key)) if two else key})"
                     self.warnings.append(f"#uscons: the hand-written {label} = {float(u):.10g} "
                                          f"differs from the derived {float(d):.10g} at tm = "
                                          f"{float(t):.6g} (the derived value is used)")
@@ -172,8 +169,8 @@ class UserCode:
         """(g, G, gt) at nst = 1; clamps the section makes are written into q and qd."""
         out = self._run(self._cons, t, q, qd, 1.0)
         g = np.zeros(self.n)
-        self._rows("tc", self._get(out, "tc"), self.ntc, 0, g)
-        self._rows("sc", self._get(out, "sc"), self.nsc, self.ntc, g)
+        self._rows("tc", self._output(self._cons, out, "tc"), self.ntc, 0, g)
+        self._rows("sc", self._output(self._cons, out, "sc"), self.nsc, self.ntc, g)
         if self.derivatives is None:
             G, gt = self._matrix(out, "ptc", "psc", "pttc")
         else:
