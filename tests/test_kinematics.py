@@ -143,8 +143,9 @@ def test_kinematic_results_fill_motion_and_leave_loads_nan(fourbar_results):
     assert r.joint_pos.shape == (101, 5, 2) and r.joint_numbers == [1, 2, 3, 4, 5]
     for name in ("q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc"):
         assert np.all(np.isfinite(getattr(r, name))), name
-    assert np.all(np.isnan(r.X)) and np.all(np.isnan(r.element_loads))
-    assert r.element_loads.shape == (101, 5, 6)
+    # no structure in kd = 0: X has no columns (common.Setup), the element loads are NaN
+    assert r.X.shape == (101, 0)
+    assert r.element_loads.shape == (101, 5, 6) and np.all(np.isnan(r.element_loads))
     # ground pivots stay put; the crank pin runs on its circle at a w
     assert np.abs(r.joint_pos[:, 0]).max() == 0 and np.abs(r.joint_vel[:, 3]).max() == 0
     assert np.allclose(np.hypot(*r.joint_pos[:, 1].T), A, atol=1e-15, rtol=0)
@@ -336,6 +337,20 @@ def test_driving_the_slider_beyond_its_reach_fails_where_it_cannot_assemble():
     assert ("did not converge" in text and "worst equation loop 1" in text
             and "History: it" in text) or ("singular" in text and "phi1" in text)
     assert exc.partial.n == 50 and exc.partial.t[-1] == pytest.approx(0.49)
+
+
+def test_estimates_on_one_line_give_a_singular_jacobian_in_newton():
+    """All links sketched along x: no x-row can be corrected (the row of loop 1 x is 0)."""
+    m = example("fourbar")
+    m.estimates = [0.0, 0.0, 0.0]
+    with pytest.raises(ModelError, match="loop 1 is not independent"):
+        run(m)                      # validation sees it at the estimates ...
+    with pytest.raises(AnalysisFailure) as info:
+        next(kinematic.solve(m, options_for(m, {})))   # ... and so does the analysis
+    text = str(info.value)
+    assert "t = 0: the Jacobian is singular during the position solve" in text
+    assert info.value.details["equations"] == ["loop 1 x"]
+    assert info.value.details["coordinates"] == ["phi2", "phi3"]   # null vector (0, c, b)
 
 
 def test_newton_limits_are_the_users_and_failures_name_the_worst_equation():
