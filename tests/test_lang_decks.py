@@ -260,3 +260,17 @@ def test_a_hand_entry_beyond_nsc_is_an_error_with_derivation_too():
     assert uc.derivatives is not None
     with pytest.raises(EvaluationError, match=r"psc\(2,1\) is assigned but nsc = 1"):
         uc.position(0.0, np.zeros(6), np.zeros(6))
+
+
+def test_example_3_as_printed_with_one_endif_per_chain_means_the_same():
+    repaired = deck_sections("ex3")["uscons"]
+    lines = repaired.splitlines()
+    printed = "\n".join(ln for k, ln in enumerate(lines)
+                        if not (ln == "endif" and "restored" in lines[k + 1]))
+    assert printed.count("endif") == repaired.count("endif") - 2
+    a, b = (compile_section(t, "uscons", M=7) for t in (repaired, printed))
+    for t, q, qd in states(7, 11, 8):
+        for nst in (1, 2):
+            assert a.run(q, qd, tm=t, nst=nst) == b.run(q, qd, tm=t, nst=nst)
+    for x in (-5.0, 5.0):   # the front wheel's tc(3) applies on both sides of phi1 = 0
+        assert set(b.run([x] + [1.0] * 6, tm=0.1)["tc"]) == {1, 2, 3}

@@ -169,7 +169,7 @@ class _Emitter:
             return f"{ls} {op} {rs}", prec, None
         raise TypeError(n)
 
-    def index(self, n: Ref, write=False):
+    def index(self, n: Ref):
         """The key of an array entry: '3', '(1, 2)' or a guarded computed index."""
         var = VARIABLES[n.name]
         parts = []
@@ -425,4 +425,4 @@ def compile_section(text: str, section: str, M: int | None = None,
     return CompiledSection(tree, M, npc)
 
 
-__all__ = ["CompiledSection", "compile_section", "MAX_JUMPS", "LanguageError"]
+__all__ = ["CompiledSection", "compile_section", "MAX_JUMPS"]

@@ -401,6 +401,8 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
                 p.expect_eol("if(...)")
             elif kind == "else":
                 p.next()
+                if p.at("if"):
+                    raise p.error("write the if(...) of an else-if on the next line")
                 p.expect_eol("else")
                 if not stack:
                     raise p.error("else without a matching if", head)
