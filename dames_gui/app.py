@@ -25,6 +25,16 @@ def configure_application(app) -> None:
     app.setWindowIcon(icon("simulation"))
 
 
+def use_private_settings() -> Path:
+    """Headless runs start from the default layout and leave the user's settings alone."""
+    import tempfile
+    from PySide6.QtCore import QSettings
+    folder = Path(tempfile.mkdtemp(prefix="dames-gui-"))
+    QSettings.setDefaultFormat(QSettings.IniFormat)
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(folder))
+    return folder
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dames-gui", description="DAMES desktop program")
     p.add_argument("model", nargs="?", help="a project (.dames) or a deck (.dat)")
@@ -46,6 +56,8 @@ def run_to_end(window) -> None:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.screenshots is not None and QApplication.instance() is None:
+        use_private_settings()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     configure_application(app)
     from .main_window import MainWindow

@@ -335,8 +335,13 @@ class MainWindow(QMainWindow):
         geometry, state = s.value("window/geometry"), s.value("window/state")
         if geometry is not None:
             self.restoreGeometry(geometry)
-        if state is not None:
-            self.restoreState(state)
+        self._layout_restored = state is not None and self.restoreState(state)
+
+    def showEvent(self, event):
+        super().showEvent(event)
+        if not self._layout_restored:   # first start: a few lines of problems are enough
+            self._layout_restored = True
+            self.resizeDocks([self.problems_dock], [110], Qt.Vertical)
 
     def save_layout(self):
         s = QSettings()

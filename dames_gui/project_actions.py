@@ -71,10 +71,7 @@ class ProjectActions:
         if ask and not self.maybe_keep_changes():
             return False
         self.doc.remove_recovery()
-        try:
-            self.doc.open(path)
-        except (DamesError, OSError, ValueError) as exc:
-            messages.show_error(self.window, "Cannot open the file", exc)
+        if not self._attempt("Cannot open the file", lambda: self.doc.open(path)):
             return False
         remember(path)
         self.window.notify(f"opened {Path(path).name}")
@@ -95,20 +92,17 @@ class ProjectActions:
     def save(self) -> bool:
         if self.doc.path is None:
             return self.save_as()
-        return self._save_to(self.doc.path)
+        return self.save_to(self.doc.path)
 
     def save_as(self) -> bool:
         start = str(self.doc.path or Path(self._folder()) / "untitled.dames")
         path, _ = QFileDialog.getSaveFileName(self.window, "Save the project", start,
                                               "DAMES projects (*.dames)")
-        return bool(path) and self._save_to(Path(path))
+        return bool(path) and self.save_to(Path(path))
 
-    def _save_to(self, path: Path) -> bool:
+    def save_to(self, path: Path) -> bool:
         self.window.code_editor.commit_all()
-        try:
-            self.doc.save(path)
-        except (DamesError, OSError, ValueError) as exc:
-            messages.show_error(self.window, "Cannot save the project", exc)
+        if not self._attempt("Cannot save the project", lambda: self.doc.save(path)):
             return False
         remember(self.doc.path)
         self.window.notify(f"saved {self.doc.path.name}")
@@ -122,10 +116,14 @@ class ProjectActions:
 
     def export_to(self, path) -> bool:
         self.window.code_editor.commit_all()
+        return self._attempt("Cannot export the deck", lambda: self.doc.export_deck(path))
+
+    def _attempt(self, title: str, action) -> bool:
+        """Run a file action; a failure is a message that says what and where."""
         try:
-            self.doc.export_deck(path)
+            action()
         except (DamesError, OSError, ValueError) as exc:
-            messages.show_error(self.window, "Cannot export the deck", exc)
+            messages.show_error(self.window, title, exc)
             return False
         return True
 
@@ -179,10 +177,7 @@ class ProjectActions:
             if answer != QMessageBox.Yes:
                 discard_recovery(path)
                 continue
-            try:
-                self.doc.recover_from(path, original)
-            except (DamesError, OSError, ValueError) as exc:
-                messages.show_error(self.window, "Cannot recover the changes", exc)
-                continue
-            return True
+            if self._attempt("Cannot recover the changes",
+                             lambda: self.doc.recover_from(path, original)):
+                return True
         return False

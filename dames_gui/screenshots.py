@@ -67,13 +67,15 @@ def main(argv=None) -> int:
     """``python -m dames_gui.screenshots DIR MODEL``: the pictures in docs/screenshots."""
     import argparse
     import sys
-    from .app import configure_application, run_to_end
+    from .app import configure_application, run_to_end, use_private_settings
     from .main_window import MainWindow
     p = argparse.ArgumentParser(prog="python -m dames_gui.screenshots")
     p.add_argument("folder", type=Path)
     p.add_argument("model")
     p.add_argument("--run", action="store_true")
     args = p.parse_args(argv)
+    if QApplication.instance() is None:
+        use_private_settings()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     configure_application(app)
     window = MainWindow()

@@ -175,3 +175,16 @@ def test_picture_is_redrawn_after_an_edit(main_window, deck, qtbot):
         _cell(main_window, "elements", row, "cl"), "20")
     qtbot.waitUntil(lambda: view.positions is not None and (
         before is None or not np.allclose(view.positions, before)), timeout=3000)
+
+
+def test_ground_is_where_no_coordinate_moves_a_joint(main_window):
+    from dames_gui.views.mechanism_view import solve_configuration
+    from dames_gui.project_actions import EXAMPLES
+    assert main_window.project.open_path(EXAMPLES / "fourbar.dames", ask=False)
+    model = main_window.doc.model
+    config = solve_configuration(model)
+    fixed = {j.jn for j, f in zip(model.joints, config.fixed) if f}
+    # the four-bar's frame: joint 1 at the origin and joint 4 at the end of the fixed
+    # element 4 (cl = 0.4, alc = 0, no coordinate)
+    assert fixed == {1, 4}
+    assert np.allclose(config.positions[[0, 3]], [[0, 0], [0.4, 0]])

@@ -38,7 +38,7 @@ def test_save_reopen_compare(make_window, deck, tmp_path):
     tm.setData(idx, "9.25")
     win.code_editor.editors["drive"].setPlainText("fpc(1)=2\nreturn\n")  # committed on save
     target = tmp_path / "robot.dames"
-    assert win.project._save_to(target)
+    assert win.project.save_to(target)
     assert target.exists() and not win.doc.dirty and not win.isWindowModified()
     assert "robot.dames" in win.windowTitle()
     other = make_window()
@@ -80,7 +80,7 @@ def test_a_crash_leaves_a_recovery_file_that_is_offered(make_window, deck, tmp_p
                                                         monkeypatch):
     win = make_window()
     saved = tmp_path / "robot.dames"
-    assert win.project.open_path(deck("ex5"), ask=False) and win.project._save_to(saved)
+    assert win.project.open_path(deck("ex5"), ask=False) and win.project.save_to(saved)
     tm, idx = _cl_cell(win)
     tm.setData(idx, "12.5")
     recovery = win.doc.autosave_now()            # what the autosave timer does
@@ -94,15 +94,19 @@ def test_a_crash_leaves_a_recovery_file_that_is_offered(make_window, deck, tmp_p
     assert fresh.doc.model.elements[0].cl == 12.5
     assert fresh.doc.path == saved and fresh.doc.dirty   # the changes are still unsaved
     assert pending_recoveries() == []
-    assert fresh.project._save_to(saved) and not fresh.doc.dirty
+    assert fresh.project.save_to(saved) and not fresh.doc.dirty
+
+
+def _edited_with_recovery(win, deck):
+    win.project.open_path(deck("ex5"), ask=False)
+    tm, idx = _cl_cell(win)
+    tm.setData(idx, "3")
+    return win.doc.autosave_now()
 
 
 def test_recovery_declined_is_removed(make_window, deck, monkeypatch):
     win = make_window()
-    win.project.open_path(deck("ex5"), ask=False)
-    tm, idx = _cl_cell(win)
-    tm.setData(idx, "3")
-    win.doc.autosave_now()
+    _edited_with_recovery(win, deck)
     win.doc.shutdown()
     _answer(monkeypatch, QMessageBox.No)
     assert not make_window().project.offer_recovery()
@@ -112,10 +116,7 @@ def test_recovery_declined_is_removed(make_window, deck, monkeypatch):
 def test_clean_close_removes_the_recovery_and_keeps_the_layout(make_window, deck,
                                                                fresh_settings, monkeypatch):
     win = make_window()
-    win.project.open_path(deck("ex5"), ask=False)
-    tm, idx = _cl_cell(win)
-    tm.setData(idx, "3")
-    win.doc.autosave_now()
+    assert _edited_with_recovery(win, deck).exists()
     win.problems_dock.hide()
     _answer(monkeypatch, QMessageBox.Discard)
     assert win.close()

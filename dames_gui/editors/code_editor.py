@@ -256,7 +256,9 @@ class ExpressionEditor(QWidget):
         name = SECTION_NAMES[index] if 0 <= index < len(SECTION_NAMES) else SECTION_NAMES[0]
         self.variables.clear()
         for var, meaning in SECTION_VARIABLES[name] + COMMON_VARIABLES:
-            self.variables.addTopLevelItem(QTreeWidgetItem([var, meaning]))
+            item = QTreeWidgetItem([var, meaning])
+            item.setToolTip(1, meaning)
+            self.variables.addTopLevelItem(item)
         self.variables.resizeColumnToContents(0)
 
     def show_section(self, name: str, line: int | None = None, column: int | None = None):

@@ -1,8 +1,8 @@
 """One drawing of the mechanism, for the editor's live preview, the animation and print.
 
 Elements are lines between their joints (virtual ones dashed), joints are numbered
-dots, lumped masses filled discs sized by mass, and joints at the origin (an empty
-path: the fixed frame) carry a ground symbol.  ``set_model`` builds the items once;
+dots, lumped masses filled discs sized by mass, and joints that no coordinate
+moves (the fixed frame) carry a ground symbol.  ``set_model`` builds the items once;
 ``set_positions`` only moves them, so an animation can call it every frame.
 """
 from __future__ import annotations
@@ -28,6 +28,7 @@ class Configuration:
     positions: np.ndarray | None
     note: str = ""        # '' when solved from the initial estimates, else why not
     q: np.ndarray | None = None   # the coordinates it was drawn at
+    fixed: np.ndarray | None = None  # per joint: True when no coordinate moves it (ground)
 
 
 def solve_configuration(model) -> Configuration:
@@ -56,7 +57,9 @@ def solve_configuration(model) -> Configuration:
     pos = np.asarray(geom.joint_positions(q), dtype=float)
     if not np.all(np.isfinite(pos)):
         return Configuration(None, "cannot draw the mechanism: joint positions are not finite")
-    return Configuration(pos, note, q)
+    dx, dy = geom.joint_jacobians(q)
+    fixed = (np.abs(dx).sum(axis=1) + np.abs(dy).sum(axis=1)) == 0
+    return Configuration(pos, note, q, np.asarray(fixed).ravel())
 
 
 def _solve_positions(model, geom, q0):
@@ -85,6 +88,7 @@ class MechanismView(pg.PlotWidget):
         self.note = ""   # why the drawing is not the solved configuration, if it is not
         self.model = None
         self.positions = None
+        self.fixed = np.zeros(0, bool)
         self._build_items()
 
     def _build_items(self):
@@ -118,6 +122,8 @@ class MechanismView(pg.PlotWidget):
         for item in self.labels + self.element_labels:
             self.addItem(item)
         self.note = config.note
+        self.fixed = (config.fixed if config.fixed is not None
+                      else np.array([not j.path for j in model.joints]))
         if config.positions is None:
             self.positions = None
             for item in (self.real, self.virtual, self.ground, self.hilite):
@@ -175,12 +181,12 @@ class MechanismView(pg.PlotWidget):
             item.setData([], [])
 
     def _ground_segments(self, pos):
-        """A small hatched base under every joint fixed at the origin (empty path)."""
+        """A small hatched base under every fixed joint."""
         span = float(np.ptp(pos, axis=0).max()) if len(pos) > 1 else 1.0
         s = 0.04 * (span or 1.0)
         segs = []
-        for p, j in zip(pos, self.model.joints):
-            if j.path:
+        for p, fixed in zip(pos, self.fixed):
+            if not fixed:
                 continue
             x, y = p
             segs += [(x, y), (x - s, y - 1.5 * s), (x, y), (x + s, y - 1.5 * s),
