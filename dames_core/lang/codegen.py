@@ -20,7 +20,7 @@ import sys
 from ..errors import EvaluationError, LanguageError
 from .names import VARIABLES
 from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary, \
-    parse_section, walk
+    parse_section, refs, walk
 
 #: the most gotos one evaluation may execute before it counts as an endless loop
 MAX_JUMPS = 10**6
@@ -301,27 +301,10 @@ def _slot(name) -> str:
 def _mentioned(sec) -> tuple:
     """The outputs a section reads or writes, in the vocabulary's order."""
     seen = set()
-
-    def visit(n):
-        if isinstance(n, Ref):
-            seen.add(n.name)
-            for i in n.index:
-                visit(i)
-        elif isinstance(n, Unary):
-            visit(n.operand)
-        elif isinstance(n, Bin):
-            visit(n.left)
-            visit(n.right)
-        elif isinstance(n, Call):
-            for a in n.args:
-                visit(a)
-
     for s in walk(sec.body):
-        if isinstance(s, Assign):
-            visit(s.target)
-            visit(s.expr)
-        elif isinstance(s, If):
-            visit(s.cond)
+        for e in ((s.target, s.expr) if isinstance(s, Assign) else
+                  (s.cond,) if isinstance(s, If) else ()):
+            seen.update(r.name for r in refs(e))
     return tuple(n for n, v in VARIABLES.items() if v.kind == "output" and n in seen)
 
 

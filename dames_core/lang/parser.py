@@ -512,3 +512,19 @@ def walk(stmts):
         if isinstance(s, If):
             yield from walk(s.then)
             yield from walk(s.orelse)
+
+
+def refs(node):
+    """Every variable reference in an expression, indices included."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Ref):
+            yield n
+            stack.extend(n.index)
+        elif isinstance(n, Unary):
+            stack.append(n.operand)
+        elif isinstance(n, Bin):
+            stack += [n.left, n.right]
+        elif isinstance(n, Call):
+            stack.extend(n.args)
