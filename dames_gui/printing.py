@@ -74,8 +74,10 @@ def print_to_pdf(path, job: PrintJob) -> int:
 
 def print_with_preview(parent, job: PrintJob) -> QPrintPreviewDialog:
     """The print preview dialog (shown, not run modally: the caller may exec it)."""
-    dialog = QPrintPreviewDialog(make_printer(), parent)
-    dialog.paintRequested.connect(lambda printer: print_job(printer, job))
+    printer = make_printer()
+    dialog = QPrintPreviewDialog(printer, parent)
+    dialog.printer_ref = printer   # the dialog does not own it: keep it alive as long
+    dialog.paintRequested.connect(lambda p: print_job(p, job))
     return dialog
 
 

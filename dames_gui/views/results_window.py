@@ -26,6 +26,7 @@ from . import result_series as rs
 from .mechanism_view import Configuration, MechanismView
 from .plots import CurvePlot
 
+ALIGN_RIGHT = int(Qt.AlignRight | Qt.AlignVCenter)
 EXPORT_FILTER = "PNG picture (*.png);;SVG drawing (*.svg);;PDF document (*.pdf);;CSV table (*.csv)"
 
 
@@ -53,7 +54,7 @@ class SeriesTableModel(QAbstractTableModel):
             v = self.columns[index.column()][index.row()]
             return "" if np.isnan(v) else f"{v:.10g}"
         if role == Qt.TextAlignmentRole:
-            return int(Qt.AlignRight | Qt.AlignVCenter)
+            return ALIGN_RIGHT
         return None
 
     def headerData(self, section, orientation, role=Qt.DisplayRole):
@@ -160,9 +161,12 @@ class ResultsWindow(QMainWindow):
         self.table = QTableView()
         self.table.setModel(self.table_model)
         self.table.setSelectionMode(QAbstractItemView.ExtendedSelection)
+        # column widths from the header and the first rows only: 10^5 rows stay instant
+        self.table.horizontalHeader().setResizeContentsPrecision(30)
         self.tabs = QTabWidget()
         self.tabs.addTab(self.chart, "Chart")
         self.tabs.addTab(self.table, "Table")
+        self.tabs.currentChanged.connect(lambda _i: self._fit_columns())
         split = QSplitter()
         split.addWidget(side)
         split.addWidget(self.tabs)
@@ -266,7 +270,11 @@ class ResultsWindow(QMainWindow):
             self.plot.set_series(series, p.title, equal_axes=p.equal_axes)
             self.chart.setCurrentWidget(self.plot)
         self.table_model.set_table(*rs.table(series))
-        self.table.resizeColumnsToContents()
+        self._fit_columns()
+
+    def _fit_columns(self):
+        if self.tabs.currentWidget() is self.table:   # widths are only needed when seen
+            self.table.resizeColumnsToContents()
 
     # -- units -------------------------------------------------------------------------------
     def set_units(self, units: str):
