@@ -152,14 +152,20 @@ class ProjectActions:
         from PySide6.QtPrintSupport import QPrintDialog, QPrinter
         printer = QPrinter(QPrinter.HighResolution)
         dialog = QPrintDialog(printer, self.window)
-        if dialog.exec() != QPrintDialog.Accepted:
-            return
+        if dialog.exec() == QPrintDialog.Accepted:
+            self.render_picture(printer)
+
+    def render_picture(self, device) -> None:
+        """The mechanism picture, scaled to the page, with the project's name above."""
         picture = self.window.data_editor.picture
-        painter = QPainter(printer)
-        rect = painter.viewport()
+        painter = QPainter(device)
+        page = painter.viewport()
+        title = f"{self.doc.name} - {self.doc.model.title}".strip(" -")
+        painter.drawText(page.adjusted(0, 0, 0, -page.height() * 0.95), Qt.AlignLeft, title)
         size = picture.size()
-        size.scale(rect.size(), Qt.KeepAspectRatio)
-        painter.setViewport(rect.x(), rect.y(), size.width(), size.height())
+        size.scale(page.width(), int(page.height() * 0.9), Qt.KeepAspectRatio)
+        painter.setViewport(page.x(), page.y() + int(page.height() * 0.06), size.width(),
+                            size.height())
         painter.setWindow(picture.rect())
         picture.render(painter)
         painter.end()

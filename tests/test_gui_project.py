@@ -184,3 +184,24 @@ def test_headless_run_then_screenshots(qapp, fresh_settings, deck, tmp_path):
     api.save(model, project)
     assert app.main([str(project), "--run", "--screenshots", str(tmp_path / "f")]) == 1
     assert "t = " in messages.last_error[1]
+
+
+def test_print_renders_the_picture_to_a_page(main_window, deck, tmp_path):
+    from PySide6.QtPrintSupport import QPrinter
+    assert main_window.project.open_path(deck("ex5"), ask=False)
+    printer = QPrinter(QPrinter.HighResolution)
+    printer.setOutputFormat(QPrinter.PdfFormat)
+    out = tmp_path / "picture.pdf"
+    printer.setOutputFileName(str(out))
+    main_window.project.render_picture(printer)
+    assert out.read_bytes().startswith(b"%PDF") and out.stat().st_size > 2000
+
+
+def test_menus_list_the_examples_and_headers_explain_fields(main_window):
+    shipped = {p.name for p in project_actions.shipped_examples()}
+    listed = {a.text() for a in main_window.examples_menu.actions()}
+    assert shipped and listed == shipped
+    tm = main_window.data_editor.pages["elements"].table_model
+    from PySide6.QtCore import Qt
+    tip = tm.headerData(1, Qt.Horizontal, Qt.ToolTipRole)
+    assert tip.startswith("cl: constant component of length") and "[m]" in tip
