@@ -59,3 +59,10 @@ def test_thesis_constants_stay_exact():
 def test_derivation_gives_up_with_a_reason(text, words):
     with pytest.raises(DerivationUnavailable, match=words):
         derived(text)
+
+
+def test_a_return_inside_a_symbolic_branch_ends_only_that_path():
+    d = derived("ntc=1\ntc(1)=ti(2)\nif(ti(1)>0)\nreturn\nendif\ntc(1)=tm*ti(1)")
+    G = lambda x: d.position(2.0, np.array([x, 0.0, 0.0]), np.zeros(3))[0][0]  # noqa: E731
+    assert G(1.0).tolist() == [0.0, 1.0, 0.0]     # returned early: tc(1) = ti(2)
+    assert G(-1.0).tolist() == [2.0, 0.0, 0.0]    # went on: tc(1) = tm*ti(1)
