@@ -251,14 +251,28 @@ class Structure:
         return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
 
     def _null_freedoms(self, Ks):
-        """Rows of the freedoms that move in the near-null space of the scaled K."""
-        Kd = Ks.toarray() if sp.issparse(Ks) else Ks
-        w, V = np.linalg.eigh(0.5 * (Kd + Kd.T))
-        tol = max(RCOND_SINGULAR * 10 * np.abs(w).max(initial=0.0), 1e-300)
-        null = V[:, np.abs(w) <= tol]
-        if null.shape[1] == 0:
-            null = V[:, :1]
-        weight = np.sqrt((null ** 2).sum(axis=1))
+        """Rows of the freedoms that move in the near-null space of the scaled K.
+
+        Small K: the eigenvectors of eigenvalues below 1e-11 of the largest.  Large
+        (sparse) K: two steps of inverse iteration with a shift of 1e-10 (the scaled
+        diagonal is 1), which leaves a random start vector in the near-null space.
+        """
+        if not sp.issparse(Ks) or Ks.shape[0] <= 2000:
+            Kd = Ks.toarray() if sp.issparse(Ks) else Ks
+            w, V = np.linalg.eigh(0.5 * (Kd + Kd.T))
+            tol = max(RCOND_SINGULAR * 10 * np.abs(w).max(initial=0.0), 1e-300)
+            null = V[:, np.abs(w) <= tol]
+            if null.shape[1] == 0:
+                null = V[:, :1]
+            weight = np.sqrt((null ** 2).sum(axis=1))
+        else:
+            n = Ks.shape[0]
+            lu = spla.splu((Ks + 1e-10 * sp.eye_array(n)).tocsc())
+            weight = np.random.default_rng(0).standard_normal(n)
+            for _ in range(2):
+                weight = lu.solve(weight)
+                weight /= np.abs(weight).max()
+            weight = np.abs(weight)
         return np.flatnonzero(weight > 1e-6 * weight.max())
 
     def _mechanism(self, rows, t, why=None):

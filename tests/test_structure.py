@@ -171,7 +171,7 @@ def test_sparse_assembly_matches_closed_form():
     assert ux == pytest.approx(10.0 * L / (E * A), rel=1e-9)
 
 
-@pytest.mark.parametrize("n", [1, 80])
+@pytest.mark.parametrize("n", [1, 80, 700])   # dense; sparse + eigh; sparse + inverse iteration
 def test_mechanism_names_the_unrestrained_freedoms(n):
     """A beam on a pin alone turns about it: its freedoms are named, not a numpy error."""
     m = beam_model(n, L, E, A, I, base="pinned")
@@ -184,7 +184,9 @@ def test_mechanism_names_the_unrestrained_freedoms(n):
     assert "not restrained" in text and "mechanism" in text
     moving = set(info.value.details["freedoms"])
     assert {3 * n + 1, 3 * n - 2, 3 * n} <= moving     # base rotation, tip rotation, tip y'
-    assert 3 * n - 1 not in moving                      # axial: held by the pin
+    assert not any(k % 3 == 2 for k in moving)          # axial: held by the pin
+    assert len(moving) == 2 * n + 1                     # every rotation and every y'
+
     assert ("rotation at joint 1" in text) if n == 1 else ("more" in text)
 
 
