@@ -8,8 +8,8 @@ or close, so one left behind means the program did not end normally.
 """
 from __future__ import annotations
 
-import hashlib
 import json
+import uuid
 from pathlib import Path
 
 from PySide6.QtCore import QObject, QSettings, QTimer, Signal
@@ -68,7 +68,7 @@ class Document(QObject):
         self._validate_timer.timeout.connect(self.validate)
         self._autosave_timer = QTimer(self, interval=AUTOSAVE_INTERVAL_MS)
         self._autosave_timer.timeout.connect(self.autosave_now)
-        self._token = hashlib.sha1(str(id(self)).encode()).hexdigest()[:10]
+        self._token = uuid.uuid4().hex[:12]   # one recovery file per open document
 
     # -- state -------------------------------------------------------------------
     @property
@@ -77,7 +77,11 @@ class Document(QObject):
 
     @property
     def name(self) -> str:
-        return self.path.name if self.path else "untitled"
+        if self.path:
+            return self.path.name
+        if self.model.source:      # an imported deck: not saved as a project yet
+            return f"{Path(self.model.source).name} (deck)"
+        return "untitled"
 
     def push(self, command) -> None:
         self.undo_stack.push(command)
@@ -149,8 +153,7 @@ class Document(QObject):
     # -- recovery ----------------------------------------------------------------
     @property
     def recovery_path(self) -> Path:
-        stem = self.path.stem if self.path else "untitled"
-        return recovery_dir() / f"{stem}-{self._token}.dames"
+        return recovery_dir() / f"recovery-{self._token}.dames"
 
     def autosave_now(self) -> Path | None:
         """Write the recovery copy if there are unsaved changes."""
@@ -169,6 +172,7 @@ class Document(QObject):
     def recover_from(self, recovery: Path, original: str | None) -> None:
         """Load a recovery copy as unsaved changes to its original file."""
         model = api.load(recovery)
+        model.source = original       # not the recovery file: that is going away
         self.set_model(model, Path(original) if original else None)
         discard_recovery(recovery)
         self.undo_stack.resetClean()   # nothing on disk holds these changes

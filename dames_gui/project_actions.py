@@ -95,7 +95,9 @@ class ProjectActions:
         return self.save_to(self.doc.path)
 
     def save_as(self) -> bool:
-        start = str(self.doc.path or Path(self._folder()) / "untitled.dames")
+        source = self.doc.model.source
+        start = str(self.doc.path or (Path(source).with_suffix(".dames") if source else
+                                      Path(self._folder()) / "untitled.dames"))
         path, _ = QFileDialog.getSaveFileName(self.window, "Save the project", start,
                                               "DAMES projects (*.dames)")
         return bool(path) and self.save_to(Path(path))

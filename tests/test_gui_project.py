@@ -205,3 +205,22 @@ def test_menus_list_the_examples_and_headers_explain_fields(main_window):
     from PySide6.QtCore import Qt
     tip = tm.headerData(1, Qt.Horizontal, Qt.ToolTipRole)
     assert tip.startswith("cl: constant component of length") and "[m]" in tip
+
+
+def test_an_imported_deck_is_named_and_saved_beside_itself(main_window, deck, tmp_path,
+                                                           monkeypatch):
+    import shutil
+    copy = tmp_path / "robot.dat"
+    shutil.copy(deck("ex5"), copy)
+    assert main_window.project.open_path(copy, ask=False)
+    assert main_window.windowTitle().startswith("robot.dat (deck)")
+    offered = []
+
+    def fake_dialog(parent, caption, start, filters):
+        offered.append(start)
+        return str(tmp_path / "robot.dames"), filters
+    monkeypatch.setattr(project_actions.QFileDialog, "getSaveFileName", fake_dialog)
+    assert main_window.project.save()                    # no project yet: Save As
+    assert offered == [str(tmp_path / "robot.dames")]
+    assert main_window.doc.path == tmp_path / "robot.dames"
+    assert main_window.windowTitle().startswith("robot.dames")
