@@ -8,13 +8,13 @@ run through ``dames_core.api.run``.
 from __future__ import annotations
 
 import functools
+
 import numpy as np
 import pytest
 import sympy as sp
 
-from dames_core.api import load, run
 from dames_core.analyses import kinematic
-from dames_core.api import options_for
+from dames_core.api import load, options_for, run
 from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError, ModelError
 
 from conftest import EXAMPLES
@@ -132,8 +132,8 @@ def test_fourbar_keeps_the_inversion_of_its_estimates():
     m.char.tt = 0.5
     m.estimates = [0.5, -1.0, -2.8]          # joint 3 below the ground line
     r = run(m)
-    assert_angle(r.t, (r.q[:, 2], r.qd[:, 2], r.qdd[:, 2]), freudenstein(-1, ("th4",))["th4"], 1e-9,
-                 "rocker, crossed")
+    crossed = freudenstein(-1, ("th4",))["th4"]
+    assert_angle(r.t, (r.q[:, 2], r.qd[:, 2], r.qdd[:, 2]), crossed, 1e-9, "rocker, crossed")
     assert np.all(r.joint_pos[:, 2, 1] < 0)   # joint 3 stays below the ground line
 
 
@@ -292,9 +292,6 @@ def test_example5_end_effector_stays_on_its_circle_with_phi4_zero():
 
 
 # -- failures ----------------------------------------------------------------------------------
-
-
-
 def slider_driven(x_of_tm):
     """The slider-crank example driven by its slider (phi3) instead of its crank."""
     m = example("slider-crank")
