@@ -28,7 +28,7 @@ class StructureStep:
         """Column names of X and of the extras this step adds."""
         st, g = self.structure, self.setup.geom
         builder.extra_labels["X"] = list(st.roles.active)
-        builder.extra_labels["loads"] = list(st.roles.active)
+        builder.extra_labels["loads"] = [f"P{n}" for n in st.roles.active]
         builder.extra_labels["reactions"] = list(st.reaction_labels)
         builder.extra_labels["driving_loads"] = list(st.driving_labels)
         builder.extra_labels["natural_loads"] = [

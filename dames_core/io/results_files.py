@@ -74,7 +74,8 @@ def tables(results: Results, model=None) -> dict:
         "joints": ([f"{p}{a}_j{j}" for p in ("", "v", "a") for j in joints for a in "xy"],
                    np.concatenate([a.reshape(n, -1) for a in (r.joint_pos, r.joint_vel,
                                                                 r.joint_acc)], axis=1)),
-        "displacements": ([f"X{i}" for i in range(1, r.X.shape[1] + 1)], r.X),
+        "displacements": ([f"X{i}" for i in r.extra_labels.get("X", range(1, r.X.shape[1] + 1))],
+                          r.X),
     }
     keep = _elastic(elements, model)
     loads = r.element_loads[:, keep, :]
