@@ -87,3 +87,19 @@ def test_a_failed_analysis_is_a_message_with_the_time(main_window, deck, qtbot):
     assert isinstance(blocker.args[1], AnalysisFailure)
     title, text = messages.last_error
     assert "t = " in text and "Traceback" not in text
+
+
+def test_results_and_simulation_open_after_a_run(main_window, deck, qtbot):
+    requires_core("dames_gui.views.results_window", "ResultsWindow")
+    requires_core("dames_gui.views.simulation_window", "SimulationWindow")
+    _kinematic_ex5(main_window, deck)
+    assert not main_window.act_results.isEnabled()
+    assert "run an analysis first" in main_window.act_results.toolTip()
+    with qtbot.waitSignal(main_window.run_finished, timeout=30000):
+        main_window.start_run()
+    for act in (main_window.act_results, main_window.act_simulation):
+        assert act.isEnabled()
+        before = len(main_window.child_windows)
+        act.trigger()
+        assert len(main_window.child_windows) == before + 1, messages.last_error
+        assert main_window.child_windows[-1].isVisible()

@@ -117,7 +117,8 @@ class MechanismView(pg.PlotWidget):
             self.removeItem(item)
         self.labels = [pg.TextItem(str(j.jn), color=(0, 0, 0), anchor=(-0.2, 1.1))
                        for j in model.joints]
-        self.element_labels = [pg.TextItem(str(e.ne), color=(30, 60, 140), anchor=(0.5, 0.5))
+        self.element_labels = [pg.TextItem(str(e.ne), color=(30, 60, 140), anchor=(0.5, 0.5),
+                                           fill=pg.mkBrush(255, 255, 255, 210))
                                for e in model.elements]
         for item in self.labels + self.element_labels:
             self.addItem(item)
