@@ -117,6 +117,15 @@ def test_fourbar_coupler_point_moves_as_the_closed_form(fourbar_results):
         assert np.abs(got[:, j5, 0] + 1j * got[:, j5, 1] - want).max() < 1e-9
 
 
+def test_the_extrapolated_start_needs_two_newton_corrections_per_step(fourbar_results):
+    """From phi + h phi' + h^2/2 phi'' (error O(h^3), here 1e-5) Newton corrects twice
+    (1e-5, then 1e-10, within the tolerance 1e-10 (1 + |phi|)); from the previous
+    position (error h phi' = 0.06 rad) it would need four."""
+    info = fourbar_results.info
+    assert info["newton_iterations_start"] == 4       # from the sketched estimates
+    assert info["newton_iterations_max"] == 2
+
+
 def test_fourbar_with_only_tc_derives_the_same_motion(fourbar_results):
     """tc alone (ptc, pttc, dpttc derived by sympy) gives the hand-written run's numbers."""
     m = example("fourbar")
