@@ -164,6 +164,12 @@ def test_selected_element_and_joint_are_highlighted(main_window, deck):
     main_window.data_editor.select_cell("joints", 2, 0)
     pts = np.array([[p.pos().x(), p.pos().y()] for p in view.joint_hilite.points()])
     assert np.allclose(pts, view.positions[[2]])
+    main_window.data_editor.select_cell("loops", 1, 0)     # loop 2: elements 3 4 5 -7
+    x, y = view.hilite.getData()
+    loop = {abs(n) for n in model.loops[1].elements}
+    expected = [view.positions[[index[e.nii], index[e.nti]]] for e in model.elements
+                if e.ne in loop]
+    assert np.allclose(np.c_[x, y], np.concatenate(expected))
 
 
 def test_picture_is_redrawn_after_an_edit(main_window, deck, qtbot):

@@ -133,6 +133,8 @@ class DataEditor(QWidget):
             self.picture.highlight(element=recs[row].ne)
         elif kind.key == "joints":
             self.picture.highlight(joint=recs[row].jn)
+        elif kind.key in ("loops", "primaries"):
+            self.picture.highlight(elements=recs[row].elements)
         elif kind.key == "variable_masses":
             self.picture.highlight(joint=recs[row].mnv)
         else:

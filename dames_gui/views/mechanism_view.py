@@ -106,7 +106,7 @@ class MechanismView(pg.PlotWidget):
             self.addItem(item)
         self.labels: list[pg.TextItem] = []
         self.element_labels: list[pg.TextItem] = []
-        self._selected = (None, None)
+        self._selected = (None, None, ())
 
     # -- building ------------------------------------------------------------------
     def set_model(self, model, config: Configuration | None = None) -> None:
@@ -164,7 +164,8 @@ class MechanismView(pg.PlotWidget):
         for p, label in zip(pos, self.labels):
             label.setPos(*p)
         self._lines(self.ground, self._ground_segments(pos))
-        self.highlight(*self._selected)
+        element, joint, several = self._selected
+        self.highlight(element, joint, several)
 
     @staticmethod
     def _ends(e, index, pos):
@@ -198,16 +199,18 @@ class MechanismView(pg.PlotWidget):
         return segs
 
     # -- selection -----------------------------------------------------------------
-    def highlight(self, element: int | None = None, joint: int | None = None) -> None:
-        self._selected = (element, joint)
+    def highlight(self, element: int | None = None, joint: int | None = None,
+                  elements=()) -> None:
+        """Mark one element, or several (a loop's), and one joint."""
+        wanted = {abs(int(n)) for n in elements} | ({element} if element is not None else set())
+        self._selected = (element, joint, tuple(wanted))
         if self.positions is None or self.model is None:
             return
         index = {j.jn: i for i, j in enumerate(self.model.joints)}
         segs = []
-        if element is not None:
-            for e in self.model.elements:
-                if e.ne == element:
-                    segs = self._ends(e, index, self.positions) or []
+        for e in self.model.elements:
+            if e.ne in wanted:
+                segs += self._ends(e, index, self.positions) or []
         self._lines(self.hilite, segs)
         if joint is not None and joint in index:
             self.joint_hilite.setData(pos=self.positions[[index[joint]]])
