@@ -100,3 +100,25 @@ def test_static_mechanism_fails_with_the_freedoms_named():
     assert "7" in str(info.value) and "not restrained" in str(info.value)
     assert set(info.value.details["freedoms"]) >= {7, 1, 4, 3, 6}
     assert info.value.partial is not None and info.value.partial.n == 0
+
+
+def test_loads_on_held_freedoms_go_to_their_reactions():
+    """usl on a primary (held) freedom: its support takes it; the restrained number
+    shared by several supports cannot take a usl (warned, ignored); unknown: warned."""
+    from dames_core.model import PrimaryCoordinate
+    model = gravity_beam(n=2, m=0.0, nco=1, code="ntc=0\nnsc=0\nreturn\n")
+    model.code.usload = "usl(1)=250\nusl(7)=1e3\nusl(99)=1\nreturn\n"
+    for e in model.elements:
+        e.ialv = 1
+    model.char.npc = 1
+    # joint 2's rotation (freedom 1) is primary, so held
+    model.primaries = [PrimaryCoordinate(k=1, ti=0.0, npf=1, elements=[1, 2])]
+    res = api.run(model)
+    assert 1 not in res.extra_labels["X"]
+    R = dict(zip(res.extra_labels["reactions"], res.extras["reactions"][0]))
+    assert R.pop("R1 (rotation at joint 2)") == pytest.approx(-250.0, rel=1e-12)
+    assert np.abs(list(R.values())).max() < 1e-9      # the others carry nothing
+    assert np.abs(res.X).max() < 1e-18
+    text = " ".join(res.warnings)
+    assert "usl(7)" in text and "usl(99)" in text
+    assert_results_equilibrium(model, res, usl_of=lambda i: {1: 250.0})
