@@ -142,6 +142,7 @@ def test_example4_axial_force_of_the_follower(deck):
     model.elements[0].N = (2, 2, 2, 2, 1, 2)
     res2 = api.run(model)
     assert np.allclose(res2.extras["natural_loads"][:, 0], P1, rtol=1e-9, atol=1e-9)
+    assert_results_equilibrium(model, res2, usl_of=lambda i: {1: spring[i]})
 
 
 def test_example5_actuator_power_is_the_rate_of_energy(deck):
