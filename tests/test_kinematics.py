@@ -345,6 +345,26 @@ def test_driving_the_slider_beyond_its_reach_fails_where_it_cannot_assemble():
     assert exc.partial.n == 50 and exc.partial.t[-1] == pytest.approx(0.49)
 
 
+def test_a_crank_driven_past_its_limit_position_fails_where_it_cannot_assemble():
+    """With a 0.28 m crank the four-bar is a triple rocker (s + l = 0.68 > p + q = 0.65):
+    coupler and rocker stretch out when |crank pin - rocker pivot| = b + c, at crank angle
+    acos((a^2 + d^2 - (b + c)^2) / (2 a d)) = 2.5354 rad, t = 0.32396."""
+    m = example("fourbar")
+    m.elements[0].cl = 0.28
+    m.estimates = [0.5, 0.31, 0.93]
+    with pytest.raises(AnalysisFailure) as info:
+        run(m)
+    exc = info.value
+    text = str(exc)
+    assert exc.time == pytest.approx(0.33)
+    assert ("did not converge" in text and "worst equation loop 1" in text) or \
+        ("singular" in text and "phi2, phi3" in text)
+    p = exc.partial
+    assert p.n == 33 and p.t[-1] == pytest.approx(0.32)
+    reach = np.hypot(*(p.joint_pos[:, 1] - p.joint_pos[:, 3]).T)     # |joint 2 - joint 4|
+    assert np.all(reach < B + C) and reach[-1] > 0.99 * (B + C)
+
+
 def test_estimates_on_one_line_give_a_singular_jacobian_in_newton():
     """All links sketched along x: no x-row can be corrected (the row of loop 1 x is 0)."""
     m = example("fourbar")
