@@ -198,3 +198,16 @@ def test_freedom_without_stiffness_is_named():
         st.solve(NO, np.ones(st.n_active), np.zeros(st.n_reactions))
     assert info.value.details["freedoms"] == [1, 3]
     assert "no stiffness at all" in str(info.value)
+
+
+def test_sparse_and_dense_paths_agree(monkeypatch):
+    import dames_core.structure as structure
+    model = portal_model()
+    usl = {3: 1e4, 4: -5e4, 7: -5e4, 1: 30.0}
+    st_d, sol_d = solve_static(model, usl)
+    monkeypatch.setattr(structure, "SPARSE_FROM", 0)
+    st_s, sol_s = solve_static(model, usl)
+    assert st_s.sparse and not st_d.sparse
+    # both to roundoff: EA L^2/(EI) = 1e6 here
+    assert np.allclose(sol_s.X, sol_d.X, rtol=1e-8, atol=0)
+    assert np.allclose(sol_s.reactions, sol_d.reactions, rtol=1e-8)
