@@ -6,7 +6,7 @@ Exit codes: 0 done, 1 bad model or file, 2 bad usage, 3 the analysis failed
 from __future__ import annotations
 
 import argparse
-import importlib
+import numpy as np
 import sys
 import time
 from pathlib import Path
@@ -80,42 +80,32 @@ def _formats(text: str) -> tuple:
 # -- check ------------------------------------------------------------------------------------
 
 def _check(args) -> int:
+    from .lang import check_model_code, derivative_report
+    from .validate import validate
     model = api.load(args.model)
-    problems, notes = [], []
-    validate = _optional("dames_core.validate", "validate")
-    if validate is None:
-        notes.append("note: the model validator is not available in this version")
-    else:
-        problems += validate(model)
-    check_code = _optional("dames_core.lang", "check_model_code")
-    if check_code is None:
-        notes.append("note: the code sections were not checked (no language checker)")
-    else:
-        # validate reports the first compile error already; list the others only once
-        told = [p.message for p in problems if p.record == "code"]
-        problems += [e for e in check_code(model)
-                     if not any(m.startswith(e.message) for m in told)]
+    problems = list(validate(model))
+    # validate reports the first compile error already; list the others only once
+    told = [p.message for p in problems if p.record == "code"]
+    problems += [e for e in check_model_code(model)
+                 if not any(m.startswith(e.message) for m in told)]
+    errors = [p for p in problems if getattr(p, "severity", "error") == "error"]
+    if not errors and model.settings.check_derivatives:
+        # hand-written derivatives against the sympy-derived ones, at the initial state
+        q = np.array(model.initial_coordinates(), float)
+        qd = np.zeros_like(q)
+        for pc in model.primaries:
+            if 1 <= pc.k <= len(qd):
+                qd[pc.k - 1] = pc.tiv
+        problems += [Problem("code", None, "#uscons", text, severity="warning")
+                     for text in derivative_report(model, 0.0, q, qd)
+                     if not text.startswith("#uscons: nothing was derived")]
     for p in problems:
         print(p if isinstance(p, Problem) else f"error: {p}")   # a LanguageError
-    for n in notes:
-        print(n)
-    errors = [p for p in problems if getattr(p, "severity", "error") == "error"]
     c = model.char
     print(f"{args.model}: {model.kind} analysis, {c.nel} elements, {c.nl} loops, {c.nco} "
           f"coordinates, {c.nj} joints: {len(errors)} error(s), "
           f"{len(problems) - len(errors)} warning(s)")
     return EXIT_BAD_MODEL if errors else EXIT_OK
-
-
-def _optional(module: str, name: str):
-    """A function another part of DAMES provides, or None while it is not there yet."""
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name == module:
-            return None
-        raise
-    return getattr(mod, name, None)
 
 
 # -- run --------------------------------------------------------------------------------------

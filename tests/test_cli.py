@@ -82,9 +82,7 @@ def test_check_lists_model_problems_and_fails(tmp_path, deck, capsys):
     assert "error: element 2, field nti" in out and "0 error(s)" not in out
 
 
-def test_check_reports_code_errors_when_the_language_checker_exists(tmp_path, deck, capsys):
-    if cli._optional("dames_core.lang", "check_model_code") is None:
-        pytest.skip("dames_core.lang.check_model_code is not written yet")
+def test_check_reports_code_errors(tmp_path, deck, capsys):
     model = read_model(deck("ex1a"))
     model.code.drive = "fpc(1)=(1+\nreturn\n"
     model.code.usload = "usl(1)=*2\nreturn\n"
@@ -97,6 +95,20 @@ def test_check_reports_code_errors_when_the_language_checker_exists(tmp_path, de
         "line 1, col 11: " in out[1]
     assert len([ln for ln in out if "#drive" in ln or "#usload" in ln]) == 2   # once each
     assert out[-1].endswith(": 2 error(s), 0 warning(s)")
+
+
+def test_check_compares_hand_derivatives_with_the_derived_ones(tmp_path, deck, capsys):
+    model = read_model(deck("ex5"))
+    # Example 5: tc(1)=2*pi*sin(.3927*tm)+1.5708-ti(3); pttc(1)=2.4674*cos(.3927*tm) is right
+    model.code.uscons = model.code.uscons.replace("pttc(1)=2.4674*", "pttc(1)=3.0*")
+    bad = tmp_path / "wrong-derivative.dat"
+    bad.write_text(format_deck(model))
+    assert main(["check", str(bad)]) == 0          # a warning, not an error
+    out = capsys.readouterr().out
+    warned = [ln for ln in out.splitlines() if "pttc(1)" in ln]
+    assert len(warned) == 1 and warned[0].startswith("warning")
+    assert "3" in warned[0] and "2.467" in warned[0]   # both values are named
+    assert out.splitlines()[-1].endswith(": 0 error(s), 1 warning(s)")
 
 
 # -- convert ----------------------------------------------------------------------------------
