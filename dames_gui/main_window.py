@@ -307,7 +307,7 @@ class MainWindow(QMainWindow):
             self.update_actions()
             return None
         try:
-            w = window_cls(self.doc.results, self.doc.model)
+            w = window_cls(self.doc.results, self.doc.model, document=self.doc)
         except Exception as exc:  # noqa: BLE001 - a failing view must not take the editor down
             messages.show_error(self, f"Cannot open the {cls}", exc)
             return None

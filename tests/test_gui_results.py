@@ -413,6 +413,10 @@ def test_the_main_window_opens_the_results_and_simulation_windows(main_window):
     main_window.act_results.trigger()
     child = main_window.child_windows[-1]
     assert isinstance(child, ResultsWindow) and child.results is main_window.doc.results
+    child.set_units("IPS")              # an undoable change of the project
+    assert main_window.doc.dirty and main_window.doc.model.settings.units == "IPS"
+    main_window.doc.undo_stack.undo()
+    assert child.units_box.currentData() == "SI" and not main_window.doc.dirty
     np.testing.assert_array_equal(child.plot.curves[0].yData, child.results.q[:, 0])
     main_window.act_simulation.trigger()
     sim = main_window.child_windows[-1]

@@ -56,7 +56,7 @@ def test_the_animation_advances_frames_on_its_timer(sim, qtbot, kind):
         assert w.time_label.text() == f"iteration {i} of {results.n - 1}"
     else:
         assert w.time_label.text() == f"t = {results.t[i]:.4g} s"
-    assert w.time_text.toPlainText() == w.time_label.text()
+    assert w.time_text.toPlainText() == w.time_label.text()   # no deflections shown
 
 
 def test_play_runs_at_the_chosen_speed_of_real_time(sim):
@@ -159,6 +159,7 @@ def test_exaggerated_deflections_stretch_each_element_by_its_axial_force(sim):
     w.deflection_box.setChecked(True)
     w.scale_box.setValue(7.0)
     w.set_frame(33)
+    assert w.time_text.toPlainText().endswith("deflections x 7")
     x, y = w.view.deflected.getData()
     expected = results.joint_pos[33] + 7.0 * defl[33]
     first = model.elements[0]

@@ -29,7 +29,10 @@ class CurvePlot(pg.PlotWidget):
     def __init__(self, parent=None):
         super().__init__(parent, background="w")
         self.plotItem.showGrid(x=True, y=True, alpha=0.2)
-        self.legend = self.plotItem.addLegend(offset=(10, 10))
+        for side in ("left", "bottom"):   # the label has the unit: no '(x0.001)' added
+            self.getAxis(side).enableAutoSIPrefix(False)
+        self.legend = self.plotItem.addLegend(offset=(10, 10), labelTextColor=(20, 20, 20),
+                                              brush=pg.mkBrush(255, 255, 255, 210))
         self.series: list[Series] = []
         self.curves: list[pg.PlotDataItem] = []
         pen = pg.mkPen((120, 120, 120), width=1, style=Qt.DashLine)

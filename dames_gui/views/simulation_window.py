@@ -190,8 +190,10 @@ class SimulationWindow(QMainWindow):
         for j, curve in self.traces.items():
             curve.setData(self.pos[: i + 1, j, 0], self.pos[: i + 1, j, 1])
         text = self.time_text_of(i)
-        self.time_text.setText(text)
         self.time_label.setText(text)
+        if self.deflected_positions(i) is not None:   # exported frames say it too
+            text += f"\ndeflections x {self.scale_box.value():g}"
+        self.time_text.setText(text)
         if self.slider.value() != i:
             self.slider.blockSignals(True)
             self.slider.setValue(i)
@@ -341,10 +343,17 @@ class SimulationWindow(QMainWindow):
 
     # -- pictures for the docs -----------------------------------------------------------------
     def save_screenshots(self, folder, stem: str = "simulation") -> list[Path]:
-        """The window at the start, the middle and the end of the motion."""
+        """The window at the start, the middle and the end of the motion (with traces of
+        the joints that move farthest, and the deflections, unless chosen otherwise)."""
         from ..screenshots import grab
+        from .result_series import default_choice
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
+        if not self.traces:
+            far = default_choice(self.results, self.model, "paths")
+            self.set_traces([self.results.joint_numbers[j] for j in far])
+        if self.defl is not None:
+            self.deflection_box.setChecked(True)
         shots = []
         for name, i in (("start", 0), ("middle", self.results.n // 2),
                         ("end", self.results.n - 1)):
