@@ -35,6 +35,17 @@ def use_private_settings() -> Path:
     return folder
 
 
+def install_error_hook(window) -> None:
+    """The last safety net: an error no code caught becomes a message (the traceback
+    goes to stderr for a bug report), never a silent failure or a crash."""
+    import traceback
+
+    def hook(kind, value, tb):
+        traceback.print_exception(kind, value, tb, file=sys.stderr)
+        messages.show_error(window, "Unexpected error", value)
+    sys.excepthook = hook
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dames-gui", description="DAMES desktop program")
     p.add_argument("model", nargs="?", help="a project (.dames) or a deck (.dat)")
@@ -62,7 +73,8 @@ def main(argv=None) -> int:
     configure_application(app)
     from .main_window import MainWindow
     window = MainWindow()
-    if not args.screenshots:
+    if args.screenshots is None:
+        install_error_hook(window)
         window.project.offer_recovery()
     ok = True
     if args.model:

@@ -1,14 +1,17 @@
 """The expression editor: errors marked where the language says, as you type;
 syntax colours; the derive switch and code edits are undoable."""
 import pytest
-from PySide6.QtGui import QFont
+from PySide6.QtCore import QEvent, QPoint
+from PySide6.QtGui import QFont, QHelpEvent
+from PySide6.QtWidgets import QApplication, QToolTip
 
 from dames_gui.editors.code_editor import CodeEditor
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
 from dames_gui.testing import requires_core
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
-              pytest.mark.qt_log_ignore("propagateSizeHints")]
+              # offscreen platform notes, not our warnings (the tooltip raises a window)
+              pytest.mark.qt_log_ignore("propagateSizeHints", "does not support raise")]
 
 GOOD = "tc(1)=2*pi*sin(.3927*tm)"
 BAD = "tc(1)=2*pi*sin(.3927*tm"
@@ -46,6 +49,12 @@ def test_a_broken_expression_is_marked_at_its_line_and_column(main_window, deck,
     assert underline.cursor.selectionStart() - underline.cursor.block().position() == \
         min(err.column - 1, len(text) - 1)
     assert "expected" in editor.errors_at_line(line)[0].message
+    # hovering the line shows the message
+    rect = editor.cursorRect(underline.cursor)
+    where = rect.center() + QPoint(editor.line_number_width(), 0)
+    QApplication.sendEvent(editor, QHelpEvent(QEvent.ToolTip, where, editor.mapToGlobal(where)))
+    assert err.message in QToolTip.text()
+    QToolTip.hideText()
     panel = main_window.problems
     texts = [panel.item(i).text() for i in range(panel.count())]
     assert any(f"#uscons, line {line}" in t for t in texts)

@@ -194,3 +194,21 @@ def test_ground_is_where_no_coordinate_moves_a_joint(main_window):
     # element 4 (cl = 0.4, alc = 0, no coordinate)
     assert fixed == {1, 4}
     assert np.allclose(config.positions[[0, 3]], [[0, 0], [0.4, 0]])
+
+
+def test_typing_in_a_cell_goes_through_the_integer_editor(main_window, deck, qtbot):
+    from PySide6.QtWidgets import QLineEdit
+    main_window.project.open_path(deck("ex5"), ask=False)
+    page = _page(main_window, "elements")
+    idx = _cell(main_window, "elements", 0, "nti")
+    main_window.data_editor.select_cell("elements", 0, idx.column())   # shows the page
+    page.view.edit(idx)
+    editor = page.view.findChild(QLineEdit)
+    assert editor is not None
+    editor.selectAll()
+    qtbot.keyClicks(editor, "3.5")               # the '.' is refused while typing
+    assert editor.text() == "35"
+    qtbot.keyClick(editor, Qt.Key_Return)            # Qt commits on the next loop turn
+    qtbot.waitUntil(lambda: main_window.doc.model.elements[0].nti == 35, timeout=2000)
+    main_window.act_undo.trigger()
+    assert main_window.doc.model.elements[0].nti == 2
