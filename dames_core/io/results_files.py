@@ -132,7 +132,7 @@ def _write_static_table(f, labels, data):
     elements = [lab.split("_e", 1)[1] for lab in labels[1::6]]
     f.write("; element P1 P2 P3 P4 P5 P6\n")
     for row in data:
-        f.write(f"; t = {row[0]!r}\n")
+        f.write(f"; t = {float(row[0])!r}\n")
         for k, e in enumerate(elements):
             f.write(e + " " + " ".join(map(repr, row[1 + 6 * k: 7 + 6 * k].tolist())) + "\n")
 
