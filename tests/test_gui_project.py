@@ -47,6 +47,8 @@ def test_save_reopen_compare(make_window, deck, tmp_path):
     assert other.doc.model.elements[0].cl == 9.25
     assert other.doc.model.code.drive == "fpc(1)=2\nreturn\n"
     assert project_actions.recent_files()[0] == str(target.resolve())
+    other.recent_menu.aboutToShow.emit()
+    assert other.recent_menu.actions()[0].text() == str(target.resolve())
 
 
 def test_export_and_import_a_deck(main_window, deck, tmp_path):

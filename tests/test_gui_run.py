@@ -103,3 +103,20 @@ def test_results_and_simulation_open_after_a_run(main_window, deck, qtbot):
         act.trigger()
         assert len(main_window.child_windows) == before + 1, messages.last_error
         assert main_window.child_windows[-1].isVisible()
+
+
+def test_equilibrium_progress_counts_iterations(main_window, qtbot):
+    requires_core("dames_core.analyses.equilibrium", "solve")
+    from dames_gui.project_actions import EXAMPLES
+    assert main_window.project.open_path(EXAMPLES / "ex6-slider-crank-equilibrium.dames",
+                                         ask=False)
+    formats = []
+    main_window.run_panel.bar.valueChanged.connect(
+        lambda _v: formats.append(main_window.run_panel.bar.format()))
+    with qtbot.waitSignal(main_window.run_finished, timeout=30000) as blocker:
+        main_window.start_run()
+    results, error = blocker.args
+    assert error is None and results.kind == "equilibrium"
+    assert formats and all(f.startswith("iteration") for f in formats if "%v" in f)
+    # thesis Example 6: phi1 = 0.510528 at the stable equilibrium (thesis-notes)
+    assert results.q[-1, 0] == pytest.approx(0.510528, abs=1e-5)
