@@ -212,3 +212,28 @@ def test_typing_in_a_cell_goes_through_the_integer_editor(main_window, deck, qtb
     qtbot.waitUntil(lambda: main_window.doc.model.elements[0].nti == 35, timeout=2000)
     main_window.act_undo.trigger()
     assert main_window.doc.model.elements[0].nti == 2
+
+
+def test_a_model_built_from_nothing(main_window, qtbot):
+    """Every page takes new rows on a new model; the counts follow; undo empties it."""
+    doc = main_window.doc
+    assert main_window.data_editor.picture.positions is None
+    assert "no joints" in main_window.data_editor.caption.text()
+    for key in ("elements", "loops", "joints", "variable_masses", "primaries", "estimates"):
+        page = _page(main_window, key)
+        main_window.data_editor.tabs.setCurrentWidget(page)
+        page.add_row()
+        page.add_row()
+        assert page.table_model.rowCount() == 2
+    c = doc.model.char
+    assert (c.nel, c.nl, c.nj, c.nvm, c.npc) == (2, 2, 2, 2, 2)
+    assert [j.jn for j in doc.model.joints] == [1, 2]
+    _page(main_window, "elements").table_model.setData(_cell(main_window, "elements", 0,
+                                                             "nti"), "2")
+    _page(main_window, "joints").table_model.setData(_cell(main_window, "joints", 1, "mpe"),
+                                                     "1")
+    qtbot.waitUntil(lambda: doc.problems != [], timeout=3000)   # counts, lengths ...
+    main_window.data_editor.redraw()                            # draws whatever it can
+    while doc.undo_stack.canUndo():
+        main_window.act_undo.trigger()
+    assert doc.model.to_dict() == type(doc.model)().to_dict() and not doc.dirty
