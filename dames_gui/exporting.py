@@ -16,8 +16,20 @@ from dames_core.errors import DamesError
 from . import printing
 
 
-def save_png(widget, path) -> Path:
+def writable(path) -> Path:
+    """The path, after checking that a file can be written there (a clear error before
+    Qt or a codec meets the problem and says less)."""
     path = Path(path)
+    try:
+        with path.open("ab"):
+            pass
+    except OSError as exc:
+        raise DamesError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def save_png(widget, path) -> Path:
+    path = writable(path)
     if not widget.grab().save(str(path), "PNG"):
         raise DamesError(f"cannot write the picture {path}")
     return path
@@ -25,7 +37,7 @@ def save_png(widget, path) -> Path:
 
 def save_svg(widget, path, title: str = "") -> Path:
     """Vector drawing of the widget (a pyqtgraph view paints its scene as vectors)."""
-    path = Path(path)
+    path = writable(path)
     gen = QSvgGenerator()
     gen.setFileName(str(path))
     size = QSize(max(widget.width(), 1), max(widget.height(), 1))
@@ -48,7 +60,7 @@ def save_svg(widget, path, title: str = "") -> Path:
 
 def save_pdf(path, job: printing.PrintJob) -> Path:
     """The printed pages (title block and chart or table) as a PDF file."""
-    path = Path(path)
+    path = writable(path)
     try:
         printing.print_to_pdf(path, job)
     except OSError as exc:
@@ -58,7 +70,7 @@ def save_pdf(path, job: printing.PrintJob) -> Path:
 
 def write_csv(path, headers, columns) -> Path:
     """One header row, then the numbers at full precision (repr: they read back exactly)."""
-    path = Path(path)
+    path = writable(path)
     rows = np.column_stack([np.asarray(c, dtype=float) for c in columns]) if columns else []
     try:
         with path.open("w", newline="", encoding="utf-8") as f:
@@ -87,12 +99,12 @@ def save_animation(path, frames, fps: float) -> int:
     MP4 goes through imageio's ffmpeg plugin, with frames cropped to even sizes (what
     the H.264 encoder needs).
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise DamesError(f"unknown animation format {suffix!r}: use .gif or .mp4")
+    path = writable(path)
     if suffix == ".gif":
         return _save_gif(path, frames, fps)
-    if suffix != ".mp4":
-        raise DamesError(f"unknown animation format {suffix!r}: use .gif or .mp4")
     import imageio.v2 as imageio
     try:
         writer = imageio.get_writer(str(path), fps=fps, macro_block_size=1)

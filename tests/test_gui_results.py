@@ -422,3 +422,54 @@ def test_the_main_window_opens_the_results_and_simulation_windows(main_window):
     sim = main_window.child_windows[-1]
     assert isinstance(sim, SimulationWindow)
     np.testing.assert_array_equal(sim.view.positions, sim.results.joint_pos[0])
+
+
+def test_an_unwritable_export_is_a_message_not_a_traceback(window, tmp_path, monkeypatch,
+                                                           fresh_settings):  # noqa: F811
+    from dames_core.errors import DamesError
+    from dames_gui import messages
+    w, model, results = window("kinematic")
+    missing = tmp_path / "no such folder"
+    for suffix in (".png", ".svg", ".pdf", ".csv"):
+        with pytest.raises(DamesError, match="cannot write .*no such folder"):
+            w.export(missing / f"chart{suffix}")
+    assert not missing.exists()
+    # through the dialog: the user is told, the window stays
+    monkeypatch.setattr("dames_gui.views.results_window.QFileDialog.getSaveFileName",
+                        lambda *a, **k: (str(missing / "chart.csv"), ""))
+    w.export_dialog()
+    title, text = messages.last_error
+    assert title == "Export failed" and "no such folder" in text
+    assert w.isVisible()
+    for box in QApplication.topLevelWidgets():
+        if box.inherits("QMessageBox"):
+            box.close()
+
+
+def test_a_window_of_1e5_output_steps_stays_quick(qtbot):
+    from dames_core.results import ResultsBuilder
+    model, base = example("kinematic")
+    n = 100_000
+    b = ResultsBuilder("kinematic", n, base.q.shape[1], base.joint_pos.shape[1], 0,
+                       base.element_loads.shape[1], base.joint_numbers, base.element_numbers)
+    t = np.linspace(0.0, 100.0, n)
+    b.t[:] = t
+    b.q[:] = np.sin(np.outer(t, [1.0, 2.0, 3.0]))
+    b.qd[:] = b.q
+    b.qdd[:] = b.q
+    b.joint_pos[:] = np.cos(t)[:, None, None]
+    b.count = n
+    results = b.build()
+    start = time.perf_counter()
+    w = ResultsWindow(results, model)
+    qtbot.addWidget(w)
+    w.show()
+    for key in ("velocities", "paths", "positions"):
+        w.set_presentation(key)
+    w.tabs.setCurrentWidget(w.table)
+    w.grab()
+    elapsed = time.perf_counter() - start
+    assert elapsed < 5.0, elapsed
+    assert w.table_model.rowCount() == n
+    last = w.table_model.index(n - 1, 1)
+    assert w.table_model.data(last) == f"{results.q[-1, 0]:.10g}"

@@ -216,3 +216,16 @@ def test_screenshots_at_three_times(sim, tmp_path):
     images = [QImage(str(p)) for p in shots]
     assert all(not im.isNull() and _ink(im) > 0.01 for im in images)
     assert images[0] != images[1] != images[2]     # the mechanism moved
+
+
+def test_an_unwritable_or_unknown_animation_file_is_a_clear_error(sim, tmp_path):
+    from dames_core.errors import DamesError
+    w, model, results = sim("kinematic")
+    for name in ("motion.gif", "motion.mp4", "frame.png"):
+        target = tmp_path / "no such folder" / name
+        with pytest.raises(DamesError, match="cannot write"):
+            (w.save_frame if name.endswith(".png") else w.export_animation)(target)
+    with pytest.raises(DamesError, match="use .gif or .mp4"):
+        w.export_animation(tmp_path / "motion.avi")
+    assert not (tmp_path / "motion.avi").exists()
+    assert w.frame == 0
