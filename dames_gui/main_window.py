@@ -249,7 +249,7 @@ class MainWindow(QMainWindow):
             if not available:
                 act.setToolTip(f"the {what} window is coming in a later version")
             elif not has:
-                act.setToolTip(f"not available yet: run an analysis first")
+                act.setToolTip("not available yet: run an analysis first")
             else:
                 act.setToolTip(act.statusTip())
 

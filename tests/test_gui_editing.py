@@ -6,7 +6,6 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QValidator
 
 from dames_gui import messages
-from dames_gui import records as rk
 from dames_gui.project_actions import shipped_examples
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
 from dames_gui.testing import requires_core
