@@ -156,8 +156,10 @@ def default_choice(results, model, key: str) -> list[int]:
     return list(range(min(n, 3)))
 
 
-def series(results, model, key: str, chosen, component: str = "axial") -> list[Series]:
-    """The Series of the chosen curves (indices into ``choices``)."""
+def series(results, model, key: str, chosen, component: str = "axial",
+           cache: dict | None = None) -> list[Series]:
+    """The Series of the chosen curves (indices into ``choices``); ``cache`` as in
+    ``element_forces``."""
     units = model.settings.units
     chosen = list(chosen)
     names = choices(results, model, key)
@@ -174,7 +176,7 @@ def series(results, model, key: str, chosen, component: str = "axial") -> list[S
     if key == "forces":
         name, dim = FORCE_COMPONENTS[component]
         elastic = [i for i, e in enumerate(model.elements) if not e.is_virtual]
-        values = element_forces(results, model, component)
+        values = element_forces(results, model, component, cache)
         return [Series(names[i], t, values[:, elastic[i]], tl,
                        labelled(name, unit(units, dim))) for i in chosen]
     if key == "deflections":
@@ -240,8 +242,10 @@ def table(series_list: list[Series]):
 
 
 # -- derived quantities ----------------------------------------------------------------
-def element_forces(results, model, component: str) -> np.ndarray:
-    """(n, nel): one component of every element's internal load (module docstring)."""
+def element_forces(results, model, component: str, cache: dict | None = None) -> np.ndarray:
+    """(n, nel): one component of every element's internal load (module docstring).
+
+    ``cache`` (a dict the caller keeps per Results) spares recomputing the angles."""
     Pe = results.element_loads
     if component.startswith("N"):
         return Pe[:, :, int(component[1]) - 1]
@@ -249,13 +253,8 @@ def element_forces(results, model, component: str) -> np.ndarray:
         return Pe[:, :, 0]
     if component == "Mt":
         return Pe[:, :, 3]
-    from dames_core.geometry import Geometry
-    geom = Geometry(model)
-    rel = np.empty(Pe.shape[:2])
-    for i, q in enumerate(results.q):   # alpha - gamma_t at every output step
-        _, alpha = geom.lengths_angles(q)
-        _, gamma_t = geom.freedom_angles(q)
-        rel[i] = alpha - gamma_t
+    alpha, _gi, gamma_t = angles_over_time(results, model, cache)
+    rel = alpha - gamma_t
     fx, fy = Pe[:, :, 4], Pe[:, :, 5]
     c, s = np.cos(rel), np.sin(rel)
     if component == "axial":
@@ -263,6 +262,23 @@ def element_forces(results, model, component: str) -> np.ndarray:
     if component == "shear":
         return -fx * s + fy * c
     raise KeyError(component)
+
+
+def angles_over_time(results, model, cache: dict | None = None):
+    """Element orientations alpha and end freedom-axis angles gamma_i, gamma_t, each
+    (n, nel), at every output step (the geometry takes one configuration a call)."""
+    if cache is not None and "angles" in cache:
+        return cache["angles"]
+    from dames_core.geometry import Geometry
+    geom = Geometry(model)
+    n, nel = results.n, len(model.elements)
+    alpha, gi, gt = (np.empty((n, nel)) for _ in range(3))
+    for i, q in enumerate(results.q):
+        alpha[i] = geom.lengths_angles(q)[1]
+        gi[i], gt[i] = geom.freedom_angles(q)
+    if cache is not None:
+        cache["angles"] = (alpha, gi, gt)
+    return alpha, gi, gt
 
 
 def joint_deflections(results, model) -> np.ndarray | None:
@@ -276,29 +292,26 @@ def joint_deflections(results, model) -> np.ndarray | None:
     X = results.X
     if X.size == 0 or not np.isfinite(X).any():
         return None
-    from dames_core.geometry import Geometry
-    geom = Geometry(model)
+    _alpha, gi, gt = angles_over_time(results, model)
     col = {n: i for i, n in enumerate(_x_freedoms(results, model))}
     jindex = {jn: i for i, jn in enumerate(results.joint_numbers)}
     Xz = np.where(np.isfinite(X), X, 0.0)
+    zero = np.zeros(results.n)
     out = np.zeros(results.joint_pos.shape)
     count = np.zeros(len(results.joint_numbers))
-    ends = []   # (element index, end 0/1, joint index, column of x', column of y')
     for ei, e in enumerate(model.elements):
         if e.is_virtual:
             continue
-        for end, (jn, nx, ny) in enumerate(((e.nii, e.N[1], e.N[2]), (e.nti, e.N[4], e.N[5]))):
-            if int(jn) in jindex:
-                ends.append((ei, end, jindex[int(jn)], col.get(int(nx)), col.get(int(ny))))
-                count[jindex[int(jn)]] += 1
-    for i, q in enumerate(results.q):
-        gi, gt = geom.freedom_angles(q)
-        for ei, end, j, cx, cy in ends:
-            g = gi[ei] if end == 0 else gt[ei]
-            ux = Xz[i, cx] if cx is not None else 0.0
-            uy = Xz[i, cy] if cy is not None else 0.0
-            out[i, j, 0] += ux * np.cos(g) - uy * np.sin(g)
-            out[i, j, 1] += ux * np.sin(g) + uy * np.cos(g)
+        for jn, nx, ny, g in ((e.nii, e.N[1], e.N[2], gi[:, ei]),
+                              (e.nti, e.N[4], e.N[5], gt[:, ei])):
+            j = jindex.get(int(jn))
+            if j is None:
+                continue
+            ux = Xz[:, col[int(nx)]] if int(nx) in col else zero
+            uy = Xz[:, col[int(ny)]] if int(ny) in col else zero
+            out[:, j, 0] += ux * np.cos(g) - uy * np.sin(g)
+            out[:, j, 1] += ux * np.sin(g) + uy * np.cos(g)
+            count[j] += 1
     return out / np.maximum(count, 1)[None, :, None]
 
 

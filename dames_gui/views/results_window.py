@@ -117,6 +117,7 @@ class ResultsWindow(QMainWindow):
         self.presentations = rs.presentations(results, model)
         self.chosen: dict[str, list[int]] = {}
         self.component = "axial"
+        self._cache: dict = {}          # derived arrays of these results (element angles)
         self._build()
         if document is not None:
             document.changed.connect(self._document_changed)
@@ -258,7 +259,7 @@ class ResultsWindow(QMainWindow):
     def current_series(self) -> list[rs.Series]:
         p = self.presentation
         return rs.series(self.results, self.model, p.key, self.chosen.get(p.key, []),
-                         self.component)
+                         self.component, self._cache)
 
     def refresh(self):
         p = self.presentation
