@@ -162,26 +162,20 @@ def test_a_file_that_cannot_be_read_is_a_message(main_window, tmp_path):
     assert "broken.dat" in text and "line 1" in text and "Traceback" not in text
 
 
-def test_headless_screenshots_of_every_page(qapp, fresh_settings, deck, tmp_path):
-    from dames_gui import app
-    out = tmp_path / "shots"
-    assert app.main([str(deck("ex5")), "--screenshots", str(out)]) == 0
-    names = {p.name for p in out.glob("*.png")}
-    assert {"main-window.png", "expression-editor.png", "data-elements.png",
-            "data-estimates.png"} <= names and len(names) >= 9
-    img = QImage(str(out / "data-elements.png"))
-    assert img.width() >= 800 and img.height() >= 500
-
-
-def test_headless_run_then_screenshots(qapp, fresh_settings, deck, tmp_path):
+def test_headless_run_then_screenshots_of_every_page(qapp, fresh_settings, deck, tmp_path):
     from dames_core import api
     from dames_gui import app
     model = api.load(deck("ex5"))
     model.char.kd = 0
     project = tmp_path / "kinematic.dames"
     api.save(model, project)
-    assert app.main([str(project), "--run", "--screenshots", str(tmp_path / "s")]) == 0
-    assert (tmp_path / "s" / "main-window.png").exists()
+    out = tmp_path / "shots"
+    assert app.main([str(project), "--run", "--screenshots", str(out)]) == 0
+    names = {p.name for p in out.glob("*.png")}
+    assert {"main-window.png", "expression-editor.png", "data-elements.png",
+            "data-estimates.png"} <= names and len(names) >= 9
+    img = QImage(str(out / "data-elements.png"))
+    assert img.width() >= 800 and img.height() >= 500
     model.elements[0].cl = 500.0             # cannot be assembled: the run fails
     api.save(model, project)
     assert app.main([str(project), "--run", "--screenshots", str(tmp_path / "f")]) == 1
