@@ -6,7 +6,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QRectF, QSize
+from PySide6.QtCore import QPoint, QRectF, QSize
 from PySide6.QtGui import QImage, QPainter
 from PySide6.QtSvg import QSvgGenerator
 from PySide6.QtWidgets import QGraphicsView
@@ -52,7 +52,7 @@ def save_svg(widget, path, title: str = "") -> Path:
             widget.render(painter, QRectF(0, 0, size.width(), size.height()),
                           widget.viewport().rect())
         else:
-            widget.render(painter)
+            widget.render(painter, QPoint(0, 0))
     finally:
         painter.end()
     return path

@@ -12,7 +12,7 @@ import datetime as _dt
 from dataclasses import dataclass, field
 
 import numpy as np
-from PySide6.QtCore import QMarginsF, QPointF, QRectF, Qt
+from PySide6.QtCore import QMarginsF, QPoint, QPointF, QRectF, Qt
 from PySide6.QtGui import QFont, QFontMetricsF, QPageLayout, QPageSize, QPainter, QPen
 from PySide6.QtPrintSupport import QPrinter, QPrintPreviewDialog
 from PySide6.QtWidgets import QGraphicsView
@@ -118,7 +118,7 @@ def _paint_widget(painter: QPainter, rect: QRectF, widget) -> None:
     painter.save()
     painter.translate(target.topLeft())
     painter.scale(s, s)
-    widget.render(painter, QPointF(0, 0).toPoint())
+    widget.render(painter, QPoint(0, 0))
     painter.restore()
 
 

@@ -153,7 +153,8 @@ def test_element_force_components_follow_the_element_loads(window):
         assert w.plot.getAxis("left").labelText.endswith(f"({unit})")
 
 
-def test_for_kd3_the_axis_is_the_iteration_and_both_configurations_are_drawn(window):
+def test_for_kd3_the_axis_is_the_iteration_and_both_configurations_are_drawn(window,
+                                                                              tmp_path):
     w, model, results = window("equilibrium")
     w.set_presentation("positions")
     assert w.plot.getAxis("bottom").labelText == "iteration"
@@ -165,6 +166,11 @@ def test_for_kd3_the_axis_is_the_iteration_and_both_configurations_are_drawn(win
     np.testing.assert_array_equal(last.positions, results.joint_pos[-1])
     assert "iteration 0" in w.pair.captions[0].text()
     assert f"iteration {results.n - 1}" in w.pair.captions[1].text()
+    # the pair prints and exports like a chart
+    root = ET.parse(w.export(tmp_path / "pair.svg")).getroot()
+    texts = {"".join(t.itertext()).strip() for t in root.iter("{http://www.w3.org/2000/svg}text")}
+    assert {"initial guess (iteration 0)", f"equilibrium (iteration {results.n - 1})"} <= texts
+    assert w.export(tmp_path / "pair.pdf").read_bytes().startswith(b"%PDF")
 
 
 def test_choosing_curves_changes_them(window):
