@@ -479,3 +479,21 @@ def test_a_window_of_1e5_output_steps_stays_quick(qtbot):
     assert w.table_model.rowCount() == n
     last = w.table_model.index(n - 1, 1)
     assert w.table_model.data(last) == f"{results.q[-1, 0]:.10g}"
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_each_kind_prints_to_pdf_and_round_trips_csv(window, tmp_path, kind):
+    from dames_gui import printing
+    w, model, results = window(kind)
+    w.set_presentation("joints")
+    w.set_chosen(range(2 * len(results.joint_numbers)))
+    pdf = tmp_path / "chart.pdf"
+    assert printing.print_to_pdf(pdf, w.print_job("chart")) == 1
+    assert pdf.read_bytes().startswith(b"%PDF")
+    assert 0.002 < _ink(_first_page_png(pdf, tmp_path)) < 0.5
+    with w.export(tmp_path / "joints.csv").open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][0] == ("iteration" if kind == "equilibrium" else "t (s)")
+    data = np.array(rows[1:], dtype=float)
+    np.testing.assert_array_equal(data[:, 0], results.t)
+    np.testing.assert_array_equal(data[:, 1:], results.joint_pos.reshape(results.n, -1))

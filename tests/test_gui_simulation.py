@@ -229,3 +229,28 @@ def test_an_unwritable_or_unknown_animation_file_is_a_clear_error(sim, tmp_path)
         w.export_animation(tmp_path / "motion.avi")
     assert not (tmp_path / "motion.avi").exists()
     assert w.frame == 0
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_each_kind_seeks_and_exports_its_frames(sim, tmp_path, kind):
+    from PIL import Image
+    w, model, results = sim(kind)
+    target = results.t[results.n // 3]
+    w.seek(target)
+    assert results.t[w.frame] == target and w.slider.value() == w.frame
+    np.testing.assert_array_equal(_drawn_joints(w), results.joint_pos[w.frame])
+    stride = max(1, results.n // 6)
+    n = w.export_animation(tmp_path / "a.gif", stride=stride)
+    assert n == len(range(0, results.n, stride))
+    with Image.open(tmp_path / "a.gif") as gif:
+        assert gif.n_frames == n
+
+
+def test_results_without_steps_are_refused_with_a_reason():
+    from dames_core.errors import DamesError
+    from dames_gui.views.results_window import ResultsWindow
+    model, results = example("kinematic")
+    empty = results.truncated(0, "cancelled at once")
+    for cls in (ResultsWindow, SimulationWindow):
+        with pytest.raises(DamesError, match="no output steps"):
+            cls(empty, model)

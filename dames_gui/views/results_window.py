@@ -111,6 +111,8 @@ class ResultsWindow(QMainWindow):
     """``ResultsWindow(results, model, document=None)``; see the module docstring."""
 
     def __init__(self, results, model, document=None, parent=None):
+        if results.n == 0:
+            raise DamesError("the results have no output steps to show")
         super().__init__(parent)
         self.results, self.model, self.document = results, model, document
         self.setObjectName("DAMESResultsWindow")

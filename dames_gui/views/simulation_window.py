@@ -59,6 +59,8 @@ class SimulationWindow(QMainWindow):
     """``SimulationWindow(results, model)``; see the module docstring."""
 
     def __init__(self, results, model, document=None, parent=None):
+        if results.n == 0:
+            raise DamesError("the results have no output steps to animate")
         super().__init__(parent)
         self.setObjectName("DAMESSimulationWindow")
         self.results, self.model, self.document = results, model, document
