@@ -55,6 +55,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def exit_at_first_paint(app) -> None:
+    """DAMES_GUI_FIRST_PAINT=1: print the wall time of the first painted widget and quit
+    (the start-up benchmark, bench case 7, measures from the process start to it)."""
+    import os
+    import time
+    from PySide6.QtCore import QEvent, QObject, QTimer
+    if os.environ.get("DAMES_GUI_FIRST_PAINT") != "1":
+        return
+
+    class FirstPaint(QObject):
+        def eventFilter(self, obj, event):
+            if event.type() == QEvent.Paint and self.parent() is not None:
+                print(f"first-paint {time.time():.6f}", flush=True)
+                app.removeEventFilter(self)
+                self.setParent(None)
+                QTimer.singleShot(0, app.quit)
+            return False
+    app.installEventFilter(FirstPaint(app))
+
+
 def run_to_end(window) -> None:
     """Start the run and turn the event loop until it is done."""
     loop = QEventLoop()
@@ -71,6 +91,7 @@ def main(argv=None) -> int:
         use_private_settings()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     configure_application(app)
+    exit_at_first_paint(app)
     from .main_window import MainWindow
     window = MainWindow()
     if args.screenshots is None:
