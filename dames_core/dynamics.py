@@ -87,6 +87,8 @@ class EquationsOfMotion:
         self._P = geom._dense(geom.P)
         self._R = masses.rotation_jacobian()
         self._W = None if masses.has_variable else self._weights(masses.m0)
+        self._W_blocks = None if self._W is None else self._blocks(self._W)
+        self._pp = np.ix_(self.primary, self.primary)
         self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
@@ -101,28 +103,33 @@ class EquationsOfMotion:
         """Mq (M, M) = sum_j m_j (Jx_j^T Jx_j + Jy_j^T Jy_j) + I_j R_j^T R_j."""
         if self._W is None:
             m, I = self.masses.masses(q)
-            W, rot = self._weights(m), self._R.T @ (I[:, None] * self._R)
+            blocks = self._blocks(self._weights(m))
+            rot = self._R.T @ (I[:, None] * self._R)
         else:
-            W, rot = self._W, self._rot
+            blocks, rot = self._W_blocks, self._rot
+        W_aa, W_ll, W_la = blocks
         L, th = self.geom.lengths_angles(q)
         out = rot.copy()
         SL, SA = self._SL, self._SA
-        if SA.rows.size:
-            a = SA.rows
-            d = th[a][:, None] - th[a][None, :]
-            K = W[np.ix_(a, a)] * np.outer(L[a], L[a]) * np.cos(d)
-            out += SA.matrix_t @ (SA.matrix_t @ K.T).T
-        if SL.rows.size:
-            r = SL.rows
-            d = th[r][:, None] - th[r][None, :]
-            K = W[np.ix_(r, r)] * np.cos(d)
-            out += SL.matrix_t @ (SL.matrix_t @ K.T).T
-            if SA.rows.size:
-                a = SA.rows
-                K = W[np.ix_(r, a)] * L[a][None, :] * np.sin(th[r][:, None] - th[a][None, :])
+        a, r = SA.rows, SL.rows
+        if a.size:
+            La, ta = L[a], th[a]
+            K = W_aa * np.outer(La, La) * np.cos(ta[:, None] - ta[None, :])
+            out += SA.matrix_t @ (SA.matrix_t @ K).T      # K symmetric
+        if r.size:
+            tr = th[r]
+            K = W_ll * np.cos(tr[:, None] - tr[None, :])
+            out += SL.matrix_t @ (SL.matrix_t @ K).T
+            if a.size:
+                K = W_la * L[a][None, :] * np.sin(tr[:, None] - th[a][None, :])
                 cross = SL.matrix_t @ (SA.matrix_t @ K.T).T
                 out += cross + cross.T
         return out
+
+    def _blocks(self, W):
+        """The sub-blocks of W = P^T diag(m) P over the angle and length rows."""
+        a, r = self._SA.rows, self._SL.rows
+        return W[np.ix_(a, a)], W[np.ix_(r, r)], W[np.ix_(r, a)]
 
     def inertial_force(self, q, qd, qdd) -> np.ndarray:
         """f_in (M,) = sum_j m_j J_j^T a_j + I_j R_j^T thdd_j at the accelerations qdd."""
@@ -207,19 +214,20 @@ class EquationsOfMotion:
         """(qdd_p, Mq): (B^T Mq B) qdd_p = B^T rhs by Cholesky; a primary without inertia
         fails with the coordinates that carry none."""
         Mq = self.mass_matrix(q)
-        Mr = Mq[np.ix_(self.primary, self.primary)] if self._all_primary else B.T @ Mq @ B
-        try:
-            cf = sla.cho_factor(Mr, check_finite=False)
-            return sla.cho_solve(cf, B.T @ rhs, check_finite=False), Mq
-        except (np.linalg.LinAlgError, ValueError):
-            w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])
-            null = [f"phi{self.primary[i] + 1}" for i in
-                    np.flatnonzero(np.abs(np.diag(Mr)) <= 1e-12 * max(1.0, np.abs(Mr).max()))]
-            raise AnalysisFailure(
-                "the reduced mass matrix is singular: some primary motion moves no mass or "
-                f"inertia ({', '.join(null) or 'a combination of primaries'}; smallest "
-                f"eigenvalue {w.min():.3g})", time=t,
-                details={"coordinates": null}) from None
+        Mr = Mq[self._pp] if self._all_primary else B.T @ Mq @ B
+        # LAPACK directly: the scipy wrappers cost more than a small factorisation
+        c, info = sla.lapack.dpotrf(Mr, lower=False, clean=False)
+        if info == 0:
+            x, info = sla.lapack.dpotrs(c, B.T @ rhs, lower=False)
+            if info == 0:
+                return x, Mq
+        w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])
+        null = [f"phi{self.primary[i] + 1}" for i in
+                np.flatnonzero(np.abs(np.diag(Mr)) <= 1e-12 * max(1.0, np.abs(Mr).max()))]
+        raise AnalysisFailure(
+            "the reduced mass matrix is singular: some primary motion moves no mass or "
+            f"inertia ({', '.join(null) or 'a combination of primaries'}; smallest "
+            f"eigenvalue {w.min():.3g})", time=t, details={"coordinates": null})
 
     # -- energy ----------------------------------------------------------------------------
     def energy(self, q, qd):
