@@ -59,6 +59,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--rtol", type=float, help="relative tolerance of the adaptive integrator")
     r.add_argument("--atol", type=float, help="absolute tolerance of the adaptive integrator")
     r.add_argument("--tolerance", type=float, help="Newton tolerance")
+    r.add_argument("--output-every", dest="output_every", type=int, metavar="N",
+                   help="keep every N-th output step (and the last): long runs, small files")
     r.set_defaults(command=_run)
 
     v = sub.add_parser("convert", help="convert a deck to a project or back (by extension)")
@@ -114,7 +116,8 @@ def _run(args) -> int:
     path = Path(args.model)
     model = api.load(path)
     out_dir = Path(args.out) if args.out else path.parent
-    options = {k: getattr(args, k) for k in ("integrator", "rtol", "atol", "tolerance")
+    options = {k: getattr(args, k) for k in ("integrator", "rtol", "atol", "tolerance",
+                                                      "output_every")
                if getattr(args, k) is not None}
     bar = _ProgressBar(disabled=args.quiet)
     try:

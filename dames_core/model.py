@@ -172,6 +172,8 @@ class Settings:
     #: equilibrium (kd = 3): 'exact' Jacobian of D, or 'thesis' (sixth-order differences)
     equilibrium_derivatives: str = "exact"
     equilibrium_line_search: bool = True   #: backtrack on |D| so sketched guesses converge
+    #: keep every N-th output step (and the last) in the results: long runs in little memory
+    output_every: int = 1
     gui: dict = field(default_factory=dict)  #: window layout, chosen curves ...
 
 

@@ -70,14 +70,22 @@ class ResultsBuilder:
     Analyses call ``add(...)`` once per output step; ``build()`` returns the
     Results of the rows filled so far (partial when asked), so a failure or a
     cancel keeps everything computed up to that point.
+
+    ``every = N`` decimates: only steps 0, N, 2N, ... are kept, plus the latest
+    step offered (so the end state, or the last state before a failure, is never
+    lost); memory is then about n / N rows.
     """
 
     def __init__(self, kind: str, n: int, M: int, nj: int, Np: int, nel: int,
-                 joint_numbers=(), element_numbers=()):
+                 joint_numbers=(), element_numbers=(), every: int = 1):
         nan = np.nan
         self.kind = kind
+        self.every = max(1, int(every))
+        n = -(-n // self.every) + (self.every > 1)   # kept rows + the latest one's slot
         self.capacity = n
-        self.count = 0
+        self.count = 0          # rows kept
+        self.offered = 0        # rows offered by add()
+        self.pending = False    # slot ``count`` holds the latest, not (yet) kept, row
         self.t = np.full(n, nan)
         self.q = np.full((n, M), nan)
         self.qd = np.full((n, M), nan)
@@ -111,6 +119,10 @@ class ResultsBuilder:
         if self.count >= self.capacity:
             self._grow()
         i = self.count
+        if self.pending:   # the slot holds a skipped row: none of its values may stay
+            for a in (self.q, self.qd, self.qdd, self.joint_pos, self.joint_vel,
+                      self.joint_acc, self.X, self.element_loads, *self.extras.values()):
+                a[i] = np.nan
         self.t[i] = t
         for name, val in (("q", q), ("qd", qd), ("qdd", qdd), ("joint_pos", joint_pos),
                           ("joint_vel", joint_vel), ("joint_acc", joint_acc), ("X", X),
@@ -122,10 +134,14 @@ class ResultsBuilder:
             if k not in self.extras:
                 self.extras[k] = np.full((self.capacity,) + v.shape, np.nan)
             self.extras[k][i] = v
-        self.count += 1
+        # a row between kept ones stays in the next free slot until the next row
+        keep = self.offered % self.every == 0
+        self.offered += 1
+        self.pending = not keep
+        self.count += keep
 
     def build(self, partial: bool = False, message: str = "") -> Results:
-        n = self.count
+        n = self.count + self.pending
         return Results(
             kind=self.kind, t=self.t[:n].copy(), q=self.q[:n].copy(), qd=self.qd[:n].copy(),
             qdd=self.qdd[:n].copy(), joint_pos=self.joint_pos[:n].copy(),

@@ -6,10 +6,16 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..constraints import ConstraintSystem
-from ..errors import AnalysisFailure, Cancelled, EvaluationError
+from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
+    UsageError
 from ..geometry import Geometry
 from ..kinematics import Kinematics
 from ..results import ResultsBuilder
+
+
+#: longest time history (steps) and largest results (bytes) a run may allocate
+MAX_STEPS = 10**7
+MAX_RESULTS_BYTES = 2 * 1024**3
 
 
 def time_grid(model) -> np.ndarray:
@@ -17,7 +23,12 @@ def time_grid(model) -> np.ndarray:
     dt, tt = float(model.char.dt), float(model.char.tt)
     if dt <= 0 or tt <= 0:
         return np.array([0.0])
-    n = int(np.floor(tt / dt + 1e-9))
+    steps = tt / dt
+    if not steps <= MAX_STEPS:      # refused before the grid is allocated (also NaN)
+        raise ModelError([Problem("characteristic", None, "dt",
+                                  f"tt / dt = {tt:g} / {dt:g} = {steps:.3g} time steps is more "
+                                  f"than DAMES runs ({MAX_STEPS:.0e}); use a larger dt")])
+    n = int(np.floor(steps + 1e-9))
     return dt * np.arange(n + 1)
 
 
@@ -40,9 +51,22 @@ class Setup:
                           max_iterations=self.opts.get("max_iterations", 50))
 
     def builder(self, n) -> ResultsBuilder:
+        """The rows of ``n`` output steps, decimated by the ``output_every`` option."""
         g = self.geom
+        every = self.opts.get("output_every", 1)
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise UsageError(f"output_every must be a whole number >= 1, not {every!r}")
+        rows = -(-n // every) + 1
+        size = 8 * rows * (1 + 3 * g.M + 6 * g.nj + (self.n_free or 0) + 6 * g.nel)
+        if size > MAX_RESULTS_BYTES:    # refused before anything is allocated
+            raise ModelError([Problem(
+                "characteristic", None, "dt",
+                f"{n} output steps of this model need {size / 1024**3:.1f} GiB of results "
+                f"(at most {MAX_RESULTS_BYTES / 1024**3:.0f} GiB); keep fewer with the run "
+                f"option output_every (now {every}) or use a larger dt")])
         return ResultsBuilder(self.kind, n, g.M, g.nj, self.n_free or 0, g.nel,
-                              joint_numbers=g.joint_numbers, element_numbers=g.element_numbers)
+                              joint_numbers=g.joint_numbers, element_numbers=g.element_numbers,
+                              every=every)
 
     def add_row(self, b, t, q, qd, qdd, **more):
         pos, vel, acc = self.geom.joint_kinematics(q, qd, qdd)
