@@ -186,3 +186,13 @@ def test_cancel_keeps_the_rows_computed(double):
     with pytest.raises(Cancelled) as exc:
         api.run(double, progress=calls.append, cancel=lambda: len(calls) >= 5)
     assert exc.value.partial.n == 5 and exc.value.partial.partial
+
+
+def test_output_every_keeps_the_structure_of_the_rows_kept(double):
+    m = double.copy()
+    m.char.tt = 0.5
+    full = api.run(m)
+    some = api.run(m, output_every=4)
+    assert np.allclose(some.t, full.t[[0, 4, 8, 10]])
+    assert np.allclose(some.q, full.q[[0, 4, 8, 10]], atol=1e-12)
+    assert np.allclose(some.element_loads, full.element_loads[[0, 4, 8, 10]], atol=1e-9)

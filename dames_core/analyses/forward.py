@@ -144,8 +144,8 @@ class Forward:
         self._memo = (t, y.copy(), s, dy)
         return dy
 
-    def output(self, t, y):
-        """The add_row keywords of one output step."""
+    def output(self, t, y, structure=True):
+        """The add_row keywords of one output step (the structure solve when asked)."""
         self.rhs(t, y)
         s = self._memo[2]
         T, V = self.eom.energy(s.q, s.qd)
@@ -154,7 +154,8 @@ class Forward:
         row = dict(energy=energy, drives=drives)
         if self._axial:
             row["axial_drive_loads"] = [-sign * drives[i] for _, i, sign in self._axial]
-        row.update(self._structure_row(t, s))
+        if structure:
+            row.update(self._structure_row(t, s))
         return s, row
 
     def _structure_row(self, t, s):
@@ -207,8 +208,10 @@ def solve(model, opts):
         gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
                         method=opts.get("method", "DOP853"), rtol=float(opts.get("rtol", 1e-10)),
                         atol=float(opts.get("atol", 1e-10)))
+        every, last = b.every, len(times) - 1
         for step, (t, y) in enumerate(gen):
-            s, row = fwd.output(t, y)
+            # rows that output_every drops need no structure solve (the last is kept)
+            s, row = fwd.output(t, y, structure=step % every == 0 or step == last)
             F, _, _ = setup.system.evaluate(t, s.q.copy(), s.qd.copy())
             residual = max(residual, float(np.abs(F).max(initial=0.0)))
             setup.add_row(b, t, s.q, s.qd, s.qdd, **row)
