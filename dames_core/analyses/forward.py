@@ -17,21 +17,21 @@ At every output step the structure is solved as in inverse dynamics with the
 accelerations found (X, Pe, reactions); the rows also carry ``drives`` (fpc),
 ``primary_loads`` (the element loads at the primary freedoms, eq. 37 with the
 accelerations found), ``axial_drive_loads`` (the axial force -fpc(k) of an element
-whose length is primary coordinate k: Example 3's spring struts) and ``energy`` (kinetic, potential, work of the loads usl+fpc,
-work of the rheonomic constraints, and the total that must stay constant).
+whose length is primary coordinate k: Example 3's spring struts) and ``energy``
+(kinetic, potential, work of the loads usl+fpc, work of the rheonomic constraints, and
+the total that must stay constant).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..dynamics import EquationsOfMotion
-from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
-    UsageError
+from ..errors import AnalysisFailure, ModelError, Problem, UsageError
 from ..freedoms import freedom_roles
 from ..inertia import MassModel
 from ..integrators import IntegrationError, check_choice, integrate
 from ..virtual_work import GeneralizedForces
-from .common import Setup, time_grid
+from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 FORMULATIONS = ("reduced", "thesis")
@@ -203,26 +203,20 @@ def solve(model, opts):
     b.info.update(integrator=integrator, formulation=fwd.formulation,
                   method=opts.get("method") if integrator == "adaptive" else None)
     residual = 0.0
-    t = float(times[0])
-    try:
+    every, last = b.every, len(times) - 1
+    with keeping_partial(b):
         gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
                         method=opts.get("method", "DOP853"), rtol=float(opts.get("rtol", 1e-10)),
                         atol=float(opts.get("atol", 1e-10)))
-        every, last = b.every, len(times) - 1
-        for step, (t, y) in enumerate(gen):
-            # rows that output_every drops need no structure solve (the last is kept)
-            s, row = fwd.output(t, y, structure=step % every == 0 or step == last)
-            F, _, _ = setup.system.evaluate(t, s.q.copy(), s.qd.copy())
-            residual = max(residual, float(np.abs(F).max(initial=0.0)))
-            setup.add_row(b, t, s.q, s.qd, s.qdd, **row)
-            yield setup.progress(step + 1, len(times), t)
-    except IntegrationError as exc:
-        raise AnalysisFailure(str(exc), time=exc.t,
-                              partial=b.build(partial=True, message=str(exc))) from None
-    except (AnalysisFailure, EvaluationError) as exc:
-        exc.partial = b.build(partial=True, message=str(exc))
-        raise
-    except Cancelled:
-        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+        try:
+            for step, (t, y) in enumerate(gen):
+                # rows that output_every drops need no structure solve (the last is kept)
+                s, row = fwd.output(t, y, structure=step % every == 0 or step == last)
+                F, _, _ = setup.system.evaluate(t, s.q.copy(), s.qd.copy())
+                residual = max(residual, float(np.abs(F).max(initial=0.0)))
+                setup.add_row(b, t, s.q, s.qd, s.qdd, **row)
+                yield setup.progress(step + 1, len(times), t)
+        except IntegrationError as exc:
+            raise AnalysisFailure(str(exc), time=exc.t) from None
     b.info.update(evaluations=fwd.evaluations, max_constraint_residual=residual)
     return fwd.structure_step.finish(b)
