@@ -15,8 +15,9 @@ RNG = np.random.default_rng(7)
 
 def chain(n, masses):
     """An n-link pendulum chain: element k turns with phi_k, point masses at the link ends."""
+    fixed = 4 * n + 1          # the restrained number; primaries 3n+1 .. 4n
     els = [Element(ne=k, cl=1.0 + 0.1 * k, ialv=k, nii=k, nti=k + 1,
-                   N=(3 * n + k, 3 * k - 4 if k > 1 else 4 * n + 1, 3 * k - 3 if k > 1 else 4 * n + 1,
+                   N=(3 * n + k, 3 * k - 4 if k > 1 else fixed, 3 * k - 3 if k > 1 else fixed,
                       3 * k - 2, 3 * k - 1, 3 * k), ar=1.0, ami=1.0)
            for k in range(1, n + 1)]
     joints = [Joint(jn=1)] + [Joint(jn=k + 1, xma=masses[k - 1], path=list(range(1, k + 1)))
