@@ -196,3 +196,15 @@ def test_output_every_keeps_the_structure_of_the_rows_kept(double):
     assert np.allclose(some.t, full.t[[0, 4, 8, 10]])
     assert np.allclose(some.q, full.q[[0, 4, 8, 10]], atol=1e-12)
     assert np.allclose(some.element_loads, full.element_loads[[0, 4, 8, 10]], atol=1e-9)
+
+
+def test_a_usl_damper_at_the_pivot_equals_the_fpc_damper():
+    """usl(4) is a moment on element 1's rotation at the pivot (freedom 4): the same
+    generalized force as fpc(1), in both formulations."""
+    by_fpc = api.run(pendulum("ex1b-pendulum-half-critical", tt=1.0, dt=0.05))
+    m = pendulum("ex1b-pendulum-half-critical", tt=1.0, dt=0.05)
+    m.code.drive = "fpc(1)=0\nreturn\n"
+    m.code.usload = "usl(4)=-0.5*6.264184*tiv(1)\nreturn\n"
+    for formulation in ("reduced", "thesis"):
+        r = api.run(m, formulation=formulation)
+        assert np.abs(r.q - by_fpc.q).max() < 1e-9

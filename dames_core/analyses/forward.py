@@ -120,7 +120,9 @@ class Forward:
         for k in range(self.n):
             P, H = lv.assemble(t, q, zero, B[:, k], None)
             Pd2[:, k] = self.primary_loads(element_loads(P - Pg, H - Hg).Pe[st.elastic])
-        fpc = parts["drives"][self.primary]
+        # a usl(npf) acts at the held freedom too: the support stands in for both loads
+        fpc = parts["drives"][self.primary] + np.array(
+            [usl.get(int(p.npf), 0.0) for p in self.setup.model.primaries])
         try:
             return np.linalg.solve(Pd2, fpc - Pd1)
         except np.linalg.LinAlgError:
