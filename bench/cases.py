@@ -25,7 +25,8 @@ from .timing import interleaved, measure
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
-TOLERANCES = [1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 1e-11]
+TOLERANCES = [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 1e-11]
+RK_STEPS = [25, 50, 100, 150, 200, 300, 400, 600, 800, 1200, 1600, 2400, 3200]
 GA_STEPS = [1000, 2000, 3000, 4000, 6000, 8000, 12000, 16000]
 
 
@@ -94,13 +95,20 @@ def case_2(cfg):
             runs["DAMES"], settings["DAMES"], errors["DAMES"] = dames(tol), \
                 f"DOP853 rtol=atol={tol:g}", e
         if peer_exudyn.available():
-            for solver in ("DOPRI5", "RK67"):
-                def exu(tol, solver=solver):
-                    return lambda: peer_exudyn.simulate(n, CHAIN_TT, solver=solver, tol=tol)[0]
-                tol, e = tune(lambda s: exu(s)(), err, CHAIN_LIMIT, TOLERANCES)
-                if tol is not None:
-                    key = f"Exudyn tree {solver}"
-                    runs[key], settings[key], errors[key] = exu(tol), f"tol={tol:g}", e
+            def exu(tol):
+                return lambda: peer_exudyn.simulate(n, CHAIN_TT, tol=tol)[0]
+            tol, e = tune(lambda s: exu(s)(), err, CHAIN_LIMIT, TOLERANCES)
+            if tol is not None:
+                key = "Exudyn tree DOPRI5"
+                runs[key], settings[key], errors[key] = exu(tol), f"tol={tol:g}", e
+
+            def rk67(steps):
+                return lambda: peer_exudyn.simulate(n, CHAIN_TT, solver="RK67", tol=None,
+                                                    steps=steps)[0]
+            steps, e = tune(lambda s: rk67(s)(), err, CHAIN_LIMIT, RK_STEPS)
+            if steps is not None:
+                key = "Exudyn tree RK67"
+                runs[key], settings[key], errors[key] = rk67(steps), f"{steps} steps", e
             if n <= cfg.points_max:
                 def pts(steps):
                     return lambda: peer_exudyn.simulate(n, CHAIN_TT, form="points",
@@ -149,6 +157,7 @@ def case_2(cfg):
 
 # -- case 3 ---------------------------------------------------------------------------------
 A01_PERIOD = 2.3678419
+A01_TOLERANCES = [3e-9, 1e-9, 3e-10, 1e-10, 3e-11]
 
 
 def a01_exact(t, g=chain.G, length=1.0):
@@ -179,7 +188,10 @@ def case_3(cfg):
     def err(pos):
         return float(np.linalg.norm(pos - exact, axis=1).max())
     runs, settings, errors = {}, {}, {}
-    tol, e = tune(lambda s: dames(s)(), err, 1e-3, TOLERANCES)
+    # 2000 s cost DAMES ~70 s per run at rtol 1e-8 (error 1.6e-3 m): the ladder starts
+    # where the error can be met, the smoke horizon (20 s) where it is cheap
+    ladder = TOLERANCES if cfg.smoke else A01_TOLERANCES
+    tol, e = tune(lambda s: dames(s)(), err, 1e-3, ladder)
     runs["DAMES"], settings["DAMES"], errors["DAMES"] = dames(tol), f"DOP853 rtol=atol={tol:g}", e
     if peer_exudyn.available():
         def exu(tol):

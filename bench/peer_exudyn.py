@@ -3,7 +3,8 @@
 Two formulations, visualization and file output off, one thread:
 
 * ``tree``: ObjectKinematicTree, one RevoluteZ joint per link (minimal coordinates,
-  relative angles), explicit adaptive Runge-Kutta (DOPRI5 by default);
+  relative angles), explicit Runge-Kutta: adaptive DOPRI5 (``tol``) or RK67 at a
+  fixed number of steps (``tol=None``, ``steps``);
 * ``points``: redundant coordinates, one MassPoint2D per link end held by
   ObjectConnectorDistance, implicit generalized-alpha at a fixed step.
 """
@@ -38,11 +39,12 @@ def _settings(exu, tt, *, solver, tol=None, steps=None):
         ti.newton.relativeTolerance = 1e-12
         ti.newton.absoluteTolerance = 1e-12
     else:
-        ti.explicitIntegration.dynamicSolverType = getattr(exu.DynamicSolverType, solver)
-        ti.automaticStepSize = True
-        ti.numberOfSteps = 100 if steps is None else int(steps)   # initial step guess
-        ti.relativeTolerance = tol
-        ti.absoluteTolerance = tol
+        ti.solverType = getattr(exu.DynamicSolverType, solver)
+        ti.automaticStepSize = tol is not None   # RK67 has no error estimate: fixed steps
+        ti.numberOfSteps = 100 if steps is None else int(steps)   # or initial step guess
+        if tol is not None:
+            ti.relativeTolerance = tol
+            ti.absoluteTolerance = tol
     return s
 
 
@@ -76,7 +78,7 @@ def _points(exu, mbs, n, phi0):
         nd = mbs.AddNode(ii.NodePoint2D(referenceCoordinates=[x, y],
                                         initialCoordinates=[0.0, 0.0],
                                         initialVelocities=[0.0, 0.0]))
-        body = mbs.AddObject(ii.ObjectMassPoint2D(physicsMass=MASS, nodeNumber=nd,
+        body = mbs.AddObject(ii.ObjectMassPoint2D(mass=MASS, nodeNumber=nd,
                                                   visualization=ii.VMassPoint2D(show=False)))
         m = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=body, localPosition=[0, 0, 0]))
         mbs.AddLoad(ii.Force(markerNumber=m, loadVector=[0.0, -G * MASS, 0.0]))

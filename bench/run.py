@@ -52,7 +52,9 @@ def build_parser():
     p.add_argument("--sympy-max", type=int, default=16, help="largest N for the sympy route")
     p.add_argument("--points-max", type=int, default=64,
                    help="largest N for Exudyn's mass-point chain")
-    p.add_argument("--json", type=Path, default=Path(__file__).with_name("results.json"))
+    p.add_argument("--json", type=Path, default=None,
+                   help="where to write the JSON (default bench/results.json, "
+                        "bench/results-smoke.json with --smoke)")
     return p
 
 
@@ -110,7 +112,9 @@ def main(argv=None) -> int:
                repeats=cfg.repeats, smoke=cfg.smoke, rows=rows, failures=failures,
                growth={k: cases.growth(rows, k) for k in ("assembly", "assembly+solve",
                                                           "whole run")})
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(out, indent=1, default=float))
-    print(f"JSON: {args.json}")
+    path = args.json or Path(__file__).with_name(
+        "results-smoke.json" if args.smoke else "results.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=1, default=float))
+    print(f"JSON: {path}")
     return 1 if failures else 0
