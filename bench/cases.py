@@ -88,47 +88,31 @@ def case_2(cfg):
             return float(np.abs(np.asarray(angles) - ref).max())
         runs, settings, errors, notes = {}, {}, {}, {}
 
-        def dames(tol):
-            return lambda: api.run(model, rtol=tol, atol=tol).q[-1]
-        tol, e = tune(lambda s: dames(s)(), err, CHAIN_LIMIT, TOLERANCES)
-        if tol is not None:
-            runs["DAMES"], settings["DAMES"], errors["DAMES"] = dames(tol), \
-                f"DOP853 rtol=atol={tol:g}", e
+        def add(key, make, ladder, label):
+            """Tune ``make(setting)`` (a zero-argument run) on ``ladder``, keep it if met."""
+            setting, e = tune(lambda s: make(s)(), err, CHAIN_LIMIT, ladder)
+            if setting is not None:
+                runs[key], settings[key], errors[key] = make(setting), label(setting), e
+        add("DAMES", lambda tol: lambda: api.run(model, rtol=tol, atol=tol).q[-1],
+            TOLERANCES, lambda tol: f"DOP853 rtol=atol={tol:g}")
         if peer_exudyn.available():
-            def exu(tol):
-                return lambda: peer_exudyn.simulate(n, CHAIN_TT, tol=tol)[0]
-            tol, e = tune(lambda s: exu(s)(), err, CHAIN_LIMIT, TOLERANCES)
-            if tol is not None:
-                key = "Exudyn tree DOPRI5"
-                runs[key], settings[key], errors[key] = exu(tol), f"tol={tol:g}", e
-
-            def rk67(steps):
-                return lambda: peer_exudyn.simulate(n, CHAIN_TT, solver="RK67", tol=None,
-                                                    steps=steps)[0]
-            steps, e = tune(lambda s: rk67(s)(), err, CHAIN_LIMIT, RK_STEPS)
-            if steps is not None:
-                key = "Exudyn tree RK67"
-                runs[key], settings[key], errors[key] = rk67(steps), f"{steps} steps", e
+            sim = peer_exudyn.simulate
+            # steps=2: Exudyn's largest step is tt/steps, so the tolerance decides
+            add("Exudyn tree DOPRI5", lambda tol: lambda: sim(n, CHAIN_TT, tol=tol, steps=2)[0],
+                TOLERANCES, lambda tol: f"tol={tol:g}")
+            add("Exudyn tree RK67",
+                lambda k: lambda: sim(n, CHAIN_TT, solver="RK67", tol=None, steps=k)[0],
+                RK_STEPS, lambda k: f"{k} steps")
             if n <= cfg.points_max:
-                def pts(steps):
-                    return lambda: peer_exudyn.simulate(n, CHAIN_TT, form="points",
-                                                        solver="generalizedAlpha",
-                                                        steps=steps)[0]
-                steps, e = tune(lambda s: pts(s)(), err, CHAIN_LIMIT, GA_STEPS)
-                if steps is not None:
-                    key = "Exudyn points gen-alpha"
-                    runs[key], settings[key], errors[key] = pts(steps), f"{steps} steps", e
+                add("Exudyn points gen-alpha",
+                    lambda k: lambda: sim(n, CHAIN_TT, form="points", solver="generalizedAlpha",
+                                          steps=k)[0], GA_STEPS, lambda k: f"{k} steps")
         if n <= cfg.sympy_max:
             rhs, gen_s = peer_sympy.generate(n)
-
-            def sym(tol):
-                return lambda: peer_sympy.simulate(rhs, n, CHAIN_TT, tol)[0]
-            tol, e = tune(lambda s: sym(s)(), err, CHAIN_LIMIT, TOLERANCES)
-            if tol is not None:
-                runs["sympy+solve_ivp"], settings["sympy+solve_ivp"] = sym(tol), \
-                    f"DOP853 rtol=atol={tol:g}"
-                errors["sympy+solve_ivp"] = e
-                notes["sympy+solve_ivp"] = f"generation (Kane + lambdify) {gen_s:.2f} s, once"
+            add("sympy+solve_ivp",
+                lambda tol: lambda: peer_sympy.simulate(rhs, n, CHAIN_TT, tol)[0],
+                TOLERANCES, lambda tol: f"DOP853 rtol=atol={tol:g}")
+            notes["sympy+solve_ivp"] = f"generation (Kane + lambdify) {gen_s:.2f} s, once"
         timed = interleaved(runs, cfg.repeats)
         exu_keys = [k for k in timed if k.startswith("Exudyn")]
         fastest = min(exu_keys, key=lambda k: timed[k]["median"]) if exu_keys else None
@@ -196,7 +180,8 @@ def case_3(cfg):
     if peer_exudyn.available():
         def exu(tol):
             def go():
-                rec = peer_exudyn.simulate(1, tt, tol=tol, phi0=0.0, record=0.5)[3]
+                rec = peer_exudyn.simulate(1, tt, tol=tol, phi0=0.0, record=0.5,
+                                           steps=int(tt / 0.5))[3]
                 pos = np.stack([np.cos(rec[:, 1]), np.sin(rec[:, 1])], axis=1)
                 return pos - a01_exact(rec[:, 0])
             return go
