@@ -20,8 +20,9 @@ angle; K_LL = cos(th_i - th_j), K_LA = L_j sin(th_i - th_j), K_AA = L_i L_j
 cos(th_i - th_j)), which costs O(nel^2) instead of O(nj nel M).
 
 Energy: ``T = 1/2 qd^T Mq qd`` and ``V = g sum m_j y_j``; the loads (usl, fpc) and the
-rheonomic constraints do the work whose rates ``power`` returns, so that
-``T + V - W_loads - W_constraints`` stays constant (docs/theory_parts/50).
+rheonomic constraints do work at the rates ``DynState.power_loads`` and
+``power_constraints``, so that ``T + V - W_loads - W_constraints`` stays constant
+(docs/theory_parts/50).
 """
 from __future__ import annotations
 
