@@ -261,6 +261,9 @@ def test_shipped_examples_are_the_thesis_decks(name):
     original = deck(name)
     assert shipped.title.startswith("Thesis Example")
     shipped.title = original.title
+    # the project adds only its unit system (inch-pound-second where g = 386)
+    assert shipped.settings.units == ("IPS" if original.char.gr == 386 else "SI")
+    shipped.settings.units = original.settings.units
     assert shipped.to_dict() == original.to_dict()
 
 
