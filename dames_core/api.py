@@ -58,7 +58,18 @@ def iterate(model: Model, **options) -> Iterator[Progress]:
         raise ModelError(problems)
     opts = options_for(model, options)
     solve = solver_for(model.kind)
-    return solve(model, opts)
+    return _single_threaded_blas(solve(model, opts))
+
+
+def _single_threaded_blas(gen):
+    """Run the analysis with one BLAS thread.
+
+    The systems of a time step are small: with OpenBLAS's threads a 128 x 128
+    Cholesky took 235 ms on a loaded 2-core machine instead of 0.7 ms.
+    """
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1, user_api="blas"):
+        return (yield from gen)
 
 
 def run(model: Model, *, progress: Callable[[Progress], None] | None = None,
