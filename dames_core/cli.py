@@ -55,7 +55,13 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"comma-separated result formats from {','.join(FORMATS)} "
                         f"(default: all)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--integrator", help="forward dynamics: adaptive, rk4 or thesis")
+    r.add_argument("--integrator", choices=("adaptive", "rk4", "thesis"),
+                   help="forward dynamics: the time integrator (default: the project's)")
+    r.add_argument("--method", help="forward dynamics, adaptive integrator: the solve_ivp "
+                   "method (DOP853, Radau, BDF, RK45, LSODA)")
+    r.add_argument("--formulation", choices=("reduced", "thesis"),
+                   help="forward dynamics: reduced equations of motion or the thesis's "
+                        "gross-motion procedure")
     r.add_argument("--rtol", type=float, help="relative tolerance of the adaptive integrator")
     r.add_argument("--atol", type=float, help="absolute tolerance of the adaptive integrator")
     r.add_argument("--tolerance", type=float, help="Newton tolerance")
@@ -116,8 +122,8 @@ def _run(args) -> int:
     path = Path(args.model)
     model = api.load(path)
     out_dir = Path(args.out) if args.out else path.parent
-    options = {k: getattr(args, k) for k in ("integrator", "rtol", "atol", "tolerance",
-                                                      "output_every")
+    options = {k: getattr(args, k) for k in ("integrator", "method", "formulation", "rtol",
+                                             "atol", "tolerance", "output_every")
                if getattr(args, k) is not None}
     bar = _ProgressBar(disabled=args.quiet)
     try:

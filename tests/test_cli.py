@@ -265,3 +265,24 @@ def test_python_dash_m_is_the_same_command():
     proc = subprocess.run([sys.executable, "-m", "dames_core", "--help"], cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "{check,run,convert}" in proc.stdout
+
+
+def test_run_passes_the_forward_dynamics_options(tmp_path, capsys):
+    """--integrator/--method/--formulation reach the analysis; a bad method is a usage error."""
+    from conftest import EXAMPLES
+    from dames_core.io.results_files import read_npz
+    src = EXAMPLES / "ex1a-pendulum-free.dames"
+    assert main(["run", str(src), "--out", str(tmp_path / "a"), "--quiet", "--format", "npz",
+                 "--integrator", "thesis", "--formulation", "thesis"]) == 0
+    assert main(["run", str(src), "--out", str(tmp_path / "b"), "--quiet", "--format", "npz",
+                 "--method", "Radau"]) == 0
+    thesis = read_npz(tmp_path / "a" / "ex1a-pendulum-free.npz")
+    radau = read_npz(tmp_path / "b" / "ex1a-pendulum-free.npz")
+    # the thesis's first-order update (dt = 0.005) drifts from the accurate solution, but
+    # stays close to it over the run
+    diff = abs(thesis.q[:, 0] - radau.q[:, 0]).max()
+    assert 1e-6 < diff < 0.05
+    capsys.readouterr()
+    assert main(["run", str(src), "--out", str(tmp_path / "c"), "--quiet",
+                 "--method", "Foo"]) == 2
+    assert "unknown adaptive method 'Foo'" in capsys.readouterr().err
