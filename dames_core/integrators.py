@@ -23,6 +23,8 @@ from scipy import integrate as sint
 from .errors import UsageError
 
 INTEGRATORS = ("adaptive", "rk4", "thesis")
+#: an adaptive step below this fraction of the output interval is a failure
+MIN_STEP_FRACTION = 1e-10
 ADAPTIVE_METHODS = {"DOP853": sint.DOP853, "RK45": sint.RK45, "RK23": sint.RK23,
                     "Radau": sint.Radau, "BDF": sint.BDF, "LSODA": sint.LSODA}
 
@@ -90,6 +92,7 @@ def _adaptive(f, grid, y0, method, rtol, atol, max_step):
     solver = ADAPTIVE_METHODS[method](f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
                                       max_step=max_step)
     i = 1
+    tiny = MIN_STEP_FRACTION * float(np.min(np.diff(grid)))
     while i < grid.size:
         if solver.status != "running":
             raise IntegrationError(f"the {method} integrator stopped: "
@@ -97,6 +100,13 @@ def _adaptive(f, grid, y0, method, rtol, atol, max_step):
         message = solver.step()
         if solver.status == "failed":
             raise IntegrationError(f"the {method} integrator failed: {message}", solver.t)
+        if solver.step_size is not None and solver.step_size < tiny and solver.t < grid[-1]:
+            # steps this small crawl towards a singularity for minutes and gain nothing
+            raise IntegrationError(
+                f"the {method} integrator cannot meet its tolerance (rtol {rtol:g}, atol "
+                f"{atol:g}): its step fell to {solver.step_size:.3g} at t = {solver.t:.9g}, "
+                f"{MIN_STEP_FRACTION:g} of the output interval; the motion is probably "
+                f"singular there (a load or a velocity without bound)", solver.t)
         # every output time passed by this step comes from its dense output
         if i < grid.size and grid[i] <= solver.t:
             dense = solver.dense_output()
