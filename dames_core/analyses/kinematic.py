@@ -1,17 +1,15 @@
 """Kinematic analysis (kd = 0, thesis 3.1): positions, velocities, accelerations.
 
 Time steps 0, dt, ..., tt.  Each step's Newton starts from the previous state
-extrapolated with its velocity and acceleration (a second-order Taylor step), so
-the mechanism keeps the geometric inversion that the initial estimates chose and
-Newton needs about half the corrections it would need from the previous position
+extrapolated with its velocity and acceleration (a second-order Taylor step,
+:func:`~dames_core.analyses.common.prescribed_states`), so the mechanism keeps the
+geometric inversion that the initial estimates chose and Newton needs about half
+the corrections it would need from the previous position
 (``info['newton_iterations_max']`` reports them).
 """
 from __future__ import annotations
 
-import numpy as np
-
-from ..errors import AnalysisFailure, Cancelled, EvaluationError
-from .common import Setup, time_grid
+from .common import Setup, keeping_partial, prescribed_states, time_grid
 
 
 def solve(model, opts):
@@ -19,29 +17,13 @@ def solve(model, opts):
     kin = setup.kinematics()
     times = time_grid(model)
     b = setup.builder(len(times))
-    q = np.array(model.initial_coordinates(), dtype=float)
-    qd = np.zeros_like(q)
-    qdd = np.zeros_like(q)
-    prev_t = None
-    try:
+    with keeping_partial(b):
         kin.check_counts()
-        for step, t in enumerate(times):
-            if prev_t is not None:
-                h = t - prev_t
-                q = q + h * qd + 0.5 * h * h * qdd   # keeps the chosen inversion
-            st = kin.solve_state(t, q)
-            q, qd, qdd = st.q, st.qd, st.qdd
-            setup.add_row(b, t, q, qd, qdd)
+        states = prescribed_states(kin, times, model.initial_coordinates())
+        for step, st in enumerate(states):
+            setup.add_row(b, st.t, st.q, st.qd, st.qdd)
             _count_iterations(b.info, step, st.iterations)
-            prev_t = t
-            yield setup.progress(step + 1, len(times), t)
-    except (AnalysisFailure, EvaluationError) as exc:
-        # the rows solved so far go with the failure (an EvaluationError of the user
-        # code carries them too, as ``partial``)
-        exc.partial = b.build(partial=True, message=str(exc))
-        raise
-    except Cancelled:
-        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
+            yield setup.progress(step + 1, len(times), st.t)
     return setup.finish(b)
 
 
