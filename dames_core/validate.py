@@ -408,14 +408,9 @@ def _primaries(model, elements, roles, r):
 def _constraint_count(model, r):
     """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons."""
     c = model.char
-    if c.kd == 2 or c.kd not in (0, 1, 3):
-        return   # static analysis solves no position
-    try:
-        from .lang.usercode import UserCode, check_model_code
-    except ModuleNotFoundError as exc:   # the language is not built (yet)
-        if exc.name and exc.name.startswith("dames_core.lang"):
-            return
-        raise
+    if c.kd not in (0, 1, 3):
+        return   # static analysis (kd = 2) solves no position
+    from .lang.usercode import UserCode, check_model_code   # loads sympy: only when needed
     compile_errors = check_model_code(model)
     for exc in compile_errors:
         r.error("code", None, _code_place(exc), exc.message)

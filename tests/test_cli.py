@@ -152,10 +152,10 @@ def test_newer_project_exits_1(tmp_path, capsys):
 
 # -- run --------------------------------------------------------------------------------------
 
-def test_unimplemented_analysis_exits_3(ex2, monkeypatch, capsys):
-    monkeypatch.setitem(analyses.MODULES, "forward", "no_such_analysis")
+def test_unknown_analysis_kind_exits_3(ex2, monkeypatch, capsys):
+    monkeypatch.delitem(analyses.MODULES, "forward")
     assert main(["run", str(ex2), "--quiet"]) == 3
-    assert "the forward analysis is not implemented yet" in capsys.readouterr().err
+    assert "there is no analysis of kind 'forward'" in capsys.readouterr().err
 
 
 def test_run_writes_the_chosen_formats_next_to_the_model(ex2, monkeypatch, capsys):
@@ -241,10 +241,6 @@ def test_progress_bar_only_for_runs_that_take_a_moment(ex2, monkeypatch, capsys)
 
 
 def test_kinematic_run_of_the_cam_follows_the_cycloidal_rise(deck, tmp_path, capsys):
-    try:
-        from dames_core.lang import UserCode  # noqa: F401
-    except ImportError:
-        pytest.skip("dames_core.lang.UserCode is not written yet")
     model = read_model(deck("ex4"))
     model.char.kd = 0                          # Example 4's motion, as a kinematic analysis
     path = tmp_path / "cam.dat"

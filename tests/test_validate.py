@@ -2,7 +2,6 @@
 thesis deck, is reported exactly once, where it is."""
 from __future__ import annotations
 
-import importlib.util
 from functools import lru_cache
 
 import pytest
@@ -14,8 +13,6 @@ from dames_core.validate import validate
 from conftest import THESIS_DECKS, thesis_deck
 
 DECKS = sorted(p.stem for p in THESIS_DECKS.glob("*.dat"))
-HAVE_LANG = importlib.util.find_spec("dames_core.lang.usercode") is not None
-needs_lang = pytest.mark.skipif(not HAVE_LANG, reason="dames_core.lang.usercode not built yet")
 
 
 @lru_cache(maxsize=None)
@@ -394,7 +391,6 @@ def test_loop_without_enough_varying_coordinates():
     assert "add 1 instead of 2" in msg
 
 
-@needs_lang
 def test_count_of_equations_and_unknowns():
     m = deck("ex6")                           # kd = 3: nco - npc = 3 - 1 = 2 = 2 nl
     m.char.kd, m.char.dt, m.char.tt = 0, 0.1, 1.0   # as kinematics: 3 unknowns, 2 equations
@@ -402,7 +398,6 @@ def test_count_of_equations_and_unknowns():
     assert "nco = 3 but 2 nl + ntc + nsc = 2*1 + 0 + 0 = 2" in msg
 
 
-@needs_lang
 def test_count_uses_ntc_and_nsc_from_uscons():
     m = deck("ex5")                           # 6 = 2*2 + ntc 1 + nsc 1
     m.code.uscons = m.code.uscons.replace("nsc=1", "nsc=2")
@@ -410,7 +405,6 @@ def test_count_uses_ntc_and_nsc_from_uscons():
     assert ("characteristic", None, "nco") in where(problems)
 
 
-@needs_lang
 def test_every_compile_error_is_a_located_problem():
     m = deck("ex1a")
     m.code.uscons = "ntc=0\nnsc=0\nx=1\ntc(1)=sqrt(\nreturn"
@@ -421,7 +415,6 @@ def test_every_compile_error_is_a_located_problem():
     assert "'x'" in code[0].message
 
 
-@needs_lang
 def test_evaluation_error_at_the_initial_state_is_a_problem():
     m = deck("ex1a")                           # phi1 starts at -1.4
     m.code.uscons = "ntc=1/(ti(1)+1.4)\nnsc=0\nreturn"

@@ -22,15 +22,8 @@ MODULES = {
 
 
 def solver_for(kind: str):
-    """The ``solve`` function of an analysis kind, or a clear 'not implemented'."""
+    """The ``solve`` function of an analysis kind, or NotImplementedAnalysis for an unknown kind."""
     name = MODULES.get(kind)
     if name is None:
         raise NotImplementedAnalysis(f"there is no analysis of kind '{kind}'")
-    try:
-        mod = importlib.import_module(f"{__name__}.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name == f"{__name__}.{name}":
-            raise NotImplementedAnalysis(
-                f"the {kind} analysis is not implemented yet in this version of DAMES") from None
-        raise
-    return mod.solve
+    return importlib.import_module(f"{__name__}.{name}").solve
