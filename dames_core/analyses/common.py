@@ -83,11 +83,13 @@ class Setup:
 
 @contextmanager
 def keeping_partial(builder):
-    """Failures and cancels inside carry the rows built so far (``partial``)."""
+    """Failures and cancels inside carry the rows built so far (``partial``); a failure
+    that attached its own partial results (with more details) keeps them."""
     try:
         yield
     except (AnalysisFailure, EvaluationError) as exc:
-        exc.partial = builder.build(partial=True, message=str(exc))
+        if getattr(exc, "partial", None) is None:
+            exc.partial = builder.build(partial=True, message=str(exc))
         raise
     except Cancelled:
         raise Cancelled(partial=builder.build(partial=True, message="cancelled")) from None

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import AnalysisFailure, Cancelled, EvaluationError, UsageError
+from ..errors import AnalysisFailure, EvaluationError, UsageError
 from ..freedoms import freedom_roles
 from ..inertia import MassModel
 from ..virtual_work import GeneralizedForces, element_hessian
-from .common import Setup
+from .common import Setup, keeping_partial
 
 T_STATIC = 0.0            # the time at which the (static) user code is evaluated
 _ARMIJO = 1e-4
@@ -190,7 +190,8 @@ def solve(model, opts):
 
     it = 0
     pt = None
-    try:
+    # a user-code error keeps its type (section, line) and gets the history too
+    with keeping_partial(b):
         try:
             pt = eq.point(model.initial_coordinates())
         except AnalysisFailure as exc:
@@ -226,13 +227,6 @@ def solve(model, opts):
             # a tiny correction with a large |D| is a singular B (a toggle), not a root
             converged = (small and np.abs(pt.D).max() <= np.sqrt(tol) * force_scale) \
                 or pt.norm == 0.0
-    except Cancelled:
-        raise Cancelled(partial=b.build(partial=True, message="cancelled")) from None
-    except (AnalysisFailure, EvaluationError) as exc:
-        # a user-code error keeps its type (section, line) and gets the history too
-        if getattr(exc, "partial", None) is None:
-            exc.partial = b.build(partial=True, message=str(exc))
-        raise
     b.info.update({"converged": True, "iterations": it, "residual": pt.norm})
     b.info.update(eq.stability(pt))
     if not b.info["stable"]:
