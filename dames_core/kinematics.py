@@ -89,6 +89,13 @@ class Kinematics:
         q, its, _ = self._newton(t, q_guess, qd)
         return q, its
 
+    def solve_configuration(self, t, q_guess, qd=None):
+        """(q, J, F_t) at the solved position: J and F_t are those of the evaluation that
+        confirmed convergence, so the velocity, acceleration and B solves that follow
+        (pass ``J=``) need no further evaluation of the constraints."""
+        q, _, (_, J, Ft) = self._newton(t, q_guess, qd)
+        return q, J, Ft
+
     def _newton(self, t, q_guess, qd=None):
         """Newton (eq. 15-16) until the correction is below the tolerance and the residual
         is small.  Returns q, the number of corrections and (F, J, F_t) evaluated at the

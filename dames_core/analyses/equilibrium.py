@@ -75,12 +75,12 @@ class Equilibrium:
     def point(self, q_guess) -> Point:
         """Re-solve the ordinary coordinates (step 2), then B, C, D (step 3)."""
         t = T_STATIC
-        q, _ = self.kin.solve_position(t, np.array(q_guess, float), self.zero.copy())
-        B = self.kin.variation_matrix(t, q, self.zero.copy())
+        q, J, _ = self.kin.solve_configuration(t, np.array(q_guess, float), self.zero.copy())
+        self.kin.factor(t, J)      # a singular position fails here, with its diagnosis
+        B = self.kin.variation_matrix(t, q, J=J)
         C = self.forces.applied(t, q, self.zero.copy())
         lam = np.zeros(self.system.m)
         if len(self.ordinary):
-            _, J, _ = self.system.evaluate(t, q.copy(), self.zero.copy())
             lam = -np.linalg.solve(J[:, self.ordinary].T, C[self.ordinary])
         return Point(q, C, B, B.T @ C, lam)
 
