@@ -36,8 +36,17 @@ _WHY = {
 }
 
 
+#: longest statement (its comment excluded): the parser's depth limit is reached long
+#: before, and lexing a megabyte line would take seconds
+MAX_LINE_CHARS = 10_000
+
+
 def tokenize_line(text: str, line: int, section: str) -> list:
     """The tokens of one line, ending with an 'eol' token; comments dropped."""
+    if len(text) > MAX_LINE_CHARS and len(text.split(";", 1)[0]) > MAX_LINE_CHARS:
+        raise LanguageError(f"the line is too long (more than {MAX_LINE_CHARS} characters); "
+                            f"split it over several statements", section=section, line=line,
+                            column=MAX_LINE_CHARS + 1)
     toks, i, n = [], 0, len(text)
     while i < n:
         c = text[i]
