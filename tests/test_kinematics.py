@@ -421,3 +421,19 @@ def test_user_code_errors_and_cancel_keep_the_rows_computed():
     with pytest.raises(Cancelled) as info:
         gen.throw(Cancelled())
     assert info.value.partial.n == 5 and info.value.partial.partial
+
+
+def test_solve_configuration_returns_the_jacobian_at_the_solved_position():
+    """The J and F_t handed back are those at the returned q (so callers may skip the
+    re-evaluation): equal to a fresh evaluation there, with F = 0 to the tolerance."""
+    from dames_core.analyses.common import Setup
+    m = example("slider-crank")
+    setup = Setup(m, options_for(m, {}), kind="kinematic")
+    kin = setup.kinematics()
+    q, J, Ft = kin.solve_configuration(0.3, np.array(m.initial_coordinates(), float))
+    F, J_fresh, Ft_fresh = setup.system.evaluate(0.3, q.copy(), np.zeros_like(q))
+    assert np.abs(F).max() < 1e-9
+    assert np.array_equal(J, J_fresh) and np.array_equal(Ft, Ft_fresh)
+    # and the velocity solved with it is the one solved from scratch
+    assert np.allclose(kin.solve_velocity(0.3, q, J=J, Ft=Ft), kin.solve_velocity(0.3, q),
+                       rtol=0, atol=1e-12)
