@@ -38,7 +38,6 @@ class LoadVector:
         self.st = st = structure
         g = st.geom
         self.masses = masses or MassModel(model, g)
-        self.gravity = float(model.char.gr)
         nj = g.nj
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
         self.trans_slot = np.full((nj, 2), -1, dtype=int)
@@ -47,22 +46,20 @@ class LoadVector:
                 j = st.end_joint[k, end]
                 if j >= 0 and self.trans_slot[j, 0] < 0:
                     self.trans_slot[j] = (k, 3 * end)
-        self.rot_slot = self._rotation_slots(model)
+        self.rot_slot = self._rotation_slots()
         self.usl_target = self._usl_targets()
         self.warnings: list = []
 
-    def _rotation_slots(self, model):
-        """(nj, 2): the element end whose rotation takes the joint's -I theta_ddot."""
-        st, g = self.st, self.st.geom
+    def _rotation_slots(self):
+        """(nj, 2): the element end whose rotation takes the joint's -I theta_ddot: the
+        end at that joint of the element the inertia turns with (``MassModel``)."""
+        st = self.st
         pos = {int(i): k for k, i in enumerate(st.elastic)}
         out = self.trans_slot.copy()
-        for j, joint in enumerate(model.joints):
-            if not joint.path:
-                continue
-            e = g.element_index.get(abs(int(joint.path[-1])))
-            if e is None or e not in pos:
-                continue
-            k = pos[e]
+        for j, e in enumerate(self.masses.rot_element):
+            k = pos.get(int(e))
+            if k is None:
+                continue   # no path, or a virtual element: the first elastic end
             if st.end_joint[k, 1] == j:
                 out[j] = (k, 3)
             elif st.end_joint[k, 0] == j:
@@ -104,7 +101,7 @@ class LoadVector:
         m, I = self.masses.masses(q)
         _, _, acc = st.geom.joint_kinematics(q, qd, qdd)
         force = -m[:, None] * np.asarray(acc)
-        force[:, 1] -= m * self.gravity
+        force[:, 1] -= m * self.masses.gravity
         _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
         moment = -I * thdd
         angles = st.slot_angles(q)
