@@ -107,6 +107,13 @@ class Geometry:
         q = np.asarray(q, dtype=float)
         return self.gic + self.SGI @ q, self.gtc + self.SGT @ q
 
+    def slot_angles(self, q):
+        """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
+        ``freedoms.SLOTS``): x' at gamma, y' at gamma + 90 deg; a rotation slot carries
+        its end's gamma."""
+        gi, gt = self.freedom_angles(q)
+        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
+
     def element_vectors(self, q):
         """The element vectors v (nel, 2)."""
         L, th = self.lengths_angles(q)

@@ -32,7 +32,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
-from .geometry import DEG, Geometry
+from .geometry import Geometry
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
@@ -180,12 +180,6 @@ class Structure:
                                   time=t, details={"elements": bad})
         return element_stiffness(L[k], theta[k], gi[k], gt[k], self.E, self.area,
                                  self.inertia)
-
-    def slot_angles(self, q):
-        """(ne, 6): global angle of each slot's axis (x' at gamma, y' at gamma + 90 deg)."""
-        gi, gt = self.geom.freedom_angles(q)
-        gi, gt = gi[self.elastic], gt[self.elastic]
-        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
 
     def stiffness(self, Ke):
         """K over the active freedoms: dense (Np, Np) or sparse CSC."""

@@ -104,7 +104,7 @@ class LoadVector:
         force[:, 1] -= m * self.masses.gravity
         _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
         moment = -I * thdd
-        angles = st.slot_angles(q)
+        angles = st.geom.slot_angles(q)[st.elastic]
         self._check_homeless(force, moment, t)
         j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
         k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]

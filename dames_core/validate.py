@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
-from .geometry import DEG, Geometry
+from .geometry import Geometry
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -333,15 +333,14 @@ def _freedom_places(roles, r):
 
 def _freedom_axes(model, roles, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
-    gamma_i, gamma_t = geometry.freedom_angles(q0)
+    slot_angles = geometry.slot_angles(q0)
     row = {int(e.ne): i for i, e in enumerate(model.elements)}
     for n, uses in sorted(roles.uses.items()):
         if n == roles.restrained or uses[0][2] == "rotation" or \
                 any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
             continue   # restrained, a rotation, or already reported
         first = f"element {uses[0][0]} {_slot(uses[0][1], uses[0][2])}"
-        angles = [(gamma_i if end == "i" else gamma_t)[row[ne]] + (90 * DEG if kind == "y" else 0)
-                  for ne, end, kind in uses]
+        angles = [slot_angles[row[ne], SLOTS.index((end, kind))] for ne, end, kind in uses]
         for (ne, end, kind), a in zip(uses[1:], angles[1:]):
             off = np.degrees(np.angle(np.exp(1j * (a - angles[0]))))
             if abs(off) > 1e-6:

@@ -22,8 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import EvaluationError
-
-_HALF_PI = 0.5 * np.pi
+from .freedoms import SLOTS
 
 
 def element_hessian(geom, q, a, b):
@@ -60,7 +59,7 @@ class GeneralizedForces:
 
     # -- where a usl(i) acts ----------------------------------------------------------
     def target(self, n: int):
-        """('moment', element index) or ('force', joint index, element index, end, offset)."""
+        """('moment', element index) or ('force', joint index, element index, slot 0..5)."""
         n = int(n)
         if n in self._targets:
             return self._targets[n]
@@ -87,20 +86,18 @@ class GeneralizedForces:
                     f"usl({n}): freedom {n} must sit at one joint with a joint record "
                     f"(it is used at joint(s) {where})", section="usload")
             ne, end, kind = uses[0]
-            out = ("force", jidx, self.geom.element_index[ne], end,
-                   0.0 if kind == "x" else _HALF_PI)
+            out = ("force", jidx, self.geom.element_index[ne], SLOTS.index((end, kind)))
         self._targets[n] = out
         return out
 
     def _axis_angle(self, q, target):
-        _, jidx, eidx, end, offset = target
-        gi, gt = self.geom.freedom_angles(q)
-        return (gi if end == "i" else gt)[eidx] + offset
+        _, _, eidx, slot = target
+        return self.geom.slot_angles(q)[eidx, slot]
 
     def _axis_rate(self, target):
         """d gamma / d phi (M,) of a force target (constant: gamma is linear in phi)."""
-        _, _, eidx, end, _ = target
-        S = self.geom._dense(self.geom.SGI if end == "i" else self.geom.SGT)
+        _, _, eidx, slot = target
+        S = self.geom._dense(self.geom.SGI if slot < 3 else self.geom.SGT)
         return S[eidx]
 
     # -- the user-code values ---------------------------------------------------------
