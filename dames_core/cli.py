@@ -100,10 +100,7 @@ def _check(args) -> int:
     if not errors and model.settings.check_derivatives:
         # hand-written derivatives against the sympy-derived ones, at the initial state
         q = np.array(model.initial_coordinates(), float)
-        qd = np.zeros_like(q)
-        for pc in model.primaries:
-            if 1 <= pc.k <= len(qd):
-                qd[pc.k - 1] = pc.tiv
+        qd = np.array(model.initial_velocities(), float)
         problems += [Problem("code", None, "#uscons", text, severity="warning")
                      for text in derivative_report(model, 0.0, q, qd)
                      if not text.startswith("#uscons: nothing was derived")]

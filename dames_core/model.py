@@ -247,6 +247,15 @@ class Model:
                 phi[k - 1] = float(next(est, 0.0))
         return phi
 
+    def initial_velocities(self) -> list:
+        """phi-dot at the start: tiv for primary coordinates, 0 for the ordinary ones
+        (the constraints' velocity solve gives those)."""
+        phid = [0.0] * self.M
+        for p in self.primaries:
+            if 1 <= p.k <= self.M:   # validate() reports a k out of range
+                phid[p.k - 1] = float(p.tiv)
+        return phid
+
     def copy(self) -> "Model":
         return copy.deepcopy(self)
 
