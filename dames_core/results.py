@@ -20,6 +20,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+#: the per-step arrays every Results has (first axis: the output steps)
+ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "element_loads")
+
+
+def _rows(source, n, partial, message, copy=False) -> "Results":
+    """Results of the first n rows of a Results or a ResultsBuilder."""
+    cut = (lambda a: a[:n].copy()) if copy else (lambda a: a[:n])
+    return Results(
+        kind=source.kind, **{name: cut(getattr(source, name)) for name in ARRAYS},
+        extras={k: cut(v) for k, v in source.extras.items()},
+        extra_labels=dict(source.extra_labels), joint_numbers=list(source.joint_numbers),
+        element_numbers=list(source.element_numbers), partial=partial, message=message,
+        warnings=list(source.warnings), info=dict(source.info))
+
 
 @dataclass
 class Results:
@@ -52,16 +66,7 @@ class Results:
 
     def truncated(self, n: int, message: str = "") -> "Results":
         """The first ``n`` rows, marked partial (used when a run stops early)."""
-        cut = lambda a: a[:n]  # noqa: E731
-        return Results(
-            kind=self.kind, t=cut(self.t), q=cut(self.q), qd=cut(self.qd), qdd=cut(self.qdd),
-            joint_pos=cut(self.joint_pos), joint_vel=cut(self.joint_vel),
-            joint_acc=cut(self.joint_acc), X=cut(self.X),
-            element_loads=cut(self.element_loads),
-            extras={k: cut(v) for k, v in self.extras.items()},
-            extra_labels=dict(self.extra_labels), joint_numbers=list(self.joint_numbers),
-            element_numbers=list(self.element_numbers), partial=True,
-            message=message or self.message, warnings=list(self.warnings), info=dict(self.info))
+        return _rows(self, n, True, message or self.message)
 
 
 class ResultsBuilder:
@@ -104,8 +109,7 @@ class ResultsBuilder:
 
     def _grow(self):
         extra = max(16, self.capacity)
-        for name in ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X",
-                     "element_loads"):
+        for name in ARRAYS:
             a = getattr(self, name)
             pad = np.full((extra,) + a.shape[1:], np.nan)
             setattr(self, name, np.concatenate([a, pad]))
@@ -120,8 +124,9 @@ class ResultsBuilder:
             self._grow()
         i = self.count
         if self.pending:   # the slot holds a skipped row: none of its values may stay
-            for a in (self.q, self.qd, self.qdd, self.joint_pos, self.joint_vel,
-                      self.joint_acc, self.X, self.element_loads, *self.extras.values()):
+            for name in ARRAYS[1:]:
+                getattr(self, name)[i] = np.nan
+            for a in self.extras.values():
                 a[i] = np.nan
         self.t[i] = t
         for name, val in (("q", q), ("qd", qd), ("qdd", qdd), ("joint_pos", joint_pos),
@@ -141,13 +146,4 @@ class ResultsBuilder:
         self.count += keep
 
     def build(self, partial: bool = False, message: str = "") -> Results:
-        n = self.count + self.pending
-        return Results(
-            kind=self.kind, t=self.t[:n].copy(), q=self.q[:n].copy(), qd=self.qd[:n].copy(),
-            qdd=self.qdd[:n].copy(), joint_pos=self.joint_pos[:n].copy(),
-            joint_vel=self.joint_vel[:n].copy(), joint_acc=self.joint_acc[:n].copy(),
-            X=self.X[:n].copy(), element_loads=self.element_loads[:n].copy(),
-            extras={k: v[:n].copy() for k, v in self.extras.items()},
-            extra_labels=dict(self.extra_labels), joint_numbers=self.joint_numbers,
-            element_numbers=self.element_numbers, partial=partial, message=message,
-            warnings=list(self.warnings), info=dict(self.info))
+        return _rows(self, self.count + self.pending, partial, message, copy=True)
