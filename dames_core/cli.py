@@ -88,15 +88,11 @@ def _formats(text: str) -> tuple:
 # -- check ------------------------------------------------------------------------------------
 
 def _check(args) -> int:
-    from .lang import check_model_code, derivative_report
+    from .lang import derivative_report
     from .validate import validate
     model = api.load(args.model)
-    problems = list(validate(model))
-    # validate reports the first compile error already; list the others only once
-    told = [p.message for p in problems if p.record == "code"]
-    problems += [e for e in check_model_code(model)
-                 if not any(m.startswith(e.message) for m in told)]
-    errors = [p for p in problems if getattr(p, "severity", "error") == "error"]
+    problems = validate(model)     # the code's compile errors included
+    errors = [p for p in problems if p.severity == "error"]
     if not errors and model.settings.check_derivatives:
         # hand-written derivatives against the sympy-derived ones, at the initial state
         q = np.array(model.initial_coordinates(), float)
@@ -105,7 +101,7 @@ def _check(args) -> int:
                      for text in derivative_report(model, 0.0, q, qd)
                      if not text.startswith("#uscons: nothing was derived")]
     for p in problems:
-        print(p if isinstance(p, Problem) else f"error: {p}")   # a LanguageError
+        print(p)
     c = model.char
     print(f"{args.model}: {model.kind} analysis, {c.nel} elements, {c.nl} loops, {c.nco} "
           f"coordinates, {c.nj} joints: {len(errors)} error(s), "

@@ -64,6 +64,7 @@ def validate(model) -> list[Problem]:
     geometry = Geometry(model)
     _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, geometry, q0, r)
+    _code(model, r)
     _constraint_count(model, r)
     _loop_independence(model, geometry, q0, r)
     return r.problems
@@ -403,18 +404,21 @@ def _primaries(model, elements, roles, r):
                f"({_listing(sorted(last))}), as the thesis asks for forward dynamics")
 
 
-# -- counts and independence ---------------------------------------------------------------
+# -- code and counts -------------------------------------------------------------------------
+def _code(model, r):
+    """Every compile error of the three sections, at its line and column (any kd: a
+    static analysis runs #usload too)."""
+    from .lang.usercode import check_model_code   # loads sympy: only when needed
+    for exc in check_model_code(model):
+        r.error("code", None, _code_place(exc), exc.message)
+
+
 def _constraint_count(model, r):
     """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons."""
     c = model.char
-    if c.kd not in (0, 1, 3):
-        return   # static analysis (kd = 2) solves no position
-    from .lang.usercode import UserCode, check_model_code   # loads sympy: only when needed
-    compile_errors = check_model_code(model)
-    for exc in compile_errors:
-        r.error("code", None, _code_place(exc), exc.message)
-    if compile_errors:
-        return
+    if c.kd not in (0, 1, 3) or not r.ok("code", None):
+        return   # static analysis (kd = 2) solves no position; or the code is reported
+    from .lang.usercode import UserCode
     try:   # runs #uscons once at the initial state; derivatives are the run's business
         uc = UserCode.from_model(model, derive=False, check=False)
     except LanguageError as exc:

@@ -10,7 +10,7 @@ from dames_core.api import load
 from dames_core.model import Loop, VariableMass
 from dames_core.validate import validate
 
-from conftest import THESIS_DECKS, thesis_deck
+from conftest import EXAMPLES, THESIS_DECKS, thesis_deck
 
 DECKS = sorted(p.stem for p in THESIS_DECKS.glob("*.dat"))
 
@@ -413,6 +413,15 @@ def test_every_compile_error_is_a_located_problem():
     assert where(problems) == [("code", None, p.field) for p in code]
     assert [p.field.split(",")[0] for p in code] == ["#uscons line 3", "#uscons line 4"]
     assert "'x'" in code[0].message
+
+
+def test_a_static_model_reports_its_compile_errors_too():
+    """kd = 2 solves no position, but runs #usload: its errors are problems as well."""
+    m = load(EXAMPLES / "portal-frame.dat")
+    assert m.char.kd == 2 and not validate(m)
+    m.code.usload = "usl(4)=*2\nreturn\n"
+    msg = only_error(m, "code", None, "#usload line 1, col 8")
+    assert "*" in msg
 
 
 def test_evaluation_error_at_the_initial_state_is_a_problem():
