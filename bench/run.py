@@ -52,6 +52,8 @@ def build_parser():
     p.add_argument("--sympy-max", type=int, default=16, help="largest N for the sympy route")
     p.add_argument("--points-max", type=int, default=64,
                    help="largest N for Exudyn's mass-point chain")
+    p.add_argument("--table-from", type=Path, metavar="JSON",
+                   help="print the table of a saved run and exit")
     p.add_argument("--json", type=Path, default=None,
                    help="where to write the JSON (default bench/results.json, "
                         "bench/results-smoke.json with --smoke)")
@@ -74,14 +76,30 @@ def table(rows) -> str:
                       fmt(r["median_s"]), per, fmt(r["accuracy"]), r["setting"], ratio,
                       r["target"], met])
     widths = [max(len(x) for x in col) for col in zip(head, *lines)]
-    out = [" | ".join(h.ljust(w) for h, w in zip(head, widths)),
-           "-|-".join("-" * w for w in widths)]
-    out += [" | ".join(x.ljust(w) for x, w in zip(line, widths)) for line in lines]
-    return "\n".join(out)
+    out = ["| " + " | ".join(h.ljust(w) for h, w in zip(head, widths)) + " |",
+           "|-" + "-|-".join("-" * w for w in widths) + "-|"]
+    out += ["| " + " | ".join(x.ljust(w) for x, w in zip(line, widths)) + " |"
+            for line in lines]
+    return "\n".join(out)   # a Markdown table, readable as plain text too
+
+
+def growth_lines(rows):
+    out = []
+    for code in ("assembly", "assembly+solve", "whole run"):
+        g = cases.growth(rows, code)
+        if g:
+            out.append(f"case 5 {code}: time ~ N^{g[0]:.2f}; t/(N log N) largest/smallest = "
+                       f"{g[1]:.2f} (<= 1 is no worse than N log N)")
+    return out
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.table_from:      # print the table of a saved run, run nothing
+        rows = json.loads(args.table_from.read_text())["rows"]
+        print(table(rows))
+        print("\n".join(growth_lines(rows)))
+        return 0
     cfg = Config(repeats=1 if args.smoke else max(1, args.repeats), smoke=args.smoke,
                  sympy_max=args.sympy_max, points_max=args.points_max)
     cfg.sizes = dict(SMOKE_SIZES) if args.smoke else {}
@@ -101,11 +119,7 @@ def main(argv=None) -> int:
         print(f"case {c}: {len(got)} rows in {time.perf_counter() - t0:.1f} s",
               file=sys.stderr, flush=True)
     print(table(rows))
-    for code in ("assembly", "assembly+solve", "whole run"):
-        g = cases.growth(rows, code)
-        if g:
-            print(f"case 5 {code}: time ~ N^{g[0]:.2f}; t/(N log N) largest/smallest = "
-                  f"{g[1]:.2f} (<= 1 is no worse than N log N)")
+    print("\n".join(growth_lines(rows)))
     out = dict(started=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(started)),
                machine=dict(platform=platform.platform(), python=platform.python_version(),
                             cores=__import__("os").cpu_count()),
