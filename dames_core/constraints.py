@@ -50,8 +50,7 @@ class ConstraintSystem:
         J = np.empty((self.m, self.M))
         Ft = np.zeros(self.m)
         if n:
-            F[:n] = self.geom.loop_residual(q)
-            J[:n] = self.geom.loop_jacobian(q)
+            F[:n], J[:n] = self.geom.loop_terms(q)
         F[n:] = g
         J[n:] = G
         Ft[n:] = gt

@@ -52,18 +52,52 @@ class DynState:
 
 
 class _Selector:
-    """A (nel, M) matrix with at most one +-1 per row, kept as its used rows only."""
+    """A (nel, M) matrix with at most one +-1 per row, kept as its used rows only.
+
+    When no two used rows share a column (every chain, most models) the products
+    ``S^T K S`` and ``S^T x`` are scatters into the used columns (an identity when the
+    rows map onto 0..M-1 in order): one numpy call instead of two matrix products.
+    """
 
     def __init__(self, S, M):
         S = sp.coo_array(S)
         S.eliminate_zeros()
         order = np.argsort(S.row, kind="stable")
         self.rows = S.row[order]
-        self.matrix = sp.csr_array((S.data[order], (np.arange(order.size), S.col[order])),
+        self.cols = S.col[order]
+        self.signs = S.data[order].astype(float)
+        self.M = M
+        self.matrix = sp.csr_array((self.signs, (np.arange(order.size), self.cols)),
                                    shape=(order.size, M))
         self.matrix_t = self.matrix.T.tocsr()
         if order.size * M <= 4096:      # small models: dense products have less overhead
             self.matrix_t = self.matrix_t.toarray()
+        self.injective = np.unique(self.cols).size == self.cols.size
+        self.identity = (self.injective and self.cols.size == M
+                         and np.array_equal(self.cols, np.arange(M))
+                         and bool(np.all(self.signs == 1.0)))
+        self._ix = np.ix_(self.cols, self.cols)
+        self._ss = np.outer(self.signs, self.signs)
+
+    def spread(self, x):
+        """S^T x (M,) for x over the used rows."""
+        if self.identity:
+            return x
+        if self.injective:
+            out = np.zeros(self.M)
+            out[self.cols] = self.signs * x
+            return out
+        return self.matrix_t @ x
+
+    def add_quadratic(self, out, K, other=None):
+        """out += S^T K T (T = ``other`` selector or S itself), K over the used rows."""
+        other = self if other is None else other
+        if self.identity and other.identity:
+            out += K
+        elif self.injective and other.injective:
+            out[np.ix_(self.cols, other.cols)] += np.outer(self.signs, other.signs) * K
+        else:
+            out += self.matrix_t @ (other.matrix_t @ K.T).T
 
 
 class EquationsOfMotion:
@@ -93,6 +127,12 @@ class EquationsOfMotion:
         self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
+        # no ordinary coordinates and constant masses: free_accelerations() applies
+        self.free = self._all_primary and not masses.has_variable
+        if self.free:
+            self._mP = masses.m0 @ self._P          # mass beyond each element, (nel,)
+            self._identity = bool(np.array_equal(self.primary, np.arange(self.M)))
+        self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
 
@@ -113,17 +153,18 @@ class EquationsOfMotion:
         out = rot.copy()
         SL, SA = self._SL, self._SA
         a, r = SA.rows, SL.rows
+        c, s = np.cos(th), np.sin(th)
+        # cos(th_i - th_j) = c_i c_j + s_i s_j: outer products, no (n, n) cosines
         if a.size:
-            La, ta = L[a], th[a]
-            K = W_aa * np.outer(La, La) * np.cos(ta[:, None] - ta[None, :])
-            out += SA.matrix_t @ (SA.matrix_t @ K).T      # K symmetric
+            Lc, Ls = L[a] * c[a], L[a] * s[a]
+            SA.add_quadratic(out, W_aa * (np.outer(Lc, Lc) + np.outer(Ls, Ls)))
         if r.size:
-            tr = th[r]
-            K = W_ll * np.cos(tr[:, None] - tr[None, :])
-            out += SL.matrix_t @ (SL.matrix_t @ K).T
+            cr, sr = c[r], s[r]
+            SL.add_quadratic(out, W_ll * (np.outer(cr, cr) + np.outer(sr, sr)))
             if a.size:
-                K = W_la * L[a][None, :] * np.sin(tr[:, None] - th[a][None, :])
-                cross = SL.matrix_t @ (SA.matrix_t @ K.T).T
+                # K_LA = L_j sin(th_i - th_j) = s_i (L c)_j - c_i (L s)_j
+                cross = np.zeros_like(out)
+                SL.add_quadratic(cross, W_la * (np.outer(sr, Lc) - np.outer(cr, Ls)), SA)
                 out += cross + cross.T
         return out
 
@@ -142,12 +183,17 @@ class EquationsOfMotion:
         c, s = np.cos(th), np.sin(th)
         along = c * u[:, 0] + s * u[:, 1]            # d v/d L . u
         across = L * (c * u[:, 1] - s * u[:, 0])      # d v/d th . u
+        return (self._spread(along, across)
+                + self._R.T @ (I * (self._R @ qdd)))
+
+    def _spread(self, along, across):
+        """SL^T along + SA^T across (M,), both given per element."""
         f = np.zeros(self.M)
         if self._SL.rows.size:
-            f += self._SL.matrix_t @ along[self._SL.rows]
+            f = f + self._SL.spread(along[self._SL.rows])
         if self._SA.rows.size:
-            f += self._SA.matrix_t @ across[self._SA.rows]
-        return f + self._R.T @ (I * (self._R @ qdd))
+            f = f + self._SA.spread(across[self._SA.rows])
+        return f
 
     # -- one evaluation --------------------------------------------------------------------
     def kinematic_state(self, t, q_guess, qd_p):
@@ -164,6 +210,50 @@ class EquationsOfMotion:
         qdd0 = kin.solve_acceleration(t, q, qd, None, J=J)
         B = kin.variation_matrix(t, q, qd, J=J)
         return q, qd, qdd0, B
+
+    def free_accelerations(self, t, y_q, y_qd):
+        """(qdd_p, power of usl and fpc) of a model whose coordinates are all primary.
+
+        The same equations as :meth:`evaluate` with B a permutation and qdd0 = 0, without
+        Newton, B products or the joint Jacobians: with v_e = L_e (cos, sin) and the
+        constant ``mP = m @ P`` (the mass carried by each element), the weights are
+        ``-g (SL^T mP sin + SA^T mP L cos)`` and f0 (qdd_p = 0) is ``J^T m P vdd0``.
+        """
+        if self._identity:
+            q, qd = y_q, y_qd
+        else:
+            q, qd = np.zeros(self.M), np.zeros(self.M)
+            q[self.primary], qd[self.primary] = y_q, y_qd
+        L, th = self.geom.lengths_angles(q)
+        Ld, thd = self.geom.SL @ qd, self.geom.SA @ qd
+        c, s = np.cos(th), np.sin(th)
+        # vdd with zero accelerations: -L thd^2 along e, 2 Ld thd along n
+        a_e, a_n = -L * thd * thd, 2.0 * Ld * thd
+        u = self._W @ np.column_stack((a_e * c - a_n * s, a_e * s + a_n * c))
+        mP = self._mP
+        # C - f0, element by element (length rows, angle rows)
+        along = -self.gravity * mP * s - (c * u[:, 0] + s * u[:, 1])
+        across = -self.gravity * mP * L * c - L * (c * u[:, 1] - s * u[:, 0])
+        rhs = self._spread(along, across)
+        applied = self._user_parts(t, q, qd)
+        rhs = rhs + applied
+        Mq = self.mass_matrix(q)
+        qdd_p = self._cholesky_solve(t, Mq if self._identity else Mq[self._pp],
+                                     rhs if self._identity else rhs[self.primary])
+        return qdd_p, float(applied @ qd)
+
+    def _user_parts(self, t, q, qd):
+        """The usl and fpc parts of C (M,); kept once when both sections are constant
+        and #usload sets nothing (usl loads follow the joints, fpc does not)."""
+        if self._fixed is not None:
+            return self._fixed
+        parts = self.forces.load_parts(t, q, qd.copy())
+        out = parts["loads"] + parts["drives"]
+        uc = self.forces.uc
+        if uc.constant("usload") and uc.constant("drive") and \
+                not any(uc.loads(t, q, qd).values()):
+            self._fixed = out
+        return out
 
     def _full_identity(self):
         B = np.zeros((self.M, self.n))
@@ -216,12 +306,16 @@ class EquationsOfMotion:
         fails with the coordinates that carry none."""
         Mq = self.mass_matrix(q)
         Mr = Mq[self._pp] if self._all_primary else B.T @ Mq @ B
+        return self._cholesky_solve(t, Mr, B.T @ rhs), Mq
+
+    def _cholesky_solve(self, t, Mr, b):
+        """Mr x = b by Cholesky; a primary without inertia fails with its coordinates."""
         # LAPACK directly: the scipy wrappers cost more than a small factorisation
         c, info = sla.lapack.dpotrf(Mr, lower=False, clean=False)
         if info == 0:
-            x, info = sla.lapack.dpotrs(c, B.T @ rhs, lower=False)
+            x, info = sla.lapack.dpotrs(c, b, lower=False)
             if info == 0:
-                return x, Mq
+                return x
         w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])
         null = [f"phi{self.primary[i] + 1}" for i in
                 np.flatnonzero(np.abs(np.diag(Mr)) <= 1e-12 * max(1.0, np.abs(Mr).max()))]

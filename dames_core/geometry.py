@@ -114,10 +114,15 @@ class Geometry:
         gi, gt = self.freedom_angles(q)
         return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
 
-    def element_vectors(self, q):
-        """The element vectors v (nel, 2)."""
+    def element_vectors(self, q, trig=None):
+        """The element vectors v (nel, 2); ``trig`` = :meth:`trig` (q) when known."""
+        L, c, s = self.trig(q) if trig is None else trig
+        return np.column_stack((L * c, L * s))
+
+    def trig(self, q):
+        """(L, cos th, sin th), each (nel,): what the element terms of one q share."""
         L, th = self.lengths_angles(q)
-        return np.column_stack((L * np.cos(th), L * np.sin(th)))
+        return L, np.cos(th), np.sin(th)
 
     def element_derivatives(self, q, qd, qdd=None):
         """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2)."""
@@ -138,10 +143,9 @@ class Geometry:
         vdd = np.column_stack((a_e * c - a_n * s, a_e * s + a_n * c))
         return v, vd, vdd
 
-    def element_jacobians(self, q):
+    def element_jacobians(self, q, trig=None):
         """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
-        L, th = self.lengths_angles(q)
-        c, s = np.cos(th), np.sin(th)
+        L, c, s = self.trig(q) if trig is None else trig
         SL, SA = self._dense(self.SL), self._dense(self.SA)
         dvx = c[:, None] * SL - (L * s)[:, None] * SA
         dvy = s[:, None] * SL + (L * c)[:, None] * SA
@@ -150,19 +154,18 @@ class Geometry:
     # -- loops (eq. 1-12) ----------------------------------------------------------------
     def loop_residual(self, q):
         """(2 nl,): for each loop its x sum then its y sum (f1k, f2k)."""
-        v = self.element_vectors(q)
-        out = np.empty(2 * self.nl)
-        out[0::2] = self.C @ v[:, 0]
-        out[1::2] = self.C @ v[:, 1]
-        return out
+        return np.asarray(self.C @ self.element_vectors(q)).ravel()   # x, y per loop
 
     def loop_jacobian(self, q):
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
-        dvx, dvy = self.element_jacobians(q)
-        J = np.empty((2 * self.nl, self.M))
-        J[0::2] = self.C @ dvx
-        J[1::2] = self.C @ dvy
-        return J
+        return self.loop_terms(q)[1]
+
+    def loop_terms(self, q):
+        """(loop_residual, loop_jacobian) from one pass over the elements."""
+        trig = self.trig(q)
+        dvx, dvy = self.element_jacobians(q, trig)
+        J = np.stack((self.C @ dvx, self.C @ dvy), axis=1).reshape(2 * self.nl, self.M)
+        return np.asarray(self.C @ self.element_vectors(q, trig)).ravel(), J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""

@@ -72,6 +72,7 @@ class Forward:
         self.n = self.primary.size
         self.evaluations = 0
         self._memo = None
+        self._free = self.eom.free and self.formulation == "reduced"
 
     # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
     def _primary_slots(self, model):
@@ -140,6 +141,12 @@ class Forward:
         """(qd_p, qdd_p, work rates); the last evaluation is kept for the output row."""
         if self._memo is not None and self._memo[0] == t and np.array_equal(self._memo[1], y):
             return self._memo[3]
+        if self._free:
+            # no ordinary coordinates: the lean path, no DynState (output() builds it)
+            self.evaluations += 1
+            n = self.n
+            qdd_p, power = self.eom.free_accelerations(t, y[:n], y[n:2 * n])
+            return np.concatenate([y[n:2 * n], qdd_p, [power, 0.0]])
         s = self.state(t, y)
         p = self.primary
         dy = np.concatenate([s.qd[p], s.qdd[p], [s.power_loads, s.power_constraints]])
@@ -148,8 +155,11 @@ class Forward:
 
     def output(self, t, y, structure=True):
         """The add_row keywords of one output step (the structure solve when asked)."""
-        self.rhs(t, y)
-        s = self._memo[2]
+        if self._free:
+            s = self.state(t, y)
+        else:
+            self.rhs(t, y)
+            s = self._memo[2]
         T, V = self.eom.energy(s.q, s.qd)
         energy = [T, V, y[2 * self.n], y[2 * self.n + 1], T + V - y[2 * self.n] - y[-1]]
         drives = s.parts["drives"][self.primary]

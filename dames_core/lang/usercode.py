@@ -13,12 +13,13 @@ from ..errors import EvaluationError, LanguageError
 from ..model import SECTION_NAMES
 from .codegen import CompiledSection
 from .derive import DerivationUnavailable, derive as derive_tree
-from .parser import parse_section
+from .parser import Assign, If, parse_section, refs, walk
 
 #: a hand-written entry u differs from the derived d when |u-d| > ATOL + RTOL*max(|u|,|d|).
 #: RTOL allows the thesis's constants rounded to 4-5 digits (Example 5: 2.4674 = 2*pi*0.3927)
 ATOL, RTOL = 1e-6, 1e-4
 _SPATIAL = ("sc", "psc", "dpsc")   # rows after the ntc time-dependent ones
+_STATE = {"ti", "tiv", "tia", "tm", "nst"}
 
 
 def _initial_state(model):
@@ -29,6 +30,17 @@ def _initial_state(model):
         if 1 <= p.k <= M:
             qd[p.k - 1] = float(p.tiv)
     return q, qd
+
+
+def _reads_state(sec: CompiledSection) -> bool:
+    """Whether any statement of the section reads the state (else its outputs are
+    the same at every call: a #drive that only sets fpc to constants)."""
+    for s in walk(sec.tree.body):
+        exprs = (s.cond,) if isinstance(s, If) else \
+            (s.target, s.expr) if isinstance(s, Assign) else ()
+        if any(r.name in _STATE for e in exprs for r in refs(e)):
+            return True
+    return False
 
 
 def _compile_all(model):
@@ -64,6 +76,9 @@ class UserCode:
         self._zeros = [0.0] * self.M
         cons = sections["uscons"]
         self._cons, self._load, self._drive = cons, sections["usload"], sections["drive"]
+        self._constant = {name: not _reads_state(sec) for name, sec in sections.items()}
+        self._cache = {}       # section name -> outputs of a constant section
+        self._checked = {}     # 'position'/'acceleration' -> the last time checked
         q, qd = _initial_state(model)
         out = self._run(cons, 0.0, q, qd, 1.0)
         self.ntc, self.nsc = (self._count(out, n) for n in ("ntc", "nsc"))
@@ -96,7 +111,28 @@ class UserCode:
             raise first
         return cls(model, sections, derive=derive, check=check)
 
+    def _checking(self, kind, t) -> bool:
+        """Whether to compare the hand-written derivatives now: at the first evaluation
+        of every time step (Newton's further iterations at that t are not re-checked)."""
+        if not self.check or self._checked.get(kind) == t:
+            return False
+        self._checked[kind] = t
+        return True
+
+    def constant(self, name) -> bool:
+        """Whether section ``name`` gives the same outputs whatever the state and time."""
+        return self._constant[name]
+
     # -- running a section ------------------------------------------------------------------
+    def _run_cached(self, name, sec, t, q, qd, nst=1.0, qdd=None):
+        """_run, once only for a constant section (it writes no state: it reads none)."""
+        if name in self._cache:
+            return self._cache[name]
+        out = self._run(sec, t, q, qd, nst, qdd)
+        if self._constant[name] and not sec.writes_state:
+            self._cache[name] = out
+        return out
+
     def _run(self, sec: CompiledSection, t, q, qd, nst, qdd=None):
         ti, tiv = q.tolist(), qd.tolist()
         tia = qdd.tolist() if qdd is not None else self._zeros
@@ -175,7 +211,7 @@ class UserCode:
             G, gt = self._matrix(out, "ptc", "psc", "pttc")
         else:
             G, gt = self.derivatives.position(t, q, qd)
-            if self.check:
+            if self._checking("position", t):
                 self._compare(t, out, G, gt, ("ptc", "psc", "pttc"))
         return g, G, gt
 
@@ -188,19 +224,21 @@ class UserCode:
         if der is None:
             return self._matrix(out, "dptc", "dpsc", "dpttc")
         Gd, gtd = der.acceleration(t, q, qd)
-        if self.check:
+        if self._checking("acceleration", t):
             self._compare(t, out, Gd, gtd, ("dptc", "dpsc", "dpttc"))
         return Gd, gtd
 
     def loads(self, t, q, qd, qdd=None) -> dict:
         """{freedom number: usl(i)}."""
-        out = self._run(self._load, t, np.asarray(q, float), np.asarray(qd, float), 1.0,
-                        None if qdd is None else np.asarray(qdd, float))
+        out = self._run_cached("usload", self._load, t, np.asarray(q, float),
+                               np.asarray(qd, float), 1.0,
+                               None if qdd is None else np.asarray(qdd, float))
         return {int(k): float(v) for k, v in self._output(self._load, out, "usl").items()}
 
     def drives(self, t, q, qd) -> np.ndarray:
         """fpc(1..npc) as an array."""
-        out = self._run(self._drive, t, np.asarray(q, float), np.asarray(qd, float), 1.0)
+        out = self._run_cached("drive", self._drive, t, np.asarray(q, float),
+                               np.asarray(qd, float))
         f = np.zeros(self.npc)
         for k, v in self._output(self._drive, out, "fpc").items():
             f[k - 1] = v      # k <= npc is checked when compiling or running
