@@ -293,8 +293,12 @@ def case_6(cfg):
     q = np.array(model.initial_coordinates(), float)
     qd = np.zeros_like(q)
     calls = 200 if cfg.smoke else 20_000
+    section, ti, tiv, tia = uc.sections["uscons"], q.tolist(), qd.tolist(), qd.tolist()
     out = []
-    for name, fn in (("position", lambda: uc.position(0.1, q, qd)),
+    # the section itself (lists in, outputs out, NaN check), then the UserCode contract
+    # calls that add the sympy-derived partials and the (ntc+nsc, M) arrays
+    for name, fn in (("section call", lambda: section(ti, tiv, tia, 0.1, 1.0)),
+                     ("position", lambda: uc.position(0.1, q, qd)),
                      ("acceleration_terms", lambda: uc.acceleration_terms(0.1, q, qd))):
         def loop(fn=fn):
             for _ in range(calls):
@@ -303,14 +307,14 @@ def case_6(cfg):
         us = 1e6 * m["median"] / calls
         out.append(row(6, "compiled #uscons (Example 4)", name, "DAMES", m, per="us per call",
                        per_value=us, setting=f"{calls} calls per repeat",
-                       target="<= 5 us" if name == "position" else "",
-                       met=bool(us <= 5.0) if name == "position" else None))
+                       target="<= 5 us" if name != "acceleration_terms" else "",
+                       met=bool(us <= 5.0) if name != "acceleration_terms" else None))
     # accuracy: the derived partials G against central differences of g
     h, G = 1e-6, uc.position(0.1, q, qd)[1]
     fd = np.column_stack([(uc.position(0.1, q + h * e, qd)[0] - uc.position(0.1, q - h * e, qd)[0])
                           / (2 * h) for e in np.eye(q.size)])
-    out[0]["accuracy"] = float(np.abs(G - fd).max())
-    out[0]["accuracy_what"] = "max |G - central difference of g|"
+    out[1]["accuracy"] = float(np.abs(G - fd).max())
+    out[1]["accuracy_what"] = "max |G - central difference of g|"
     return out
 
 

@@ -55,8 +55,8 @@ def build_parser():
     p.add_argument("--table-from", type=Path, metavar="JSON",
                    help="print the table of a saved run and exit")
     p.add_argument("--json", type=Path, default=None,
-                   help="where to write the JSON (default bench/results.json, "
-                        "bench/results-smoke.json with --smoke)")
+                   help="where to write the JSON (default bench/results.json for a full run, "
+                        "else bench/results-smoke.json or bench/results-partial.json)")
     return p
 
 
@@ -126,8 +126,10 @@ def main(argv=None) -> int:
                repeats=cfg.repeats, smoke=cfg.smoke, rows=rows, failures=failures,
                growth={k: cases.growth(rows, k) for k in ("assembly", "assembly+solve",
                                                           "whole run")})
+    full = not args.smoke and set(chosen) == set(cases.CASES) and not args.sizes
     path = args.json or Path(__file__).with_name(
-        "results-smoke.json" if args.smoke else "results.json")
+        "results.json" if full else "results-smoke.json" if args.smoke else
+        "results-partial.json")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=1, default=float))
     print(f"JSON: {path}")

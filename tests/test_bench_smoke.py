@@ -53,7 +53,7 @@ def test_a01_four_bar_frames_and_code_accuracy(smoke):
     assert all(r["accuracy"] < 1e-3 for r in rows_of(data, 3))
     assert rows_of(data, 4)[0]["accuracy"] < 1e-8          # Newton vs circle intersection
     assert all(r["accuracy"] < 1e-9 for r in rows_of(data, 5))   # reactions balance H
-    assert rows_of(data, 6)[0]["accuracy"] < 1e-6          # G vs central differences
+    assert rows_of(data, 6)[1]["accuracy"] < 1e-6          # G vs central differences
 
 
 def test_chain_reference_is_lagrange_of_the_double_pendulum():
