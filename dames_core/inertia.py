@@ -49,18 +49,14 @@ class MassModel:
             np.add.at(I, self.vm_joint, self.vm_den * ell ** 3 / 12.0)
         return m, I
 
-    def mass_rates(self, q, qd):
-        """(dm/dt, dI/dt) per joint: nonzero only for variable masses."""
-        dm = np.zeros_like(self.m0)
-        dI = np.zeros_like(self.I0)
-        if self.has_variable:
-            L, _ = self.geom.lengths_angles(q)
-            Ld = self.geom.SL @ np.asarray(qd, float)
-            ell = L[self.vm_e1] + L[self.vm_e2]
-            elld = Ld[self.vm_e1] + Ld[self.vm_e2]
-            np.add.at(dm, self.vm_joint, self.vm_den * elld)
-            np.add.at(dI, self.vm_joint, self.vm_den * ell ** 2 * elld / 4.0)
-        return dm, dI
+    def mass_jacobian(self):
+        """(nj, M): d m_j / d phi, den * (dL_im1 + dL_im2) / d phi at the variable masses'
+        joints (constant: lengths are linear in phi; zero rows for lumped masses)."""
+        SL = self.geom._dense(self.geom.SL)
+        out = np.zeros((len(self.m0), self.geom.M))
+        np.add.at(out, self.vm_joint,
+                  self.vm_den[:, None] * (SL[self.vm_e1] + SL[self.vm_e2]))
+        return out
 
     def joint_rotation(self, q, qd=None, qdd=None):
         """Orientation of each joint's inertia, and its rates (0 where no path)."""

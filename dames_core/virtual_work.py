@@ -157,7 +157,7 @@ class GeneralizedForces:
         H = element_hessian(g, q, np.zeros(g.nel), -grav * (m @ P))
         K = H @ V
         if self.masses.has_variable:
-            dm = self._mass_rates(V)              # (nj, ncols)
+            dm = self.masses.mass_jacobian() @ V   # (nj, ncols)
             K += -grav * (dY.T @ dm)
         loads, drives = self._user_values(t, q, qd.copy())
         dloads, ddrives = self._user_rates(t, q, qd, V, step)
@@ -180,14 +180,6 @@ class GeneralizedForces:
         if len(self.fpc_index):
             np.add.at(K, self.fpc_index, ddrives)
         return K
-
-    def _mass_rates(self, V):
-        """d m_j / d phi @ V for the variable masses (lumped masses are constant)."""
-        SL = self.geom._dense(self.geom.SL)
-        out = np.zeros((len(self.masses.m0), V.shape[1]))
-        rows = (SL[self.masses.vm_e1] + SL[self.masses.vm_e2]) @ V
-        np.add.at(out, self.masses.vm_joint, self.masses.vm_den[:, None] * rows)
-        return out
 
     def _user_rates(self, t, q, qd, V, step=None):
         """Central differences of usl(i) and fpc(k) along each column of V."""
