@@ -14,7 +14,7 @@ are built by the analyses from a model snapshot.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field, fields, asdict
+from dataclasses import dataclass, field, asdict
 
 ANALYSIS_NAMES = {
     0: "kinematic analysis",
@@ -227,9 +227,6 @@ class Model:
                 return j
         raise KeyError(jn)
 
-    def primary_numbers(self) -> list:
-        return [p.k for p in self.primaries]
-
     def initial_coordinates(self) -> list:
         """phi1..phiM at the start: estimates for ordinary, ti for primary coordinates.
 
@@ -263,7 +260,3 @@ class Model:
         d = asdict(self)
         d.pop("source", None)
         return d
-
-
-def dataclass_field_names(cls) -> list:
-    return [f.name for f in fields(cls)]

@@ -39,11 +39,6 @@ def atomic_write_text(path, text: str) -> None:
         f.write(text)
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
-    with atomic_open(path, "wb") as f:
-        f.write(data)
-
-
 def _copy_mode(target: Path, tmp: str) -> None:
     """mkstemp makes 0600 files; keep the old file's mode, or the usual 0644 for a new one."""
     try:

@@ -76,8 +76,3 @@ def suggestion(name: str, section: str) -> str:
     if not close:
         return ""
     return " (did you mean " + " or ".join(f"'{c}'" for c in close) + "?)"
-
-
-def known_names_text(section: str) -> str:
-    names = [v.signature() for v in VARIABLES.values() if readable_in(v, section)]
-    return ", ".join(names)
