@@ -130,7 +130,8 @@ class EquationsOfMotion:
         # no ordinary coordinates and constant masses: free_accelerations() applies
         self.free = self._all_primary and not masses.has_variable
         if self.free:
-            self._mP = masses.m0 @ self._P          # mass beyond each element, (nel,)
+            # the weight of the mass beyond each element, -i g m @ P (complex x + i y)
+            self._weight = -1j * self.gravity * (masses.m0 @ self._P)
             self._identity = bool(np.array_equal(self.primary, np.arange(self.M)))
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
@@ -140,8 +141,10 @@ class EquationsOfMotion:
         return self._P.T @ (m[:, None] * self._P)
 
     # -- Mq and f0 -----------------------------------------------------------------------
-    def mass_matrix(self, q) -> np.ndarray:
-        """Mq (M, M) = sum_j m_j (Jx_j^T Jx_j + Jy_j^T Jy_j) + I_j R_j^T R_j."""
+    def mass_matrix(self, q, trig=None) -> np.ndarray:
+        """Mq (M, M) = sum_j m_j (Jx_j^T Jx_j + Jy_j^T Jy_j) + I_j R_j^T R_j.
+
+        ``trig`` = ``geom.trig(q)`` (L, cos th, sin th) when the caller has it."""
         if self._W is None:
             m, I = self.masses.masses(q)
             blocks = self._blocks(self._weights(m))
@@ -149,22 +152,21 @@ class EquationsOfMotion:
         else:
             blocks, rot = self._W_blocks, self._rot
         W_aa, W_ll, W_la = blocks
-        L, th = self.geom.lengths_angles(q)
+        L, c, s = self.geom.trig(q) if trig is None else trig
         out = rot.copy()
         SL, SA = self._SL, self._SA
         a, r = SA.rows, SL.rows
-        c, s = np.cos(th), np.sin(th)
         # cos(th_i - th_j) = c_i c_j + s_i s_j: outer products, no (n, n) cosines
         if a.size:
             Lc, Ls = L[a] * c[a], L[a] * s[a]
-            SA.add_quadratic(out, W_aa * (np.outer(Lc, Lc) + np.outer(Ls, Ls)))
+            SA.add_quadratic(out, W_aa * (Lc[:, None] * Lc + Ls[:, None] * Ls))
         if r.size:
             cr, sr = c[r], s[r]
-            SL.add_quadratic(out, W_ll * (np.outer(cr, cr) + np.outer(sr, sr)))
+            SL.add_quadratic(out, W_ll * (cr[:, None] * cr + sr[:, None] * sr))
             if a.size:
                 # K_LA = L_j sin(th_i - th_j) = s_i (L c)_j - c_i (L s)_j
                 cross = np.zeros_like(out)
-                SL.add_quadratic(cross, W_la * (np.outer(sr, Lc) - np.outer(cr, Ls)), SA)
+                SL.add_quadratic(cross, W_la * (sr[:, None] * Lc - cr[:, None] * Ls), SA)
                 out += cross + cross.T
         return out
 
@@ -215,9 +217,11 @@ class EquationsOfMotion:
         """(qdd_p, power of usl and fpc) of a model whose coordinates are all primary.
 
         The same equations as :meth:`evaluate` with B a permutation and qdd0 = 0, without
-        Newton, B products or the joint Jacobians: with v_e = L_e (cos, sin) and the
-        constant ``mP = m @ P`` (the mass carried by each element), the weights are
-        ``-g (SL^T mP sin + SA^T mP L cos)`` and f0 (qdd_p = 0) is ``J^T m P vdd0``.
+        Newton, B products or the joint Jacobians.  Per element, in complex form
+        (x + i y, e = exp(i th)): the load carried is ``F = -i g mP - W vdd0`` (the
+        weight of the mass ``mP = m @ P`` beyond it, less the inertia of qdd_p = 0,
+        vdd0 = (-L thd^2 + 2i Ld thd) e), and its work along dL and L dth is
+        ``Re(conj(e) F)`` and ``L Im(conj(e) F)`` (docs/theory_parts/55).
         """
         if self._identity:
             q, qd = y_q, y_qd
@@ -226,18 +230,14 @@ class EquationsOfMotion:
             q[self.primary], qd[self.primary] = y_q, y_qd
         L, th = self.geom.lengths_angles(q)
         Ld, thd = self.geom.SL @ qd, self.geom.SA @ qd
-        c, s = np.cos(th), np.sin(th)
-        # vdd with zero accelerations: -L thd^2 along e, 2 Ld thd along n
-        a_e, a_n = -L * thd * thd, 2.0 * Ld * thd
-        u = self._W @ np.column_stack((a_e * c - a_n * s, a_e * s + a_n * c))
-        mP = self._mP
-        # C - f0, element by element (length rows, angle rows)
-        along = -self.gravity * mP * s - (c * u[:, 0] + s * u[:, 1])
-        across = -self.gravity * mP * L * c - L * (c * u[:, 1] - s * u[:, 0])
-        rhs = self._spread(along, across)
+        e = np.exp(1j * th)
+        vdd0 = thd * (2j * Ld - L * thd) * e
+        # W (real) on the (x, y) pairs: a view, no complex copy of W
+        u = (self._W @ vdd0.view(float).reshape(-1, 2)).view(complex).ravel()
+        z = e.conj() * (self._weight - u)
         applied = self._user_parts(t, q, qd)
-        rhs = rhs + applied
-        Mq = self.mass_matrix(q)
+        rhs = self._spread(z.real, L * z.imag) + applied
+        Mq = self.mass_matrix(q, (L, e.real, e.imag))
         qdd_p = self._cholesky_solve(t, Mq if self._identity else Mq[self._pp],
                                      rhs if self._identity else rhs[self.primary])
         return qdd_p, float(applied @ qd)

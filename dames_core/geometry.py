@@ -36,6 +36,14 @@ def _signed_index(n: int) -> tuple[int, float]:
     return abs(n) - 1, (1.0 if n > 0 else -1.0)
 
 
+def _pairs(x, y):
+    """(n, 2) with columns x and y (cheaper than np.column_stack for short vectors)."""
+    out = np.empty((x.size, 2))
+    out[:, 0] = x
+    out[:, 1] = y
+    return out
+
+
 def _coordinate_matrix(signed_numbers, M: int):
     """(nel, M) matrix with sign at column |n|-1 of each row, from signed numbers."""
     rows, cols, vals = [], [], []
@@ -117,7 +125,7 @@ class Geometry:
     def element_vectors(self, q, trig=None):
         """The element vectors v (nel, 2); ``trig`` = :meth:`trig` (q) when known."""
         L, c, s = self.trig(q) if trig is None else trig
-        return np.column_stack((L * c, L * s))
+        return _pairs(L * c, L * s)
 
     def trig(self, q):
         """(L, cos th, sin th), each (nel,): what the element terms of one q share."""
@@ -131,16 +139,16 @@ class Geometry:
         L, th = self.lengths_angles(q)
         Ld, thd = self.SL @ qd, self.SA @ qd
         c, s = np.cos(th), np.sin(th)
-        v = np.column_stack((L * c, L * s))
+        v = _pairs(L * c, L * s)
         w = L * thd
-        vd = np.column_stack((Ld * c - w * s, Ld * s + w * c))
+        vd = _pairs(Ld * c - w * s, Ld * s + w * c)
         if qdd is None:
             return v, vd, None
         qdd = np.asarray(qdd, dtype=float)
         Ldd, thdd = self.SL @ qdd, self.SA @ qdd
         a_e = Ldd - L * thd * thd
         a_n = L * thdd + 2.0 * Ld * thd
-        vdd = np.column_stack((a_e * c - a_n * s, a_e * s + a_n * c))
+        vdd = _pairs(a_e * c - a_n * s, a_e * s + a_n * c)
         return v, vd, vdd
 
     def element_jacobians(self, q, trig=None):
@@ -164,17 +172,17 @@ class Geometry:
         """(loop_residual, loop_jacobian) from one pass over the elements."""
         trig = self.trig(q)
         dvx, dvy = self.element_jacobians(q, trig)
-        J = np.stack((self.C @ dvx, self.C @ dvy), axis=1).reshape(2 * self.nl, self.M)
+        J = np.empty((self.nl, 2, self.M))      # rows x, y of each loop
+        J[:, 0] = self.C @ dvx
+        J[:, 1] = self.C @ dvy
+        J = J.reshape(2 * self.nl, self.M)
         return np.asarray(self.C @ self.element_vectors(q, trig)).ravel(), J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
         zero = np.zeros(self.M)
         _, _, vdd0 = self.element_derivatives(q, qd, zero)
-        out = np.empty(2 * self.nl)
-        out[0::2] = self.C @ vdd0[:, 0]
-        out[1::2] = self.C @ vdd0[:, 1]
-        return out
+        return np.asarray(self.C @ vdd0).ravel()             # x, y per loop
 
     # -- joints --------------------------------------------------------------------------
     def joint_positions(self, q):
