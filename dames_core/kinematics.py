@@ -176,11 +176,8 @@ class Kinematics:
         if self._lu is None:
             return np.zeros((0,) + rhs.shape[1:])
         lu, piv, r, c = self._lu
-        if rhs.ndim == 2 and rhs.shape[0] <= 64:
-            # column by column: multi-column LAPACK solves of small systems are slowed
-            # down 100-fold by OpenBLAS threads on a busy machine (one-column ones are not)
-            return np.column_stack([self._lu_solve(col) for col in rhs.T]) if rhs.size \
-                else np.zeros(rhs.shape)
+        # (OpenBLAS threads slowed small multi-column solves 100-fold: api.iterate runs
+        # every analysis with one BLAS thread, so one dgetrs call serves all columns)
         scale_r = r if rhs.ndim == 1 else r[:, None]
         scale_c = c if rhs.ndim == 1 else c[:, None]
         return scale_c * lapack.dgetrs(lu, piv, scale_r * rhs)[0]
