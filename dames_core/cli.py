@@ -6,8 +6,11 @@ Exit codes: 0 done, 1 bad model or file, 2 bad usage, 3 the analysis failed
 from __future__ import annotations
 
 import argparse
+import contextlib
 import numpy as np
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -120,7 +123,8 @@ def _run(args) -> int:
                if getattr(args, k) is not None}
     bar = _ProgressBar(disabled=args.quiet)
     try:
-        results = api.run(model, progress=bar.update, **options)
+        with _ctrl_c_cancels() as cancel:
+            results = api.run(model, progress=bar.update, cancel=cancel, **options)
     except DamesError as exc:
         bar.close()
         # a failed or stopped run (an EvaluationError may carry partial results too)
@@ -132,6 +136,28 @@ def _run(args) -> int:
     written = write_results(results, out_dir, path.stem, args.format, model)
     print(_summary(path, results, _listing(written, path.stem), out_dir))
     return EXIT_OK
+
+
+@contextlib.contextmanager
+def _ctrl_c_cancels():
+    """The first Ctrl+C stops the run at its next step, keeping what was computed (a
+    KeyboardInterrupt inside a step would end the analysis and lose it); a second one
+    interrupts at once."""
+    asked = threading.Event()
+
+    def handler(signum, frame):
+        if asked.is_set():
+            raise KeyboardInterrupt
+        asked.set()
+    try:
+        previous = signal.signal(signal.SIGINT, handler)
+    except ValueError:           # not the main thread: no signals here
+        yield asked.is_set
+        return
+    try:
+        yield asked.is_set
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _stopped(exc: DamesError, model, out_dir: Path, fname: str, formats) -> int:

@@ -324,11 +324,17 @@ def _freedom_places(roles, r):
             r.error("element", ne, _slot(end, kind),
                     f"freedom {n} is used both as a rotation and as a translation "
                     f"({_uses_text(uses)})")
-    unused = [n for n in range(1, (roles.restrained or 0)) if roles.role(n) == "unused"]
-    if unused:
+    # counted, not listed: a mistyped restrained number (1e9) must not build a huge list
+    top = roles.restrained or 0
+    used = {n for n in set(roles.uses) | set(roles.primary) if 0 < n < top}
+    n_unused = max(top - 1, 0) - len(used)
+    if n_unused:
+        shown = [n for n in range(1, min(top, len(used) + 12)) if n not in used][:10]
+        more = n_unused - len(shown)
+        text = _listing(shown) if not more else f"{', '.join(map(str, shown))} and {more} more"
         r.warn("element", None, None,
-               f"freedom number{'s' if len(unused) > 1 else ''} {_listing(unused)} below the "
-               f"restrained number {roles.restrained} {'are' if len(unused) > 1 else 'is'} "
+               f"freedom number{'s' if n_unused > 1 else ''} {text} below the "
+               f"restrained number {roles.restrained} {'are' if n_unused > 1 else 'is'} "
                "used by no elastic element")
 
 

@@ -105,11 +105,15 @@ def _text_out(text: str):
 
 def read_project(path) -> Model:
     path = Path(path)
+    data = path.read_bytes()
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise FileFormatError(f"the file is not UTF-8 text ({exc.reason} at byte {exc.start})",
-                              path=str(path)) from None
+        start = exc.start + (3 if data.startswith(b"\xef\xbb\xbf") else 0)
+        line = data.count(b"\n", 0, start) + 1
+        column = start - (data.rfind(b"\n", 0, start) + 1) + 1
+        raise FileFormatError(f"the file is not UTF-8 text ({exc.reason} at byte {start})",
+                              path=str(path), line=line, column=column) from None
     model = parse_project(text, path=str(path))
     model.source = str(path)
     return model
