@@ -13,6 +13,9 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
+import numbers
+from dataclasses import fields
+
 import numpy as np
 
 from .errors import LanguageError, Problem
@@ -47,6 +50,8 @@ class _Report:
 def validate(model) -> list[Problem]:
     """Every problem of ``model``: errors and warnings, grouped by check."""
     r = _Report()
+    if not _whole_counts(model, r):
+        return r.problems   # every later check counts with these
     _characteristic(model, r)
     elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
     joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
@@ -106,6 +111,20 @@ def _numbered(records, attr, count, record, count_field, r) -> dict:
 
 
 # -- the characteristic record -----------------------------------------------------------
+def _whole_counts(model, r) -> bool:
+    """The integer fields of the characteristic record hold integers (the readers make
+    sure of it; a model built in Python may not)."""
+    good = True
+    for f in fields(model.char):
+        value = getattr(model.char, f.name)
+        if f.type in (int, "int") and (isinstance(value, bool) or
+                                       not isinstance(value, numbers.Integral)):
+            r.error("characteristic", None, f.name,
+                    f"{f.name} = {value!r} must be a whole number")
+            good = False
+    return good
+
+
 def _characteristic(model, r):
     c = model.char
     counts = (("nel", model.elements, "element records"), ("nl", model.loops, "loop records"),

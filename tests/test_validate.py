@@ -429,3 +429,13 @@ def test_evaluation_error_at_the_initial_state_is_a_problem():
     m.code.uscons = "ntc=1/(ti(1)+1.4)\nnsc=0\nreturn"
     msg = only_error(m, "code", None, "#uscons line 1, col 6")
     assert "division by zero" in msg
+
+
+@pytest.mark.parametrize("field, value", [("nco", 2.0), ("nco", float("nan")),
+                                          ("npc", 0.5), ("kd", True)])
+def test_a_count_that_is_no_whole_number_is_a_problem_not_a_crash(field, value):
+    """Models built in Python (not read from a file) may carry floats in counts."""
+    m = deck("ex2-double-pendulum")
+    setattr(m.char, field, value)
+    msg = only_error(m, "characteristic", None, field)
+    assert "must be a whole number" in msg
