@@ -50,8 +50,8 @@ class _Report:
 def validate(model) -> list[Problem]:
     """Every problem of ``model``: errors and warnings, grouped by check."""
     r = _Report()
-    if not _whole_counts(model, r):
-        return r.problems   # every later check counts with these
+    if not _number_types(model, r):
+        return r.problems   # every later check counts and computes with these
     _characteristic(model, r)
     elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
     joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
@@ -111,18 +111,34 @@ def _numbered(records, attr, count, record, count_field, r) -> dict:
 
 
 # -- the characteristic record -----------------------------------------------------------
-def _whole_counts(model, r) -> bool:
-    """The integer fields of the characteristic record hold integers (the readers make
-    sure of it; a model built in Python may not)."""
-    good = True
-    for f in fields(model.char):
-        value = getattr(model.char, f.name)
-        if f.type in (int, "int") and (isinstance(value, bool) or
-                                       not isinstance(value, numbers.Integral)):
-            r.error("characteristic", None, f.name,
-                    f"{f.name} = {value!r} must be a whole number")
-            good = False
-    return good
+def _number_types(model, r) -> bool:
+    """Counts are integers, real fields finite numbers.  The readers make sure of it; a
+    model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
+    before = len(r.problems)
+    for name in model.char.INTEGER_FIELDS:
+        value = getattr(model.char, name)
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
+    records = [("characteristic", None, model.char)]
+    records += [("element", e.ne, e) for e in model.elements]
+    records += [("joint", j.jn, j) for j in model.joints]
+    records += [("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)]
+    records += [("primary", p.k, p) for p in model.primaries]
+    for record, number, rec in records:
+        for f in fields(rec):
+            if f.type in (float, "float") and not _finite(getattr(rec, f.name)):
+                r.error(record, number, f.name,
+                        f"{f.name} = {getattr(rec, f.name)!r} must be a finite number")
+    for i, value in enumerate(model.estimates, 1):
+        if not _finite(value):
+            r.error("estimates", None, f"estimate({i})",
+                    f"the initial estimate {value!r} must be a finite number")
+    return len(r.problems) == before
+
+
+def _finite(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and \
+        bool(np.isfinite(value))
 
 
 def _characteristic(model, r):

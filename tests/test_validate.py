@@ -439,3 +439,19 @@ def test_a_count_that_is_no_whole_number_is_a_problem_not_a_crash(field, value):
     setattr(m.char, field, value)
     msg = only_error(m, "characteristic", None, field)
     assert "must be a whole number" in msg
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "9.81"])
+def test_a_real_field_that_is_not_a_finite_number_is_a_problem(value):
+    """A NaN gravity reached LAPACK in the equilibrium Newton step (LinAlgError)."""
+    for name, place in (("ex6-slider-crank-equilibrium", ("characteristic", None, "gr")),
+                        ("ex2-double-pendulum", ("joint", 3, "xma")),
+                        ("ex2-double-pendulum", ("primary", 2, "tiv"))):
+        m = deck(name)
+        record = {"characteristic": lambda: m.char, "joint": lambda: m.joints[2],
+                  "primary": lambda: m.primaries[1]}[place[0]]()
+        setattr(record, place[2], value)
+        assert "must be a finite number" in only_error(m, *place)
+    m = deck("ex6-slider-crank-equilibrium")
+    m.estimates[1] = float("nan")
+    assert "finite" in only_error(m, "estimates", None, "estimate(2)")
