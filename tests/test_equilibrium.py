@@ -318,3 +318,14 @@ def test_user_code_errors_keep_their_location_and_the_history():
     with pytest.raises(EvaluationError, match="restrained") as info:
         api.run(model)
     assert info.value.section == "usload" and info.value.partial.n == 0
+
+
+def test_overflowing_loads_fail_as_an_analysis_failure_with_the_history():
+    """A gravity near the float limit: D is finite at the guesses, its Jacobian is not.
+    LAPACK's least squares raised a bare LinAlgError on it."""
+    m = api.load(Path("/work/shared/thesis-decks/ex6-slider-crank-equilibrium.dat"))
+    m.char.gr = 1.7e308
+    with np.errstate(all="ignore"), pytest.raises(AnalysisFailure) as info:
+        api.run(m)
+    assert "overflowed" in str(info.value) and "iteration 1" in str(info.value)
+    assert info.value.partial.partial and info.value.partial.n == 1

@@ -138,10 +138,14 @@ class Equilibrium:
                 "asymmetry": float(np.abs(K - K.T).max(initial=0.0) / scale)}
 
 
-def _newton_step(Jd, D):
+def _newton_step(Jd, D, it):
     """Solve Jd p = -D; least squares when Jd is singular."""
     if Jd.size == 0:
         return np.zeros(0)
+    if not (np.all(np.isfinite(Jd)) and np.all(np.isfinite(D))):
+        raise AnalysisFailure(f"iteration {it + 1}: the generalized forces D or their "
+                              f"Jacobian overflowed (not finite numbers); check the loads' "
+                              f"magnitudes", time=float(it))
     try:
         lu = sla.lu_factor(Jd, check_finite=True)
         rcond = sla.lapack.dgecon(lu[0], np.abs(Jd).sum(axis=0).max(), norm="1")[0]
@@ -206,7 +210,7 @@ def solve(model, opts):
                 raise fail(f"the equilibrium iteration did not converge in {max_iter} "
                            f"iterations; last |D| = {pt.norm:.3g}", it, pt)
             Jd = eq.exact_jacobian(pt) if mode == "exact" else eq.thesis_jacobian(pt)
-            p = _newton_step(Jd, pt.D)
+            p = _newton_step(Jd, pt.D, it)
             small = np.abs(p).max(initial=0.0) <= tol * (
                 1.0 + np.abs(pt.q[eq.independent]).max(initial=0.0))
             # a correction below tolerance is taken whole: |D| is at round-off there
