@@ -198,6 +198,12 @@ class Structure:
         Ke, A, S = self.element_matrices(q, t)
         K = self.stiffness(Ke)
         X = self._solve_linear(K, np.asarray(P, float), t)
+        bad = [self.roles.active[i] for i in np.flatnonzero(~np.isfinite(X))]
+        if bad:   # an overflow: the results would be NaN or inf, silently
+            raise AnalysisFailure(f"the displacements of freedoms {', '.join(map(str, bad))} "
+                                  f"are not finite numbers: the loads (or the displacements "
+                                  f"they cause) overflowed; check the loads' magnitudes",
+                                  time=t, details={"freedoms": bad})
         Xe = np.where(self.rows >= 0, X[np.maximum(self.rows, 0)] if X.size else 0.0, 0.0)
         Pe = np.einsum("nij,nj->ni", Ke, Xe)
         nat = np.einsum("nij,njk,nk->ni", S, A.transpose(0, 2, 1), Xe)

@@ -203,3 +203,16 @@ def test_failure_carries_partial_results():
         api.run(model)
     assert "element(s) 1" in str(info.value) and info.value.time == pytest.approx(1.0)
     assert info.value.partial.n == 20
+
+
+def test_overflowing_loads_fail_instead_of_writing_nan_displacements():
+    """Example 5 under a gravity near the float limit: the displacements overflow.  They
+    used to reach the results as NaN, with the element loads' NaN shown as 0."""
+    from conftest import EXAMPLES
+    from dames_core.errors import AnalysisFailure
+    m = api.load(EXAMPLES / "ex5-3r-robot.dames")
+    m.char.gr = 1.7e308
+    with np.errstate(all="ignore"), pytest.raises(AnalysisFailure) as info:
+        api.run(m)
+    assert "not finite" in str(info.value) and info.value.time == 0.0
+    assert info.value.details["freedoms"][:3] == [1, 2, 3]

@@ -40,7 +40,8 @@ class StructureStep:
         usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
         P, P_held = self.loads.assemble(t, q, qd, qdd, usl)
         sol = self.structure.solve(q, P, P_held, t=t)
-        Pe = np.where(np.isnan(sol.Pe), 0.0, sol.Pe)   # virtual elements: 0
+        Pe = sol.Pe.copy()
+        Pe[self.setup.geom.virtual] = 0.0     # virtual elements carry no load
         return dict(X=sol.X, element_loads=Pe, loads=P, reactions=sol.reactions,
                     driving_loads=self.structure.driving_loads(sol.reactions),
                     natural_loads=sol.natural.ravel())
