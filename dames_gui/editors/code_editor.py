@@ -108,7 +108,7 @@ class CodeEditor(QPlainTextEdit):
             word.format.setUnderlineColor(ERROR_COLOUR)
             cur = QTextCursor(block)
             col = max(0, min((err.column or 1) - 1, max(0, block.length() - 2)))
-            cur.movePosition(QTextCursor.Right, QTextCursor.MoveAnchor, col)
+            cur.setPosition(block.position() + col)   # not col moves: slow on a long line
             cur.movePosition(QTextCursor.EndOfWord, QTextCursor.KeepAnchor)
             if not cur.hasSelection():
                 cur.movePosition(QTextCursor.Right, QTextCursor.KeepAnchor)
