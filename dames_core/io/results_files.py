@@ -19,11 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UsageError
-from ..results import Results
+from ..results import ARRAYS, Results
 from .atomic import atomic_open
 
 FORMATS = ("bk", "csv", "npz")
-_ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "element_loads")
 _META = ("kind", "partial", "message", "joint_numbers", "element_numbers", "extra_labels",
          "warnings", "info")
 #: the quantities in BK order: (CSV name, BK number, what the file holds)
@@ -156,7 +155,7 @@ def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
 
 def write_npz(results: Results, path) -> Path:
     """Every array of the Results (extras as ``extra_<name>``) and its metadata as JSON."""
-    arrays = {name: np.asarray(getattr(results, name)) for name in _ARRAYS}
+    arrays = {name: np.asarray(getattr(results, name)) for name in ARRAYS}
     arrays.update({f"extra_{k}": np.asarray(v) for k, v in results.extras.items()})
     meta = {k: getattr(results, k) for k in _META}
     arrays["meta"] = np.array(json.dumps(meta, default=_jsonable))
@@ -169,7 +168,7 @@ def write_npz(results: Results, path) -> Path:
 def read_npz(path) -> Results:
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
-        return Results(**{k: z[k] for k in _ARRAYS},
+        return Results(**{k: z[k] for k in ARRAYS},
                        extras={k[len("extra_"):]: z[k] for k in z.files if k.startswith("extra_")},
                        **meta)
 
