@@ -437,3 +437,26 @@ def test_solve_configuration_returns_the_jacobian_at_the_solved_position():
     # and the velocity solved with it is the one solved from scratch
     assert np.allclose(kin.solve_velocity(0.3, q, J=J, Ft=Ft), kin.solve_velocity(0.3, q),
                        rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kd, kind", [(0, "kinematic"), (1, "inverse"), (2, "static"),
+                                      (3, "equilibrium")])
+def test_a_model_without_coordinates_runs_every_analysis(kd, kind):
+    """nco = 0 (a clamped cantilever at 30 deg, a tip mass): nothing to solve, no crash;
+    the tip stays where its element puts it, and the statics see its weight."""
+    from dames_core.model import Characteristic, Element, Joint, Model
+    m = Model(char=Characteristic(nel=1, nco=0, nj=2, dt=0.1, tt=0.3, kd=kd, gr=9.81,
+                                  el=2e11),
+              elements=[Element(ne=1, cl=2.0, alc=30.0, nii=1, nti=2, N=(4, 4, 4, 1, 2, 3),
+                                ar=1e-4, ami=1e-8)],
+              joints=[Joint(jn=1, path=[]), Joint(jn=2, xma=5.0, path=[1])])
+    r = run(m)
+    assert r.kind == kind and r.q.shape[1] == 0
+    tip = 2.0 * np.array([np.cos(np.pi / 6), np.sin(np.pi / 6)])
+    assert np.allclose(r.joint_pos[:, 1], tip, rtol=0, atol=1e-12)
+    if kind in ("inverse", "static"):
+        # the tip's weight is the load at the element's free end (axes x', y' = x, y),
+        # the clamp's moment is m g times the lever arm 2 cos 30 deg
+        Pe = r.element_loads[-1, 0]
+        assert Pe[3:] == pytest.approx([0.0, 0.0, -5.0 * 9.81], abs=1e-9)
+        assert abs(Pe[0]) == pytest.approx(5.0 * 9.81 * tip[0], rel=1e-9)
