@@ -7,6 +7,8 @@ hand-written entries are used and missing ones are 0, as in the thesis.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..errors import EvaluationError, LanguageError
@@ -43,19 +45,48 @@ def _reads_state(sec: CompiledSection) -> bool:
     return False
 
 
+_COMPILED: dict = {}     # (name, text, M, npc) -> CompiledSection, the last 64 compiled
+
+
+def _compile_section(name, text, M, npc):
+    """(CompiledSection or None, [LanguageError, ...]).  A section that compiles is kept
+    for the next run of the same text (check, run, sweeps): it holds no state of a run.
+    Errors are not kept (each caller gets its own exception objects)."""
+    key = (name, text, M, npc)
+    sec = _COMPILED.get(key)
+    if sec is not None:
+        return sec, []
+    tree, errs = parse_section(text, name, M, npc)
+    if errs:
+        return None, list(errs)
+    try:
+        sec = CompiledSection(tree, M, npc)
+    except LanguageError as e:
+        return None, [e]
+    if len(_COMPILED) >= 64:
+        _COMPILED.pop(next(iter(_COMPILED)))
+    _COMPILED[key] = sec
+    return sec, []
+
+
+@functools.lru_cache(maxsize=64)
+def _derivation(sec, M):
+    """(Derivatives or None, the reason it is None) of a compiled #uscons, kept with it."""
+    try:
+        return derive_tree(sec.tree, M), ""
+    except DerivationUnavailable as e:
+        return None, str(e)
+
+
 def _compile_all(model):
     """({section: CompiledSection}, [every LanguageError])."""
     M, npc = int(model.char.nco), int(model.char.npc)
     compiled, errors = {}, []
     for name in SECTION_NAMES:
-        tree, errs = parse_section(model.code.get(name) or "", name, M, npc)
-        if errs:
-            errors.extend(errs)
-            continue
-        try:
-            compiled[name] = CompiledSection(tree, M, npc)
-        except LanguageError as e:
-            errors.append(e)
+        sec, errs = _compile_section(name, model.code.get(name) or "", M, npc)
+        errors.extend(errs)
+        if sec is not None:
+            compiled[name] = sec
     return compiled, errors
 
 
@@ -85,13 +116,13 @@ class UserCode:
         self.n = self.ntc + self.nsc
         self.derivatives, self.derivation_note = None, "derivation is off"
         if derive:
-            try:
-                self.derivatives = derive_tree(cons.tree, self.M)
+            self.derivatives, why = _derivation(cons, self.M)
+            if self.derivatives is not None:
                 self.derivation_note = "derived with sympy"
-            except DerivationUnavailable as e:
-                self.derivation_note = str(e)
+            else:
+                self.derivation_note = why
                 self.warnings.append(f"#uscons: the derivatives could not be derived "
-                                     f"({e}); the hand-written entries are used")
+                                     f"({why}); the hand-written entries are used")
             if self.derivatives and (self.derivatives.ntc, self.derivatives.nsc) != \
                     (self.ntc, self.nsc):
                 self.derivation_note = "the derived counts differ from the initial run"
