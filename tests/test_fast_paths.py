@@ -152,3 +152,19 @@ def test_geometry_loop_terms_is_residual_and_its_derivative():
     assert np.allclose(J, fd, atol=1e-8)
     v = g.element_vectors(q)
     assert np.allclose(F[0::2], g.C @ v[:, 0]) and np.allclose(F[1::2], g.C @ v[:, 1])
+
+
+def test_compiled_sections_are_reused_and_errors_are_fresh():
+    from dames_core.errors import LanguageError
+    code = "ntc=1\nnsc=0\ntc(1) = ti(1) - 0.5*tm\nreturn\n"
+    a, b = _uc(uscons=code), _uc(uscons=code)
+    assert a._cons is b._cons and a.derivatives is b.derivatives is not None
+    G = a.position(1.0, np.array([0.2, 0.0]), np.zeros(2))[1]
+    assert np.allclose(G, [[1.0, 0.0]]) and a.warnings == b.warnings == []
+    assert _uc(uscons=code.replace("0.5", "0.25"))._cons is not a._cons
+    errors = []
+    for _ in range(2):
+        with pytest.raises(LanguageError) as exc:
+            _uc(drive="fpc(1) = (\nreturn\n")
+        errors.append(exc.value)
+    assert errors[0] is not errors[1] and errors[0].line == 1
