@@ -28,10 +28,10 @@ def _settings(exu, tt, *, solver, tol=None, steps=None):
     ti = s.timeIntegration
     ti.endTime = tt
     ti.verboseMode = 0
-    s.solutionSettings.writeSolutionToFile = False
-    s.solutionSettings.sensorsWritePeriod = tt
-    s.displayComputationTime = False
-    s.displayStatistics = False
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = tt
+    s.show.computationTime = False
+    s.show.statistics = False
     s.parallel.numberOfThreads = 1
     if solver == "generalizedAlpha":
         ti.numberOfSteps = int(steps)
@@ -119,7 +119,7 @@ def simulate(n, tt, *, form="tree", solver="DOPRI5", tol=1e-8, steps=None, phi0=
     mbs.Assemble()
     s = _settings(exu, tt, solver=solver, tol=tol, steps=steps)
     if record:
-        s.solutionSettings.sensorsWritePeriod = record
+        s.solution.sensors.writePeriod = record
     t1 = time.perf_counter()
     exu.SolveDynamic(mbs, s, solverType=(exu.DynamicSolverType.GeneralizedAlpha
                                          if solver == "generalizedAlpha"

@@ -14,7 +14,6 @@ import pytest
 
 import bench  # noqa: F401  (one BLAS thread, before numpy work)
 from bench import cases, chain, frames, peer_exudyn, run
-from dames_core import api
 
 
 @pytest.fixture(scope="module")
@@ -93,4 +92,4 @@ def test_exudyn_cases_skip_cleanly_without_exudyn(monkeypatch):
     cfg = run.Config(repeats=1, smoke=True, sizes={2: [2]})
     got = cases.case_2(cfg)
     assert {r["code"] for r in got} == {"DAMES", "sympy+solve_ivp"}
-    assert api is not None
+    assert all(r["accuracy"] <= cases.CHAIN_LIMIT for r in got)
