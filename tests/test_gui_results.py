@@ -149,7 +149,9 @@ def test_element_force_components_follow_the_element_loads(window):
             ey = _expected(results, model, "forces", j, comp)[1]
             scale = np.abs(results.element_loads[:, j]).max()   # this element's loads
             np.testing.assert_allclose(y, ey, rtol=1e-9, atol=1e-12 * scale)
-        unit = "N·m" if comp in ("N1", "N4") else "N"
+        # Example 5 is an inch-pound-second project
+        assert model.settings.units == "IPS"
+        unit = "lbf·in" if comp in ("N1", "N4") else "lbf"
         assert w.plot.getAxis("left").labelText.endswith(f"({unit})")
 
 
