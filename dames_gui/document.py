@@ -17,7 +17,9 @@ from PySide6.QtGui import QUndoStack
 
 from dames_core import api
 from dames_core.errors import DamesError, LanguageError, Problem
+from dames_core.lang import check_model_code
 from dames_core.model import Model
+from dames_core.validate import validate
 
 VALIDATE_DELAY_MS = 250
 AUTOSAVE_INTERVAL_MS = 60_000
@@ -137,9 +139,9 @@ class Document(QObject):
     def validate(self) -> None:
         """Every problem of the model and its code, at once (see the module doc)."""
         self._validate_timer.stop()
-        problems = _run_check("dames_core.validate", "validate", self.model,
+        problems = _run_check(validate, self.model,
                               lambda msg: Problem("model", None, None, msg))
-        self.code_errors = _run_check("dames_core.lang", "check_model_code", self.model,
+        self.code_errors = _run_check(check_model_code, self.model,
                                       lambda msg: LanguageError(msg))
         if self.code_errors:   # validate repeats them, without their line and column
             problems = [p for p in problems
@@ -184,13 +186,8 @@ class Document(QObject):
         self._autosave_timer.stop()
 
 
-def _run_check(module: str, func: str, model: Model, wrap) -> list:
-    """Call a core checker if that part of the core exists; its failure is a problem too."""
-    import importlib
-    try:
-        check = getattr(importlib.import_module(module), func)
-    except (ImportError, AttributeError):
-        return []
+def _run_check(check, model: Model, wrap) -> list:
+    """Call a core checker; its failure is a problem too, never a crash of the editor."""
     try:
         return list(check(model))
     except DamesError as exc:

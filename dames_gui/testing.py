@@ -62,11 +62,3 @@ def make_window(qtbot, fresh_settings):
 def main_window(make_window):
     return make_window()
 
-
-def requires_core(module: str, name: str):
-    """Skip when a part of the core that other helpers write is not there yet."""
-    import importlib
-    try:
-        return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError):
-        pytest.skip(f"{module}.{name} is not available yet")

@@ -7,7 +7,6 @@ from PySide6.QtWidgets import QApplication, QToolTip
 
 from dames_gui.editors.code_editor import CodeEditor
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
-from dames_gui.testing import requires_core
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               # offscreen platform notes, not our warnings (the tooltip raises a window)
@@ -33,7 +32,6 @@ def _type_over(editor, old, new):
 
 
 def test_a_broken_expression_is_marked_at_its_line_and_column(main_window, deck, qtbot):
-    requires_core("dames_core.lang", "check_model_code")
     editor = _open_ex5(main_window, deck)
     line = next(i for i, t in enumerate(editor.toPlainText().splitlines(), 1) if GOOD in t)
     assert editor.errors == [] and editor.extraSelections() == []

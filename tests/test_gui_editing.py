@@ -8,7 +8,6 @@ from PySide6.QtGui import QValidator
 from dames_gui import messages
 from dames_gui.project_actions import shipped_examples
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
-from dames_gui.testing import requires_core
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints")]
@@ -128,7 +127,6 @@ def test_problems_are_listed_live_and_select_their_cell(main_window, deck, qtbot
 
 
 def test_picture_is_the_solved_configuration(main_window, deck):
-    requires_core("dames_core.lang", "UserCode")
     from dames_core.geometry import Geometry
     from dames_gui.views.mechanism_view import solve_configuration
     main_window.project.open_path(deck("ex5"), ask=False)

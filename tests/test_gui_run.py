@@ -7,7 +7,6 @@ from PySide6.QtCore import QTimer
 from dames_core.errors import AnalysisFailure, Cancelled, ModelError
 from dames_gui import messages
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
-from dames_gui.testing import requires_core
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints")]
@@ -15,7 +14,6 @@ pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
 
 def _kinematic_ex5(win, deck):
     """Thesis Example 5's robot, analysed kinematically (its motion is all tc/sc)."""
-    requires_core("dames_core.analyses.kinematic", "solve")
     assert win.project.open_path(deck("ex5"), ask=False)
     win.doc.model.char.kd = 0
     return win.doc.model
@@ -90,8 +88,6 @@ def test_a_failed_analysis_is_a_message_with_the_time(main_window, deck, qtbot):
 
 
 def test_results_and_simulation_open_after_a_run(main_window, deck, qtbot):
-    requires_core("dames_gui.views.results_window", "ResultsWindow")
-    requires_core("dames_gui.views.simulation_window", "SimulationWindow")
     _kinematic_ex5(main_window, deck)
     assert not main_window.act_results.isEnabled()
     assert "run an analysis first" in main_window.act_results.toolTip()
@@ -106,7 +102,6 @@ def test_results_and_simulation_open_after_a_run(main_window, deck, qtbot):
 
 
 def test_equilibrium_progress_counts_iterations(main_window, qtbot):
-    requires_core("dames_core.analyses.equilibrium", "solve")
     from dames_gui.project_actions import EXAMPLES
     assert main_window.project.open_path(EXAMPLES / "ex6-slider-crank-equilibrium.dames",
                                          ask=False)
