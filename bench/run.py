@@ -1,7 +1,7 @@
 """``python3 -m bench [--cases 1,2] [--sizes 2=2,8 5=1000] [--repeats 5] [--smoke]``.
 
-Runs the cases of issue 10, prints one table and writes JSON (default
-``bench/results.json``): per row the wall time min/median over the repeats,
+Runs the cases of issue 10, prints one table (Markdown) and writes JSON
+(``bench/results.json`` for a full run): per row the wall time min/median over the repeats,
 the accuracy against the case's reference, the ratio to the peer timed in the
 same run (interleaved), the target and whether it is met.
 """
