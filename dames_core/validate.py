@@ -21,6 +21,7 @@ import numpy as np
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
 from .geometry import Geometry
+from .io.deck import MAX_COUNT
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -63,7 +64,7 @@ def validate(model) -> list[Problem]:
     roles = freedom_roles(model)
     _freedom_places(roles, r)
     _primaries(model, elements, roles, r)
-    if model.char.nco < 0:
+    if not 0 <= model.char.nco <= MAX_COUNT:
         return r.problems   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
     geometry = Geometry(model)
@@ -153,6 +154,9 @@ def _characteristic(model, r):
                     f"{name} = {getattr(c, name)} but there are {len(records)} {what}")
     if c.nco < 0:
         r.error("characteristic", None, "nco", f"nco = {c.nco} cannot be negative")
+    elif c.nco > MAX_COUNT:   # the coordinates would be allocated: refused before
+        r.error("characteristic", None, "nco",
+                f"nco = {c.nco} is more than DAMES can hold ({MAX_COUNT})")
     elif c.npc > c.nco:
         r.error("characteristic", None, "npc",
                 f"npc = {c.npc} primary coordinates exceed the nco = {c.nco} coordinates")
