@@ -221,6 +221,8 @@ def _gui_message(entry, win, qtbot, tmp_path):
         win.code_editor.commit("uscons")
         with qtbot.waitSignal(win.run_finished, timeout=20000):
             win.start_run()
+        kept = win.doc.results          # the steps before t = 0.51 are shown, as partial
+        assert kept is not None and kept.partial and kept.n == 51
     else:                      # the last safety net: an exception nothing caught
         from dames_gui.app import install_error_hook
         saved = sys.excepthook
