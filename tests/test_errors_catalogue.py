@@ -223,6 +223,10 @@ def _gui_message(entry, win, qtbot, tmp_path):
             win.start_run()
         kept = win.doc.results          # the steps before t = 0.51 are shown, as partial
         assert kept is not None and kept.partial and kept.n == 51
+        win.show_results()
+        shown = win.child_windows[-1]
+        assert "stopped early" in shown.statusBar().currentMessage()
+        shown.close()
     else:                      # the last safety net: an exception nothing caught
         from dames_gui.app import install_error_hook
         saved = sys.excepthook
