@@ -9,6 +9,7 @@ Profiles (docs/errors.md): ``DAMES_FUZZ_PROFILE=ci`` (default, 200 inputs a test
 """
 from __future__ import annotations
 
+import copy
 import json
 import os
 from pathlib import Path
@@ -183,7 +184,7 @@ def test_a_mutated_project_reads_or_fails_naming_its_json_path(index, steps):
             parent = parent[key]
         key = path[-1]
         if kind == "set":
-            parent[key] = value
+            parent[key] = copy.deepcopy(value)    # a shared list could come to hold itself
         elif kind == "delete":
             del parent[key]
         elif kind == "duplicate" and isinstance(parent, list):
