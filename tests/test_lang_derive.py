@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from dames_core.lang import DerivationUnavailable, derive, parse_section
-from dames_core.lang.derive import T, phi, phid
+from dames_core.lang import parse_section
+from dames_core.lang.derive import DerivationUnavailable, T, derive, phi, phid
 
 
 def derived(text, M=3):

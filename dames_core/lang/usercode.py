@@ -14,7 +14,6 @@ import numpy as np
 from ..errors import EvaluationError, LanguageError
 from ..model import SECTION_NAMES
 from .codegen import CompiledSection
-from .derive import DerivationUnavailable, derive as derive_tree
 from .parser import Assign, If, parse_section, refs, walk
 
 #: a hand-written entry u differs from the derived d when |u-d| > ATOL + RTOL*max(|u|,|d|).
@@ -72,8 +71,9 @@ def _compile_section(name, text, M, npc):
 @functools.lru_cache(maxsize=64)
 def _derivation(sec, M):
     """(Derivatives or None, the reason it is None) of a compiled #uscons, kept with it."""
+    from .derive import DerivationUnavailable, derive   # sympy: imported when first needed
     try:
-        return derive_tree(sec.tree, M), ""
+        return derive(sec.tree, M), ""
     except DerivationUnavailable as e:
         return None, str(e)
 
