@@ -22,7 +22,7 @@ cos(th_i - th_j)), which costs O(nel^2) instead of O(nj nel M).
 Energy: ``T = 1/2 qd^T Mq qd`` and ``V = g sum m_j y_j``; the loads (usl, fpc) and the
 rheonomic constraints do work at the rates ``DynState.power_loads`` and
 ``power_constraints``, so that ``T + V - W_loads - W_constraints`` stays constant
-(docs/theory_parts/50).
+(docs/theory.md, "Forward dynamics").
 """
 from __future__ import annotations
 
@@ -221,7 +221,7 @@ class EquationsOfMotion:
         (x + i y, e = exp(i th)): the load carried is ``F = -i g mP - W vdd0`` (the
         weight of the mass ``mP = m @ P`` beyond it, less the inertia of qdd_p = 0,
         vdd0 = (-L thd^2 + 2i Ld thd) e), and its work along dL and L dth is
-        ``Re(conj(e) F)`` and ``L Im(conj(e) F)`` (docs/theory_parts/55).
+        ``Re(conj(e) F)`` and ``L Im(conj(e) F)`` (docs/theory.md, "Performance").
         """
         if self._identity:
             q, qd = y_q, y_qd

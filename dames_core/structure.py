@@ -14,7 +14,7 @@ X_y' c(gamma + 90 deg), the natural deformations are
 so (d, b_i, b_t) = A^T Xe, and the natural loads (axial force N, initial and terminal
 moments M_i, M_t) = S (d, b_i, b_t) with S = diag(EA/L, EI/L [[4, 2], [2, 4]]).
 Virtual work gives Pe = A (N, M_i, M_t) = A S A^T Xe = Ke Xe: the loads acting *on
-the element* at its six freedoms (docs/theory_parts/30-structure.md derives it).
+the element* at its six freedoms (docs/theory.md, "The line-element structure" derives it).
 
 ``Structure`` builds the index arrays once (active rows of every element slot,
 the groups of held slots that make the reactions) and then, per configuration,

@@ -20,7 +20,7 @@ the supports take them, so they are subtracted from the reactions.
 
 The lumped masses move with the joints' accelerations d2r/dt2 from the rigid
 kinematics; for a variable mass the momentum flux (dm/dt) v is not included,
-as in the thesis (see docs/theory_parts/30-structure.md).
+as in the thesis (see docs/theory.md, "The line-element structure").
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The fast paths give the results of the general ones (docs/theory_parts/55-performance)."""
+"""The fast paths give the results of the general ones (docs/theory.md, "Performance")."""
 import numpy as np
 import pytest
 

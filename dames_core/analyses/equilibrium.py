@@ -9,7 +9,7 @@ coordinates (steps 4-6).
 The Jacobian of D along the constraint manifold (``equilibrium_derivatives``):
 
 * ``'exact'`` (default): with the multipliers lambda = -J_o^-T C_o,
-  dD/dq_d = B^T (dC/dq + sum_l lambda_l d2f_l/dq2) B  (docs/theory_parts/40);
+  dD/dq_d = B^T (dC/dq + sum_l lambda_l d2f_l/dq2) B  (docs/theory.md, "Static equilibrium position analysis");
 * ``'thesis'``: the sixth-order central differences of step 4, each D value with
   the ordinary coordinates re-solved.
 

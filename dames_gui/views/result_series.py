@@ -13,7 +13,7 @@ Element internal forces are read from ``element_loads`` (Pe, the loads acting on
 the element at its freedoms N1..N6, in the end axes at gamma_i / gamma_t):
 the axial force is the terminal end force along the element direction e, the shear
 the terminal end force along n = e turned +90 deg (both derived in
-docs/theory_parts/62-results-presentation.md).
+docs/theory.md, "Presenting the results").
 """
 from __future__ import annotations
 
