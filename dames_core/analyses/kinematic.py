@@ -9,6 +9,7 @@ the corrections it would need from the previous position
 """
 from __future__ import annotations
 
+from . import batch
 from .common import Setup, keeping_partial, prescribed_states, time_grid
 
 
@@ -19,11 +20,24 @@ def solve(model, opts):
     b = setup.builder(len(times))
     with keeping_partial(b):
         kin.check_counts()
-        states = prescribed_states(kin, times, model.initial_coordinates())
-        for step, st in enumerate(states):
-            setup.add_row(b, st.t, st.q, st.qd, st.qdd)
+        q0 = model.initial_coordinates()
+        states = batch.batched_states(setup, kin, times, q0) \
+            if len(times) >= batch.MIN_STEPS else prescribed_states(kin, times, q0)
+        step = 0
+        for st in states:
+            if st is batch.RESTART:      # the sequential loop from step 0: rows again
+                b.__dict__.update(setup.builder(len(times)).__dict__)
+                step = 0
+                continue
+            joints = getattr(st, "joints", None)
+            if joints is None:
+                setup.add_row(b, st.t, st.q, st.qd, st.qdd)
+            else:     # computed for the whole batch (analyses/batch.py)
+                b.add(st.t, q=st.q, qd=st.qd, qdd=st.qdd, joint_pos=joints[0],
+                      joint_vel=joints[1], joint_acc=joints[2])
             _count_iterations(b.info, step, st.iterations)
             yield setup.progress(step + 1, len(times), st.t)
+            step += 1
     return setup.finish(b)
 
 

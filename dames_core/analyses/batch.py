@@ -1,0 +1,463 @@
+"""Batched time steps for kinematic analysis (a fast path; docs/performance.md, issue 10).
+
+Used only when it applies; otherwise, and from the first step it cannot vouch
+for, the sequential loop (:func:`~dames_core.analyses.common.prescribed_states`)
+runs, so results, failure messages and partial results are those of that loop.
+
+1. Step 0 is solved sequentially (from the estimates, derivative check on).
+2. A coarse pass with the sequential solver on an adaptive sub-grid (every 1st
+   to 256th step; the stride halves when the Taylor prediction of a node is off
+   by more than 1e-2 (1 + |q|), doubles when it is within 1e-4), check off.
+3. Cubic Hermite interpolation of (q, qd) between nodes: Newton guesses for all
+   fine steps; Newton on chunks of CHUNK steps at once (batched residuals,
+   Jacobians and np.linalg.solve), with the sequential loop's convergence test
+   per step.
+4. Velocities and accelerations by batched solves; joint kinematics batched.
+
+A step is vouched for when Newton converged there, everything is finite, the
+(exact, 1-norm) reciprocal condition number of the equilibrated Jacobian is
+above RCOND_MARGIN times the singular limit, and the solution lies within 1e-3 (1 + |q|) of the
+sequential loop's own Taylor prediction from the previous step (so the
+sequential Newton would find the same root: the inversion is kept).  The first
+step that is not -> the sequential loop from the step before it.
+
+The user code runs in "array mode": the generated fast #uscons function is
+called with numpy arrays for ti, tiv, tm (one entry per step) and numpy's
+functions in place of math's.  Conditions on nst only work there (nst is a
+scalar); a condition on the state or the time raises (truth value of an array)
+and the fast path is not used.  Sections that write ti/tiv are not batched.
+
+Derivative check: with check on and derived derivatives, the hand-written
+entries are compared (vectorised) at the converged states of every batched
+step; at the first chunk where one differs the sequential loop takes over from
+that chunk's start (and warns exactly as it does).  The sequential loop compares
+at its first Newton iterate of a step, the batch at the converged state: both
+within the tolerances ATOL/RTOL.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import AnalysisFailure, EvaluationError
+from ..kinematics import State, _equilibrated
+from ..lang.usercode import ATOL, RTOL, _SPATIAL
+from .common import prescribed_states
+
+#: runs shorter than this many steps use the sequential loop (nothing to gain)
+MIN_STEPS = 2000
+CHUNK = 4096
+#: steps are batched only this far (in reciprocal condition) from a singular position:
+#: near one Newton converges slowly and where it stops depends on its start
+RCOND_MARGIN = 1e4
+MAX_STRIDE = 256
+#: what the last run batched (for tests and measurements): {"batched": steps, "why": ...}
+LAST: dict = {}
+
+_NP_FUNCS = {"_f_cos": np.cos, "_f_sin": np.sin, "_f_tan": np.tan, "_f_acos": np.arccos,
+             "_f_asin": np.arcsin, "_f_atan": np.arctan, "_f_power": np.power,
+             "_f_log": np.log, "_f_sqr": np.square, "_f_sqrt": np.sqrt, "_f_exp": np.exp,
+             "_f_abs": np.abs}
+
+
+class _NotBatchable(Exception):
+    pass
+
+
+class _ArrayUser:
+    """#uscons on arrays of K states: (g, G, gt) and (Gdot, gtdot) batched."""
+
+    def __init__(self, uc):
+        self.uc = uc
+        self.cons = uc._cons
+        self.n, self.M, self.ntc, self.nsc = uc.n, uc.M, uc.ntc, uc.nsc
+        if self.cons.writes_state:
+            raise _NotBatchable("#uscons writes ti/tiv")
+        self.der = None
+        if uc.derivatives is not None:
+            self.der = _array_derivatives(uc.derivatives)
+
+    def _run(self, t, Q, Qd, nst):
+        K = Q.shape[0]
+        ti = [Q[:, j] for j in range(self.M)]
+        tiv = [Qd[:, j] for j in range(self.M)]
+        tia = [np.zeros(K)] * self.M
+        try:
+            with np.errstate(all="ignore"):
+                return self.cons._fast(ti, tiv, tia, t, float(nst), **_NP_FUNCS)
+        except Exception as e:   # a condition on an array, an index from the state ...
+            raise _NotBatchable(f"#uscons in array mode: {type(e).__name__}") from None
+
+    def _out(self, out, name):
+        k = self.cons.slot.get(name)
+        return out[k] if k is not None else {}
+
+    def _rows(self, out, name, count, offset, K, vec=None, mat=None):
+        for key, v in self._out(out, name).items():
+            i = key[0] if mat is not None else key
+            if i > count:
+                raise _NotBatchable("row beyond the count")   # the sequential loop reports it
+            v = np.broadcast_to(np.asarray(v, dtype=float), (K,))
+            if mat is None:
+                vec[:, offset + i - 1] = v
+            else:
+                mat[:, offset + i - 1, key[1] - 1] = v
+
+    def _matrix(self, out, K, names):
+        G, gv = np.zeros((K, self.n, self.M)), np.zeros((K, self.n))
+        self._rows(out, names[0], self.ntc, 0, K, mat=G)
+        self._rows(out, names[1], self.nsc, self.ntc, K, mat=G)
+        self._rows(out, names[2], self.ntc, 0, K, vec=gv)
+        return G, gv
+
+    def position(self, t, Q, Qd):
+        K = Q.shape[0]
+        out = self._run(t, Q, Qd, 1.0)
+        g = np.zeros((K, self.n))
+        self._rows(out, "tc", self.ntc, 0, K, vec=g)
+        self._rows(out, "sc", self.nsc, self.ntc, K, vec=g)
+        if self.der is None:
+            G, gt = self._matrix(out, K, ("ptc", "psc", "pttc"))
+        else:
+            G, gt = self.der[0](t, Q, Qd, K, self.n, self.M)
+        return g, G, gt, out
+
+    def acceleration(self, t, Q, Qd):
+        K = Q.shape[0]
+        if self.der is None:
+            out = self._run(t, Q, Qd, 2.0)
+            G, gt = self._matrix(out, K, ("dptc", "dpsc", "dpttc"))
+            return G, gt, None
+        G, gt = self.der[1](t, Q, Qd, K, self.n, self.M)
+        out = self._run(t, Q, Qd, 2.0) if self.uc.check else None
+        return G, gt, out
+
+    def differs(self, out, G, gv, names) -> bool:
+        """Whether a hand-written entry differs from the derived one at some step."""
+        for name, arr in zip(names, (G, G, gv)):
+            offset = self.ntc if name in _SPATIAL else 0
+            for key, u in self._out(out, name).items():
+                two = isinstance(key, tuple)
+                i = key[0] if two else key
+                d = arr[:, offset + i - 1, key[1] - 1] if two else arr[:, offset + i - 1]
+                u = np.broadcast_to(np.asarray(u, dtype=float), d.shape)
+                with np.errstate(all="ignore"):
+                    bad = ~(np.abs(u - d) <= ATOL + RTOL * np.maximum(np.abs(u), np.abs(d)))
+                if bad.any():
+                    return True
+        return False
+
+
+def _array_derivatives(der):
+    """(position, acceleration) evaluators of the derived entries on arrays."""
+    import sympy as sp_
+    from ..lang.derive import T, phi, phid
+    M = der.M
+    n = der.ntc + der.nsc
+    args = (T, [phi(k) for k in range(1, M + 1)], [phid(k) for k in range(1, M + 1)])
+
+    def build(parts):
+        entries = []
+        for kind, name in parts:
+            for key, ex in der.exprs[name].items():
+                row = der._row(name, key[0] if kind == "G" else key)
+                entries.append((kind, row, key[1] - 1 if kind == "G" else None, ex))
+        fn = sp_.lambdify(args, [e[3] for e in entries], modules="numpy", cse=False) \
+            if entries else None
+
+        def evaluate(t, Q, Qd, K, n_, M_):
+            G, gv = np.zeros((K, n, M)), np.zeros((K, n))
+            if fn is None:
+                return G, gv
+            with np.errstate(all="ignore"):
+                vals = fn(t, [Q[:, j] for j in range(M)], [Qd[:, j] for j in range(M)])
+            for (kind, row, col, _), v in zip(entries, vals):
+                v = np.broadcast_to(np.asarray(v, dtype=float), (K,))
+                if kind == "G":
+                    G[:, row, col] = v
+                else:
+                    gv[:, row] = v
+            return G, gv
+        return evaluate
+
+    return (build([("G", "ptc"), ("G", "psc"), ("gt", "pttc")]),
+            build([("G", "dptc"), ("G", "dpsc"), ("gt", "dpttc")]))
+
+
+class _ArrayGeometry:
+    """Loop terms and joint kinematics of K coordinate vectors at once."""
+
+    def __init__(self, g):
+        def dense(m):
+            return m.toarray() if sp.issparse(m) else np.asarray(m)
+        self.g = g
+        self.cl, self.alc = g.cl, g.alc
+        self.SL, self.SA = dense(g.SL), dense(g.SA)
+        self.C, self.P = dense(g.C), dense(g.P)
+        self.nl, self.M = g.nl, g.M
+
+    def _interleave(self, x, y):
+        K = x.shape[0]
+        out = np.empty((K, self.nl, 2) + x.shape[2:])
+        out[:, :, 0], out[:, :, 1] = x, y
+        return out.reshape((K, 2 * self.nl) + x.shape[2:])
+
+    def loop_terms(self, Q):
+        L = self.cl + Q @ self.SL.T
+        th = self.alc + Q @ self.SA.T
+        c, s = np.cos(th), np.sin(th)
+        F = self._interleave((L * c) @ self.C.T, (L * s) @ self.C.T)
+        dvx = c[:, :, None] * self.SL - (L * s)[:, :, None] * self.SA
+        dvy = s[:, :, None] * self.SL + (L * c)[:, :, None] * self.SA
+        J = self._interleave(np.einsum("le,kem->klm", self.C, dvx),
+                             np.einsum("le,kem->klm", self.C, dvy))
+        return F, J
+
+    def _derivatives(self, Q, Qd, Qdd):
+        L = self.cl + Q @ self.SL.T
+        th = self.alc + Q @ self.SA.T
+        Ld, thd = Qd @ self.SL.T, Qd @ self.SA.T
+        Ldd, thdd = Qdd @ self.SL.T, Qdd @ self.SA.T
+        c, s = np.cos(th), np.sin(th)
+        w = L * thd
+        a_e = Ldd - L * thd * thd
+        a_n = L * thdd + 2.0 * Ld * thd
+        v = np.stack([L * c, L * s], axis=-1)
+        vd = np.stack([Ld * c - w * s, Ld * s + w * c], axis=-1)
+        vdd = np.stack([a_e * c - a_n * s, a_e * s + a_n * c], axis=-1)
+        return v, vd, vdd
+
+    def loop_jdot_qd(self, Q, Qd):
+        _, _, vdd = self._derivatives(Q, Qd, np.zeros_like(Q))
+        x = vdd[:, :, 0] @ self.C.T
+        y = vdd[:, :, 1] @ self.C.T
+        return self._interleave(x, y)
+
+    def joint_kinematics(self, Q, Qd, Qdd):
+        v, vd, vdd = self._derivatives(Q, Qd, Qdd)
+        return tuple(np.einsum("je,kec->kjc", self.P, a) for a in (v, vd, vdd))
+
+
+def _hermite(times, node_idx, node_q, node_qd):
+    """q guesses at every fine step between nodes (cubic Hermite on (q, qd))."""
+    t = times[: node_idx[-1] + 1]
+    seg = np.clip(np.searchsorted(node_idx, np.arange(t.size), side="right") - 1, 0,
+                  len(node_idx) - 2)
+    t0, t1 = times[node_idx[seg]], times[node_idx[seg + 1]]
+    h = (t1 - t0)[:, None]
+    s = ((t - t0) / (t1 - t0))[:, None]
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return h00 * node_q[seg] + h10 * h * node_qd[seg] + h01 * node_q[seg + 1] + \
+        h11 * h * node_qd[seg + 1]
+
+
+def _predict(st, t):
+    h = t - st.t
+    return st.q + h * st.qd + 0.5 * h * h * st.qdd
+
+
+def _sequential(kin, times, start, prev):
+    """The sequential loop from step ``start`` (prev: the State before it, or None)."""
+    q = None
+    for k in range(start, len(times)):
+        t = times[k]
+        q = _predict(prev, t) if prev is not None else q
+        prev = kin.solve_state(t, q)
+        yield prev
+
+
+#: yielded by batched_states when it starts again from step 0 with the sequential loop
+RESTART = object()
+
+
+def batched_states(setup, kin, times, q0):
+    """Like prescribed_states(kin, times, q0), batched where it applies.
+
+    When the batch meets a step it cannot vouch for before the last one (a failure
+    ahead, a singular position, a jump), it yields RESTART and then the sequential
+    loop's states from step 0: failure messages and partial results are exactly the
+    sequential loop's (near a singular position Newton's stopping point, and so the
+    reported condition number, depends on rounding-level differences of its start)."""
+    uc = setup.uc
+    LAST.clear()
+    LAST.update(batched=0, why="", restarted=False)
+    saved = (list(uc.warnings), set(uc._warned), dict(uc._checked))
+    first = kin.solve_state(times[0], np.array(q0, dtype=float))
+    yield first
+    if len(times) == 1:
+        return
+    try:
+        user = _ArrayUser(uc) if kin.sys.m > kin.sys.n_loop else None
+        geom = _ArrayGeometry(setup.geom)
+        if user is not None:      # probe the array mode on two states
+            Q = np.vstack([first.q, first.q])
+            user.position(np.array([times[0]] * 2), Q, np.zeros_like(Q))
+            user.acceleration(np.array([times[0]] * 2), Q, np.zeros_like(Q))
+    except _NotBatchable as e:
+        LAST["why"] = str(e)
+        yield from _sequential(kin, times, 1, first)
+        return
+
+    nodes = _coarse_pass(kin, uc, times, first)
+    node_idx = np.array([k for k, _ in nodes])
+    prev = first
+    done = 1
+    restart = node_idx[-1] != len(times) - 1
+    if len(node_idx) >= 2 and not restart:
+        guesses = _hermite(times, node_idx, np.array([s.q for _, s in nodes]),
+                           np.array([s.qd for _, s in nodes]))
+        end = node_idx[-1] + 1
+        while done < end:
+            stop = min(done + CHUNK, end)
+            try:
+                states, vouched = _batch(kin, user, geom, times[done:stop],
+                                         guesses[done:stop], prev)
+            except _NotBatchable as e:
+                LAST["why"] = str(e)
+                states, vouched = [], True
+            if not vouched:
+                restart = True
+                break
+            for st in states:
+                yield st
+            done += len(states)
+            LAST["batched"] += len(states)
+            if states:
+                prev = states[-1]
+            if done < stop:
+                break
+    if restart:
+        LAST.update(batched=0, restarted=True)
+        uc.warnings[:], uc._warned, uc._checked = saved[0], set(saved[1]), dict(saved[2])
+        yield RESTART
+        yield from prescribed_states(kin, times, q0)
+        return
+    yield from _sequential(kin, times, done, prev)
+
+
+def _coarse_pass(kin, uc, times, first):
+    """[(step index, State)] on an adaptive sub-grid, check off; stops at a failure."""
+    nodes = [(0, first)]
+    check, uc.check = uc.check, False
+    try:
+        k, stride, prev = 0, 16, first
+        last = len(times) - 1
+        while k < last:
+            j = min(k + stride, last)
+            pred = _predict(prev, times[j])
+            try:
+                st = kin.solve_state(times[j], pred)
+            except (AnalysisFailure, EvaluationError):
+                if stride == 1:
+                    break
+                stride //= 2
+                continue
+            err = np.abs(st.q - pred).max(initial=0.0) / (1.0 + np.abs(st.q).max(initial=0.0))
+            if err > 1e-2 and stride > 1:
+                stride //= 2
+                continue
+            nodes.append((j, st))
+            k, prev = j, st
+            if err < 1e-4:
+                stride = min(2 * stride, MAX_STRIDE)
+    finally:
+        uc.check = check
+    return nodes
+
+
+def _batch(kin, user, geom, t, Q0, prev):
+    """(States of the steps ``t`` from the guesses Q0, True), or ([], True) when the
+    derivative check differs (the sequential loop goes on from here), or ([], False)
+    when a step is not vouched for (see the module docstring)."""
+    K, M = Q0.shape
+    u = kin.unknown
+    if len(u) != M:
+        raise _NotBatchable("coordinate partitioning")
+    m, n_loop = kin.sys.m, kin.sys.n_loop
+    tol = kin.tol
+    Q = Q0.copy()
+    zero = np.zeros_like(Q)
+    scale = 1.0 + np.abs(Q0).max(axis=1)
+    small = np.zeros(K, bool)
+    conv = np.zeros(K, bool)
+    its = np.zeros(K, int)
+    F = np.empty((K, m))
+    J = np.empty((K, m, M))
+    Ft = np.zeros((K, m))
+    out = None
+    for it in range(kin.max_iter + 1):
+        if n_loop:
+            F[:, :n_loop], J[:, :n_loop] = geom.loop_terms(Q)
+        if user is not None:
+            g, G, gt, out = user.position(t, Q, zero)
+            F[:, n_loop:], J[:, n_loop:], Ft[:, n_loop:] = g, G, gt
+        finite = np.isfinite(F).all(axis=1) & np.isfinite(J).all(axis=(1, 2))
+        res = np.abs(F).max(axis=1)
+        conv = small & finite & (res <= np.maximum(1e3 * tol * scale, 1e-8))
+        act = ~conv & finite
+        if not act.any() or it == kin.max_iter:
+            break
+        with np.errstate(all="ignore"):
+            try:
+                dq = np.linalg.solve(J[act], -F[act][:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError:
+                raise _NotBatchable("a singular Jacobian in the batch") from None
+        Q[act] += dq
+        its[act] += 1
+        small[act] = np.abs(dq).max(axis=1) <= tol * scale[act]
+    ok = conv.copy()
+    if user is not None and user.der is not None and user.uc.check:
+        if user.differs(out, J[:, n_loop:], Ft[:, n_loop:], ("ptc", "psc", "pttc")):
+            return [], True
+    # conditioning as factor() measures it (exact 1-norm here, with a margin)
+    Js = np.array([_equilibrated(Jk)[0] for Jk in J]) if K <= 8 else _equilibrated_batch(J)
+    with np.errstate(all="ignore"):
+        rc = 1.0 / np.linalg.cond(Js, p=1)
+    ok &= np.isfinite(rc) & (rc >= RCOND_MARGIN * kin.rcond_min)
+    # velocities and accelerations
+    with np.errstate(all="ignore"):
+        try:
+            Qd = np.linalg.solve(J, -Ft[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            raise _NotBatchable("a singular Jacobian in the batch") from None
+        r = np.empty((K, m))
+        if n_loop:
+            r[:, :n_loop] = -geom.loop_jdot_qd(Q, Qd)
+        if user is not None:
+            Gd, gtd, out2 = user.acceleration(t, Q, Qd)
+            r[:, n_loop:] = -np.einsum("knm,km->kn", Gd, Qd) - gtd
+            if out2 is not None and user.differs(out2, Gd, gtd, ("dptc", "dpsc", "dpttc")):
+                return [], True
+        Qdd = np.linalg.solve(J, r[:, :, None])[:, :, 0]
+    ok &= np.isfinite(Qd).all(axis=1) & np.isfinite(Qdd).all(axis=1)
+    # the sequential loop's own prediction from the step before must lie close
+    P = np.empty_like(Q)
+    P[0] = _predict(prev, t[0])
+    h = (t[1:] - t[:-1])[:, None]
+    P[1:] = Q[:-1] + h * Qd[:-1] + 0.5 * h * h * Qdd[:-1]
+    ok &= np.abs(Q - P).max(axis=1) <= 1e-3 * (1.0 + np.abs(Q).max(axis=1))
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        return [], False
+    n_ok = K
+    jp, jv, ja = geom.joint_kinematics(Q[:n_ok], Qd[:n_ok], Qdd[:n_ok])
+    out = []
+    for k in range(n_ok):
+        st = State(float(t[k]), Q[k], Qd[k], Qdd[k], int(its[k]))
+        st.joints = (jp[k], jv[k], ja[k])
+        out.append(st)
+    return out, True
+
+
+def _equilibrated_batch(J):
+    a = np.abs(J)
+    rmax = a.max(axis=2)
+    rmax[rmax == 0] = 1.0
+    r = 1.0 / rmax
+    cmax = (a * r[:, :, None]).max(axis=1)
+    cmax[cmax == 0] = 1.0
+    c = 1.0 / cmax
+    return J * r[:, :, None] * c[:, None, :]
