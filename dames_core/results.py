@@ -145,5 +145,22 @@ class ResultsBuilder:
         self.pending = not keep
         self.count += keep
 
+    def add_rows(self, t, **arrays):
+        """``add`` for K rows at once (each array has K leading entries); the same rows
+        as K calls of ``add``, in one copy per array when nothing is decimated."""
+        K = len(t)
+        if self.every > 1 or self.pending or self.extras or K == 0:
+            for k in range(K):
+                self.add(t[k], **{name: a[k] for name, a in arrays.items()})
+            return
+        while self.count + K > self.capacity:
+            self._grow()
+        i = self.count
+        self.t[i:i + K] = t
+        for name, a in arrays.items():
+            getattr(self, name)[i:i + K] = a
+        self.count += K
+        self.offered += K
+
     def build(self, partial: bool = False, message: str = "") -> Results:
         return _rows(self, self.count + self.pending, partial, message, copy=True)

@@ -108,3 +108,19 @@ def test_a_dead_centre_fails_with_the_same_message(monkeypatch):
     assert fast.time == seq.time == pytest.approx(0.25)
     assert str(fast) == str(seq)
     assert_same(fast.partial, seq.partial)
+
+
+def test_decimated_output_and_progress_as_the_sequential_loop(monkeypatch):
+    """output_every keeps the same rows; progress ends at the last step."""
+    def make():
+        m = example("slider-crank")
+        m.char.dt = 0.001
+        return m
+    monkeypatch.setattr(batch, "MIN_STEPS", 2)
+    seen = []
+    fast = run(make(), progress=seen.append, output_every=7)
+    assert batch.LAST["batched"] == 1000
+    assert seen[-1].step == seen[-1].total == 1001
+    monkeypatch.setattr(batch, "MIN_STEPS", 10**9)
+    seq = run(make(), output_every=7)
+    assert_same(fast, seq)

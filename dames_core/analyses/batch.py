@@ -60,6 +60,23 @@ _NP_FUNCS = {"_f_cos": np.cos, "_f_sin": np.sin, "_f_tan": np.tan, "_f_acos": np
              "_f_abs": np.abs}
 
 
+class Block:
+    """K consecutive solved steps: t (K,), q, qd, qdd (K, M), joints (K, nj, 2) x 3,
+    Newton corrections (K,)."""
+
+    def __init__(self, t, q, qd, qdd, joints, iterations):
+        self.t, self.q, self.qd, self.qdd = t, q, qd, qdd
+        self.joints = joints
+        self.iterations = iterations
+
+    def __len__(self):
+        return len(self.t)
+
+    def last(self) -> State:
+        return State(float(self.t[-1]), self.q[-1], self.qd[-1], self.qdd[-1],
+                     int(self.iterations[-1]))
+
+
 class _NotBatchable(Exception):
     pass
 
@@ -274,7 +291,8 @@ RESTART = object()
 
 
 def batched_states(setup, kin, times, q0):
-    """Like prescribed_states(kin, times, q0), batched where it applies.
+    """Like prescribed_states(kin, times, q0), batched where it applies: States and
+    Blocks of states.
 
     When the batch meets a step it cannot vouch for before the last one (a failure
     ahead, a singular position, a jump), it yields RESTART and then the sequential
@@ -321,14 +339,12 @@ def batched_states(setup, kin, times, q0):
             if not vouched:
                 restart = True
                 break
-            for st in states:
-                yield st
+            if not len(states):
+                break
+            yield states
             done += len(states)
             LAST["batched"] += len(states)
-            if states:
-                prev = states[-1]
-            if done < stop:
-                break
+            prev = states.last()
     if restart:
         LAST.update(batched=0, restarted=True)
         uc.warnings[:], uc._warned, uc._checked = saved[0], set(saved[1]), dict(saved[2])
@@ -369,7 +385,7 @@ def _coarse_pass(kin, uc, times, first):
 
 
 def _batch(kin, user, geom, t, Q0, prev):
-    """(States of the steps ``t`` from the guesses Q0, True), or ([], True) when the
+    """(Block of the steps ``t`` from the guesses Q0, True), or ([], True) when the
     derivative check differs (the sequential loop goes on from here), or ([], False)
     when a step is not vouched for (see the module docstring)."""
     K, M = Q0.shape
@@ -442,14 +458,8 @@ def _batch(kin, user, geom, t, Q0, prev):
     bad = np.flatnonzero(~ok)
     if bad.size:
         return [], False
-    n_ok = K
-    jp, jv, ja = geom.joint_kinematics(Q[:n_ok], Qd[:n_ok], Qdd[:n_ok])
-    out = []
-    for k in range(n_ok):
-        st = State(float(t[k]), Q[k], Qd[k], Qdd[k], int(its[k]))
-        st.joints = (jp[k], jv[k], ja[k])
-        out.append(st)
-    return out, True
+    return Block(np.asarray(t, dtype=float), Q, Qd, Qdd, geom.joint_kinematics(Q, Qd, Qdd),
+                 its), True
 
 
 def _equilibrated_batch(J):

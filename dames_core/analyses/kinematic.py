@@ -29,12 +29,17 @@ def solve(model, opts):
                 b.__dict__.update(setup.builder(len(times)).__dict__)
                 step = 0
                 continue
-            joints = getattr(st, "joints", None)
-            if joints is None:
-                setup.add_row(b, st.t, st.q, st.qd, st.qdd)
-            else:     # computed for the whole batch (analyses/batch.py)
-                b.add(st.t, q=st.q, qd=st.qd, qdd=st.qdd, joint_pos=joints[0],
-                      joint_vel=joints[1], joint_acc=joints[2])
+            if isinstance(st, batch.Block):     # K steps of the batch (analyses/batch.py)
+                jp, jv, ja = st.joints
+                b.add_rows(st.t, q=st.q, qd=st.qd, qdd=st.qdd, joint_pos=jp, joint_vel=jv,
+                           joint_acc=ja)
+                if step == 0:
+                    _count_iterations(b.info, 0, int(st.iterations[0]))
+                _count_iterations(b.info, max(step, 1), int(st.iterations.max()))
+                step += len(st)
+                yield setup.progress(step, len(times), float(st.t[-1]))
+                continue
+            setup.add_row(b, st.t, st.q, st.qd, st.qdd)
             _count_iterations(b.info, step, st.iterations)
             yield setup.progress(step + 1, len(times), st.t)
             step += 1
