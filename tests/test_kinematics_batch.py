@@ -124,3 +124,16 @@ def test_decimated_output_and_progress_as_the_sequential_loop(monkeypatch):
     monkeypatch.setattr(batch, "MIN_STEPS", 10**9)
     seq = run(make(), output_every=7)
     assert_same(fast, seq)
+
+
+def test_steps_too_far_apart_to_vouch_for_run_sequentially_from_the_start(monkeypatch):
+    """1.26 rad of crank per step: the batch cannot vouch for the sequential loop's
+    root, so the run starts again with that loop (rows exactly its own)."""
+    def make():
+        m = example("fourbar")
+        m.char.dt, m.char.tt = 0.2, 20.0
+        return m
+    fast, seq, stats = both(make, monkeypatch)
+    assert stats["restarted"] and stats["batched"] == 0
+    assert_same(fast, seq, tol=0.0)
+    assert fast.info == seq.info
