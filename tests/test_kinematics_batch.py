@@ -137,3 +137,19 @@ def test_steps_too_far_apart_to_vouch_for_run_sequentially_from_the_start(monkey
     assert stats["restarted"] and stats["batched"] == 0
     assert_same(fast, seq, tol=0.0)
     assert fast.info == seq.info
+
+
+def test_a_large_crank_angle_does_not_hide_the_rockers_error(monkeypatch):
+    """The coarse pass and the vouching scale errors per coordinate: a crank that has
+    turned 400 times (phi1 ~ 2500 rad) once made the rocker's guesses a turn off."""
+    def make():
+        m = example("fourbar")
+        turns = 400 * 2 * np.pi
+        m.code.uscons = m.code.uscons.replace("tc(1)=2*pi*tm+0.5-ti(1)",
+                                              f"tc(1)=2*pi*tm+{0.5 + turns!r}-ti(1)")
+        m.estimates[0] += turns
+        m.char.tt = 40.0
+        return m
+    fast, seq, stats = both(make, monkeypatch)
+    assert not stats["restarted"] and stats["batched"] == fast.n - 1
+    assert_same(fast, seq, tol=1e-9)

@@ -371,7 +371,8 @@ def _coarse_pass(kin, uc, times, first):
                     break
                 stride //= 2
                 continue
-            err = np.abs(st.q - pred).max(initial=0.0) / (1.0 + np.abs(st.q).max(initial=0.0))
+            # per coordinate: a large crank angle must not hide the rocker's error
+            err = (np.abs(st.q - pred) / (1.0 + np.abs(st.q))).max(initial=0.0)
             if err > 1e-2 and stride > 1:
                 stride //= 2
                 continue
@@ -454,7 +455,7 @@ def _batch(kin, user, geom, t, Q0, prev):
     P[0] = _predict(prev, t[0])
     h = (t[1:] - t[:-1])[:, None]
     P[1:] = Q[:-1] + h * Qd[:-1] + 0.5 * h * h * Qdd[:-1]
-    ok &= np.abs(Q - P).max(axis=1) <= 1e-3 * (1.0 + np.abs(Q).max(axis=1))
+    ok &= (np.abs(Q - P) <= 1e-3 * (1.0 + np.abs(Q))).all(axis=1)
     bad = np.flatnonzero(~ok)
     if bad.size:
         return [], False
