@@ -11,8 +11,9 @@ from dames_core.analyses.equilibrium import Equilibrium
 from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError
 from dames_core.geometry import Geometry
 from dames_core.io.deck import parse_deck
+from conftest import THESIS_DECKS
 
-DECKS = Path("/work/shared/thesis-decks")
+DECKS = THESIS_DECKS
 
 
 def num(x) -> str:
@@ -323,7 +324,7 @@ def test_user_code_errors_keep_their_location_and_the_history():
 def test_overflowing_loads_fail_as_an_analysis_failure_with_the_history():
     """A gravity near the float limit: D is finite at the guesses, its Jacobian is not.
     LAPACK's least squares raised a bare LinAlgError on it."""
-    m = api.load(Path("/work/shared/thesis-decks/ex6-slider-crank-equilibrium.dat"))
+    m = api.load(DECKS / "ex6-slider-crank-equilibrium.dat")
     m.char.gr = 1.7e308
     with np.errstate(all="ignore"), pytest.raises(AnalysisFailure) as info:
         api.run(m)

@@ -1,5 +1,4 @@
 """GeneralizedForces (thesis eq. 46) against potential energies and closed forms."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +11,9 @@ from dames_core.io.deck import parse_deck
 from dames_core.lang import UserCode
 from dames_core.model import VariableMass
 from dames_core.virtual_work import GeneralizedForces
+from conftest import THESIS_DECKS
 
-DECKS = Path("/work/shared/thesis-decks")
+DECKS = THESIS_DECKS
 
 # Two bars from the fixed joint 1 (bar 1: length 2, angle phi1; bar 2: length 1.5,
 # angle phi2), masses at the knee (joint 2) and the tip (joint 3); a torsion spring

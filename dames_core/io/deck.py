@@ -1,4 +1,4 @@
-"""The thesis's input deck (``.dat``), exactly as /work/shared/deck-format.md says.
+"""The thesis's input deck (``.dat``), exactly as docs/deck-format.md says.
 
 Numeric part: numbers separated by white space and/or commas, ``;`` comments,
 read by count in record order (records may wrap lines or share them).  Code
