@@ -113,17 +113,22 @@ def _checked_model(model) -> None:
                for p in problems)
 
 
+def _read_or_located(parse, text, path):
+    """The text reads to a model that checks, or fails with a located file error."""
+    try:
+        model = parse(text, path=path)
+    except DamesError as exc:
+        _assert_located(exc)
+        return
+    _checked_model(model)
+
+
 @FUZZ
 @given(_deck_mutation())
 def test_a_mutated_deck_reads_or_fails_with_a_located_file_error(case):
     index, steps = case
     text = _mutate_deck(DECK_TEXTS[index], steps)
-    try:
-        model = parse_deck(text, path="fuzz.dat")
-    except DamesError as exc:
-        _assert_located(exc)
-        return
-    _checked_model(model)
+    _read_or_located(parse_deck, text, "fuzz.dat")
 
 
 @FUZZ
@@ -131,12 +136,7 @@ def test_a_mutated_deck_reads_or_fails_with_a_located_file_error(case):
 def test_random_text_inside_a_deck_is_a_located_error_or_a_model(junk, index, where):
     text = DECK_TEXTS[index]
     pos = where % (len(text) + 1)
-    try:
-        model = parse_deck(text[:pos] + junk + text[pos:], path="fuzz.dat")
-    except DamesError as exc:
-        _assert_located(exc)
-        return
-    _checked_model(model)
+    _read_or_located(parse_deck, text[:pos] + junk + text[pos:], "fuzz.dat")
 
 
 @FUZZ
@@ -144,12 +144,7 @@ def test_random_text_inside_a_deck_is_a_located_error_or_a_model(junk, index, wh
 def test_random_bytes_are_never_a_deck_or_a_project_by_accident(raw):
     text = raw.decode("utf-8", errors="replace")
     for parse in (parse_deck, parse_project):
-        try:
-            model = parse(text, path="fuzz")
-        except DamesError as exc:
-            _assert_located(exc)
-        else:
-            _checked_model(model)
+        _read_or_located(parse, text, "fuzz")
 
 
 def _json_paths(obj, prefix=()):
@@ -193,12 +188,7 @@ def test_a_mutated_project_reads_or_fails_naming_its_json_path(index, steps):
             other = (key + 1) % len(parent)
             parent[key], parent[other] = parent[other], parent[key]
     text = json.dumps(data)        # NaN and Infinity become JSON's non-standard literals
-    try:
-        model = parse_project(text, path="fuzz.dames")
-    except DamesError as exc:
-        _assert_located(exc)
-        return
-    _checked_model(model)
+    _read_or_located(parse_project, text, "fuzz.dames")
 
 
 @FUZZ
@@ -209,12 +199,7 @@ def test_a_damaged_project_text_fails_with_a_line_and_column(index, where, kind,
     pos = where % len(text)
     text = {"truncate": text[:pos], "garble": text[:pos] + junk + text[pos + len(junk):],
             "long": text[:pos] + " " * 200_000 + junk + text[pos:]}[kind]
-    try:
-        model = parse_project(text, path="fuzz.dames")
-    except DamesError as exc:
-        _assert_located(exc)
-        return
-    _checked_model(model)
+    _read_or_located(parse_project, text, "fuzz.dames")
 
 
 CODE_WORDS = ["ntc", "nsc", "tc", "ptc", "pttc", "dptc", "dpttc", "sc", "psc", "dpsc", "usl",
