@@ -35,6 +35,13 @@ from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 FORMULATIONS = ("reduced", "thesis")
+
+
+class _Kinematic:
+    """The q, qd, qdd of a state, as the structure row reads them from a DynState."""
+
+    def __init__(self, q, qd, qdd):
+        self.q, self.qd, self.qdd = q, qd, qdd
 ENERGY_LABELS = ["kinetic", "potential", "work of loads", "work of constraints", "total"]
 
 
@@ -73,6 +80,7 @@ class Forward:
         self.evaluations = 0
         self._memo = None
         self._free = self.eom.free and self.formulation == "reduced"
+        self._drives = None
 
     # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
     def _primary_slots(self, model):
@@ -170,6 +178,25 @@ class Forward:
             row.update(self._structure_row(t, s))
         return s, row
 
+    def compiled_output(self, compiled, t, y, structure=True):
+        """(q, qd, qdd, add_row keywords) of one output step of the compiled path: the
+        same row as :meth:`output` (every coordinate primary, the loads constant)."""
+        n, p, M = self.n, self.primary, self.eom.M
+        dy = compiled.evaluate(t, y)
+        q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
+        q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
+        if self._drives is None:      # constant on this path: from the first row
+            self._drives = self.forces.load_parts(t, q, qd.copy())["drives"][p]
+        T, V = self.eom.energy(q, qd)
+        drives = self._drives.copy()
+        row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
+                   drives=drives)
+        if self._axial:
+            row["axial_drive_loads"] = [-sign * drives[i] for _, i, sign in self._axial]
+        if structure and self.structure_ok:
+            row.update(self._structure_row(t, _Kinematic(q, qd, qdd)))
+        return q, qd, qdd, row
+
     def _structure_row(self, t, s):
         if not self.structure_ok:
             return {}
@@ -184,6 +211,27 @@ class Forward:
         Pe = row["element_loads"][st.elastic]
         row["primary_loads"] = self.primary_loads(Pe)
         return row
+
+    def compiled_integrator(self, opts, t0, q0):
+        """The compiled DOP853 (:mod:`dames_core.compiled.tree_dop853`) when it applies:
+        every coordinate primary, constant masses and loads (#usload and #drive
+        constant), the default integrator and method, numba importable; else None."""
+        if not (self._free and opts.get("integrator", "adaptive") == "adaptive"
+                and opts.get("method", "DOP853") == "DOP853"):
+            return None
+        rtol, atol = float(opts.get("rtol", 1e-10)), float(opts.get("atol", 1e-10))
+        if not (np.isfinite(rtol) and np.isfinite(atol) and rtol > 0 and atol >= 0):
+            return None      # scipy's own checks report these
+        from .. import compiled
+        if not compiled.enabled():
+            return None
+        if not self.setup.uc.constant("uscons") or self.setup.system.m:
+            return None
+        self.eom._user_parts(t0, np.array(q0, float), np.zeros(self.eom.M))
+        if self.eom._fixed is None:
+            return None
+        from ..compiled.tree_dop853 import TreeIntegrator
+        return TreeIntegrator(self.eom)
 
     def initial_state(self, model):
         q0 = np.array(model.initial_coordinates(), dtype=float)
@@ -216,19 +264,30 @@ def solve(model, opts):
                   method=opts.get("method") if integrator == "adaptive" else None)
     residual = 0.0
     every, last = b.every, len(times) - 1
+    rtol, atol = float(opts.get("rtol", 1e-10)), float(opts.get("atol", 1e-10))
+    compiled = fwd.compiled_integrator(opts, float(times[0]), q0)
+    b.info["compiled"] = compiled is not None
     with keeping_partial(b):
-        gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
-                        method=opts.get("method", "DOP853"), rtol=float(opts.get("rtol", 1e-10)),
-                        atol=float(opts.get("atol", 1e-10)))
+        if compiled is not None:
+            gen = compiled.integrate(times, y0, rtol, atol)
+        else:
+            gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
+                            method=opts.get("method", "DOP853"), rtol=rtol, atol=atol)
         try:
             for step, (t, y) in enumerate(gen):
                 # rows that output_every drops need no structure solve (the last is kept)
-                s, row = fwd.output(t, y, structure=step % every == 0 or step == last)
-                F, _, _ = setup.system.evaluate(t, s.q.copy(), s.qd.copy())
-                residual = max(residual, float(np.abs(F).max(initial=0.0)))
-                setup.add_row(b, t, s.q, s.qd, s.qdd, **row)
+                keep = step % every == 0 or step == last
+                if compiled is not None:   # no constraints there: no residual to check
+                    q, qd, qdd, row = fwd.compiled_output(compiled, t, y, structure=keep)
+                else:
+                    s, row = fwd.output(t, y, structure=keep)
+                    q, qd, qdd = s.q, s.qd, s.qdd
+                    F, _, _ = setup.system.evaluate(t, q.copy(), qd.copy())
+                    residual = max(residual, float(np.abs(F).max(initial=0.0)))
+                setup.add_row(b, t, q, qd, qdd, **row)
                 yield setup.progress(step + 1, len(times), t)
         except IntegrationError as exc:
             raise AnalysisFailure(str(exc), time=exc.t) from None
-    b.info.update(evaluations=fwd.evaluations, max_constraint_residual=residual)
+    b.info.update(evaluations=fwd.evaluations + (compiled.evaluations if compiled else 0),
+                  max_constraint_residual=residual)
     return fwd.structure_step.finish(b)
