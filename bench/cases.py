@@ -28,6 +28,7 @@ EXAMPLES = ROOT / "examples"
 TOLERANCES = [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 1e-11]
 RK_STEPS = [25, 50, 100, 150, 200, 300, 400, 600, 800, 1200, 1600, 2400, 3200]
 GA_STEPS = [1000, 2000, 3000, 4000, 6000, 8000, 12000, 16000]
+RK4_STEPS = [50, 100, 200, 400, 800, 1200, 1600, 2000, 3200, 4800]
 
 
 def row(case, name, size, code, timing, **more):
@@ -113,6 +114,9 @@ def case_2(cfg):
                 lambda tol: lambda: peer_sympy.simulate(rhs, n, CHAIN_TT, tol)[0],
                 TOLERANCES, lambda tol: f"DOP853 rtol=atol={tol:g}")
             notes["sympy+solve_ivp"] = f"generation (Kane + lambdify) {gen_s:.2f} s, once"
+            # the orientation route: the same equations, fixed-step RK4
+            add("sympy+RK4", lambda k: lambda: peer_sympy.simulate_rk4(rhs, n, CHAIN_TT, k)[0],
+                RK4_STEPS, lambda k: f"{k} steps (dt {CHAIN_TT / k:.2g})")
         timed = interleaved(runs, cfg.repeats)
         exu_keys = [k for k in timed if k.startswith("Exudyn")]
         fastest = min(exu_keys, key=lambda k: timed[k]["median"]) if exu_keys else None
@@ -130,6 +134,8 @@ def case_2(cfg):
             x = d["median_s"] / timed[fastest]["median"]
             d["ratios"][fastest] = x
             d["target"], d["met"] = text, bool(x <= limit if limit > 1 else x < 1)
+        if "sympy+RK4" in timed:
+            d["ratios"]["sympy+RK4"] = d["median_s"] / timed["sympy+RK4"]["median"]
         if "sympy+solve_ivp" in timed:
             x = d["median_s"] / timed["sympy+solve_ivp"]["median"]
             d["ratios"]["sympy+solve_ivp"] = x

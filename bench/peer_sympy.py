@@ -57,3 +57,20 @@ def simulate(rhs, n, tt, tol, method="DOP853"):
     t0 = time.perf_counter()
     sol = solve_ivp(rhs, (0.0, tt), y0, method=method, rtol=tol, atol=tol)
     return sol.y[:n, -1], time.perf_counter() - t0
+
+
+def simulate_rk4(rhs, n, tt, steps):
+    """(angles at tt, seconds) of the classical fixed-step Runge-Kutta at tt/steps (the
+    issue's orientation figures use dt = 1e-3, i.e. 2000 steps for 2 s)."""
+    y = np.concatenate([np.full(n, PHI0), np.zeros(n)])
+    h = tt / steps
+    t = 0.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        k1 = rhs(t, y)
+        k2 = rhs(t + 0.5 * h, y + 0.5 * h * k1)
+        k3 = rhs(t + 0.5 * h, y + 0.5 * h * k2)
+        k4 = rhs(t + h, y + h * k3)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        t += h
+    return y[:n], time.perf_counter() - t0

@@ -134,3 +134,14 @@ def test_long_runs_cross_the_chunk_boundaries(monkeypatch):
     model.char.dt, model.char.tt = 0.001, 3.0       # 3001 rows, buffers of 1024
     fast, slow = _both(model, monkeypatch, rtol=1e-9, atol=1e-9)
     _same_rows(fast, slow, 1e-8)
+
+
+def test_shipped_pendulum_with_its_structure_rows(monkeypatch):
+    """Example 1a (fpc = 0; #uscons is the thesis's template, which reads nst): the
+    compiled path with element loads, reactions and energy, row for row."""
+    model = api.load("examples/ex1a-pendulum-free.dames")
+    fast, slow = _both(model, monkeypatch)
+    _same_rows(fast, slow, 1e-9)
+    for name in ("X", "element_loads"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(b).max()), name

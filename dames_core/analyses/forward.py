@@ -225,7 +225,7 @@ class Forward:
         from .. import compiled
         if not compiled.enabled():
             return None
-        if not self.setup.uc.constant("uscons") or self.setup.system.m:
+        if self.setup.system.m:
             return None
         self.eom._user_parts(t0, np.array(q0, float), np.zeros(self.eom.M))
         if self.eom._fixed is None:
@@ -277,11 +277,14 @@ def solve(model, opts):
             for step, (t, y) in enumerate(gen):
                 # rows that output_every drops need no structure solve (the last is kept)
                 keep = step % every == 0 or step == last
-                if compiled is not None:   # no constraints there: no residual to check
+                if compiled is not None:
                     q, qd, qdd, row = fwd.compiled_output(compiled, t, y, structure=keep)
                 else:
                     s, row = fwd.output(t, y, structure=keep)
                     q, qd, qdd = s.q, s.qd, s.qdd
+                # no constraints on the compiled path: #uscons runs only when it reads
+                # the state (it may fail there, as on the numpy path)
+                if compiled is None or not setup.uc.constant("uscons"):
                     F, _, _ = setup.system.evaluate(t, q.copy(), qd.copy())
                     residual = max(residual, float(np.abs(F).max(initial=0.0)))
                 setup.add_row(b, t, q, qd, qdd, **row)
