@@ -19,7 +19,9 @@ the element* at its six freedoms (docs/theory.md, "The line-element structure" d
 ``Structure`` builds the index arrays once (active rows of every element slot,
 the groups of held slots that make the reactions) and then, per configuration,
 the element matrices for all elements at once, K over the active freedoms (dense
-when small, scipy.sparse CSC when large), the solve, Pe and the reactions.
+when small, scipy.sparse CSC when large), the solve, Pe and the reactions.  Large K
+that are positive definite are factored by a nested-dissection Cholesky; any other K
+(a mechanism, an indefinite one, odd geometry) goes to SuperLU, which diagnoses it.
 """
 from __future__ import annotations
 
@@ -33,9 +35,14 @@ import scipy.sparse.linalg as spla
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
 from .geometry import Geometry
+from .ordering import nested_dissection
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
+#: from this many active freedoms a positive definite K is factored by a Cholesky along a
+#: nested dissection of the joints' positions (sparse_cholesky.py: 2.8x faster than
+#: SuperLU at 1e5 freedoms); below, SuperLU is as fast and numba's ~1 s start is not paid
+CHOLESKY_FROM = 20_000
 #: reciprocal condition number (of the diagonally scaled K) below which K is singular
 RCOND_SINGULAR = 1e-12
 _KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
@@ -107,6 +114,7 @@ class Structure:
             if self.elastic.size else np.zeros((0, 2), int)
         self._build_assembly()
         self._build_reaction_groups(els)
+        self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
 
     # -- index arrays ------------------------------------------------------------------
     def _build_assembly(self):
@@ -197,7 +205,7 @@ class Structure:
         """
         Ke, A, S = self.element_matrices(q, t)
         K = self.stiffness(Ke)
-        X = self._solve_linear(K, np.asarray(P, float), t)
+        X = self._solve_linear(K, np.asarray(P, float), t, q)
         bad = [self.roles.active[i] for i in np.flatnonzero(~np.isfinite(X))]
         if bad:   # an overflow: the results would be NaN or inf, silently
             raise AnalysisFailure(f"the displacements of freedoms {', '.join(map(str, bad))} "
@@ -221,7 +229,7 @@ class Structure:
         return np.asarray(reactions)[self.driving_groups]
 
     # -- the linear solve and its diagnosis ---------------------------------------------------
-    def _solve_linear(self, K, P, t):
+    def _solve_linear(self, K, P, t, q=None):
         n = self.n_active
         if n == 0:
             return np.zeros(0)
@@ -233,7 +241,12 @@ class Structure:
         s = 1.0 / np.sqrt(d)                 # symmetric scaling: units of rotations vs lengths
         Ps = P * s
         if self.sparse:
-            Ks = (sp.diags_array(s) @ K @ sp.diags_array(s)).tocsc()
+            Ks = K.copy()
+            Ks.data *= s[Ks.indices] * np.repeat(s, np.diff(Ks.indptr))
+            if n >= CHOLESKY_FROM:
+                X = self._solve_cholesky(Ks, Ps, q)
+                if X is not None:
+                    return X * s
             try:
                 # K is symmetric: a symmetric ordering halves the fill (2.2x faster at 1e5
                 # freedoms); partial pivoting is kept so a mechanism still shows in U
@@ -251,6 +264,40 @@ class Structure:
         if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
             raise self._mechanism(self._null_freedoms(Ks), t)
         return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
+
+    def _solve_cholesky(self, Ks, Ps, q):
+        """K X = P by the nested-dissection Cholesky, or None where it does not apply.
+
+        None (SuperLU takes over, with its diagnosis) when the freedoms have no usable
+        positions, a front would be too large (a cluster the dissection cannot split),
+        or K is not positive definite by a margin (a pivot <= RCOND_SINGULAR of the
+        largest: the same threshold the LU path applies to U's diagonal).
+        """
+        if self._dissection is None:
+            xy = self._freedom_positions(q)
+            self._dissection = False if xy is None else \
+                nested_dissection(Ks.indptr, Ks.indices, xy)
+        if self._dissection is False:
+            return None
+        from . import sparse_cholesky     # numba: loaded only for large structures
+        f = sparse_cholesky.factor(Ks, *self._dissection)
+        if f is None or f.pivots.min() < RCOND_SINGULAR * f.pivots.max():
+            return None
+        return f.solve(Ps)
+
+    def _freedom_positions(self, q):
+        """(Np, 2): the mean position of the joints where each active freedom is used."""
+        if q is None or (self.end_joint < 0).any():
+            return None
+        xy = self.geom.joint_positions(q)
+        rows = self.rows.ravel()
+        joints = np.repeat(self.end_joint, 3, axis=1).ravel()
+        ok = rows >= 0
+        count = np.bincount(rows[ok], minlength=self.n_active)
+        pos = np.stack([np.bincount(rows[ok], weights=xy[joints[ok], k],
+                                    minlength=self.n_active) for k in (0, 1)], axis=1)
+        pos /= np.maximum(count, 1)[:, None]
+        return pos if np.isfinite(pos).all() else None
 
     def _null_freedoms(self, Ks):
         """Rows of the freedoms that move in the near-null space of the scaled K.
