@@ -80,7 +80,7 @@ def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
     """Ke = A S A^T (n, 6, 6) and A (n, 6, 3), for all elements at once."""
     A = statics_matrix(L, alpha, gamma_i, gamma_t)
     S = natural_stiffness(E, area, inertia, L)
-    return np.einsum("nij,njk,nlk->nil", A, S, A), A, S
+    return (A @ S) @ A.transpose(0, 2, 1), A, S     # batched matmul: 4x a 3-operand einsum
 
 
 # -- the solved structure ------------------------------------------------------------------
@@ -105,11 +105,10 @@ class Structure:
         self.n_active = self.roles.n_active
         self.elastic = np.flatnonzero(~g.virtual)          # elements in the structure
         els = [model.elements[i] for i in self.elastic]
-        self.N = np.array([[int(n) for n in e.N] for e in els], dtype=int).reshape(-1, 6)
+        self.N = np.array([e.N for e in els], dtype=int).reshape(-1, 6)
         self.area = np.array([float(e.ar) for e in els])
         self.inertia = np.array([float(e.ami) for e in els])
-        self.rows = np.vectorize(lambda n: self.roles.index.get(n, -1), otypes=[int])(
-            self.N) if self.N.size else self.N.copy()
+        self.rows = self._active_rows(self.N)
         self.end_joint = np.stack([g.nii[self.elastic], g.nti[self.elastic]], axis=1) \
             if self.elastic.size else np.zeros((0, 2), int)
         self._build_assembly()
@@ -117,6 +116,14 @@ class Structure:
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
 
     # -- index arrays ------------------------------------------------------------------
+    def _active_rows(self, numbers):
+        """The K row of every freedom number (roles.index, sorted), -1 where not active."""
+        active = np.asarray(self.roles.active, dtype=int)
+        if not active.size:
+            return np.full(numbers.shape, -1, dtype=int)
+        at = np.minimum(np.searchsorted(active, numbers), active.size - 1)
+        return np.where(active[at] == numbers, at, -1)
+
     def _build_assembly(self):
         """Flat positions of the Ke entries that land in K (both rows active)."""
         r = self.rows
@@ -136,19 +143,16 @@ class Structure:
         """
         keys, labels, group = {}, [], np.full(self.N.shape, -1, dtype=int)
         g = self.geom
-        for k, e in enumerate(els):
-            for s, (end, kind) in enumerate(SLOTS):
-                if self.rows[k, s] >= 0:
-                    continue
-                n = int(self.N[k, s])
-                j = int(e.nii if end == "i" else e.nti)
-                axes = None if kind == "rotation" else (
-                    (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
-                key = (n, j, kind, axes)
-                if key not in keys:
-                    keys[key] = len(labels)
-                    labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
-                group[k, s] = keys[key]
+        for k, s in zip(*np.nonzero(self.rows < 0)):    # element order, then slot order
+            e, (end, kind), n = els[k], SLOTS[s], int(self.N[k, s])
+            j = int(e.nii if end == "i" else e.nti)
+            axes = None if kind == "rotation" else (
+                (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
+            key = (n, j, kind, axes)
+            if key not in keys:
+                keys[key] = len(labels)
+                labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
+            group[k, s] = keys[key]
         seen = {}
         for i, lab in enumerate(labels):             # same text for different axes: say so
             seen.setdefault(lab, []).append(i)
@@ -162,12 +166,13 @@ class Structure:
         self.n_reactions = len(labels)
         self._held = np.flatnonzero(group.ravel() >= 0)
         # driving loads: held rotations of restrained number on elements turned by a coordinate
-        turned = np.array([int(e.ialv) != 0 for e in els], dtype=bool)
+        turned = np.flatnonzero([int(e.ialv) != 0 for e in els])
+        turned_groups = group[turned]
         drive, dlabels = [], []
         for i, (n, j, kind, _) in enumerate(self.reaction_keys):
-            if kind != "rotation" or n != self.roles.restrained:
+            if not turned.size or kind != "rotation" or n != self.roles.restrained:
                 continue
-            members = np.flatnonzero((group == i).any(axis=1) & turned)
+            members = turned[(turned_groups == i).any(axis=1)]
             if members.size:
                 names = ", ".join(str(int(g.element_numbers[self.elastic[m]])) for m in members)
                 drive.append(i)
@@ -214,7 +219,7 @@ class Structure:
                                   time=t, details={"freedoms": bad})
         Xe = np.where(self.rows >= 0, X[np.maximum(self.rows, 0)] if X.size else 0.0, 0.0)
         Pe = np.einsum("nij,nj->ni", Ke, Xe)
-        nat = np.einsum("nij,njk,nk->ni", S, A.transpose(0, 2, 1), Xe)
+        nat = (S @ (A.transpose(0, 2, 1) @ Xe[..., None]))[..., 0]
         R = np.bincount(self.slot_group.ravel()[self._held], weights=Pe.ravel()[self._held],
                         minlength=self.n_reactions)
         if P_held is not None:

@@ -41,11 +41,11 @@ class LoadVector:
         nj = g.nj
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
         self.trans_slot = np.full((nj, 2), -1, dtype=int)
-        for k in range(len(st.elastic)):
-            for end in (0, 1):
-                j = st.end_joint[k, end]
-                if j >= 0 and self.trans_slot[j, 0] < 0:
-                    self.trans_slot[j] = (k, 3 * end)
+        ends = st.end_joint.ravel()                  # element order, initial end first
+        known = np.flatnonzero(ends >= 0)
+        joints, first = np.unique(ends[known], return_index=True)
+        self.trans_slot[joints, 0] = known[first] // 2
+        self.trans_slot[joints, 1] = 3 * (known[first] % 2)
         self.rot_slot = self._rotation_slots()
         self.usl_target = self._usl_targets()
         self.warnings: list = []
