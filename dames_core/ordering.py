@@ -16,17 +16,19 @@ import numpy as np
 LEAF = 64
 
 
-def nested_dissection(indptr, indices, xy, leaf: int = LEAF):
+def nested_dissection(indptr, indices, xy, leaf: int | None = None):
     """(order, tree) of a symmetric sparsity pattern by geometric nested dissection.
 
     ``indptr``, ``indices``: the pattern in CSR (or CSC) form; ``xy`` (n, 2): a position
-    per row.  ``order`` is the elimination order (a permutation of 0..n-1: row
-    ``order[k]`` is eliminated k-th).  ``tree`` (nodes, 3) holds per node of the
+    per row; ``leaf``: parts up to this size are not split (default LEAF).  ``order``
+    is the elimination order (a permutation of 0..n-1: row ``order[k]`` is eliminated
+    k-th).  ``tree`` (nodes, 3) holds per node of the
     dissection tree (a separator or a leaf part) the range [lo, hi) of places in
     ``order`` it occupies and its parent node (-1 for a root), sorted by hi: children
     come before their parent.  Parts whose positions cannot be split (all equal) stay
     whole, in natural order.
     """
+    leaf = LEAF if leaf is None else leaf
     xy = np.asarray(xy, float)
     n = xy.shape[0]
     order = np.empty(n, dtype=np.int64)

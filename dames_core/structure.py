@@ -288,7 +288,11 @@ class Structure:
         f = sparse_cholesky.factor(Ks, *self._dissection)
         if f is None or f.pivots.min() < RCOND_SINGULAR * f.pivots.max():
             return None
-        return f.solve(Ps)
+        # one step of refinement: the dissection order loses a few digits against
+        # SuperLU's on slender members (a cantilever of 80 elements: 4e-9 vs 3e-10
+        # relative); the residual's correction costs ~10 % of the factorization
+        X = f.solve(Ps)
+        return X + f.solve(Ps - Ks @ X)
 
     def _freedom_positions(self, q):
         """(Np, 2): the mean position of the joints where each active freedom is used."""
