@@ -265,8 +265,12 @@ def case_5(cfg):
         ry = sum(v for v, lab in zip(R, labels) if "y'" in lab)
         total = n_top * frames.H_LOAD
         acc = max(abs(abs(rx) - total), abs(ry)) / total
+        # which factorization the size took (structure.CHOLESKY_FROM): the ordering is
+        # built at the first solve of a Structure: every whole run and the first repeat pay it
+        solver = "nested-dissection Cholesky" if st._dissection else "SuperLU"
         for k, t in timed.items():
-            out.append(row(5, "grid frame statics", st.n_active, k, t, setting=model.title,
+            out.append(row(5, "grid frame statics", st.n_active, k, t,
+                           setting=f"{model.title}, {solver}",
                            accuracy=acc, accuracy_what="|sum R - applied| / applied",
                            per="us per freedom", per_value=1e6 * t["median"] / st.n_active))
     return out
