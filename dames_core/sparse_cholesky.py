@@ -80,7 +80,7 @@ dtrsm = _external("blas", "dtrsm", 11)
 dsyrk = _external("blas", "dsyrk", 10)
 dtrsv = _external("blas", "dtrsv", 8)
 dgemv = _external("blas", "dgemv", 11)
-L, R, T, N = (np.array([ord(c)], np.int8) for c in "LRTN")
+CH_L, CH_R, CH_T, CH_N = (np.array([ord(c)], np.int8) for c in "LRTN")   # character args
 ONE, MINUS, ZERO = (np.array([v]) for v in (1.0, -1.0, 0.0))
 INC = np.array([1], np.int32)
 
@@ -140,6 +140,7 @@ def _symbolic(tree, indptr, indices, n):
         ptr[k + 1] = ptr[k] + m
     return ptr, idx[:ptr[nn]], True
 
+
 @nb.njit(cache=True)
 def _numeric(tree, uptr, uidx, indptr, indices, data, l_ptr, l_val, pivots):
     """Fronts in tree order: assemble, potrf, trsm, syrk; False if not SPD."""
@@ -149,7 +150,7 @@ def _numeric(tree, uptr, uidx, indptr, indices, data, l_ptr, l_val, pivots):
     loc = np.empty(n, np.int64)
     update = [np.empty(0) for _ in range(nn)]     # a child's Schur complement
     info = np.zeros(1, np.int32)
-    dims = np.zeros(4, np.int32)                  # s, m - s, m (leading dimension)
+    dims = np.zeros(3, np.int32)                  # s, u = m - s, m (the leading dimension)
     for k in range(nn):
         lo, hi = tree[k, 0], tree[k, 1]
         s = hi - lo
@@ -177,18 +178,18 @@ def _numeric(tree, uptr, uidx, indptr, indices, data, l_ptr, l_val, pivots):
             update[ch] = np.empty(0)
             ch = next_sib[ch]
         dims[0], dims[1], dims[2] = s, u, m
-        dpotrf(L.ctypes, dims[0:].ctypes, f.ctypes, dims[2:].ctypes, info.ctypes)
+        dpotrf(CH_L.ctypes, dims[0:].ctypes, f.ctypes, dims[2:].ctypes, info.ctypes)
         if info[0] != 0:
             return False
         for i in range(s):
             pivots[lo + i] = f[i + i * m] ** 2
         if u:
             f21 = f[s:]
-            dtrsm(R.ctypes, L.ctypes, T.ctypes, N.ctypes, dims[1:].ctypes,
+            dtrsm(CH_R.ctypes, CH_L.ctypes, CH_T.ctypes, CH_N.ctypes, dims[1:].ctypes,
                   dims[0:].ctypes, ONE.ctypes, f.ctypes, dims[2:].ctypes, f21.ctypes,
                   dims[2:].ctypes)
             f22 = f[s + s * m:]
-            dsyrk(L.ctypes, N.ctypes, dims[1:].ctypes, dims[0:].ctypes, MINUS.ctypes,
+            dsyrk(CH_L.ctypes, CH_N.ctypes, dims[1:].ctypes, dims[0:].ctypes, MINUS.ctypes,
                   f21.ctypes, dims[2:].ctypes, ONE.ctypes, f22.ctypes, dims[2:].ctypes)
             upd = np.empty(u * u)
             for j in range(u):
@@ -210,13 +211,13 @@ def _solve(tree, uptr, uidx, l_ptr, l_val, y):
         lk = l_val[l_ptr[k]:l_ptr[k + 1]]
         ys = y[lo:hi].copy()
         dims[0], dims[1], dims[2] = s, u, m
-        dtrsv(L.ctypes, N.ctypes, N.ctypes, dims[0:].ctypes, lk.ctypes, dims[2:].ctypes,
+        dtrsv(CH_L.ctypes, CH_N.ctypes, CH_N.ctypes, dims[0:].ctypes, lk.ctypes, dims[2:].ctypes,
               ys.ctypes, INC.ctypes)
         y[lo:hi] = ys
         if u:
             w = np.empty(u)
             l21 = lk[s:]
-            dgemv(N.ctypes, dims[1:].ctypes, dims[0:].ctypes, ONE.ctypes, l21.ctypes,
+            dgemv(CH_N.ctypes, dims[1:].ctypes, dims[0:].ctypes, ONE.ctypes, l21.ctypes,
                   dims[2:].ctypes, ys.ctypes, INC.ctypes, ZERO.ctypes, w.ctypes,
                   INC.ctypes)
             for i in range(u):
@@ -233,10 +234,10 @@ def _solve(tree, uptr, uidx, l_ptr, l_val, y):
             for i in range(u):
                 xu[i] = y[uidx[uptr[k] + i]]
             l21 = lk[s:]
-            dgemv(T.ctypes, dims[1:].ctypes, dims[0:].ctypes, MINUS.ctypes, l21.ctypes,
+            dgemv(CH_T.ctypes, dims[1:].ctypes, dims[0:].ctypes, MINUS.ctypes, l21.ctypes,
                   dims[2:].ctypes, xu.ctypes, INC.ctypes, ONE.ctypes, ys.ctypes,
                   INC.ctypes)
-        dtrsv(L.ctypes, T.ctypes, N.ctypes, dims[0:].ctypes, lk.ctypes, dims[2:].ctypes,
+        dtrsv(CH_L.ctypes, CH_T.ctypes, CH_N.ctypes, dims[0:].ctypes, lk.ctypes, dims[2:].ctypes,
               ys.ctypes, INC.ctypes)
         y[lo:hi] = ys
     return y
