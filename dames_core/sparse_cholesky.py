@@ -10,9 +10,10 @@ with LAPACK/BLAS level-3 calls (potrf, trsm, syrk through scipy's cython binding
 compiled with numba and cached on disk (import this module only when it is needed:
 numba takes ~1 s to load).
 
-``factor`` returns None when K is not positive definite in working precision (a pivot
-<= 0), when the tree does not fit K's pattern or when a front would exceed MAX_FRONT:
-the caller then takes the general path.
+``analyse`` does the pattern-only part once (None when the tree does not separate K's
+pattern or a front would exceed MAX_FRONT); ``Symbolic.factor`` then factors any K of
+that pattern (None when K is not positive definite in working precision: a pivot <= 0).
+On None the caller takes the general path.
 """
 from __future__ import annotations
 
@@ -42,24 +43,56 @@ class CholeskyFactor:
         return x
 
 
-def factor(K, order, tree):
-    """The CholeskyFactor of the symmetric sparse ``K`` in ``order``, or None (see above)."""
-    Kp = K[order][:, order].tocsc()
+class Symbolic:
+    """What depends on K's pattern only, once per structure: the permutation of K's
+    entries into ``order`` and the update rows of every front."""
+
+    def __init__(self, K, order, tree, upd_ptr, upd_idx, indptr, indices, take):
+        self.order, self.tree = order, tree
+        self.pattern = (K.shape, K.indptr.copy(), K.indices.copy())
+        self.upd_ptr, self.upd_idx = upd_ptr, upd_idx
+        self.indptr, self.indices, self.take = indptr, indices, take
+        sizes = tree[:, 1] - tree[:, 0]
+        self.l_ptr = np.concatenate([[0], np.cumsum((sizes + np.diff(upd_ptr)) * sizes)])
+
+    def fits(self, K):
+        shape, indptr, indices = self.pattern
+        return (K.shape == shape and np.array_equal(K.indptr, indptr)
+                and np.array_equal(K.indices, indices))
+
+    def factor(self, K):
+        """The CholeskyFactor of K (of this pattern), or None if K is not positive definite."""
+        l_val = np.empty(int(self.l_ptr[-1]))
+        pivots = np.empty(K.shape[0])
+        if not _numeric(self.tree, self.upd_ptr, self.upd_idx, self.indptr, self.indices,
+                        K.data[self.take], self.l_ptr, l_val, pivots):
+            return None
+        return CholeskyFactor(self.order, self.tree, self.upd_ptr, self.upd_idx,
+                              self.l_ptr, l_val, pivots)
+
+
+def analyse(K, order, tree):
+    """The Symbolic of the sparse CSC ``K`` (symmetric, canonical) in ``order`` along
+    ``tree``, or None when the tree does not separate K's pattern or a front would
+    exceed MAX_FRONT."""
+    # K[order][:, order] of the entry numbers 1..nnz: where each entry of K goes
+    numbered = K.copy()
+    numbered.data = np.arange(1.0, K.nnz + 1.0)
+    Kp = numbered[order][:, order].tocsc()
     Kp.sort_indices()
+    take = Kp.data.astype(np.int64) - 1
     indptr, indices = Kp.indptr.astype(np.int64), Kp.indices.astype(np.int64)
     upd_ptr, upd_idx, ok = _symbolic(tree, indptr, indices, K.shape[0])
-    if not ok:
+    fronts = tree[:, 1] - tree[:, 0] + np.diff(upd_ptr)
+    if not ok or fronts.max(initial=0) > MAX_FRONT:
         return None
-    sizes = tree[:, 1] - tree[:, 0]
-    rows = sizes + np.diff(upd_ptr)
-    if rows.max(initial=0) > MAX_FRONT:
-        return None
-    l_ptr = np.concatenate([[0], np.cumsum(rows * sizes)])
-    l_val = np.empty(int(l_ptr[-1]))
-    pivots = np.empty(K.shape[0])
-    if not _numeric(tree, upd_ptr, upd_idx, indptr, indices, Kp.data, l_ptr, l_val, pivots):
-        return None
-    return CholeskyFactor(order, tree, upd_ptr, upd_idx, l_ptr, l_val, pivots)
+    return Symbolic(K, order, tree, upd_ptr, upd_idx, indptr, indices, take)
+
+
+def factor(K, order, tree):
+    """The CholeskyFactor of the symmetric sparse ``K`` in ``order``, or None (see above)."""
+    symbolic = analyse(K, order, tree)
+    return None if symbolic is None else symbolic.factor(K)
 
 
 # -- the compiled kernels ---------------------------------------------------------------------

@@ -114,6 +114,7 @@ class Structure:
         self._build_assembly()
         self._build_reaction_groups(els)
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
+        self._symbolic = None         # and its sparse_cholesky.Symbolic
 
     # -- index arrays ------------------------------------------------------------------
     def _active_rows(self, numbers):
@@ -285,7 +286,11 @@ class Structure:
         if self._dissection is False:
             return None
         from . import sparse_cholesky     # numba: loaded only for large structures
-        f = sparse_cholesky.factor(Ks, *self._dissection)
+        if self._symbolic is None or not self._symbolic.fits(Ks):
+            self._symbolic = sparse_cholesky.analyse(Ks, *self._dissection)
+            if self._symbolic is None:
+                return None
+        f = self._symbolic.factor(Ks)
         if f is None or f.pivots.min() < RCOND_SINGULAR * f.pivots.max():
             return None
         # one step of refinement: the dissection order loses a few digits against

@@ -28,13 +28,13 @@ def cholesky(monkeypatch):
     monkeypatch.setattr(structure, "CHOLESKY_FROM", 0)
     monkeypatch.setattr(ordering, "LEAF", 8)
     calls = []
-    factor = sparse_cholesky.factor
+    factor = sparse_cholesky.Symbolic.factor
 
-    def counted(*args):
-        f = factor(*args)
+    def counted(self, K):
+        f = factor(self, K)
         calls.append(f is not None)
         return f
-    monkeypatch.setattr(sparse_cholesky, "factor", counted)
+    monkeypatch.setattr(sparse_cholesky.Symbolic, "factor", counted)
     return calls
 
 
@@ -50,9 +50,15 @@ def test_grid_frame_agrees_with_superlu_and_is_in_equilibrium(cholesky, monkeypa
     assert cholesky == [True]
     order, tree = st_c._dissection
     assert tree.shape[0] > 15                         # several levels, not one front
+    # a second solve reuses the analysis (K's pattern is the structure's): linear in P
+    q, P = np.zeros(0), np.arange(st_c.n_active, dtype=float)
+    symbolic = st_c._symbolic
+    X1, X2 = (st_c.solve(q, k * P, np.zeros(st_c.n_reactions)).X for k in (1.0, -2.0))
+    assert st_c._symbolic is symbolic and cholesky == [True] * 3
+    assert np.allclose(X2, -2.0 * X1, rtol=1e-12, atol=0)
     monkeypatch.setattr(structure, "CHOLESKY_FROM", 10 ** 9)
     st_s, sol_s = solve_static(model, usl)
-    assert cholesky == [True]                         # SuperLU this time
+    assert cholesky == [True] * 3                     # SuperLU this time
     scale = np.abs(sol_s.X).max()
     assert np.abs(sol_c.X - sol_s.X).max() <= 1e-10 * scale
     assert np.allclose(sol_c.reactions, sol_s.reactions, rtol=1e-9,
