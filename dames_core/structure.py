@@ -19,7 +19,9 @@ the element* at its six freedoms (docs/theory.md, "The line-element structure" d
 ``Structure`` builds the index arrays once (active rows of every element slot,
 the groups of held slots that make the reactions) and then, per configuration,
 the element matrices for all elements at once, K over the active freedoms (dense
-when small, scipy.sparse CSC when large), the solve, Pe and the reactions.
+when small, scipy.sparse CSC when large), the solve, Pe and the reactions.  Large K
+that are positive definite are factored by a nested-dissection Cholesky; any other K
+(a mechanism, an indefinite one, odd geometry) goes to SuperLU, which diagnoses it.
 """
 from __future__ import annotations
 
@@ -33,9 +35,14 @@ import scipy.sparse.linalg as spla
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
 from .geometry import Geometry
+from .ordering import nested_dissection
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
+#: from this many active freedoms a positive definite K is factored by a Cholesky along a
+#: nested dissection of the joints' positions (sparse_cholesky.py: 2.8x faster than
+#: SuperLU at 1e5 freedoms); below, SuperLU is as fast and numba's ~1 s start is not paid
+CHOLESKY_FROM = 20_000
 #: reciprocal condition number (of the diagonally scaled K) below which K is singular
 RCOND_SINGULAR = 1e-12
 _KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
@@ -73,7 +80,7 @@ def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
     """Ke = A S A^T (n, 6, 6) and A (n, 6, 3), for all elements at once."""
     A = statics_matrix(L, alpha, gamma_i, gamma_t)
     S = natural_stiffness(E, area, inertia, L)
-    return np.einsum("nij,njk,nlk->nil", A, S, A), A, S
+    return (A @ S) @ A.transpose(0, 2, 1), A, S     # batched matmul: 4x a 3-operand einsum
 
 
 # -- the solved structure ------------------------------------------------------------------
@@ -98,17 +105,26 @@ class Structure:
         self.n_active = self.roles.n_active
         self.elastic = np.flatnonzero(~g.virtual)          # elements in the structure
         els = [model.elements[i] for i in self.elastic]
-        self.N = np.array([[int(n) for n in e.N] for e in els], dtype=int).reshape(-1, 6)
+        self.N = np.array([e.N for e in els], dtype=int).reshape(-1, 6)
         self.area = np.array([float(e.ar) for e in els])
         self.inertia = np.array([float(e.ami) for e in els])
-        self.rows = np.vectorize(lambda n: self.roles.index.get(n, -1), otypes=[int])(
-            self.N) if self.N.size else self.N.copy()
+        self.rows = self._active_rows(self.N)
         self.end_joint = np.stack([g.nii[self.elastic], g.nti[self.elastic]], axis=1) \
             if self.elastic.size else np.zeros((0, 2), int)
         self._build_assembly()
         self._build_reaction_groups(els)
+        self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
+        self._symbolic = None         # and its sparse_cholesky.Symbolic
 
     # -- index arrays ------------------------------------------------------------------
+    def _active_rows(self, numbers):
+        """The K row of every freedom number (roles.index, sorted), -1 where not active."""
+        active = np.asarray(self.roles.active, dtype=int)
+        if not active.size:
+            return np.full(numbers.shape, -1, dtype=int)
+        at = np.minimum(np.searchsorted(active, numbers), active.size - 1)
+        return np.where(active[at] == numbers, at, -1)
+
     def _build_assembly(self):
         """Flat positions of the Ke entries that land in K (both rows active)."""
         r = self.rows
@@ -128,19 +144,16 @@ class Structure:
         """
         keys, labels, group = {}, [], np.full(self.N.shape, -1, dtype=int)
         g = self.geom
-        for k, e in enumerate(els):
-            for s, (end, kind) in enumerate(SLOTS):
-                if self.rows[k, s] >= 0:
-                    continue
-                n = int(self.N[k, s])
-                j = int(e.nii if end == "i" else e.nti)
-                axes = None if kind == "rotation" else (
-                    (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
-                key = (n, j, kind, axes)
-                if key not in keys:
-                    keys[key] = len(labels)
-                    labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
-                group[k, s] = keys[key]
+        for k, s in zip(*np.nonzero(self.rows < 0)):    # element order, then slot order
+            e, (end, kind), n = els[k], SLOTS[s], int(self.N[k, s])
+            j = int(e.nii if end == "i" else e.nti)
+            axes = None if kind == "rotation" else (
+                (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
+            key = (n, j, kind, axes)
+            if key not in keys:
+                keys[key] = len(labels)
+                labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
+            group[k, s] = keys[key]
         seen = {}
         for i, lab in enumerate(labels):             # same text for different axes: say so
             seen.setdefault(lab, []).append(i)
@@ -154,12 +167,13 @@ class Structure:
         self.n_reactions = len(labels)
         self._held = np.flatnonzero(group.ravel() >= 0)
         # driving loads: held rotations of restrained number on elements turned by a coordinate
-        turned = np.array([int(e.ialv) != 0 for e in els], dtype=bool)
+        turned = np.flatnonzero([int(e.ialv) != 0 for e in els])
+        turned_groups = group[turned]
         drive, dlabels = [], []
         for i, (n, j, kind, _) in enumerate(self.reaction_keys):
-            if kind != "rotation" or n != self.roles.restrained:
+            if not turned.size or kind != "rotation" or n != self.roles.restrained:
                 continue
-            members = np.flatnonzero((group == i).any(axis=1) & turned)
+            members = turned[(turned_groups == i).any(axis=1)]
             if members.size:
                 names = ", ".join(str(int(g.element_numbers[self.elastic[m]])) for m in members)
                 drive.append(i)
@@ -197,7 +211,7 @@ class Structure:
         """
         Ke, A, S = self.element_matrices(q, t)
         K = self.stiffness(Ke)
-        X = self._solve_linear(K, np.asarray(P, float), t)
+        X = self._solve_linear(K, np.asarray(P, float), t, q)
         bad = [self.roles.active[i] for i in np.flatnonzero(~np.isfinite(X))]
         if bad:   # an overflow: the results would be NaN or inf, silently
             raise AnalysisFailure(f"the displacements of freedoms {', '.join(map(str, bad))} "
@@ -206,7 +220,7 @@ class Structure:
                                   time=t, details={"freedoms": bad})
         Xe = np.where(self.rows >= 0, X[np.maximum(self.rows, 0)] if X.size else 0.0, 0.0)
         Pe = np.einsum("nij,nj->ni", Ke, Xe)
-        nat = np.einsum("nij,njk,nk->ni", S, A.transpose(0, 2, 1), Xe)
+        nat = (S @ (A.transpose(0, 2, 1) @ Xe[..., None]))[..., 0]
         R = np.bincount(self.slot_group.ravel()[self._held], weights=Pe.ravel()[self._held],
                         minlength=self.n_reactions)
         if P_held is not None:
@@ -221,7 +235,7 @@ class Structure:
         return np.asarray(reactions)[self.driving_groups]
 
     # -- the linear solve and its diagnosis ---------------------------------------------------
-    def _solve_linear(self, K, P, t):
+    def _solve_linear(self, K, P, t, q=None):
         n = self.n_active
         if n == 0:
             return np.zeros(0)
@@ -233,7 +247,12 @@ class Structure:
         s = 1.0 / np.sqrt(d)                 # symmetric scaling: units of rotations vs lengths
         Ps = P * s
         if self.sparse:
-            Ks = (sp.diags_array(s) @ K @ sp.diags_array(s)).tocsc()
+            Ks = K.copy()
+            Ks.data *= s[Ks.indices] * np.repeat(s, np.diff(Ks.indptr))
+            if n >= CHOLESKY_FROM:
+                X = self._solve_cholesky(Ks, Ps, q)
+                if X is not None:
+                    return X * s
             try:
                 # K is symmetric: a symmetric ordering halves the fill (2.2x faster at 1e5
                 # freedoms); partial pivoting is kept so a mechanism still shows in U
@@ -251,6 +270,48 @@ class Structure:
         if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
             raise self._mechanism(self._null_freedoms(Ks), t)
         return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
+
+    def _solve_cholesky(self, Ks, Ps, q):
+        """K X = P by the nested-dissection Cholesky, or None where it does not apply.
+
+        None (SuperLU takes over, with its diagnosis) when the freedoms have no usable
+        positions, a front would be too large (a cluster the dissection cannot split),
+        or K is not positive definite by a margin (a pivot <= RCOND_SINGULAR of the
+        largest: the same threshold the LU path applies to U's diagonal).
+        """
+        if self._dissection is None:
+            xy = self._freedom_positions(q)
+            self._dissection = False if xy is None else \
+                nested_dissection(Ks.indptr, Ks.indices, xy)
+        if self._dissection is False:
+            return None
+        from . import sparse_cholesky     # numba: loaded only for large structures
+        if self._symbolic is None or not self._symbolic.fits(Ks):
+            self._symbolic = sparse_cholesky.analyse(Ks, *self._dissection)
+            if self._symbolic is None:
+                return None
+        f = self._symbolic.factor(Ks)
+        if f is None or f.pivots.min() < RCOND_SINGULAR * f.pivots.max():
+            return None
+        # one step of refinement: the dissection order loses a few digits against
+        # SuperLU's on slender members (a cantilever of 80 elements: 4e-9 vs 3e-10
+        # relative); the residual's correction costs ~10 % of the factorization
+        X = f.solve(Ps)
+        return X + f.solve(Ps - Ks @ X)
+
+    def _freedom_positions(self, q):
+        """(Np, 2): the mean position of the joints where each active freedom is used."""
+        if q is None or (self.end_joint < 0).any():
+            return None
+        xy = self.geom.joint_positions(q)
+        rows = self.rows.ravel()
+        joints = np.repeat(self.end_joint, 3, axis=1).ravel()
+        ok = rows >= 0
+        count = np.bincount(rows[ok], minlength=self.n_active)
+        pos = np.stack([np.bincount(rows[ok], weights=xy[joints[ok], k],
+                                    minlength=self.n_active) for k in (0, 1)], axis=1)
+        pos /= np.maximum(count, 1)[:, None]
+        return pos if np.isfinite(pos).all() else None
 
     def _null_freedoms(self, Ks):
         """Rows of the freedoms that move in the near-null space of the scaled K.
