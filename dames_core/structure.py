@@ -40,7 +40,7 @@ from .ordering import nested_dissection
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
 #: from this many active freedoms a positive definite K is factored by a Cholesky along a
-#: nested dissection of the joints' positions (sparse_cholesky.py: 2.8x faster than
+#: nested dissection of the joints' positions (compiled/sparse_cholesky.py: 2.8x faster than
 #: SuperLU at 1e5 freedoms); below, SuperLU is as fast and numba's ~1 s start is not paid
 CHOLESKY_FROM = 20_000
 #: reciprocal condition number (of the diagonally scaled K) below which K is singular
@@ -114,7 +114,7 @@ class Structure:
         self._build_assembly()
         self._build_reaction_groups(els)
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
-        self._symbolic = None         # and its sparse_cholesky.Symbolic
+        self._symbolic = None         # and its compiled.sparse_cholesky.Symbolic
 
     # -- index arrays ------------------------------------------------------------------
     def _active_rows(self, numbers):
@@ -279,13 +279,16 @@ class Structure:
         or K is not positive definite by a margin (a pivot <= RCOND_SINGULAR of the
         largest: the same threshold the LU path applies to U's diagonal).
         """
+        from . import compiled
+        if not compiled.enabled():
+            return None
         if self._dissection is None:
             xy = self._freedom_positions(q)
             self._dissection = False if xy is None else \
                 nested_dissection(Ks.indptr, Ks.indices, xy)
         if self._dissection is False:
             return None
-        from . import sparse_cholesky     # numba: loaded only for large structures
+        from .compiled import sparse_cholesky   # numba: loaded only for large structures
         if self._symbolic is None or not self._symbolic.fits(Ks):
             self._symbolic = sparse_cholesky.analyse(Ks, *self._dissection)
             if self._symbolic is None:

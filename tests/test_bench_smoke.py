@@ -91,5 +91,5 @@ def test_exudyn_cases_skip_cleanly_without_exudyn(monkeypatch):
     monkeypatch.setattr(peer_exudyn, "available", lambda: False)
     cfg = run.Config(repeats=1, smoke=True, sizes={2: [2]})
     got = cases.case_2(cfg)
-    assert {r["code"] for r in got} == {"DAMES", "sympy+solve_ivp"}
+    assert {r["code"] for r in got} == {"DAMES", "sympy+solve_ivp", "sympy+RK4"}
     assert all(r["accuracy"] <= cases.CHAIN_LIMIT for r in got)

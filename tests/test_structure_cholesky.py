@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import dames_core.ordering as ordering
 import dames_core.structure as structure
 from bench.frames import H_LOAD, frame_model
-from dames_core import sparse_cholesky
+from dames_core.compiled import sparse_cholesky
 from dames_core.errors import AnalysisFailure
 from dames_core.structure import Structure
 
@@ -166,3 +166,14 @@ def test_cholesky_solves_and_refuses_what_is_not_positive_definite():
     # a tree that does not separate K's pattern is refused, not silently wrong
     lo_hi = np.array([[0, K.shape[0] // 2, -1], [K.shape[0] // 2, K.shape[0], -1]])
     assert sparse_cholesky.factor(K, np.arange(K.shape[0]), lo_hi) is None
+
+
+def test_dames_jit_0_keeps_superlu(cholesky, monkeypatch):
+    """With the compiled kernels switched off a large K goes to SuperLU, same answer."""
+    model = frame_model(9, 10)
+    usl = grid_usl(model)
+    _, with_jit = solve_static(model, usl)
+    monkeypatch.setenv("DAMES_JIT", "0")
+    _, without = solve_static(model, usl)
+    assert cholesky == [True]                 # the second solve never factored
+    assert np.allclose(without.X, with_jit.X, rtol=1e-9, atol=1e-12)
