@@ -47,6 +47,12 @@ from .common import prescribed_states
 #: runs shorter than this many steps use the sequential loop (nothing to gain)
 MIN_STEPS = 2000
 CHUNK = 4096
+#: the first chunk is short: it only has to show whether the motion repeats (_period)
+FIRST_CHUNK = 1024
+#: the solved motion repeats when it does so to this (relative) at every step
+REPEAT_TOL = 1e-8
+#: solved steps the period search looks at (periods up to half of it)
+WINDOW = 8192
 #: steps are batched only this far (in reciprocal condition) from a singular position:
 #: near one Newton converges slowly and where it stops depends on its start
 RCOND_MARGIN = 1e4
@@ -256,10 +262,11 @@ class _ArrayGeometry:
 
 
 def _hermite(times, node_idx, node_q, node_qd):
-    """q guesses at every fine step between nodes (cubic Hermite on (q, qd))."""
-    t = times[: node_idx[-1] + 1]
-    seg = np.clip(np.searchsorted(node_idx, np.arange(t.size), side="right") - 1, 0,
-                  len(node_idx) - 2)
+    """q guesses at every fine step from the first node to the last (cubic Hermite on
+    (q, qd)); entry i is step node_idx[0] + i."""
+    t = times[node_idx[0]: node_idx[-1] + 1]
+    seg = np.clip(np.searchsorted(node_idx, node_idx[0] + np.arange(t.size), side="right") - 1,
+                  0, len(node_idx) - 2)
     t0, t1 = times[node_idx[seg]], times[node_idx[seg + 1]]
     h = (t1 - t0)[:, None]
     s = ((t - t0) / (t1 - t0))[:, None]
@@ -301,7 +308,7 @@ def batched_states(setup, kin, times, q0):
     reported condition number, depends on rounding-level differences of its start)."""
     uc = setup.uc
     LAST.clear()
-    LAST.update(batched=0, why="", restarted=False)
+    LAST.update(batched=0, why="", restarted=False, period=None, repeated=0, misses=0)
     saved = (list(uc.warnings), set(uc._warned), dict(uc._checked))
     first = kin.solve_state(times[0], np.array(q0, dtype=float))
     yield first
@@ -318,49 +325,105 @@ def batched_states(setup, kin, times, q0):
         LAST["why"] = str(e)
         yield from _sequential(kin, times, 1, first)
         return
+    if len(kin.unknown) != kin.sys.M:
+        LAST["why"] = "coordinate partitioning"
+        yield from _sequential(kin, times, 1, first)
+        return
 
-    nodes = _coarse_pass(kin, uc, times, first)
-    node_idx = np.array([k for k, _ in nodes])
-    prev = first
-    done = 1
-    restart = node_idx[-1] != len(times) - 1
-    if len(node_idx) >= 2 and not restart:
-        guesses = _hermite(times, node_idx, np.array([s.q for _, s in nodes]),
-                           np.array([s.qd for _, s in nodes]))
-        end = node_idx[-1] + 1
-        while done < end:
-            stop = min(done + CHUNK, end)
+    end = len(times)
+    prev, done = first, 1
+    stride = 16
+    recent = _Recent(first)
+    period = None            # (L, steps) once the solved motion repeats (see _period)
+    while done < end:
+        stop = min(done + (CHUNK if done > 1 else FIRST_CHUNK), end)
+        states = None
+        if period is not None:     # guesses from the previous period; vouched as any
             try:
                 states, vouched = _batch(kin, user, geom, times[done:stop],
-                                         guesses[done:stop], prev)
+                                         recent.repeat(period, stop - done), prev)
+            except _NotBatchable:
+                states, vouched = None, False
+            if vouched and states is not None and len(states):
+                LAST["repeated"] += len(states)
+            elif not vouched:       # not a failure yet: guesses from the coarse pass next
+                states, period = None, None
+                LAST["misses"] += 1
+        if states is None:
+            nodes, stride = _coarse_pass(kin, uc, times, done - 1, prev, stop - 1, stride)
+            if nodes[-1][0] != stop - 1:
+                break               # a failure ahead: restart
+            guesses = _hermite(times, np.array([k for k, _ in nodes]),
+                               np.array([st.q for _, st in nodes]),
+                               np.array([st.qd for _, st in nodes]))
+            try:
+                states, vouched = _batch(kin, user, geom, times[done:stop], guesses[1:],
+                                         prev)
             except _NotBatchable as e:
                 LAST["why"] = str(e)
                 states, vouched = [], True
             if not vouched:
-                restart = True
                 break
-            if not len(states):
-                break
-            yield states
-            done += len(states)
-            LAST["batched"] += len(states)
-            prev = states.last()
-    if restart:
-        LAST.update(batched=0, restarted=True)
-        uc.warnings[:], uc._warned, uc._checked = saved[0], set(saved[1]), dict(saved[2])
-        yield RESTART
-        yield from prescribed_states(kin, times, q0)
+        if not len(states):         # the derivative check differs: sequential from here
+            yield from _sequential(kin, times, done, prev)
+            return
+        yield states
+        done += len(states)
+        LAST["batched"] += len(states)
+        prev = states.last()
+        recent.add(states)
+        if period is None and not LAST["misses"] and done < end:
+            period = _period(recent.q, recent.qd)
+            LAST["period"] = period
+    if done == end:
         return
-    yield from _sequential(kin, times, done, prev)
+    LAST.update(batched=0, repeated=0, restarted=True)
+    uc.warnings[:], uc._warned, uc._checked = saved[0], set(saved[1]), dict(saved[2])
+    yield RESTART
+    yield from prescribed_states(kin, times, q0)
 
 
-def _coarse_pass(kin, uc, times, first):
-    """[(step index, State)] on an adaptive sub-grid, check off; stops at a failure."""
-    nodes = [(0, first)]
+class _Recent:
+    """The last WINDOW solved steps (q, qd), for the period search and its guesses."""
+
+    def __init__(self, st):
+        self.q, self.qd = st.q[None, :].copy(), st.qd[None, :].copy()
+
+    def add(self, block):
+        self.q = np.concatenate([self.q, block.q])[-WINDOW:]
+        self.qd = np.concatenate([self.qd, block.qd])[-WINDOW:]
+
+    def repeat(self, L, K):
+        """Guesses for the next K steps: the last period again, shifted by its drift."""
+        D = self.q[-1] - self.q[-1 - L]
+        i = np.arange(K)
+        return self.q[len(self.q) - L + i % L] + (i // L + 1)[:, None] * D
+
+
+def _period(Q, Qd):
+    """The smallest lag L (steps, at most half the window) after which the solved motion
+    repeats, or None: qd[k + L] = qd[k] and q[k + L] - q[k] = one constant D (a crank's
+    2 pi) at every step of the window, to REPEAT_TOL (1 + |.|).  Only a source of
+    guesses: the steps solved from them are vouched for as any (module docstring)."""
+    W = len(Q)
+    if W < 8:
+        return None
+    tq = REPEAT_TOL * (1.0 + np.abs(Q).max(axis=0))
+    tv = REPEAT_TOL * (1.0 + np.abs(Qd).max(axis=0))
+    lags = 1 + np.flatnonzero((np.abs(Qd[1:W // 2 + 1] - Qd[0]) <= tv).all(axis=1))
+    for L in lags[:16]:
+        if (np.abs(Qd[L:] - Qd[:-L]) <= tv).all() and \
+                (np.abs(Q[L:] - Q[:-L] - (Q[L] - Q[0])) <= tq).all():
+            return int(L)
+    return None
+
+
+def _coarse_pass(kin, uc, times, k, prev, last, stride):
+    """([(step index, State)] from step k (its State prev) to step ``last`` on an
+    adaptive sub-grid, check off, the stride to go on with); stops at a failure."""
+    nodes = [(k, prev)]
     check, uc.check = uc.check, False
     try:
-        k, stride, prev = 0, 16, first
-        last = len(times) - 1
         while k < last:
             j = min(k + stride, last)
             pred = _predict(prev, times[j])
@@ -382,7 +445,7 @@ def _coarse_pass(kin, uc, times, first):
                 stride = min(2 * stride, MAX_STRIDE)
     finally:
         uc.check = check
-    return nodes
+    return nodes, stride
 
 
 def _batch(kin, user, geom, t, Q0, prev):
@@ -390,9 +453,6 @@ def _batch(kin, user, geom, t, Q0, prev):
     derivative check differs (the sequential loop goes on from here), or ([], False)
     when a step is not vouched for (see the module docstring)."""
     K, M = Q0.shape
-    u = kin.unknown
-    if len(u) != M:
-        raise _NotBatchable("coordinate partitioning")
     m, n_loop = kin.sys.m, kin.sys.n_loop
     tol = kin.tol
     Q = Q0.copy()
