@@ -208,7 +208,10 @@ def _array_derivatives(der):
 
 
 class _ArrayGeometry:
-    """Loop terms and joint kinematics of K coordinate vectors at once."""
+    """Loop terms and joint kinematics of K coordinate vectors at once.
+
+    Element terms are (K, 2, nel) arrays (x then y); each sum over elements is one
+    matrix product of the (2K, nel) stack (einsum and stacked matmul loop over K)."""
 
     def __init__(self, g):
         def dense(m):
@@ -218,47 +221,52 @@ class _ArrayGeometry:
         self.SL, self.SA = dense(g.SL), dense(g.SA)
         self.C, self.P = dense(g.C), dense(g.P)
         self.nl, self.M = g.nl, g.M
+        self.nel = len(self.cl)
+        # the loop Jacobian's rows are [cos, -L sin] (x) and [sin, L cos] (y) times this
+        B = np.concatenate([self.C[:, :, None] * self.SL[None], self.C[:, :, None] * self.SA[None]],
+                           axis=1)                            # (nl, 2 nel, M)
+        self.B = B.transpose(1, 0, 2).reshape(2 * self.nel, self.nl * self.M)
 
-    def _interleave(self, x, y):
-        K = x.shape[0]
-        out = np.empty((K, self.nl, 2) + x.shape[2:])
-        out[:, :, 0], out[:, :, 1] = x, y
-        return out.reshape((K, 2 * self.nl) + x.shape[2:])
+    def _sum(self, X, W):
+        """(K, 2, nel) element terms summed with W (rows, nel) -> (K, rows, 2)."""
+        K = X.shape[0]
+        return (X.reshape(2 * K, self.nel) @ W.T).reshape(K, 2, -1).transpose(0, 2, 1)
 
     def loop_terms(self, Q):
+        K = Q.shape[0]
         L = self.cl + Q @ self.SL.T
         th = self.alc + Q @ self.SA.T
         c, s = np.cos(th), np.sin(th)
-        F = self._interleave((L * c) @ self.C.T, (L * s) @ self.C.T)
-        dvx = c[:, :, None] * self.SL - (L * s)[:, :, None] * self.SA
-        dvy = s[:, :, None] * self.SL + (L * c)[:, :, None] * self.SA
-        J = self._interleave(np.einsum("le,kem->klm", self.C, dvx),
-                             np.einsum("le,kem->klm", self.C, dvy))
-        return F, J
+        Lc, Ls = L * c, L * s
+        F = self._sum(np.stack([Lc, Ls], axis=1), self.C).reshape(K, 2 * self.nl)
+        A = np.empty((K, 2, 2 * self.nel))
+        A[:, 0, :self.nel], A[:, 0, self.nel:] = c, -Ls
+        A[:, 1, :self.nel], A[:, 1, self.nel:] = s, Lc
+        J = (A.reshape(2 * K, 2 * self.nel) @ self.B).reshape(K, 2, self.nl, self.M)
+        return F, J.transpose(0, 2, 1, 3).reshape(K, 2 * self.nl, self.M)
 
     def _derivatives(self, Q, Qd, Qdd):
         L = self.cl + Q @ self.SL.T
         th = self.alc + Q @ self.SA.T
         Ld, thd = Qd @ self.SL.T, Qd @ self.SA.T
-        Ldd, thdd = Qdd @ self.SL.T, Qdd @ self.SA.T
         c, s = np.cos(th), np.sin(th)
         w = L * thd
-        a_e = Ldd - L * thd * thd
-        a_n = L * thdd + 2.0 * Ld * thd
-        v = np.stack([L * c, L * s], axis=-1)
-        vd = np.stack([Ld * c - w * s, Ld * s + w * c], axis=-1)
-        vdd = np.stack([a_e * c - a_n * s, a_e * s + a_n * c], axis=-1)
+        v = np.stack([L * c, L * s], axis=1)
+        vd = np.stack([Ld * c - w * s, Ld * s + w * c], axis=1)
+        a_e = -L * thd * thd
+        a_n = 2.0 * Ld * thd
+        if Qdd is not None:
+            a_e += Qdd @ self.SL.T
+            a_n += L * (Qdd @ self.SA.T)
+        vdd = np.stack([a_e * c - a_n * s, a_e * s + a_n * c], axis=1)
         return v, vd, vdd
 
     def loop_jdot_qd(self, Q, Qd):
-        _, _, vdd = self._derivatives(Q, Qd, np.zeros_like(Q))
-        x = vdd[:, :, 0] @ self.C.T
-        y = vdd[:, :, 1] @ self.C.T
-        return self._interleave(x, y)
+        _, _, vdd = self._derivatives(Q, Qd, None)
+        return self._sum(vdd, self.C).reshape(Q.shape[0], 2 * self.nl)
 
     def joint_kinematics(self, Q, Qd, Qdd):
-        v, vd, vdd = self._derivatives(Q, Qd, Qdd)
-        return tuple(np.einsum("je,kec->kjc", self.P, a) for a in (v, vd, vdd))
+        return tuple(self._sum(a, self.P) for a in self._derivatives(Q, Qd, Qdd))
 
 
 def _hermite(times, node_idx, node_q, node_qd):
