@@ -48,7 +48,7 @@ from .common import prescribed_states
 MIN_STEPS = 2000
 CHUNK = 4096
 #: the first chunk is short: it only has to show whether the motion repeats (_period)
-FIRST_CHUNK = 1024
+FIRST_CHUNK = 512
 #: the solved motion repeats when it does so to this (relative) at every step
 REPEAT_TOL = 1e-8
 #: solved steps the period search looks at (periods up to half of it)
