@@ -5,21 +5,31 @@ for, the sequential loop (:func:`~dames_core.analyses.common.prescribed_states`)
 runs, so results, failure messages and partial results are those of that loop.
 
 1. Step 0 is solved sequentially (from the estimates, derivative check on).
-2. A coarse pass with the sequential solver on an adaptive sub-grid (every 1st
-   to 256th step; the stride halves when the Taylor prediction of a node is off
-   by more than 1e-2 (1 + |q|), doubles when it is within 1e-4), check off.
-3. Cubic Hermite interpolation of (q, qd) between nodes: Newton guesses for all
-   fine steps; Newton on chunks of CHUNK steps at once (batched residuals,
-   Jacobians and np.linalg.solve), with the sequential loop's convergence test
-   per step.
+2. The other steps in chunks (FIRST_CHUNK steps, then CHUNK), each from Newton
+   guesses of one of two kinds:
+   a. once the solved motion repeats (:func:`_period`: after L steps q has moved
+      by one constant D, a crank's 2 pi, and qd is the same, at every one of the
+      last WINDOW solved steps), the last period again plus D - a drive whose
+      period is a whole number of steps (the bench: 100 steps a turn) needs no
+      sequential solve after the first chunk;
+   b. otherwise, and for a chunk whose repeat guesses are not all vouched for
+      (then never again in that run), a coarse pass with the sequential solver on
+      an adaptive sub-grid of the chunk (every 1st to 256th step; the stride halves
+      when the Taylor prediction of a node is off by more than 1e-2 (1 + |q|),
+      doubles when it is within 1e-4), check off, and cubic Hermite interpolation
+      of (q, qd) between its nodes.
+   Either kind only supplies guesses: what is kept is what is vouched for (below).
+3. Newton on the chunk at once (batched residuals, Jacobians and
+   np.linalg.solve), with the sequential loop's convergence test per step.
 4. Velocities and accelerations by batched solves; joint kinematics batched.
 
 A step is vouched for when Newton converged there, everything is finite, the
 (exact, 1-norm) reciprocal condition number of the equilibrated Jacobian is
 above RCOND_MARGIN times the singular limit, and the solution lies within 1e-3 (1 + |q|) of the
 sequential loop's own Taylor prediction from the previous step (so the
-sequential Newton would find the same root: the inversion is kept).  The first
-step that is not -> the sequential loop from the step before it.
+sequential Newton would find the same root: the inversion is kept).  A step that
+is not (from coarse-pass guesses), or a coarse pass that fails -> the run starts
+again with the sequential loop from step 0 (:func:`batched_states`).
 
 The user code runs in "array mode": the generated fast #uscons function is
 called with numpy arrays for ti, tiv, tm (one entry per step) and numpy's
