@@ -50,7 +50,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import AnalysisFailure, EvaluationError
-from ..kinematics import State, _equilibrated
+from ..kinematics import State
 from ..lang.usercode import ATOL, RTOL, _SPATIAL
 from .common import prescribed_states
 
@@ -475,7 +475,7 @@ def _batch(kin, user, geom, t, Q0, prev):
     tol = kin.tol
     Q = Q0.copy()
     zero = np.zeros_like(Q)
-    scale = 1.0 + np.abs(Q0).max(axis=1)
+    scale = 1.0 + _max_last(np.abs(Q0))
     small = np.zeros(K, bool)
     conv = np.zeros(K, bool)
     its = np.zeros(K, int)
@@ -489,8 +489,8 @@ def _batch(kin, user, geom, t, Q0, prev):
         if user is not None:
             g, G, gt, out = user.position(t, Q, zero)
             F[:, n_loop:], J[:, n_loop:], Ft[:, n_loop:] = g, G, gt
-        finite = np.isfinite(F).all(axis=1) & np.isfinite(J).all(axis=(1, 2))
-        res = np.abs(F).max(axis=1)
+        res = _max_last(np.abs(F))      # NaN and inf propagate
+        finite = np.isfinite(res) & np.isfinite(_max_last(np.abs(J).reshape(K, -1)))
         conv = small & finite & (res <= np.maximum(1e3 * tol * scale, 1e-8))
         act = ~conv & finite
         if not act.any() or it == kin.max_iter:
@@ -502,22 +502,26 @@ def _batch(kin, user, geom, t, Q0, prev):
                 raise _NotBatchable("a singular Jacobian in the batch") from None
         Q[act] += dq
         its[act] += 1
-        small[act] = np.abs(dq).max(axis=1) <= tol * scale[act]
+        small[act] = _max_last(np.abs(dq)) <= tol * scale[act]
     ok = conv.copy()
     if user is not None and user.der is not None and user.uc.check:
         if user.differs(out, J[:, n_loop:], Ft[:, n_loop:], ("ptc", "psc", "pttc")):
             return [], True
-    # conditioning as factor() measures it (exact 1-norm here, with a margin)
-    Js = np.array([_equilibrated(Jk)[0] for Jk in J]) if K <= 8 else _equilibrated_batch(J)
-    with np.errstate(all="ignore"):
-        rc = 1.0 / np.linalg.cond(Js, p=1)
-    ok &= np.isfinite(rc) & (rc >= RCOND_MARGIN * kin.rcond_min)
-    # velocities and accelerations
+    # velocities, and J's inverse for the conditioning, from one solve
     with np.errstate(all="ignore"):
         try:
-            Qd = np.linalg.solve(J, -Ft[:, :, None])[:, :, 0]
+            X = np.linalg.solve(J, np.concatenate(
+                [-Ft[:, :, None], np.broadcast_to(np.eye(m), (K, m, m))], axis=2))
         except np.linalg.LinAlgError:
             raise _NotBatchable("a singular Jacobian in the batch") from None
+        Qd = X[:, :, 0]
+        # conditioning as factor() measures it (exact 1-norm here, with a margin):
+        # Js = diag(r) J diag(c), so inv(Js) = diag(1 / c) inv(J) diag(1 / r)
+        Js, rs, cs = _equilibrated_batch(J)
+        Js_inv = X[:, :, 1:] / cs[:, :, None] / rs[:, None, :]
+        rc = 1.0 / (_norm1(Js) * _norm1(Js_inv))
+    ok &= np.isfinite(rc) & (rc >= RCOND_MARGIN * kin.rcond_min)
+    with np.errstate(all="ignore"):
         r = np.empty((K, m))
         if n_loop:
             r[:, :n_loop] = -geom.loop_jdot_qd(Q, Qd)
@@ -527,13 +531,13 @@ def _batch(kin, user, geom, t, Q0, prev):
             if out2 is not None and user.differs(out2, Gd, gtd, ("dptc", "dpsc", "dpttc")):
                 return [], True
         Qdd = np.linalg.solve(J, r[:, :, None])[:, :, 0]
-    ok &= np.isfinite(Qd).all(axis=1) & np.isfinite(Qdd).all(axis=1)
+    ok &= np.isfinite(_max_last(np.abs(Qd))) & np.isfinite(_max_last(np.abs(Qdd)))
     # the sequential loop's own prediction from the step before must lie close
     P = np.empty_like(Q)
     P[0] = _predict(prev, t[0])
     h = (t[1:] - t[:-1])[:, None]
     P[1:] = Q[:-1] + h * Qd[:-1] + 0.5 * h * h * Qdd[:-1]
-    ok &= (np.abs(Q - P) <= 1e-3 * (1.0 + np.abs(Q))).all(axis=1)
+    ok &= _max_last(np.abs(Q - P) - 1e-3 * (1.0 + np.abs(Q))) <= 0.0
     bad = np.flatnonzero(~ok)
     if bad.size:
         return [], False
@@ -542,11 +546,42 @@ def _batch(kin, user, geom, t, Q0, prev):
 
 
 def _equilibrated_batch(J):
+    """(Js, r, c) of every (m, M) matrix of J, as kinematics._equilibrated."""
     a = np.abs(J)
-    rmax = a.max(axis=2)
+    rmax = _max_last(a)
     rmax[rmax == 0] = 1.0
     r = 1.0 / rmax
-    cmax = (a * r[:, :, None]).max(axis=1)
+    cmax = _max_last(np.swapaxes(a * r[:, :, None], 1, 2))
     cmax[cmax == 0] = 1.0
     c = 1.0 / cmax
-    return J * r[:, :, None] * c[:, None, :]
+    return J * r[:, :, None] * c[:, None, :], r, c
+
+
+#: numpy reduces a short last axis slowly (~100 ns per row): up to this length one
+#: elementwise operation per entry of the axis instead (~50x faster at 3)
+_SHORT = 16
+
+
+def _max_last(a):
+    """The largest entry along the last axis (0 when the axis is empty; NaN
+    propagates, as in ndarray.max)."""
+    n = a.shape[-1]
+    if n > _SHORT:
+        return a.max(axis=-1)
+    if n == 0:
+        return np.zeros(a.shape[:-1])
+    out = a[..., 0].copy()
+    for j in range(1, n):
+        np.maximum(out, a[..., j], out=out)
+    return out
+
+
+def _norm1(A):
+    """The 1-norm (largest column sum of |entries|) of every (m, n) matrix of A."""
+    a = np.abs(A)
+    if a.shape[1] > _SHORT:
+        return _max_last(a.sum(axis=1))
+    col = a[:, 0].copy()
+    for i in range(1, a.shape[1]):
+        col += a[:, i]
+    return _max_last(col)
