@@ -43,12 +43,21 @@ def fast_and_sequential(monkeypatch, **kw):
 @pytest.mark.parametrize("estimates", [None, [0.5, -1.0, -2.8]], ids=["open", "crossed"])
 def test_turns_after_the_first_chunk_repeat_the_previous_turn(estimates, monkeypatch):
     fast, seq, stats = fast_and_sequential(monkeypatch, estimates=estimates)
-    assert stats["period"] == 100 and stats["misses"] == 0 and not stats["restarted"]
+    assert stats["period"] == pytest.approx(1.0, abs=1e-12)      # one crank turn
+    assert stats["misses"] == 0 and not stats["restarted"]
     assert stats["repeated"] == STEPS - batch.FIRST_CHUNK
     assert stats["batched"] == STEPS
     assert_same(fast, seq)
     if estimates is not None:                       # the crossed inversion is kept
         assert np.all(fast.joint_pos[:, 2, 1] < 0)
+
+
+def test_a_turn_that_is_not_a_whole_number_of_steps(monkeypatch):
+    """81.3 steps a turn: the period comes from interpolating between the solved steps."""
+    fast, seq, stats = fast_and_sequential(monkeypatch, steps=3000, dt=0.0123)
+    assert stats["period"] == pytest.approx(1.0, abs=1e-6)
+    assert stats["misses"] == 0 and stats["repeated"] == 3000 - batch.FIRST_CHUNK
+    assert_same(fast, seq)
 
 
 def test_a_drive_that_only_looks_periodic_falls_back_to_the_coarse_pass(monkeypatch):
@@ -58,7 +67,8 @@ def test_a_drive_that_only_looks_periodic_falls_back_to_the_coarse_pass(monkeypa
     drive = (("tc(1)=2*pi*tm+0.5", "tc(1)=2*pi*tm+exp(tm-60)+0.5"),
              ("pttc(1)=2*pi", "pttc(1)=2*pi+exp(tm-60)"), ("dpttc(1)=0", "dpttc(1)=exp(tm-60)"))
     fast, seq, stats = fast_and_sequential(monkeypatch, steps=6200, drive=drive)
-    assert stats["period"] == 100 and stats["misses"] == 1 and not stats["restarted"]
+    assert stats["period"] == pytest.approx(1.0) and stats["misses"] == 1
+    assert not stats["restarted"]
     assert 0 < stats["repeated"] < stats["batched"] == 6200
     assert_same(fast, seq)
 

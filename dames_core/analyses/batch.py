@@ -59,8 +59,9 @@ MIN_STEPS = 2000
 CHUNK = 4096
 #: the first chunk is short: it only has to show whether the motion repeats (_period)
 FIRST_CHUNK = 512
-#: the solved motion repeats when it does so to this (relative) at every step
-REPEAT_TOL = 1e-8
+#: the solved motion repeats when it does so to this (relative) at every step; loose
+#: enough for the interpolation between steps (~1e-7 at 100 steps a turn): only guesses
+REPEAT_TOL = 1e-5
 #: solved steps the period search looks at (periods up to half of it)
 WINDOW = 8192
 #: steps are batched only this far (in reciprocal condition) from a singular position:
@@ -279,21 +280,18 @@ class _ArrayGeometry:
         return tuple(self._sum(a, self.P) for a in self._derivatives(Q, Qd, Qdd))
 
 
-def _hermite(times, node_idx, node_q, node_qd):
-    """q guesses at every fine step from the first node to the last (cubic Hermite on
-    (q, qd)); entry i is step node_idx[0] + i."""
-    t = times[node_idx[0]: node_idx[-1] + 1]
-    seg = np.clip(np.searchsorted(node_idx, node_idx[0] + np.arange(t.size), side="right") - 1,
-                  0, len(node_idx) - 2)
-    t0, t1 = times[node_idx[seg]], times[node_idx[seg + 1]]
+def _hermite(tn, yn, ydn, tau):
+    """Cubic Hermite interpolation of (y, dy/dt), given at the increasing times tn, at the
+    times tau (within tn's range)."""
+    seg = np.clip(np.searchsorted(tn, tau, side="right") - 1, 0, len(tn) - 2)
+    t0, t1 = tn[seg], tn[seg + 1]
     h = (t1 - t0)[:, None]
-    s = ((t - t0) / (t1 - t0))[:, None]
+    s = ((tau - t0) / (t1 - t0))[:, None]
     h00 = 2 * s**3 - 3 * s**2 + 1
     h10 = s**3 - 2 * s**2 + s
     h01 = -2 * s**3 + 3 * s**2
     h11 = s**3 - s**2
-    return h00 * node_q[seg] + h10 * h * node_qd[seg] + h01 * node_q[seg + 1] + \
-        h11 * h * node_qd[seg + 1]
+    return h00 * yn[seg] + h10 * h * ydn[seg] + h01 * yn[seg + 1] + h11 * h * ydn[seg + 1]
 
 
 def _predict(st, t):
@@ -352,14 +350,14 @@ def batched_states(setup, kin, times, q0):
     prev, done = first, 1
     stride = 16
     recent = _Recent(first)
-    period = None            # (L, steps) once the solved motion repeats (see _period)
+    period = None            # (T, D) once the solved motion repeats (see _period)
     while done < end:
         stop = min(done + (CHUNK if done > 1 else FIRST_CHUNK), end)
         states = None
         if period is not None:     # guesses from the previous period; vouched as any
             try:
                 states, vouched = _batch(kin, user, geom, times[done:stop],
-                                         recent.repeat(period, stop - done), prev)
+                                         recent.repeat(*period, times[done:stop]), prev)
             except _NotBatchable:
                 states, vouched = None, False
             if vouched and states is not None and len(states):
@@ -371,12 +369,10 @@ def batched_states(setup, kin, times, q0):
             nodes, stride = _coarse_pass(kin, uc, times, done - 1, prev, stop - 1, stride)
             if nodes[-1][0] != stop - 1:
                 break               # a failure ahead: restart
-            guesses = _hermite(times, np.array([k for k, _ in nodes]),
-                               np.array([st.q for _, st in nodes]),
-                               np.array([st.qd for _, st in nodes]))
+            guesses = _hermite(times[[k for k, _ in nodes]], np.array([st.q for _, st in nodes]),
+                               np.array([st.qd for _, st in nodes]), times[done:stop])
             try:
-                states, vouched = _batch(kin, user, geom, times[done:stop], guesses[1:],
-                                         prev)
+                states, vouched = _batch(kin, user, geom, times[done:stop], guesses, prev)
             except _NotBatchable as e:
                 LAST["why"] = str(e)
                 states, vouched = [], True
@@ -391,8 +387,8 @@ def batched_states(setup, kin, times, q0):
         prev = states.last()
         recent.add(states)
         if period is None and not LAST["misses"] and done < end:
-            period = _period(recent.q, recent.qd)
-            LAST["period"] = period
+            period = _period(recent.t, recent.q, recent.qd, recent.qdd)
+            LAST["period"] = None if period is None else period[0]
     if done == end:
         return
     LAST.update(batched=0, repeated=0, restarted=True)
@@ -402,37 +398,76 @@ def batched_states(setup, kin, times, q0):
 
 
 class _Recent:
-    """The last WINDOW solved steps (q, qd), for the period search and its guesses."""
+    """The last WINDOW solved steps (t, q, qd, qdd): the period search and its guesses."""
 
     def __init__(self, st):
-        self.q, self.qd = st.q[None, :].copy(), st.qd[None, :].copy()
+        self.t = np.array([st.t])
+        self.q, self.qd, self.qdd = st.q[None].copy(), st.qd[None].copy(), st.qdd[None].copy()
 
     def add(self, block):
-        self.q = np.concatenate([self.q, block.q])[-WINDOW:]
-        self.qd = np.concatenate([self.qd, block.qd])[-WINDOW:]
+        for name in ("t", "q", "qd", "qdd"):
+            setattr(self, name, np.concatenate([getattr(self, name), getattr(block, name)])[-WINDOW:])
 
-    def repeat(self, L, K):
-        """Guesses for the next K steps: the last period again, shifted by its drift."""
-        D = self.q[-1] - self.q[-1 - L]
-        i = np.arange(K)
-        return self.q[len(self.q) - L + i % L] + (i // L + 1)[:, None] * D
+    def repeat(self, T, D, tau):
+        """Guesses at the times tau (after the last solved step): the last period again,
+        moved by D per period."""
+        m = np.maximum(np.ceil((tau - self.t[-1]) / T), 1.0)
+        back = np.clip(tau - m * T, self.t[0], self.t[-1])
+        return _hermite(self.t, self.q, self.qd, back) + m[:, None] * D
 
 
-def _period(Q, Qd):
-    """The smallest lag L (steps, at most half the window) after which the solved motion
-    repeats, or None: qd[k + L] = qd[k] and q[k + L] - q[k] = one constant D (a crank's
-    2 pi) at every step of the window, to REPEAT_TOL (1 + |.|).  Only a source of
+def _period(t, Q, Qd, Qdd):
+    """(T, D) when the solved motion repeats after the time T, moved by D (a crank's
+    2 pi), or None: T at most half the window, and at every step of the window
+    qd(t + T) = qd(t) and q(t + T) - q(t) = D to REPEAT_TOL (1 + |.|), with q and qd at
+    t + T interpolated (cubic Hermite) between the solved steps.  Only a source of
     guesses: the steps solved from them are vouched for as any (module docstring)."""
-    W = len(Q)
+    W = len(t)
     if W < 8:
         return None
+    h = t[1] - t[0]
+    # candidates: lags L (steps) after which qd is back to qd[0] with a shift of at
+    # most a step (one Gauss-Newton step at step 0)
+    L = np.arange(2, W // 2 + 1)
+    dv, a = Qd[L] - Qd[0], Qdd[L]
+    den = (a * a).sum(axis=1)
+    with np.errstate(all="ignore"):
+        s = np.where(den > 0, -(dv * a).sum(axis=1) / np.where(den > 0, den, 1.0), 0.0)
+    near = (np.abs(s) <= h) & (np.abs(dv + s[:, None] * a) <=
+                               1e-2 * (1.0 + np.abs(Qd).max(axis=0))).all(axis=1)
+    for i in np.flatnonzero(near)[:16]:
+        fit = _repeat_fit(t, Q, Qd, Qdd, L[i] * h + s[i])
+        if fit is not None:
+            return fit
+    return None
+
+
+def _repeat_fit(t, Q, Qd, Qdd, T):
+    """(T, D) with T refined (Gauss-Newton on qd(t + T) = qd(t) over the window), when
+    the motion repeats after it (see _period), else None."""
+    for _ in range(6):
+        n = int(np.searchsorted(t, t[-1] - T, side="right"))
+        tau = t[:n] + T
+        R = _hermite(t, Qd, Qdd, tau) - Qd[:n]
+        A = np.array([np.interp(tau, t, Qdd[:, j]) for j in range(Q.shape[1])]).T
+        den = float((A * A).sum())
+        step = -float((R * A).sum()) / den if den > 0 else 0.0
+        if not np.isfinite(step) or abs(step) > 2 * (t[1] - t[0]):
+            return None
+        T += step
+        if abs(step) <= 1e-13 * T:
+            break
+    n = int(np.searchsorted(t, t[-1] - T, side="right"))
+    if n < 2:
+        return None
+    tau = t[:n] + T
+    R = _hermite(t, Qd, Qdd, tau) - Qd[:n]
+    Dq = _hermite(t, Q, Qd, tau) - Q[:n]
+    D = Dq.mean(axis=0)
     tq = REPEAT_TOL * (1.0 + np.abs(Q).max(axis=0))
     tv = REPEAT_TOL * (1.0 + np.abs(Qd).max(axis=0))
-    lags = 1 + np.flatnonzero((np.abs(Qd[1:W // 2 + 1] - Qd[0]) <= tv).all(axis=1))
-    for L in lags[:16]:
-        if (np.abs(Qd[L:] - Qd[:-L]) <= tv).all() and \
-                (np.abs(Q[L:] - Q[:-L] - (Q[L] - Q[0])) <= tq).all():
-            return int(L)
+    if (np.abs(R) <= tv).all() and (np.abs(Dq - D) <= tq).all():
+        return float(T), D
     return None
 
 
