@@ -458,7 +458,7 @@ def _repeat_fit(t, Q, Qd, Qdd, T):
         if abs(step) <= 1e-13 * T:
             break
     n = int(np.searchsorted(t, t[-1] - T, side="right"))
-    if n < 2:
+    if n < 2 or not T >= 0.5 * (t[1] - t[0]):
         return None
     tau = t[:n] + T
     R = _hermite(t, Qd, Qdd, tau) - Qd[:n]
