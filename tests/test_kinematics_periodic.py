@@ -11,6 +11,7 @@ import pytest
 
 from dames_core.analyses import batch
 from dames_core.api import load, run
+from dames_core.errors import AnalysisFailure
 
 from conftest import EXAMPLES
 from test_kinematics_batch import assert_same
@@ -96,3 +97,29 @@ def test_the_four_bar_follows_freudenstein(monkeypatch):
     lhs = (K2 * np.sin(p1) + np.sin(p1 - p3)) * w1
     rhs = (K1 * np.sin(p3) + np.sin(p1 - p3)) * w3
     assert np.abs(lhs - rhs).max() < 1e-8
+
+
+def test_a_failure_after_the_turns_repeat_is_the_sequential_loops(monkeypatch):
+    """The rocker driven through a sine whose amplitude grows (exp(tm - 20), below the
+    repeat tolerance at first) until it passes the rocker's range (1.77-2.47 rad) at
+    t = 19.73: the guesses from the previous turn, then the coarse pass, fail there and
+    the run starts again sequentially - the same failure and partial results."""
+    def make():
+        m = fourbar(steps=3000)
+        m.code.uscons = ("ntc=1\nnsc=0\ntc(1)=2.118+0.2*sin(2*pi*tm)*(1+exp(tm-20))-ti(3)\n"
+                         "return\n")
+        return m
+    errors = []
+    for steps in (batch.MIN_STEPS, 10**9):
+        monkeypatch.setattr(batch, "MIN_STEPS", steps)
+        with pytest.raises(AnalysisFailure) as info:
+            run(make())
+        errors.append(info.value)
+        if steps < 10**9:
+            stats = dict(batch.LAST)
+    fast, seq = errors
+    assert stats["period"] == pytest.approx(1.0) and stats["misses"] == 1
+    assert stats["restarted"]
+    assert fast.time == seq.time == pytest.approx(19.73)
+    assert str(fast) == str(seq)
+    assert_same(fast.partial, seq.partial)
