@@ -7,11 +7,12 @@ runs, so results, failure messages and partial results are those of that loop.
 1. Step 0 is solved sequentially (from the estimates, derivative check on).
 2. The other steps in chunks (FIRST_CHUNK steps, then CHUNK), each from Newton
    guesses of one of two kinds:
-   a. once the solved motion repeats (:func:`_period`: after L steps q has moved
-      by one constant D, a crank's 2 pi, and qd is the same, at every one of the
-      last WINDOW solved steps), the last period again plus D - a drive whose
-      period is a whole number of steps (the bench: 100 steps a turn) needs no
-      sequential solve after the first chunk;
+   a. once the solved motion repeats (:func:`_period`: after a time T, fitted and
+      interpolated between the solved steps, q has moved by one constant D, a
+      crank's 2 pi, and qd is the same, at every one of the last WINDOW solved
+      steps), the last period again plus D per period: a periodic drive (the
+      bench: 100 steps a crank turn) needs no sequential solve after the first
+      chunk;
    b. otherwise, and for a chunk whose repeat guesses are not all vouched for
       (then never again in that run), a coarse pass with the sequential solver on
       an adaptive sub-grid of the chunk (every 1st to 256th step; the stride halves
