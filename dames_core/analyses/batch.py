@@ -235,8 +235,8 @@ class _ArrayGeometry:
         self.nl, self.M = g.nl, g.M
         self.nel = len(self.cl)
         # the loop Jacobian's rows are [cos, -L sin] (x) and [sin, L cos] (y) times this
-        B = np.concatenate([self.C[:, :, None] * self.SL[None], self.C[:, :, None] * self.SA[None]],
-                           axis=1)                            # (nl, 2 nel, M)
+        Cx = self.C[:, :, None]
+        B = np.concatenate([Cx * self.SL[None], Cx * self.SA[None]], axis=1)   # (nl, 2 nel, M)
         self.B = B.transpose(1, 0, 2).reshape(2 * self.nel, self.nl * self.M)
 
     def _sum(self, X, W):
@@ -370,7 +370,8 @@ def batched_states(setup, kin, times, q0):
             nodes, stride = _coarse_pass(kin, uc, times, done - 1, prev, stop - 1, stride)
             if nodes[-1][0] != stop - 1:
                 break               # a failure ahead: restart
-            guesses = _hermite(times[[k for k, _ in nodes]], np.array([st.q for _, st in nodes]),
+            idx = [k for k, _ in nodes]
+            guesses = _hermite(times[idx], np.array([st.q for _, st in nodes]),
                                np.array([st.qd for _, st in nodes]), times[done:stop])
             try:
                 states, vouched = _batch(kin, user, geom, times[done:stop], guesses, prev)
@@ -407,7 +408,8 @@ class _Recent:
 
     def add(self, block):
         for name in ("t", "q", "qd", "qdd"):
-            setattr(self, name, np.concatenate([getattr(self, name), getattr(block, name)])[-WINDOW:])
+            both = np.concatenate([getattr(self, name), getattr(block, name)])
+            setattr(self, name, both[-WINDOW:])
 
     def repeat(self, T, D, tau):
         """Guesses at the times tau (after the last solved step): the last period again,
