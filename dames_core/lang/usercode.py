@@ -44,7 +44,7 @@ def _reads_state(sec: CompiledSection) -> bool:
     return False
 
 
-_COMPILED: dict = {}     # (name, text, M, npc) -> CompiledSection, the last 64 compiled
+_COMPILED: dict = {}     # (name, text, M, npc) -> CompiledSection, the 64 last used
 
 
 def _compile_section(name, text, M, npc):
@@ -52,8 +52,9 @@ def _compile_section(name, text, M, npc):
     for the next run of the same text (check, run, sweeps): it holds no state of a run.
     Errors are not kept (each caller gets its own exception objects)."""
     key = (name, text, M, npc)
-    sec = _COMPILED.get(key)
+    sec = _COMPILED.pop(key, None)
     if sec is not None:
+        _COMPILED[key] = sec      # the most recently used last: evicted last
         return sec, []
     tree, errs = parse_section(text, name, M, npc)
     if errs:
