@@ -237,7 +237,8 @@ def case_4(cfg):
     e = float(np.abs(np.angle(np.exp(1j * (res.q - q)))).max())
     us = 1e6 * m["median"] / steps
     return [row(4, "four-bar kinematics", steps, "DAMES", m, per="us per step", per_value=us,
-                setting=f"dt {model.char.dt:g} s: 100 steps a crank turn", accuracy=e, accuracy_what="max |phi - closed form| (rad)",
+                setting=f"dt {model.char.dt:g} s: 100 steps a crank turn", accuracy=e,
+                accuracy_what="max |phi - closed form| (rad)",
                 target="<= 10 us/step", met=bool(us <= 10.0))]
 
 
