@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
@@ -67,9 +68,26 @@ def _single_threaded_blas(gen):
     The systems of a time step are small: with OpenBLAS's threads a 128 x 128
     Cholesky took 235 ms on a loaded 2-core machine instead of 0.7 ms.
     """
-    from threadpoolctl import threadpool_limits
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_controller().limit(limits=1):
         return (yield from gen)
+
+
+_blas = None   # (the BLAS libraries' ThreadpoolController, len(sys.modules) at its scan)
+
+
+def _blas_controller():
+    """The loaded BLAS libraries, scanned once rather than at every run.
+
+    threadpoolctl's scan of the loaded libraries costs ~1 ms, more than a short run
+    itself; a library can only come with a new module, so a changed module count
+    scans again.
+    """
+    global _blas
+    count = len(sys.modules)
+    if _blas is None or _blas[1] != count:
+        from threadpoolctl import ThreadpoolController
+        _blas = (ThreadpoolController().select(user_api="blas"), len(sys.modules))
+    return _blas[0]
 
 
 def run(model: Model, *, progress: Callable[[Progress], None] | None = None,

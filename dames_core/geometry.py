@@ -21,6 +21,8 @@ Index arrays are built once per model; nothing here loops over elements.
 """
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -54,6 +56,52 @@ def _coordinate_matrix(signed_numbers, M: int):
     return rows, cols, vals
 
 
+def _int_array(values):
+    """``values`` as an int64 array when they are all integers numpy can hold, else None
+    (the callers then take the slower path that converts each value with int())."""
+    try:
+        a = np.asarray(values)
+    except (OverflowError, ValueError, TypeError):
+        return None
+    if a.ndim == 1 and a.size == 0:
+        return np.zeros(0, np.int64)
+    if a.ndim != 1 or a.dtype.kind not in "iub" or a.dtype == np.uint64:
+        return None
+    return a.astype(np.int64, copy=False)
+
+
+def _matrix(rows, cols, vals, shape, dense):
+    """The (rows, cols) -> vals matrix, repeated entries summed: dense or CSR."""
+    if not dense:
+        return sp.csr_array((vals, (rows, cols)), shape=shape)
+    flat = np.bincount(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64),
+                       weights=np.asarray(vals, float), minlength=shape[0] * shape[1])
+    return flat.astype(float, copy=False).reshape(shape)   # (int when there is no entry)
+
+
+def signed_lists(lists):
+    """Lists of signed numbers as (row of each entry, the entries flat), int arrays; None
+    when an entry is no integer numpy holds (then loop over the lists instead)."""
+    lists = [s if isinstance(s, list) else list(s) for s in lists]
+    lengths = np.fromiter(map(len, lists), np.int64, len(lists))
+    flat = _int_array(list(chain.from_iterable(lists)))
+    if flat is None:
+        return None
+    return np.repeat(np.arange(len(lists)), lengths), flat
+
+
+def _lookup(numbers, index: dict):
+    """index[n] for an int array of numbers (-1 where n is not a key)."""
+    keys = _int_array(list(index))
+    if keys is None or not keys.size:
+        return np.full(numbers.shape, -1, np.int64)
+    order = np.argsort(keys)
+    keys = keys[order]
+    vals = np.fromiter(index.values(), np.int64, len(index))[order]
+    pos = np.minimum(np.searchsorted(keys, numbers), keys.size - 1)
+    return np.where(keys[pos] == numbers, vals[pos], -1)
+
+
 class Geometry:
     """The model's topology as index arrays, and its vectorised geometric terms."""
 
@@ -77,9 +125,14 @@ class Geometry:
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
         def coord_matrix(numbers):
-            r, c, v = _coordinate_matrix(numbers, M)
-            m = sp.csr_array((v, (r, c)), shape=(nel, M))
-            return m.toarray() if dense else m
+            n = _int_array(numbers)
+            if n is None:
+                r, c, v = _coordinate_matrix(numbers, M)
+            else:   # the same entries as _coordinate_matrix, without a Python loop
+                k = np.abs(n) - 1
+                r = np.flatnonzero((k >= 0) & (k < M))
+                c, v = k[r], np.sign(n[r]).astype(float)
+            return _matrix(r, c, v, (nel, M), dense)
 
         self.SL = coord_matrix([e.ivl for e in els])
         self.SA = coord_matrix([e.ialv for e in els])
@@ -94,15 +147,23 @@ class Geometry:
         self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
 
     def _incidence(self, lists, e_index, nrows):
-        rows, cols, vals = [], [], []
-        for r, signed in enumerate(lists):
-            for s in signed:
-                i = e_index.get(abs(int(s)))
-                if i is None or int(s) == 0:
-                    continue   # validate() reports unknown elements
-                rows.append(r); cols.append(i); vals.append(1.0 if int(s) > 0 else -1.0)
-        m = sp.csr_array((vals, (rows, cols)), shape=(nrows, self.nel))
-        return m.toarray() if nrows * self.nel <= _DENSE_LIMIT else m
+        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats)."""
+        lists = list(lists)
+        table = signed_lists(lists)
+        if table is not None:
+            rows, signed = table
+            cols = _lookup(np.abs(signed), e_index)
+            keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
+            rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)
+        else:
+            rows, cols, vals = [], [], []
+            for r, signed in enumerate(lists):
+                for s in signed:
+                    i = e_index.get(abs(int(s)))
+                    if i is None or int(s) == 0:
+                        continue
+                    rows.append(r); cols.append(i); vals.append(1.0 if int(s) > 0 else -1.0)
+        return _matrix(rows, cols, vals, (nrows, self.nel), nrows * self.nel <= _DENSE_LIMIT)
 
     # -- element terms -----------------------------------------------------------------
     def lengths_angles(self, q):
