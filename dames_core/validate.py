@@ -20,11 +20,12 @@ import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
-from .geometry import Geometry
+from .geometry import Geometry, _int_array, _lookup, signed_lists
 from .io.deck import MAX_COUNT
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
+_NUMPY_WALKS = 100        # loop and path entries from which numpy checks them faster
 
 
 class _Report:
@@ -33,10 +34,16 @@ class _Report:
     def __init__(self):
         self.problems: list[Problem] = []
         self.broken: set = set()   # (record, number) and (record, number, field) with an error
+        self.broken_numbers: dict = {}   # (record, field) -> numbers with an error there
 
     def error(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "error"))
         self.broken.update({(record, number), (record, number, field)})
+        self.broken_numbers.setdefault((record, field), set()).add(number)
+
+    def numbers_broken(self, record, *fields) -> set:
+        """The numbers of the records with an error on any of ``fields``."""
+        return set().union(*(self.broken_numbers.get((record, f), ()) for f in fields))
 
     def warn(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "warning"))
@@ -126,10 +133,10 @@ def _number_types(model, r) -> bool:
     records += [("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)]
     records += [("primary", p.k, p) for p in model.primaries]
     for record, number, rec in records:
-        for f in fields(rec):
-            if f.type in (float, "float") and not _finite(getattr(rec, f.name)):
-                r.error(record, number, f.name,
-                        f"{f.name} = {getattr(rec, f.name)!r} must be a finite number")
+        for name in _float_fields(type(rec)):
+            if not _finite(getattr(rec, name)):
+                r.error(record, number, name,
+                        f"{name} = {getattr(rec, name)!r} must be a finite number")
     for i, value in enumerate(model.estimates, 1):
         if not _finite(value):
             r.error("estimates", None, f"estimate({i})",
@@ -137,7 +144,18 @@ def _number_types(model, r) -> bool:
     return len(r.problems) == before
 
 
+_FLOAT_FIELDS: dict = {}   # record class -> its float fields (fields() is slow per record)
+
+
+def _float_fields(cls) -> tuple:
+    if cls not in _FLOAT_FIELDS:
+        _FLOAT_FIELDS[cls] = tuple(f.name for f in fields(cls) if f.type in (float, "float"))
+    return _FLOAT_FIELDS[cls]
+
+
 def _finite(value) -> bool:
+    if type(value) is float:   # the usual case, without the abstract-class checks
+        return value - value == 0.0   # inf - inf and nan - nan are nan
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and \
         bool(np.isfinite(value))
 
@@ -256,7 +274,51 @@ def _known_elements(rec, signed_list, field, elements, r, record, number) -> boo
 
 def _ends_known(signed, r) -> bool:
     """The elements' joints are valid (else their element record was reported)."""
-    return all(r.ok("element", abs(s), "nii", "nti") for s in signed)
+    bad = r.numbers_broken("element", "nii", "nti")
+    return not bad or bad.isdisjoint(abs(s) for s in signed)
+
+
+def _clean_walks(lists, elements, r):
+    """Which signed element lists surely pass the per-entry checks of _loops and
+    _joint_paths: every entry an element with valid joints, each one starting where the
+    previous one ends.  All lists at once with numpy (a chain's joint paths hold
+    nj^2 / 2 entries); the lists not found clean take the per-entry checks, which
+    report in order.
+
+    Returns (clean, empty, first start joint, last end joint) per list, or None when an
+    entry is no integer numpy holds or the lists are short (then the Python checks are
+    cheaper); an empty list counts as clean.
+    """
+    if sum(map(len, lists)) < _NUMPY_WALKS:
+        return None
+    table = signed_lists(lists)
+    bad = r.numbers_broken("element", "nii", "nti")
+    known = {n: i for i, n in enumerate(elements) if n not in bad}
+    ends = _int_array([int(x) for e in elements.values() for x in (e.nii, e.nti)])
+    if table is None or ends is None:
+        return None
+    rows, signed = table
+    n = len(lists)
+    if not rows.size:
+        return np.ones(n, bool), np.ones(n, bool), np.full(n, -1), np.full(n, -1)
+    idx = _lookup(np.abs(signed), known)
+    wrong = np.zeros(n, bool)
+    wrong[rows[(idx < 0) | (signed == 0)]] = True
+    ends = ends.reshape(-1, 2)[np.maximum(idx, 0)]
+    forward = signed > 0
+    start = np.where(forward, ends[:, 0], ends[:, 1])
+    end = np.where(forward, ends[:, 1], ends[:, 0])
+    new_row = np.ones(rows.size, bool)   # rows ascend: each list is one run
+    new_row[1:] = rows[1:] != rows[:-1]
+    wrong[rows[1:][~new_row[1:] & (end[:-1] != start[1:])]] = True
+    heads = np.flatnonzero(new_row)
+    tails = np.append(heads[1:], rows.size) - 1
+    first, last = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
+    first[rows[heads]] = start[heads]
+    last[rows[heads]] = end[tails]
+    empty = np.ones(n, bool)
+    empty[rows] = False
+    return ~wrong, empty, first, last
 
 
 def _chain(signed, elements, r, record, number, field, failure) -> list:
@@ -274,7 +336,13 @@ def _chain(signed, elements, r, record, number, field, failure) -> list:
 
 
 def _loops(model, elements, r):
-    for lp in model.loops:
+    walks = _clean_walks([lp.elements for lp in model.loops], elements, r)
+    if walks is not None:
+        clean, empty, first, last = walks
+        clean &= ~empty & (last == first)   # closed
+    for pos, lp in enumerate(model.loops):
+        if walks is not None and clean[pos]:
+            continue   # closes with known elements: nothing to report
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
             r.error("loop", ln, "nle", f"loop {ln} has no elements")
@@ -301,12 +369,21 @@ def _joint_paths(model, elements, r):
             r.error("joint", jn, "npe",
                     f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
-    for j in model.joints:
+    walks = _clean_walks([j.path for j in model.joints], elements, r)
+    if walks is not None:
+        clean, empty, first, last = walks
+        base = set(bases)
+        ok_start = [not base or f in base for f in first.tolist()]
+        ok_end = [e == int(j.jn) for e, j in zip(last.tolist(), model.joints)]
+        clean &= empty | (np.array(ok_start, bool) & np.array(ok_end, bool))
+    for pos, j in enumerate(model.joints):
         jn = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
             name = "xma" if j.xma < 0 else "xmoi"
             r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
                                        f"{name} = {getattr(j, name)} cannot be negative")
+        if walks is not None and clean[pos]:
+            continue   # runs from the base to its joint: nothing to report
         signed = [int(s) for s in j.path]
         if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
                 not _ends_known(signed, r):
