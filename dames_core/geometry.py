@@ -70,10 +70,15 @@ def _int_array(values):
     return a.astype(np.int64, copy=False)
 
 
-def _matrix(rows, cols, vals, shape, dense):
-    """The (rows, cols) -> vals matrix, repeated entries summed: dense or CSR."""
+def _matrix(rows, cols, vals, shape, dense, repeats=True):
+    """The (rows, cols) -> vals matrix, repeated entries summed: dense or CSR.
+    ``repeats=False`` promises that no (row, col) comes twice (a cheaper dense fill)."""
     if not dense:
         return sp.csr_array((vals, (rows, cols)), shape=shape)
+    if not repeats:
+        out = np.zeros(shape)
+        out[rows, cols] = vals
+        return out
     flat = np.bincount(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64),
                        weights=np.asarray(vals, float), minlength=shape[0] * shape[1])
     return flat.astype(float, copy=False).reshape(shape)   # (int when there is no entry)
@@ -95,9 +100,15 @@ def _lookup(numbers, index: dict):
     keys = _int_array(list(index))
     if keys is None or not keys.size:
         return np.full(numbers.shape, -1, np.int64)
+    vals = np.fromiter(index.values(), np.int64, len(index))
+    lo, hi = int(keys.min()), int(keys.max())
+    if hi - lo <= 4 * keys.size + 64:   # numbered about 1..n, as usual: a table
+        table = np.full(hi - lo + 1, -1, np.int64)
+        table[keys - lo] = vals
+        inside = (numbers >= lo) & (numbers <= hi)
+        return np.where(inside, table[np.where(inside, numbers - lo, 0)], -1)
     order = np.argsort(keys)
-    keys = keys[order]
-    vals = np.fromiter(index.values(), np.int64, len(index))[order]
+    keys, vals = keys[order], vals[order]
     pos = np.minimum(np.searchsorted(keys, numbers), keys.size - 1)
     return np.where(keys[pos] == numbers, vals[pos], -1)
 
@@ -124,20 +135,20 @@ class Geometry:
         self.gtc = np.array([float(e.gtc) * DEG for e in els])
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
-        def coord_matrix(numbers):
-            n = _int_array(numbers)
-            if n is None:
-                r, c, v = _coordinate_matrix(numbers, M)
-            else:   # the same entries as _coordinate_matrix, without a Python loop
-                k = np.abs(n) - 1
-                r = np.flatnonzero((k >= 0) & (k < M))
-                c, v = k[r], np.sign(n[r]).astype(float)
-            return _matrix(r, c, v, (nel, M), dense)
-
-        self.SL = coord_matrix([e.ivl for e in els])
-        self.SA = coord_matrix([e.ialv for e in els])
-        self.SGI = coord_matrix([e.igiv for e in els])
-        self.SGT = coord_matrix([e.igtv for e in els])
+        # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
+        signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
+        n = _int_array([x for four in signed for x in four])
+        if n is None:   # not all numpy integers: one value at a time
+            self.SL, self.SA, self.SGI, self.SGT = (
+                _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense)
+                for i in range(4))
+        else:   # the same entries as _coordinate_matrix, without a Python loop
+            n = n.reshape(nel, 4).T
+            k = np.abs(n) - 1
+            rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
+            self.SL, self.SA, self.SGI, self.SGT = (
+                _matrix(r, ki[r], np.sign(ni[r]).astype(float), (nel, M), dense, False)
+                for r, ki, ni in zip(rows, k, n))
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
         self.P = self._incidence([j.path for j in model.joints], e_index, nj)
