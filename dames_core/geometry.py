@@ -28,6 +28,9 @@ import scipy.sparse as sp
 
 DEG = np.pi / 180.0
 _DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
+#: index lists from this many entries are converted with numpy; shorter ones one value
+#: at a time, which costs less than numpy's ~1 us a call for a few values
+NUMPY_FROM = 64
 
 
 def _signed_index(n: int) -> tuple[int, float]:
@@ -77,7 +80,8 @@ def _matrix(rows, cols, vals, shape, dense, repeats=True):
         return sp.csr_array((vals, (rows, cols)), shape=shape)
     if not repeats:
         out = np.zeros(shape)
-        out[rows, cols] = vals
+        if len(rows):
+            out[rows, cols] = vals
         return out
     flat = np.bincount(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64),
                        weights=np.asarray(vals, float), minlength=shape[0] * shape[1])
@@ -137,11 +141,11 @@ class Geometry:
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
         signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
-        n = _int_array([x for four in signed for x in four])
-        if n is None:   # not all numpy integers: one value at a time
+        n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM else None
+        if n is None:   # few, or not all numpy integers: one value at a time
             self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense)
-                for i in range(4))
+                _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
+                        False) for i in range(4))
         else:   # the same entries as _coordinate_matrix, without a Python loop
             n = n.reshape(nel, 4).T
             k = np.abs(n) - 1
@@ -160,7 +164,7 @@ class Geometry:
     def _incidence(self, lists, e_index, nrows):
         """(nrows, nel): +-1 where row r's signed list names an element (sums repeats)."""
         lists = list(lists)
-        table = signed_lists(lists)
+        table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
         if table is not None:
             rows, signed = table
             cols = _lookup(np.abs(signed), e_index)

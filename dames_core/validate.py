@@ -20,12 +20,11 @@ import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
-from .geometry import Geometry, _int_array, _lookup, signed_lists
+from .geometry import NUMPY_FROM, Geometry, _int_array, _lookup, signed_lists
 from .io.deck import MAX_COUNT
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
-_NUMPY_WALKS = 100        # loop and path entries from which numpy checks them faster
 
 
 class _Report:
@@ -289,7 +288,7 @@ def _clean_walks(lists, elements, r):
     entry is no integer numpy holds or the lists are short (then the Python checks are
     cheaper); an empty list counts as clean.
     """
-    if sum(map(len, lists)) < _NUMPY_WALKS:
+    if sum(map(len, lists)) < NUMPY_FROM:
         return None
     table = signed_lists(lists)
     bad = r.numbers_broken("element", "nii", "nti")
