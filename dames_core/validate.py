@@ -288,7 +288,7 @@ def _clean_walks(lists, elements, r):
     entry is no integer numpy holds or the lists are short (then the Python checks are
     cheaper); an empty list counts as clean.
     """
-    if sum(map(len, lists)) < NUMPY_FROM:
+    if sum(map(len, lists)) < NUMPY_FROM or not elements:
         return None
     table = signed_lists(lists)
     bad = r.numbers_broken("element", "nii", "nti")
@@ -303,10 +303,11 @@ def _clean_walks(lists, elements, r):
     idx = _lookup(np.abs(signed), known)
     wrong = np.zeros(n, bool)
     wrong[rows[(idx < 0) | (signed == 0)]] = True
-    ends = ends.reshape(-1, 2)[np.maximum(idx, 0)]
+    idx = np.maximum(idx, 0)
+    nii, nti = ends[0::2][idx], ends[1::2][idx]   # (2-D fancy indexing is 10x slower)
     forward = signed > 0
-    start = np.where(forward, ends[:, 0], ends[:, 1])
-    end = np.where(forward, ends[:, 1], ends[:, 0])
+    start = np.where(forward, nii, nti)
+    end = np.where(forward, nti, nii)
     new_row = np.ones(rows.size, bool)   # rows ascend: each list is one run
     new_row[1:] = rows[1:] != rows[:-1]
     wrong[rows[1:][~new_row[1:] & (end[:-1] != start[1:])]] = True

@@ -33,6 +33,7 @@ def _initial_state(model):
     return q, qd
 
 
+@functools.lru_cache(maxsize=64)   # kept with the compiled section (a tree walk a run)
 def _reads_state(sec: CompiledSection) -> bool:
     """Whether any statement of the section reads the state (else its outputs are
     the same at every call: a #drive that only sets fpc to constants)."""
