@@ -456,12 +456,14 @@ def _freedom_places(roles, r):
 
 def _freedom_axes(model, roles, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
-    slot_angles = geometry.slot_angles(q0)
-    row = {int(e.ne): i for i, e in enumerate(model.elements)}
+    slot_angles = row = None   # built when a translation is shared
     for n, uses in sorted(roles.uses.items()):
-        if n == roles.restrained or uses[0][2] == "rotation" or \
+        if n == roles.restrained or uses[0][2] == "rotation" or len(uses) < 2 or \
                 any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
-            continue   # restrained, a rotation, or already reported
+            continue   # restrained, a rotation, used once, or already reported
+        if slot_angles is None:
+            slot_angles = geometry.slot_angles(q0)
+            row = {int(e.ne): i for i, e in enumerate(model.elements)}
         first = f"element {uses[0][0]} {_slot(uses[0][1], uses[0][2])}"
         angles = [slot_angles[row[ne], SLOTS.index((end, kind))] for ne, end, kind in uses]
         for (ne, end, kind), a in zip(uses[1:], angles[1:]):
