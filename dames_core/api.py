@@ -37,8 +37,10 @@ def save(model: Model, path) -> None:
 
 def options_for(model: Model, overrides: dict) -> dict:
     """The run options: the project's settings, overridden by the caller's keywords."""
-    opts = dataclasses.asdict(model.settings)
-    opts.pop("gui", None)
+    # the fields one by one: asdict() would deep-copy the gui layout only to drop it
+    # (every other setting is a number, a flag or a name)
+    opts = {f.name: getattr(model.settings, f.name) for f in dataclasses.fields(model.settings)
+            if f.name != "gui"}
     unknown = sorted(set(overrides) - set(opts))
     if unknown:
         raise UsageError(f"unknown run option(s): {', '.join(unknown)}; "

@@ -155,11 +155,22 @@ class Geometry:
                 for r, ki, ni in zip(rows, k, n))
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
-        self.P = self._incidence([j.path for j in model.joints], e_index, nj)
+        # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
+        # chain); the paths are copied now, so P is that of the model as it was
+        self._paths = [list(j.path) for j in model.joints]
+        self._P = None
         # joints at the ends of every element (-1 when the joint number is unknown)
         self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
         self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
         self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+
+    @property
+    def P(self):
+        """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
+        if self._P is None:
+            self._P = self._incidence(self._paths, self.element_index, self.nj)
+            self._paths = None
+        return self._P
 
     def _incidence(self, lists, e_index, nrows):
         """(nrows, nel): +-1 where row r's signed list names an element (sums repeats)."""

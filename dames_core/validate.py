@@ -133,7 +133,8 @@ def _number_types(model, r) -> bool:
     records += [("primary", p.k, p) for p in model.primaries]
     for record, number, rec in records:
         for name in _float_fields(type(rec)):
-            if not _finite(getattr(rec, name)):
+            value = getattr(rec, name)
+            if not (type(value) is float and value - value == 0.0) and not _finite(value):
                 r.error(record, number, name,
                         f"{name} = {getattr(rec, name)!r} must be a finite number")
     for i, value in enumerate(model.estimates, 1):
@@ -227,11 +228,12 @@ def _element_records(model, joints, r):
             r.warn("element", ne, zero,
                    f"element {ne} has {zero} = 0 but is not virtual (ar = {e.ar}, ami = "
                    f"{e.ami}): it has no {'axial' if zero == 'ar' else 'bending'} stiffness")
+        virtual = e.is_virtual
         for name, n in zip(SLOT_NAMES, e.N):
             if int(n) < 0:
                 r.error("element", ne, name,
                         f"freedom number {name} = {n} of element {ne} cannot be negative")
-            elif int(n) == 0 and not e.is_virtual:
+            elif int(n) == 0 and not virtual:
                 r.error("element", ne, name,
                         f"element {ne} is elastic (ar = {e.ar}, ami = {e.ami}) but has no "
                         f"freedom number in {name}; only virtual elements (ar = ami = 0) "
