@@ -126,7 +126,7 @@ class Geometry:
         self.nel = nel = len(els)
         self.element_numbers = [int(e.ne) for e in els]
         self.joint_numbers = [int(j.jn) for j in model.joints]
-        self.nj = nj = len(self.joint_numbers)
+        self.nj = len(self.joint_numbers)
         self.nl = nl = len(model.loops)
         e_index = {ne: i for i, ne in enumerate(self.element_numbers)}
         j_index = {jn: i for i, jn in enumerate(self.joint_numbers)}
