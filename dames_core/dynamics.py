@@ -60,24 +60,29 @@ class _Selector:
     """
 
     def __init__(self, S, M):
-        S = sp.coo_array(S)
-        S.eliminate_zeros()
-        order = np.argsort(S.row, kind="stable")
-        self.rows = S.row[order]
-        self.cols = S.col[order]
-        self.signs = S.data[order].astype(float)
+        if sp.issparse(S):
+            S = sp.coo_array(S)
+            S.eliminate_zeros()
+            order = np.argsort(S.row, kind="stable")
+            rows, cols, signs = S.row[order], S.col[order], S.data[order]
+        else:   # numpy's nonzero is row-major: the rows ascend, as the stable sort gives
+            rows, cols = np.nonzero(S)
+            signs = S[rows, cols]
+        self.rows, self.cols, self.signs = rows, cols, signs.astype(float)
         self.M = M
-        self.matrix = sp.csr_array((self.signs, (np.arange(order.size), self.cols)),
-                                   shape=(order.size, M))
-        self.matrix_t = self.matrix.T.tocsr()
-        if order.size * M <= 4096:      # small models: dense products have less overhead
-            self.matrix_t = self.matrix_t.toarray()
+        self._matrix_t = None   # S^T over the used rows: only a non-injective S needs it
         self.injective = np.unique(self.cols).size == self.cols.size
         self.identity = (self.injective and self.cols.size == M
                          and np.array_equal(self.cols, np.arange(M))
                          and bool(np.all(self.signs == 1.0)))
-        self._ix = np.ix_(self.cols, self.cols)
-        self._ss = np.outer(self.signs, self.signs)
+
+    @property
+    def matrix_t(self):
+        if self._matrix_t is None:
+            n = self.rows.size
+            m = sp.csr_array((self.signs, (self.cols, np.arange(n))), shape=(self.M, n))
+            self._matrix_t = m.toarray() if n * self.M <= 4096 else m  # small: dense is faster
+        return self._matrix_t
 
     def spread(self, x):
         """S^T x (M,) for x over the used rows."""
