@@ -8,7 +8,8 @@ step-size control, initial step and 7th-order dense output, ported line by line)
 run gives scipy's steps to rounding; the tests compare both paths.
 
 Python calls :func:`advance` in chunks (at most ``max_evals`` evaluations or a full
-output buffer per call) so that progress, cancel and Ctrl+C keep working.
+output buffer per call) so that progress, cancel and Ctrl+C keep working; the kernels
+release the GIL (``nogil``), so the desktop program paints while its worker integrates.
 """
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ def workspace(n, M, nel):
     return np.zeros(2 * M + 12 * nel + M + M * M + n * n + n)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cholesky_solve(A, x, n):
     """A x = b in place (x holds b): Cholesky A = C C^T, C in A's lower triangle.
     False when A is not positive definite (or not finite)."""
@@ -72,7 +73,7 @@ def _cholesky_solve(A, x, n):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rhs(t, y, ip, fp, out):
     """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive."""
     prim, lr, lc, ar, ac = ip
@@ -179,12 +180,12 @@ def rhs(t, y, ip, fp, out):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rms(x):
     return np.sqrt(np.sum(x * x) / x.size)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def initial_step(t0, y0, f0, t_bound, rtol, atol, ip, fp, work):
     """scipy's select_initial_step (Hairer, Norsett, Wanner II.4) for DOP853."""
     interval = abs(t_bound - t0)
@@ -204,7 +205,7 @@ def initial_step(t0, y0, f0, t_bound, rtol, atol, ip, fp, work):
     return min(100.0 * h0, h1, interval), ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dense_coefficients(K, y_old, y, f, h, t_old, A, C, D, F, ip, fp):
     """The 7th-order interpolant's coefficients F (7, n) of the last step (3 more stages)."""
     ok = True
@@ -227,7 +228,7 @@ def _dense_coefficients(K, y_old, y, f, h, t_old, A, C, D, F, ip, fp):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dense_value(F, t_old, h, y_old, t, out):
     x = (t - t_old) / h
     y = np.zeros(y_old.size)
@@ -240,7 +241,7 @@ def _dense_value(F, t_old, h, y_old, t, out):
     out[:] = y + y_old
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3, E5, D):
     """Integrate on from st = [t, h_abs, t_old, h_prev, rtol, atol, tiny, pending]
     and fill ``out`` with the states at grid[i], grid[i+1], ...
