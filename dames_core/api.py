@@ -55,11 +55,16 @@ def iterate(model: Model, **options) -> Iterator[Progress]:
     Validates first: a model with errors raises :class:`ModelError`, listing all.
     """
     from .analyses import solver_for
+    from .analyses.common import VALIDATED
     from .validate import validate
-    problems = [p for p in validate(model) if p.severity == "error"]
+    kept = {}
+    problems = [p for p in validate(model, keep=kept) if p.severity == "error"]
     if problems:
         raise ModelError(problems)
     opts = options_for(model, options)
+    # the run starts from validate's geometry and freedom roles (Setup): at 1e5
+    # freedoms each costs ~0.3 s to build again; the model is a snapshot from here on
+    opts[VALIDATED] = dict(kept, model=model)
     solve = solver_for(model.kind)
     return _single_threaded_blas(solve(model, opts))
 

@@ -16,7 +16,10 @@ x', y' translations at its initial joint ``nii``, then the same at ``nti``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from itertools import chain
+
+import numpy as np
 
 #: (end, kind) of N1..N6, in the order of the rows of thesis eq. 22
 SLOTS = (("i", "rotation"), ("i", "x"), ("i", "y"),
@@ -26,19 +29,46 @@ SLOT_NAMES = ("N1", "N2", "N3", "N4", "N5", "N6")
 _KIND_TEXT = {"rotation": "rotation", "x": "translation along x'", "y": "translation along y'"}
 
 
-@dataclass
 class FreedomRoles:
     """Who is who among the freedom numbers of a model (see the module docstring)."""
 
-    restrained: int | None   #: largest freedom number used by a non-virtual element
-    primary: dict            #: freedom number -> primary coordinate k (the first record naming it)
-    active: list             #: sorted active freedom numbers
-    index: dict              #: active freedom number -> 0-based stiffness-matrix row
-    uses: dict               #: freedom number -> [(ne, 'i'|'t', 'rotation'|'x'|'y'), ...]
-    #: freedom number -> every primary coordinate naming it (Example 7: 4 -> [4, 5])
-    primary_coordinates: dict = field(default_factory=dict)
-    #: element number -> (nii, nti), to place a use at its joint
-    element_joints: dict = field(default_factory=dict)
+    def __init__(self, restrained, primary, active, index, uses=None, primary_coordinates=None,
+                 element_joints=None, table=None):
+        self.restrained: int | None = restrained   #: largest number of a non-virtual element
+        self.primary: dict = primary   #: freedom number -> primary k (the first record naming it)
+        self.active: list = active     #: sorted active freedom numbers
+        self.index: dict = index       #: active freedom number -> 0-based stiffness-matrix row
+        #: freedom number -> every primary coordinate naming it (Example 7: 4 -> [4, 5])
+        self.primary_coordinates: dict = primary_coordinates or {}
+        #: the uses as arrays (:class:`UseTable`) when read with numpy, else None
+        self.table = table
+        self._uses = uses
+        self._element_joints = element_joints
+
+    @property
+    def uses(self) -> dict:
+        """freedom number -> [(ne, 'i'|'t', 'rotation'|'x'|'y'), ...] in element order."""
+        if self._uses is None:   # from the table, on first use (400k tuples at 1e5 freedoms)
+            t, uses = self.table, {}
+            for n, ne, s in zip(t.number.tolist(), t.ne.tolist(), t.slot.tolist()):
+                uses.setdefault(n, []).append((ne, *SLOTS[s]))
+            self._uses = uses
+        return self._uses
+
+    @property
+    def element_joints(self) -> dict:
+        """element number -> (nii, nti) of the non-virtual elements, to place a use."""
+        if self._element_joints is None:
+            t = self.table
+            self._element_joints = dict(zip(t.element_ne.tolist(),
+                                            zip(t.element_nii.tolist(), t.element_nti.tolist())))
+        return self._element_joints
+
+    def numbers(self) -> list:
+        """The freedom numbers used by non-virtual elements (the keys of ``uses``)."""
+        if self._uses is None:
+            return np.unique(self.table.number).tolist()
+        return list(self._uses)
 
     @property
     def n_active(self) -> int:
@@ -87,18 +117,54 @@ class FreedomRoles:
         return f"{text}, {kinds} at joint{'s' if len(joints) > 1 else ''} {where}"
 
 
-def freedom_roles(model) -> FreedomRoles:
-    """Read the roles of the freedom numbers from the model's element and primary records."""
-    uses: dict = {}
-    element_joints = {}
-    for e in model.elements:
-        if e.is_virtual:
-            continue
-        element_joints[int(e.ne)] = (int(e.nii), int(e.nti))
-        for n, (end, kind) in zip(e.N, SLOTS):
-            if int(n) > 0:
-                uses.setdefault(int(n), []).append((int(e.ne), end, kind))
-    restrained = max(uses) if uses else None
+@dataclass
+class UseTable:
+    """The uses of freedom numbers by non-virtual elements as arrays, in element then slot
+    order (the order of ``uses``): a large model's checks run on these with numpy."""
+
+    number: np.ndarray       #: freedom number of each use
+    ne: np.ndarray           #: element number of each use
+    slot: np.ndarray         #: 0..5: N1..N6
+    joint: np.ndarray        #: joint number where the use sits (nii or nti)
+    element_ne: np.ndarray   #: the non-virtual elements' numbers, nii and nti
+    element_nii: np.ndarray
+    element_nti: np.ndarray
+
+
+def _use_table(cols):
+    """The :class:`UseTable` from the element columns, or None when a field is no plain
+    int (ar, ami a float or int)."""
+    ne, nii, nti = (cols.array(name) for name in ("ne", "nii", "nti"))
+    N, virtual = cols.slots(), cols.virtual()
+    if ne is None or nii is None or nti is None or N is None or virtual is None:
+        return None
+    elastic = ~virtual
+    ne, nii, nti, N = ne[elastic], nii[elastic], nti[elastic], N[elastic]
+    k, slot = np.nonzero(N > 0)   # row-major: element order, then slot order
+    joint = np.where(slot < 3, nii[k], nti[k])
+    return UseTable(N[k, slot], ne[k], slot, joint, ne, nii, nti)
+
+
+def freedom_roles(model, columns=None) -> FreedomRoles:
+    """Read the roles of the freedom numbers from the model's element and primary records
+    (``columns``: the :class:`~dames_core.geometry.Columns` of the elements, when read)."""
+    from .geometry import element_columns
+    cols = columns if columns is not None else element_columns(model)
+    table = _use_table(cols) if cols is not None else None
+    uses = element_joints = None
+    if table is not None:
+        used = np.unique(table.number)
+        restrained = int(used[-1]) if used.size else None
+    else:
+        uses, element_joints = {}, {}
+        for e in model.elements:
+            if e.is_virtual:
+                continue
+            element_joints[int(e.ne)] = (int(e.nii), int(e.nti))
+            for n, (end, kind) in zip(e.N, SLOTS):
+                if int(n) > 0:
+                    uses.setdefault(int(n), []).append((int(e.ne), end, kind))
+        restrained = max(uses) if uses else None
 
     primary_coordinates: dict = {}
     for p in model.primaries:
@@ -106,8 +172,11 @@ def freedom_roles(model) -> FreedomRoles:
             primary_coordinates.setdefault(int(p.npf), []).append(int(p.k))
     primary = {n: ks[0] for n, ks in primary_coordinates.items()}
 
-    active = sorted(n for n in uses if n != restrained and n not in primary)
-    index = {n: i for i, n in enumerate(active)}
+    if table is not None:
+        active = [n for n in used.tolist() if n != restrained and n not in primary]
+    else:
+        active = sorted(n for n in uses if n != restrained and n not in primary)
+    index = dict(zip(active, range(len(active))))
     return FreedomRoles(restrained=restrained, primary=primary, active=active, index=index,
                         uses=uses, primary_coordinates=primary_coordinates,
-                        element_joints=element_joints)
+                        element_joints=element_joints, table=table)

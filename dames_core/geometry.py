@@ -22,6 +22,7 @@ Index arrays are built once per model; nothing here loops over elements.
 from __future__ import annotations
 
 from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 import scipy.sparse as sp
@@ -117,14 +118,88 @@ def _lookup(numbers, index: dict):
     return np.where(keys[pos] == numbers, vals[pos], -1)
 
 
+class Columns:
+    """Fields of many records of one list as arrays, each field read once: validate(), the
+    freedom roles and the geometry of a run share one reading (fetching one field of
+    1e5 elements costs ~5 ms).  Field by field rather than a tuple per record: 1e5 new
+    tuples set off the garbage collector over the whole model."""
+
+    def __init__(self, records):
+        self.records = records
+        self._values, self._types, self._arrays = {}, {}, {}
+
+    def __len__(self):
+        return len(self.records)
+
+    def values(self, name) -> list:
+        if name not in self._values:
+            self._values[name] = vals = list(map(attrgetter(name), self.records))
+            self._types[name] = set(map(type, vals))
+        return self._values[name]
+
+    def array(self, name, types=(int,), dtype=np.int64):
+        """The field as an array; None when a value's type is not one of ``types``
+        (the callers then read value by value, keeping int()'s and float()'s meaning)."""
+        vals = self.values(name)
+        if not self._types[name] <= set(types):
+            return None
+        key = (name, np.dtype(dtype).char)
+        if key not in self._arrays:
+            try:
+                self._arrays[key] = np.fromiter(vals, dtype, len(vals))
+            except OverflowError:
+                self._arrays[key] = None
+        return self._arrays[key]
+
+    def slots(self, name="N", width=6):
+        """A tuple field of ``width`` plain ints per record as an (n, width) array, or None."""
+        key = (name, "slots")
+        if key not in self._arrays:
+            vals, out = self.values(name), None
+            if self._types[name] == {tuple} and set(map(len, vals)) == {width} and \
+                    set(map(type, chain.from_iterable(vals))) == {int}:
+                try:
+                    out = np.fromiter(chain.from_iterable(vals), np.int64,
+                                      width * len(vals)).reshape(-1, width)
+                except OverflowError:
+                    pass
+            self._arrays[key] = out
+        return self._arrays[key]
+
+    def virtual(self):
+        """Which elements are virtual (ar = ami = 0), or None (then ask each record)."""
+        ar, ami = (self.array(n, (int, float), float) for n in ("ar", "ami"))
+        return None if ar is None or ami is None else (ar == 0) & (ami == 0)
+
+
+def element_columns(model) -> Columns | None:
+    """The :class:`Columns` of the model's elements when there are enough to pay for
+    numpy (else None: one value at a time is cheaper)."""
+    return Columns(model.elements) if len(model.elements) >= NUMPY_FROM else None
+
+
+_SIGNED = ("ivl", "ialv", "igiv", "igtv")
+
+
+def _read_columns(cols: Columns) -> dict | None:
+    """The element fields the geometry reads, as arrays; None when one is no plain
+    number (then every value goes through int() or float(), as it always did)."""
+    out = {n: cols.array(n) for n in ("ne", "nii", "nti") + _SIGNED}
+    out.update({n: cols.array(n, (int, float), float) for n in ("cl", "alc", "gic", "gtc")})
+    out["virtual"] = cols.virtual()
+    return None if any(v is None for v in out.values()) else out
+
+
 class Geometry:
     """The model's topology as index arrays, and its vectorised geometric terms."""
 
-    def __init__(self, model):
+    def __init__(self, model, columns: Columns | None = None):
         els = list(model.elements)
         self.M = M = int(model.char.nco)
         self.nel = nel = len(els)
-        self.element_numbers = [int(e.ne) for e in els]
+        cols = columns if columns is not None else element_columns(model)
+        read = _read_columns(cols) if cols is not None else None
+        self.element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
         self.joint_numbers = [int(j.jn) for j in model.joints]
         self.nj = len(self.joint_numbers)
         self.nl = nl = len(model.loops)
@@ -133,15 +208,23 @@ class Geometry:
         self.element_index = e_index
         self.joint_index = j_index
 
-        self.cl = np.array([float(e.cl) for e in els])
-        self.alc = np.array([float(e.alc) * DEG for e in els])
-        self.gic = np.array([float(e.gic) * DEG for e in els])
-        self.gtc = np.array([float(e.gtc) * DEG for e in els])
+        if read:
+            self.cl = read["cl"].copy()
+            self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
+        else:
+            self.cl = np.array([float(e.cl) for e in els])
+            self.alc = np.array([float(e.alc) * DEG for e in els])
+            self.gic = np.array([float(e.gic) * DEG for e in els])
+            self.gtc = np.array([float(e.gtc) * DEG for e in els])
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
-        signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
-        n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM else None
+        if read:
+            n = np.stack([read[k] for k in _SIGNED]).T.ravel()
+        else:
+            signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
+            n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
+                else None
         if n is None:   # few, or not all numpy integers: one value at a time
             self.SL, self.SA, self.SGI, self.SGT = (
                 _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
@@ -160,9 +243,14 @@ class Geometry:
         self._paths = [list(j.path) for j in model.joints]
         self._P = None
         # joints at the ends of every element (-1 when the joint number is unknown)
-        self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
-        self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
-        self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+        if read:
+            self.nii = _lookup(read["nii"], j_index).astype(int)
+            self.nti = _lookup(read["nti"], j_index).astype(int)
+            self.virtual = read["virtual"]
+        else:
+            self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
+            self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
+            self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
 
     @property
     def P(self):

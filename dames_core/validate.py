@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import fields
+from itertools import chain
 
 import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
-from .geometry import NUMPY_FROM, Geometry, _int_array, _lookup, signed_lists
+from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
+    signed_lists
 from .io.deck import MAX_COUNT
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
@@ -54,26 +56,35 @@ class _Report:
         return (record, number) not in self.broken
 
 
-def validate(model) -> list[Problem]:
-    """Every problem of ``model``: errors and warnings, grouped by check."""
+def validate(model, keep: dict | None = None) -> list[Problem]:
+    """Every problem of ``model``: errors and warnings, grouped by check.
+
+    ``keep``, a dict, receives the ``roles`` and ``geometry`` built on the way, for a run
+    of the same, unchanged model to start from (:func:`dames_core.api.iterate`).
+    """
     r = _Report()
-    if not _number_types(model, r):
+    columns = element_columns(model)   # each element field read once, for every check
+    if not _number_types(model, columns, r):
         return r.problems   # every later check counts and computes with these
     _characteristic(model, r)
     elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
     joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
     _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
-    _element_records(model, joints, r)
+    _element_records(model, columns, joints, r)
     _loops(model, elements, r)
     _joint_paths(model, elements, r)
     _variable_masses(model, elements, joints, r)
-    roles = freedom_roles(model)
+    roles = freedom_roles(model, columns)
+    if keep is not None:
+        keep["roles"] = roles
     _freedom_places(roles, r)
     _primaries(model, elements, roles, r)
     if not 0 <= model.char.nco <= MAX_COUNT:
         return r.problems   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
-    geometry = Geometry(model)
+    geometry = Geometry(model, columns)
+    if keep is not None:
+        keep["geometry"] = geometry
     _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, geometry, q0, r)
     _code(model, r)
@@ -118,7 +129,7 @@ def _numbered(records, attr, count, record, count_field, r) -> dict:
 
 
 # -- the characteristic record -----------------------------------------------------------
-def _number_types(model, r) -> bool:
+def _number_types(model, columns, r) -> bool:
     """Counts are integers, real fields finite numbers.  The readers make sure of it; a
     model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
     before = len(r.problems)
@@ -126,12 +137,15 @@ def _number_types(model, r) -> bool:
         value = getattr(model.char, name)
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
-    records = [("characteristic", None, model.char)]
-    records += [("element", e.ne, e) for e in model.elements]
-    records += [("joint", j.jn, j) for j in model.joints]
-    records += [("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)]
-    records += [("primary", p.k, p) for p in model.primaries]
-    for record, number, rec in records:
+    groups = [[("characteristic", None, model.char)]]
+    if not _all_finite(model.elements, columns):
+        groups.append([("element", e.ne, e) for e in model.elements])
+    joints = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
+    if not _all_finite(model.joints, joints):
+        groups.append([("joint", j.jn, j) for j in model.joints])
+    groups.append([("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)])
+    groups.append([("primary", p.k, p) for p in model.primaries])
+    for record, number, rec in chain.from_iterable(groups):
         for name in _float_fields(type(rec)):
             value = getattr(rec, name)
             if not (type(value) is float and value - value == 0.0) and not _finite(value):
@@ -145,6 +159,18 @@ def _number_types(model, r) -> bool:
 
 
 _FLOAT_FIELDS: dict = {}   # record class -> its float fields (fields() is slow per record)
+
+
+def _all_finite(records, columns) -> bool:
+    """Every float field of many ``records`` (of one class) is a finite float: checked
+    with numpy, field by field.  False says: check them record by record."""
+    if columns is None or len(set(map(type, records))) != 1:
+        return False
+    for name in _float_fields(type(records[0])):
+        col = columns.array(name, (float,), float)
+        if col is None or not np.isfinite(col).all():
+            return False
+    return True
 
 
 def _float_fields(cls) -> tuple:
@@ -201,9 +227,9 @@ def _characteristic(model, r):
 
 
 # -- element records -----------------------------------------------------------------------
-def _element_records(model, joints, r):
+def _element_records(model, columns, joints, r):
     nco = model.char.nco
-    for e in model.elements:
+    for e in _elements_to_check(model, columns, joints):
         ne = int(e.ne)
         for name, what in (("nii", "initial"), ("nti", "terminal")):
             j = int(getattr(e, name))
@@ -238,6 +264,34 @@ def _element_records(model, joints, r):
                         f"element {ne} is elastic (ar = {e.ar}, ami = {e.ami}) but has no "
                         f"freedom number in {name}; only virtual elements (ar = ami = 0) "
                         "may use 0")
+
+
+def _elements_to_check(model, columns, joints) -> list:
+    """The elements :func:`_element_records` may find a problem with: with numpy, the
+    ones failing a check (in order); all of them when few or a field is no plain number.
+    """
+    els, nco = model.elements, model.char.nco
+    if columns is None:
+        return els
+    cols = {name: columns.array(name) for name in
+            ("ne", "nii", "nti", "ivl", "ialv", "igiv", "igtv")}
+    ar, ami = (columns.array(name, (int, float), float) for name in ("ar", "ami"))
+    N = columns.slots()
+    if any(c is None for c in cols.values()) or ar is None or ami is None or N is None:
+        return els
+    try:
+        known = np.fromiter(joints, np.int64, len(joints))
+    except OverflowError:
+        return els
+    nii, nti = cols["nii"], cols["nti"]
+    bad = ~np.isin(nii, known) | ~np.isin(nti, known) | (nii == nti)
+    if nco >= 0:
+        for name in ("ivl", "ialv", "igiv", "igtv"):
+            bad |= np.abs(cols[name]) > nco
+    bad |= (ar < 0) | (ami < 0) | ((ar == 0) != (ami == 0))
+    virtual = (ar == 0) & (ami == 0)
+    bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~virtual)
+    return [els[i] for i in np.flatnonzero(bad)]
 
 
 def _element_lengths(model, geometry, q0, r):
@@ -426,9 +480,10 @@ def _variable_masses(model, elements, joints, r):
 # -- freedom numbers -------------------------------------------------------------------------
 def _freedom_places(roles, r):
     """Each active or primary freedom sits at one joint, either as a rotation or a shift."""
-    for n, uses in sorted(roles.uses.items()):
+    for n in _mixed_freedoms(roles):
         if n == roles.restrained:
             continue
+        uses = roles.uses[n]
         joints = roles.joints_of(n)
         if len(joints) > 1:
             ne, end, kind = next(u for u in uses if roles.joint_at(u) != roles.joint_at(uses[0]))
@@ -444,7 +499,7 @@ def _freedom_places(roles, r):
                     f"({_uses_text(uses)})")
     # counted, not listed: a mistyped restrained number (1e9) must not build a huge list
     top = roles.restrained or 0
-    used = {n for n in set(roles.uses) | set(roles.primary) if 0 < n < top}
+    used = {n for n in set(roles.numbers()) | set(roles.primary) if 0 < n < top}
     n_unused = max(top - 1, 0) - len(used)
     if n_unused:
         shown = [n for n in range(1, min(top, len(used) + 12)) if n not in used][:10]
@@ -456,10 +511,71 @@ def _freedom_places(roles, r):
                "used by no elastic element")
 
 
+def _grouped_uses(roles):
+    """The use table sorted by freedom number (element order kept within one number) and
+    the start of each number's run; None when the roles were read value by value or
+    element numbers repeat (a use's joint is then that of the last element so numbered)."""
+    t = roles.table
+    if t is None or np.unique(t.element_ne).size != t.element_ne.size:
+        return None
+    order = np.argsort(t.number, kind="stable")
+    number = t.number[order]
+    heads = np.flatnonzero(np.r_[True, number[1:] != number[:-1]]) if number.size else \
+        np.zeros(0, np.int64)
+    return order, number, heads
+
+
+def _mixed_freedoms(roles) -> list:
+    """Sorted freedom numbers used at more than one joint or both as a rotation and a
+    translation: all of them when numpy cannot tell."""
+    grouped = _grouped_uses(roles)
+    if grouped is None:
+        return sorted(roles.uses)
+    order, number, heads = grouped
+    if not number.size:
+        return []
+    joint, rotation = roles.table.joint[order], roles.table.slot[order] % 3 == 0
+    mixed = (np.minimum.reduceat(joint, heads) != np.maximum.reduceat(joint, heads)) | \
+        (np.minimum.reduceat(rotation, heads) != np.maximum.reduceat(rotation, heads))
+    mixed &= number[heads] != roles.restrained   # held at every support: never reported
+    return number[heads[mixed]].tolist()
+
+
+def _shared_translations(roles, geometry, q0, r) -> list:
+    """Sorted freedom numbers that :func:`_freedom_axes` must look at: shared, first used
+    as a translation, and with a use off the first one's axis or an element reported
+    at one of its slots (all of them when numpy cannot tell)."""
+    grouped = _grouped_uses(roles)
+    if grouped is None:
+        return sorted(roles.uses)
+    order, number, heads = grouped
+    if not number.size:
+        return []
+    t = roles.table
+    slot, ne = t.slot[order], t.ne[order]
+    sizes = np.diff(np.r_[heads, number.size])
+    first = np.repeat(heads, sizes)   # the first use of each use's number
+    look = (sizes >= 2) & (slot[heads] % 3 != 0) & (number[heads] != roles.restrained)
+    reported = np.zeros(number.size, bool)
+    for s, name in enumerate(SLOT_NAMES):   # the loop skips a number with a reported slot
+        broken = r.broken_numbers.get(("element", name))
+        if broken:
+            reported |= (slot == s) & np.isin(ne, np.fromiter(broken, np.int64, len(broken)))
+    look &= ~np.logical_or.reduceat(reported, heads)
+    if not look.any():
+        return []
+    row = _lookup(ne, {n: i for i, n in enumerate(geometry.element_numbers)})
+    angles = geometry.slot_angles(q0)[row, slot]
+    off = np.degrees(np.angle(np.exp(1j * (angles - angles[first]))))
+    odd = np.logical_or.reduceat(np.abs(off) > 1e-6, heads)
+    return number[heads[look & odd]].tolist()
+
+
 def _freedom_axes(model, roles, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
     slot_angles = row = None   # built when a translation is shared
-    for n, uses in sorted(roles.uses.items()):
+    for n in _shared_translations(roles, geometry, q0, r):
+        uses = roles.uses[n]
         if n == roles.restrained or uses[0][2] == "rotation" or len(uses) < 2 or \
                 any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
             continue   # restrained, a rotation, used once, or already reported

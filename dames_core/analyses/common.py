@@ -8,11 +8,15 @@ import numpy as np
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
+from ..freedoms import freedom_roles
 from ..geometry import Geometry
 from ..kinematics import Kinematics
 from ..results import ResultsBuilder
 
 
+#: the run-options key under which api.iterate hands validate()'s geometry and roles to
+#: Setup (no user option: options_for refuses unknown names)
+VALIDATED = "_validated"
 #: longest time history (steps) and largest results (bytes) a run may allocate
 MAX_STEPS = 10**7
 MAX_RESULTS_BYTES = 2 * 1024**3
@@ -42,9 +46,20 @@ class Setup:
         self.kind = kind
         self.uc = UserCode.from_model(model, derive=opts.get("derive", True),
                                       check=opts.get("check_derivatives", True))
-        self.geom = Geometry(model)
+        kept = opts.get(VALIDATED) or {}
+        if kept.get("model") is not model:   # built by validate() from this very model only
+            kept = {}
+        self.geom = kept["geometry"] if "geometry" in kept else Geometry(model)
+        self._roles = kept.get("roles")
         self.system = ConstraintSystem(model, self.uc, self.geom)
         self.n_free = n_free   # number of elastic freedoms in X (0 for kinematics)
+
+    @property
+    def roles(self):
+        """The freedom roles (:func:`dames_core.freedoms.freedom_roles`), built once."""
+        if self._roles is None:
+            self._roles = freedom_roles(self.model)
+        return self._roles
 
     def kinematics(self, unknown=None) -> Kinematics:
         return Kinematics(self.system, unknown, tolerance=self.opts.get("tolerance", 1e-10),

@@ -27,7 +27,6 @@ import numpy as np
 
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
-from ..freedoms import freedom_roles
 from ..inertia import MassModel
 from ..integrators import IntegrationError, check_choice, integrate
 from ..virtual_work import GeneralizedForces
@@ -63,7 +62,7 @@ class Forward:
         self.ordinary = np.flatnonzero(mask)
         self.kin = setup.kinematics(unknown=self.ordinary)
         self.kin.check_counts()
-        self.roles = freedom_roles(model)
+        self.roles = setup.roles
         self.masses = MassModel(model, g)
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
         self.eom = EquationsOfMotion(g, self.masses, self.forces,

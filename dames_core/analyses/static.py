@@ -19,7 +19,7 @@ class StructureStep:
 
     def __init__(self, setup: Setup):
         self.setup = setup
-        self.structure = Structure(setup.model, setup.geom)
+        self.structure = Structure(setup.model, setup.geom, roles=setup.roles)
         self.loads = LoadVector(setup.model, self.structure)
         st = self.structure
         setup.n_free = st.n_active
