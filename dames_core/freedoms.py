@@ -45,6 +45,19 @@ class FreedomRoles:
         self._uses = uses
         self._element_joints = element_joints
 
+    _FIELDS = ("restrained", "primary", "active", "index", "uses", "primary_coordinates",
+               "element_joints")
+    __hash__ = None
+
+    def __eq__(self, other):
+        if not isinstance(other, FreedomRoles):
+            return NotImplemented
+        return all(getattr(self, f) == getattr(other, f) for f in self._FIELDS)
+
+    def __repr__(self):
+        return f"FreedomRoles(restrained={self.restrained}, primary={self.primary}, " \
+               f"{self.n_active} active)"
+
     @property
     def uses(self) -> dict:
         """freedom number -> [(ne, 'i'|'t', 'rotation'|'x'|'y'), ...] in element order."""
