@@ -75,7 +75,10 @@ def _single_threaded_blas(gen):
     The systems of a time step are small: with OpenBLAS's threads a 128 x 128
     Cholesky took 235 ms on a loaded 2-core machine instead of 0.7 ms.
     """
-    with _blas_controller().limit(limits=1):
+    blas = _blas_controller()
+    if all(lib.num_threads == 1 for lib in blas.lib_controllers):
+        return (yield from gen)   # one thread already: limit() would cost more than the run
+    with blas.limit(limits=1):
         return (yield from gen)
 
 

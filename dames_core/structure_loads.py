@@ -104,8 +104,8 @@ class LoadVector:
         force[:, 1] -= m * self.masses.gravity
         _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
         moment = -I * thdd
-        angles = st.geom.slot_angles(q)[st.elastic]
         self._check_homeless(force, moment, t)
+        angles = st.geom.slot_angles(q)[st.elastic]
         j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
         k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
         for axis in (1, 2):      # x' then y': the global force's component on each axis

@@ -341,11 +341,13 @@ def _clean_walks(lists, elements, r):
     report in order.
 
     Returns (clean, empty, first start joint, last end joint) per list, or None when an
-    entry is no integer numpy holds or the lists are short (then the Python checks are
-    cheaper); an empty list counts as clean.
+    entry is no integer numpy holds; an empty list counts as clean.  Short lists are
+    walked value by value (cheaper than numpy's ~1 us a call).
     """
-    if sum(map(len, lists)) < NUMPY_FROM or not elements:
+    if not elements or not lists:
         return None
+    if sum(map(len, lists)) < NUMPY_FROM:
+        return _clean_walks_by_value(lists, elements, r)
     table = signed_lists(lists)
     bad = r.numbers_broken("element", "nii", "nti")
     known = {n: i for i, n in enumerate(elements) if n not in bad}
@@ -375,6 +377,38 @@ def _clean_walks(lists, elements, r):
     empty = np.ones(n, bool)
     empty[rows] = False
     return ~wrong, empty, first, last
+
+
+def _clean_walks_by_value(lists, elements, r):
+    """:func:`_clean_walks` for a few short lists, value by value (cheaper than numpy);
+    None when an entry is no plain int (the per-entry checks then convert it)."""
+    bad = r.numbers_broken("element", "nii", "nti")
+    ends = {n: (e.nii, e.nti) for n, e in elements.items() if n not in bad}
+    if not all(type(x) is int for pair in ends.values() for x in pair):
+        return None
+    clean, empty, first, last = [], [], [], []
+    for signed in lists:
+        ok, start, prev = True, -1, None
+        for s in signed:
+            if type(s) is not int:
+                return None
+            pair = ends.get(abs(s)) if s else None
+            if pair is None:
+                ok = False
+                break
+            a, b = pair if s > 0 else pair[::-1]
+            if prev is None:
+                start = a
+            elif a != prev:
+                ok = False
+                break
+            prev = b
+        clean.append(ok)
+        empty.append(not signed)
+        first.append(start)
+        last.append(prev if prev is not None else -1)
+    return (np.array(clean, bool), np.array(empty, bool), np.array(first, np.int64),
+            np.array(last, np.int64))
 
 
 def _chain(signed, elements, r, record, number, field, failure) -> list:

@@ -185,7 +185,9 @@ class Forward:
         q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
         q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
         if self._drives is None:      # constant on this path: from the first row
-            self._drives = self.forces.load_parts(t, q, qd.copy())["drives"][p]
+            # fpc(k) alone, as load_parts puts it on coordinate k (validate: one record
+            # per k), without the geometric terms
+            self._drives = 0.0 + self.forces._user_values(t, q, qd.copy())[1]
         T, V = self.eom.energy(q, qd)
         drives = self._drives.copy()
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
