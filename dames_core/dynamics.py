@@ -127,7 +127,7 @@ class EquationsOfMotion:
         self._P = geom._dense(geom.P)
         self._R = masses.rotation_jacobian()
         self._W = None if masses.has_variable else self._weights(masses.m0)
-        self._W_blocks = None if self._W is None else self._blocks(self._W)
+        self._W_blocks = None   # the blocks of a constant W, at the first mass_matrix()
         self._pp = np.ix_(self.primary, self.primary)
         self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
         # every coordinate primary (a chain): B is a permutation, no product needed
@@ -155,6 +155,8 @@ class EquationsOfMotion:
             blocks = self._blocks(self._weights(m))
             rot = self._R.T @ (I[:, None] * self._R)
         else:
+            if self._W_blocks is None:
+                self._W_blocks = self._blocks(self._W)
             blocks, rot = self._W_blocks, self._rot
         W_aa, W_ll, W_la = blocks
         L, c, s = self.geom.trig(q) if trig is None else trig

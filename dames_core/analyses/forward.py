@@ -67,7 +67,7 @@ class Forward:
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
         self.eom = EquationsOfMotion(g, self.masses, self.forces,
                                      self.kin if self.ordinary.size else None, self.primary)
-        self.structure_step = StructureStep(setup)   # sets setup.n_free
+        self.structure_step = StructureStep(setup, self.masses)   # sets setup.n_free
         self.structure_ok = True
         self._slots = self._primary_slots(model)
         # elements whose length is a primary coordinate k: by virtual work their axial

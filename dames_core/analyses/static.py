@@ -17,10 +17,10 @@ from .common import Setup, keeping_partial
 class StructureStep:
     """Loads and solve of the structure at one state, as Results row extras."""
 
-    def __init__(self, setup: Setup):
+    def __init__(self, setup: Setup, masses=None):
         self.setup = setup
         self.structure = Structure(setup.model, setup.geom, roles=setup.roles)
-        self.loads = LoadVector(setup.model, self.structure)
+        self.loads = LoadVector(setup.model, self.structure, masses)
         st = self.structure
         setup.n_free = st.n_active
 
