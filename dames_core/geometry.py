@@ -272,11 +272,10 @@ class Geometry:
         else:
             rows, cols, vals = [], [], []
             for r, signed in enumerate(lists):
-                for s in signed:
-                    i = e_index.get(abs(int(s)))
-                    if i is None or int(s) == 0:
-                        continue
-                    rows.append(r); cols.append(i); vals.append(1.0 if int(s) > 0 else -1.0)
+                for s in map(int, signed):
+                    i = e_index.get(abs(s)) if s else None
+                    if i is not None:
+                        rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
         return _matrix(rows, cols, vals, (nrows, self.nel), nrows * self.nel <= _DENSE_LIMIT)
 
     # -- element terms -----------------------------------------------------------------

@@ -128,10 +128,12 @@ class Structure:
     def _build_assembly(self):
         """Flat positions of the Ke entries that land in K (both rows active)."""
         r = self.rows
-        ok = (r[:, :, None] >= 0) & (r[:, None, :] >= 0)
-        self._k_sel = np.flatnonzero(ok.ravel())            # into Ke (ne, 6, 6) raveled
-        ri = np.broadcast_to(r[:, :, None], ok.shape).ravel()[self._k_sel]
-        ci = np.broadcast_to(r[:, None, :], ok.shape).ravel()[self._k_sel]
+        act = r >= 0
+        ok = act[:, :, None] & act[:, None, :]
+        self._k_sel = np.flatnonzero(ok)                    # into Ke (ne, 6, 6) raveled
+        # entry (e, i, j) of Ke lands at row r[e, i], column r[e, j]
+        ri = np.repeat(r, 6, axis=1).ravel()[self._k_sel]
+        ci = np.tile(r, (1, 6)).ravel()[self._k_sel]
         self._k_rows, self._k_cols = ri, ci
         self._k_flat = ri * self.n_active + ci
         self.sparse = self.n_active > SPARSE_FROM
