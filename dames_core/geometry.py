@@ -242,6 +242,7 @@ class Geometry:
         # chain); the paths are copied now, so P is that of the model as it was
         self._paths = [list(j.path) for j in model.joints]
         self._P = None
+        self._last_joints = None   # (state, joint_kinematics) of the last state asked
         # joints at the ends of every element (-1 when the joint number is unknown)
         if read:
             self.nii = _lookup(read["nii"], j_index).astype(int)
@@ -364,9 +365,23 @@ class Geometry:
         return np.asarray(self.P @ self.element_vectors(q))
 
     def joint_kinematics(self, q, qd, qdd):
-        """Joint positions, velocities and accelerations, each (nj, 2)."""
+        """Joint positions, velocities and accelerations, each (nj, 2), read-only.
+
+        The last state's are kept: an output row asks twice at one state (the structure's
+        inertia loads, then the row itself)."""
+        key = None
+        if type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray \
+                and q.ndim == 1:
+            key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
+            if self._last_joints is not None and self._last_joints[0] == key:
+                return self._last_joints[1]
         v, vd, vdd = self.element_derivatives(q, qd, qdd)
-        return (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        out = (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        if key is not None:
+            for a in out:
+                a.setflags(write=False)
+            self._last_joints = (key, out)
+        return out
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
