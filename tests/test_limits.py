@@ -140,7 +140,7 @@ def test_a_corrupted_project_is_refused_with_its_place_and_left_untouched(tmp_pa
 
 def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
     m = api.load(EXAMPLES / "fourbar.dames")
-    m.char.dt = 1e-5              # 10^5 steps: about a minute
+    m.char.dt = 2e-6              # 5 10^5 steps: a few seconds (batched kinematics)
     path = tmp_path / "long.dames"
     api.save(m, path)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -171,6 +171,6 @@ def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
     assert code == 3, text
     assert "partial results" in text
     r = read_npz(tmp_path / "long.npz")
-    assert r.partial and 0 < r.n < 100_001
-    np.testing.assert_allclose(np.diff(r.t), 1e-5, rtol=1e-6)
+    assert r.partial and 0 < r.n < 500_001
+    np.testing.assert_allclose(np.diff(r.t), 2e-6, rtol=1e-6)
     assert "PARTIAL" in (tmp_path / "long.BK1").read_text()
