@@ -225,7 +225,14 @@ class Geometry:
             signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
             n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
                 else None
-        if n is None:   # few, or not all numpy integers: one value at a time
+        if n is None and dense:   # few, or not all numpy integers: one value at a time
+            self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
+            for r, four in enumerate(signed):
+                for S, number in zip(out, four):
+                    k, sign = _signed_index(number)
+                    if 0 <= k < M:
+                        S[r, k] = sign
+        elif n is None:
             self.SL, self.SA, self.SGI, self.SGT = (
                 _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
                         False) for i in range(4))

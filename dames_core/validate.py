@@ -137,20 +137,21 @@ def _number_types(model, columns, r) -> bool:
         value = getattr(model.char, name)
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
-    groups = [[("characteristic", None, model.char)]]
-    if not _all_finite(model.elements, columns):
-        groups.append([("element", e.ne, e) for e in model.elements])
     joints = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
-    if not _all_finite(model.joints, joints):
-        groups.append([("joint", j.jn, j) for j in model.joints])
-    groups.append([("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)])
-    groups.append([("primary", p.k, p) for p in model.primaries])
-    for record, number, rec in chain.from_iterable(groups):
-        for name in _float_fields(type(rec)):
-            value = getattr(rec, name)
-            if not (type(value) is float and value - value == 0.0) and not _finite(value):
-                r.error(record, number, name,
-                        f"{name} = {getattr(rec, name)!r} must be a finite number")
+    groups = (("characteristic", [model.char], None, lambda i, x: None),
+              ("element", model.elements, columns, lambda i, x: x.ne),
+              ("joint", model.joints, joints, lambda i, x: x.jn),
+              ("variable mass", model.variable_masses, None, lambda i, x: i),
+              ("primary", model.primaries, None, lambda i, x: x.k))
+    for record, recs, cols, number in groups:
+        if _all_finite(recs, cols):
+            continue   # the usual case: nothing to report, no look at each value
+        for i, rec in enumerate(recs, 1):
+            for name in _float_fields(type(rec)):
+                value = getattr(rec, name)
+                if not (type(value) is float and value - value == 0.0) and not _finite(value):
+                    r.error(record, number(i, rec), name,
+                            f"{name} = {getattr(rec, name)!r} must be a finite number")
     for i, value in enumerate(model.estimates, 1):
         if not _finite(value):
             r.error("estimates", None, f"estimate({i})",
@@ -162,15 +163,25 @@ _FLOAT_FIELDS: dict = {}   # record class -> its float fields (fields() is slow 
 
 
 def _all_finite(records, columns) -> bool:
-    """Every float field of many ``records`` (of one class) is a finite float: checked
-    with numpy, field by field.  False says: check them record by record."""
-    if columns is None or len(set(map(type, records))) != 1:
+    """Every float field of ``records`` (of one class) is a finite float: many with numpy
+    (``columns``), a few by one sum.  False says: check them record by record."""
+    records = list(records)
+    if not records:
+        return True
+    if len(set(map(type, records))) != 1:
         return False
-    for name in _float_fields(type(records[0])):
-        col = columns.array(name, (float,), float)
-        if col is None or not np.isfinite(col).all():
-            return False
-    return True
+    names = _float_fields(type(records[0]))
+    if columns is not None:
+        for name in names:
+            col = columns.array(name, (float,), float)
+            if col is None or not np.isfinite(col).all():
+                return False
+        return True
+    values = [getattr(rec, name) for rec in records for name in names]
+    if not set(map(type, values)) <= {float}:
+        return False
+    total = sum(values)   # nan or inf when any value is (or the sum overflows: then look)
+    return total - total == 0.0
 
 
 def _float_fields(cls) -> tuple:
