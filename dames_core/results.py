@@ -162,5 +162,8 @@ class ResultsBuilder:
         self.count += K
         self.offered += K
 
-    def build(self, partial: bool = False, message: str = "") -> Results:
-        return _rows(self, self.count + self.pending, partial, message, copy=True)
+    def build(self, partial: bool = False, message: str = "", last: bool = False) -> Results:
+        """The rows so far as Results.  ``last``: the builder is done with, so arrays
+        it has filled to the end are handed over, not copied."""
+        n = self.count + self.pending
+        return _rows(self, n, partial, message, copy=not (last and n == self.capacity))

@@ -93,7 +93,7 @@ class Setup:
 
     def finish(self, b, message=""):
         b.warnings.extend(self.uc.warnings)
-        return b.build(message=message)
+        return b.build(message=message, last=True)
 
 
 @contextmanager
