@@ -17,7 +17,6 @@ x', y' translations at its initial joint ``nii``, then the same at ``nti``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import chain
 
 import numpy as np
 

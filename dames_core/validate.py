@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import fields
-from itertools import chain
 
 import numpy as np
 
@@ -64,11 +63,12 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     """
     r = _Report()
     columns = element_columns(model)   # each element field read once, for every check
-    if not _number_types(model, columns, r):
+    joint_columns = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
+    if not _number_types(model, columns, joint_columns, r):
         return r.problems   # every later check counts and computes with these
     _characteristic(model, r)
-    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
-    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
+    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
+    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
     _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
     _element_records(model, columns, joints, r)
     _loops(model, elements, r)
@@ -77,7 +77,8 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     roles = freedom_roles(model, columns)
     if keep is not None:
         keep["roles"] = roles
-    _freedom_places(roles, r)
+    grouped = _grouped_uses(roles)   # read by both freedom checks
+    _freedom_places(roles, grouped, r)
     _primaries(model, elements, roles, r)
     if not 0 <= model.char.nco <= MAX_COUNT:
         return r.problems   # reported; there is no geometry to look at
@@ -86,7 +87,7 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     if keep is not None:
         keep["geometry"] = geometry
     _element_lengths(model, geometry, q0, r)
-    _freedom_axes(model, roles, geometry, q0, r)
+    _freedom_axes(model, roles, grouped, geometry, q0, r)
     _code(model, r)
     _constraint_count(model, r)
     _loop_independence(model, geometry, q0, r)
@@ -110,11 +111,17 @@ def _listing(numbers) -> str:
     return numbers[0] if len(numbers) == 1 else ", ".join(numbers[:-1]) + " and " + numbers[-1]
 
 
-def _numbered(records, attr, count, record, count_field, r) -> dict:
+def _numbered(records, attr, count, record, count_field, r, columns=None) -> dict:
     """Numbers unique and in 1..count; returns number -> (first) record of that number.
 
     Misnumbered records stay in the map, so references to them are not reported again.
+    ``columns`` (:class:`~dames_core.geometry.Columns` of ``records``): many plain-int
+    numbers are checked with numpy first.
     """
+    numbers = columns.array(attr) if columns is not None else None
+    if numbers is not None and numbers.size and numbers.min() >= 1 and \
+            numbers.max() <= count and _distinct(numbers):
+        return dict(zip(numbers.tolist(), records))   # all unique and in range
     out = {}
     for x in records:
         n = int(getattr(x, attr))
@@ -129,7 +136,7 @@ def _numbered(records, attr, count, record, count_field, r) -> dict:
 
 
 # -- the characteristic record -----------------------------------------------------------
-def _number_types(model, columns, r) -> bool:
+def _number_types(model, columns, joints, r) -> bool:
     """Counts are integers, real fields finite numbers.  The readers make sure of it; a
     model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
     before = len(r.problems)
@@ -137,7 +144,6 @@ def _number_types(model, columns, r) -> bool:
         value = getattr(model.char, name)
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
-    joints = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
     groups = (("characteristic", [model.char], None, lambda i, x: None),
               ("element", model.elements, columns, lambda i, x: x.ne),
               ("joint", model.joints, joints, lambda i, x: x.jn),
@@ -317,8 +323,9 @@ def _element_lengths(model, geometry, q0, r):
     why = ("it must be positive" if structure else
            f"the structure would need a positive one (kd = {model.char.kd} does not build it)")
     L, _ = geometry.lengths_angles(q0)
-    for e, length in zip(model.elements, L):
-        if not e.is_virtual and not length > 0 and r.ok("element", int(e.ne)):
+    for i in np.flatnonzero(~geometry.virtual & ~(L > 0)).tolist():
+        e, length = model.elements[i], L[i]
+        if r.ok("element", int(e.ne)):
             field = "ivl" if int(e.ivl) else "cl"
             report("element", int(e.ne), field,
                    f"elastic element {e.ne} has the length {length:.6g} at the initial "
@@ -441,8 +448,9 @@ def _loops(model, elements, r):
     if walks is not None:
         clean, empty, first, last = walks
         clean &= ~empty & (last == first)   # closed
+    clean = clean.tolist() if walks is not None else None
     for pos, lp in enumerate(model.loops):
-        if walks is not None and clean[pos]:
+        if clean is not None and clean[pos]:
             continue   # closes with known elements: nothing to report
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
@@ -471,19 +479,22 @@ def _joint_paths(model, elements, r):
                     f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
     walks = _clean_walks([j.path for j in model.joints], elements, r)
+    clean = None
     if walks is not None:
         clean, empty, first, last = walks
         base = set(bases)
         ok_start = [not base or f in base for f in first.tolist()]
         ok_end = [e == int(j.jn) for e, j in zip(last.tolist(), model.joints)]
-        clean &= empty | (np.array(ok_start, bool) & np.array(ok_end, bool))
+        clean = (clean & (empty | (np.array(ok_start, bool) & np.array(ok_end, bool)))).tolist()
     for pos, j in enumerate(model.joints):
+        if clean is not None and clean[pos] and j.xma >= 0 and j.xmoi >= 0:
+            continue   # runs from the base to its joint, no negative mass: nothing to report
         jn = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
             name = "xma" if j.xma < 0 else "xmoi"
             r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
                                        f"{name} = {getattr(j, name)} cannot be negative")
-        if walks is not None and clean[pos]:
+        if clean is not None and clean[pos]:
             continue   # runs from the base to its joint: nothing to report
         signed = [int(s) for s in j.path]
         if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
@@ -523,9 +534,9 @@ def _variable_masses(model, elements, joints, r):
 
 
 # -- freedom numbers -------------------------------------------------------------------------
-def _freedom_places(roles, r):
+def _freedom_places(roles, grouped, r):
     """Each active or primary freedom sits at one joint, either as a rotation or a shift."""
-    for n in _mixed_freedoms(roles):
+    for n in _mixed_freedoms(roles, grouped):
         if n == roles.restrained:
             continue
         uses = roles.uses[n]
@@ -544,7 +555,8 @@ def _freedom_places(roles, r):
                     f"({_uses_text(uses)})")
     # counted, not listed: a mistyped restrained number (1e9) must not build a huge list
     top = roles.restrained or 0
-    used = {n for n in set(roles.numbers()) | set(roles.primary) if 0 < n < top}
+    numbers = grouped[1][grouped[2]].tolist() if grouped is not None else roles.numbers()
+    used = {n for n in set(numbers) | set(roles.primary) if 0 < n < top}
     n_unused = max(top - 1, 0) - len(used)
     if n_unused:
         shown = [n for n in range(1, min(top, len(used) + 12)) if n not in used][:10]
@@ -556,12 +568,23 @@ def _freedom_places(roles, r):
                "used by no elastic element")
 
 
+def _distinct(a) -> bool:
+    """No value of the int array ``a`` comes twice (a count when they are about 1..n)."""
+    if not a.size:
+        return True
+    lo, hi = int(a.min()), int(a.max())
+    if lo >= 0 and hi <= 4 * a.size + 64:
+        return int(np.bincount(a).max()) <= 1
+    return np.unique(a).size == a.size
+
+
 def _grouped_uses(roles):
     """The use table sorted by freedom number (element order kept within one number) and
     the start of each number's run; None when the roles were read value by value or
-    element numbers repeat (a use's joint is then that of the last element so numbered)."""
+    element numbers repeat (a use's joint is then that of the last element so numbered).
+    """
     t = roles.table
-    if t is None or np.unique(t.element_ne).size != t.element_ne.size:
+    if t is None or not _distinct(t.element_ne):
         return None
     order = np.argsort(t.number, kind="stable")
     number = t.number[order]
@@ -570,10 +593,9 @@ def _grouped_uses(roles):
     return order, number, heads
 
 
-def _mixed_freedoms(roles) -> list:
+def _mixed_freedoms(roles, grouped) -> list:
     """Sorted freedom numbers used at more than one joint or both as a rotation and a
     translation: all of them when numpy cannot tell."""
-    grouped = _grouped_uses(roles)
     if grouped is None:
         return sorted(roles.uses)
     order, number, heads = grouped
@@ -586,11 +608,10 @@ def _mixed_freedoms(roles) -> list:
     return number[heads[mixed]].tolist()
 
 
-def _shared_translations(roles, geometry, q0, r) -> list:
+def _shared_translations(roles, grouped, geometry, q0, r) -> list:
     """Sorted freedom numbers that :func:`_freedom_axes` must look at: shared, first used
     as a translation, and with a use off the first one's axis or an element reported
     at one of its slots (all of them when numpy cannot tell)."""
-    grouped = _grouped_uses(roles)
     if grouped is None:
         return sorted(roles.uses)
     order, number, heads = grouped
@@ -609,17 +630,17 @@ def _shared_translations(roles, geometry, q0, r) -> list:
     look &= ~np.logical_or.reduceat(reported, heads)
     if not look.any():
         return []
-    row = _lookup(ne, {n: i for i, n in enumerate(geometry.element_numbers)})
+    row = _lookup(ne, geometry.element_index)
     angles = geometry.slot_angles(q0)[row, slot]
     off = np.degrees(np.angle(np.exp(1j * (angles - angles[first]))))
     odd = np.logical_or.reduceat(np.abs(off) > 1e-6, heads)
     return number[heads[look & odd]].tolist()
 
 
-def _freedom_axes(model, roles, geometry, q0, r):
+def _freedom_axes(model, roles, grouped, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
     slot_angles = row = None   # built when a translation is shared
-    for n in _shared_translations(roles, geometry, q0, r):
+    for n in _shared_translations(roles, grouped, geometry, q0, r):
         uses = roles.uses[n]
         if n == roles.restrained or uses[0][2] == "rotation" or len(uses) < 2 or \
                 any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
