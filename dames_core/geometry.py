@@ -246,8 +246,12 @@ class Geometry:
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
         # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
-        # chain); the paths are copied now, so P is that of the model as it was
-        self._paths = [list(j.path) for j in model.joints]
+        # chain); the paths are copied now, so P is that of the model as it was: as
+        # arrays when long (a list per joint of 1e5 sets off the garbage collector)
+        paths = [j.path for j in model.joints]
+        table = signed_lists(paths) if sum(map(len, paths)) >= NUMPY_FROM else None
+        self._path_table = table
+        self._paths = None if table is not None else [list(p) for p in paths]
         self._P = None
         self._last_joints = None   # (state, joint_kinematics) of the last state asked
         # joints at the ends of every element (-1 when the joint number is unknown)
@@ -264,14 +268,17 @@ class Geometry:
     def P(self):
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         if self._P is None:
-            self._P = self._incidence(self._paths, self.element_index, self.nj)
-            self._paths = None
+            self._P = self._incidence(self._paths, self.element_index, self.nj,
+                                      self._path_table)
+            self._paths = self._path_table = None
         return self._P
 
-    def _incidence(self, lists, e_index, nrows):
-        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats)."""
-        lists = list(lists)
-        table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
+    def _incidence(self, lists, e_index, nrows, table=None):
+        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
+        ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
+        if table is None:
+            lists = list(lists)
+            table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
         if table is not None:
             rows, signed = table
             cols = _lookup(np.abs(signed), e_index)

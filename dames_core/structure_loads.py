@@ -67,15 +67,21 @@ class LoadVector:
         return out
 
     def _usl_targets(self):
-        """freedom number -> ('active', row) | ('held', reaction) | ('ambiguous', groups)."""
-        st = self.st
-        out = {n: ("active", r) for n, r in st.roles.index.items()}
+        """freedom number -> ('held', reaction) | ('ambiguous', groups) of the held
+        freedoms; an active one is ('active', row) (:meth:`_usl_target`)."""
         held = {}
-        for gi, key in enumerate(st.reaction_keys):
+        for gi, key in enumerate(self.st.reaction_keys):
             held.setdefault(key[0], []).append(gi)
-        for n, groups in held.items():
-            out[n] = ("held", groups[0]) if len(groups) == 1 else ("ambiguous", groups)
-        return out
+        return {n: ("held", groups[0]) if len(groups) == 1 else ("ambiguous", groups)
+                for n, groups in held.items()}
+
+    def _usl_target(self, n):
+        """What a usl(n) acts on, None when n is no freedom of the structure (the active
+        rows are looked up when asked: a tuple per freedom of 1e5 costs 0.1 s)."""
+        target = self.usl_target.get(n)
+        if target is None and n in self.st.roles.index:
+            return ("active", self.st.roles.index[n])
+        return target
 
     def _warn(self, text):
         if text not in self.warnings:
@@ -88,7 +94,7 @@ class LoadVector:
         P = np.zeros(st.n_active)
         P_held = np.zeros(st.n_reactions)
         for n, value in (usl or {}).items():
-            target = self.usl_target.get(int(n))
+            target = self._usl_target(int(n))
             if target is None:
                 self._warn(f"usl({n}) names no freedom of the structure: ignored")
             elif target[0] == "active":
