@@ -22,6 +22,7 @@ Index arrays are built once per model; nothing here loops over elements.
 from __future__ import annotations
 
 from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 import scipy.sparse as sp
@@ -117,14 +118,88 @@ def _lookup(numbers, index: dict):
     return np.where(keys[pos] == numbers, vals[pos], -1)
 
 
+class Columns:
+    """Fields of many records of one list as arrays, each field read once: validate(), the
+    freedom roles and the geometry of a run share one reading (fetching one field of
+    1e5 elements costs ~5 ms).  Field by field rather than a tuple per record: 1e5 new
+    tuples set off the garbage collector over the whole model."""
+
+    def __init__(self, records):
+        self.records = records
+        self._values, self._types, self._arrays = {}, {}, {}
+
+    def __len__(self):
+        return len(self.records)
+
+    def values(self, name) -> list:
+        if name not in self._values:
+            self._values[name] = vals = list(map(attrgetter(name), self.records))
+            self._types[name] = set(map(type, vals))
+        return self._values[name]
+
+    def array(self, name, types=(int,), dtype=np.int64):
+        """The field as an array; None when a value's type is not one of ``types``
+        (the callers then read value by value, keeping int()'s and float()'s meaning)."""
+        vals = self.values(name)
+        if not self._types[name] <= set(types):
+            return None
+        key = (name, np.dtype(dtype).char)
+        if key not in self._arrays:
+            try:
+                self._arrays[key] = np.fromiter(vals, dtype, len(vals))
+            except OverflowError:
+                self._arrays[key] = None
+        return self._arrays[key]
+
+    def slots(self, name="N", width=6):
+        """A tuple field of ``width`` plain ints per record as an (n, width) array, or None."""
+        key = (name, "slots")
+        if key not in self._arrays:
+            vals, out = self.values(name), None
+            if self._types[name] == {tuple} and set(map(len, vals)) == {width} and \
+                    set(map(type, chain.from_iterable(vals))) == {int}:
+                try:
+                    out = np.fromiter(chain.from_iterable(vals), np.int64,
+                                      width * len(vals)).reshape(-1, width)
+                except OverflowError:
+                    pass
+            self._arrays[key] = out
+        return self._arrays[key]
+
+    def virtual(self):
+        """Which elements are virtual (ar = ami = 0), or None (then ask each record)."""
+        ar, ami = (self.array(n, (int, float), float) for n in ("ar", "ami"))
+        return None if ar is None or ami is None else (ar == 0) & (ami == 0)
+
+
+def element_columns(model) -> Columns | None:
+    """The :class:`Columns` of the model's elements when there are enough to pay for
+    numpy (else None: one value at a time is cheaper)."""
+    return Columns(model.elements) if len(model.elements) >= NUMPY_FROM else None
+
+
+_SIGNED = ("ivl", "ialv", "igiv", "igtv")
+
+
+def _read_columns(cols: Columns) -> dict | None:
+    """The element fields the geometry reads, as arrays; None when one is no plain
+    number (then every value goes through int() or float(), as it always did)."""
+    out = {n: cols.array(n) for n in ("ne", "nii", "nti") + _SIGNED}
+    out.update({n: cols.array(n, (int, float), float) for n in ("cl", "alc", "gic", "gtc")})
+    out["virtual"] = cols.virtual()
+    return None if any(v is None for v in out.values()) else out
+
+
 class Geometry:
     """The model's topology as index arrays, and its vectorised geometric terms."""
 
-    def __init__(self, model):
+    def __init__(self, model, columns: Columns | None = None):
         els = list(model.elements)
         self.M = M = int(model.char.nco)
         self.nel = nel = len(els)
-        self.element_numbers = [int(e.ne) for e in els]
+        cols = columns if columns is not None else element_columns(model)
+        read = _read_columns(cols) if cols is not None else None
+        self.element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
         self.joint_numbers = [int(j.jn) for j in model.joints]
         self.nj = len(self.joint_numbers)
         self.nl = nl = len(model.loops)
@@ -133,16 +208,31 @@ class Geometry:
         self.element_index = e_index
         self.joint_index = j_index
 
-        self.cl = np.array([float(e.cl) for e in els])
-        self.alc = np.array([float(e.alc) * DEG for e in els])
-        self.gic = np.array([float(e.gic) * DEG for e in els])
-        self.gtc = np.array([float(e.gtc) * DEG for e in els])
+        if read:
+            self.cl = read["cl"].copy()
+            self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
+        else:
+            self.cl = np.array([float(e.cl) for e in els])
+            self.alc = np.array([float(e.alc) * DEG for e in els])
+            self.gic = np.array([float(e.gic) * DEG for e in els])
+            self.gtc = np.array([float(e.gtc) * DEG for e in els])
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
-        signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
-        n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM else None
-        if n is None:   # few, or not all numpy integers: one value at a time
+        if read:
+            n = np.stack([read[k] for k in _SIGNED]).T.ravel()
+        else:
+            signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
+            n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
+                else None
+        if n is None and dense:   # few, or not all numpy integers: one value at a time
+            self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
+            for r, four in enumerate(signed):
+                for S, number in zip(out, four):
+                    k, sign = _signed_index(number)
+                    if 0 <= k < M:
+                        S[r, k] = sign
+        elif n is None:
             self.SL, self.SA, self.SGI, self.SGT = (
                 _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
                         False) for i in range(4))
@@ -156,26 +246,39 @@ class Geometry:
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
         # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
-        # chain); the paths are copied now, so P is that of the model as it was
-        self._paths = [list(j.path) for j in model.joints]
+        # chain); the paths are copied now, so P is that of the model as it was: as
+        # arrays when long (a list per joint of 1e5 sets off the garbage collector)
+        paths = [j.path for j in model.joints]
+        table = signed_lists(paths) if sum(map(len, paths)) >= NUMPY_FROM else None
+        self._path_table = table
+        self._paths = None if table is not None else [list(p) for p in paths]
         self._P = None
+        self._last_joints = None   # (state, joint_kinematics) of the last state asked
         # joints at the ends of every element (-1 when the joint number is unknown)
-        self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
-        self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
-        self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+        if read:
+            self.nii = _lookup(read["nii"], j_index).astype(int)
+            self.nti = _lookup(read["nti"], j_index).astype(int)
+            self.virtual = read["virtual"]
+        else:
+            self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
+            self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
+            self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
 
     @property
     def P(self):
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         if self._P is None:
-            self._P = self._incidence(self._paths, self.element_index, self.nj)
-            self._paths = None
+            self._P = self._incidence(self._paths, self.element_index, self.nj,
+                                      self._path_table)
+            self._paths = self._path_table = None
         return self._P
 
-    def _incidence(self, lists, e_index, nrows):
-        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats)."""
-        lists = list(lists)
-        table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
+    def _incidence(self, lists, e_index, nrows, table=None):
+        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
+        ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
+        if table is None:
+            lists = list(lists)
+            table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
         if table is not None:
             rows, signed = table
             cols = _lookup(np.abs(signed), e_index)
@@ -184,11 +287,10 @@ class Geometry:
         else:
             rows, cols, vals = [], [], []
             for r, signed in enumerate(lists):
-                for s in signed:
-                    i = e_index.get(abs(int(s)))
-                    if i is None or int(s) == 0:
-                        continue
-                    rows.append(r); cols.append(i); vals.append(1.0 if int(s) > 0 else -1.0)
+                for s in map(int, signed):
+                    i = e_index.get(abs(s)) if s else None
+                    if i is not None:
+                        rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
         return _matrix(rows, cols, vals, (nrows, self.nel), nrows * self.nel <= _DENSE_LIMIT)
 
     # -- element terms -----------------------------------------------------------------
@@ -277,9 +379,23 @@ class Geometry:
         return np.asarray(self.P @ self.element_vectors(q))
 
     def joint_kinematics(self, q, qd, qdd):
-        """Joint positions, velocities and accelerations, each (nj, 2)."""
+        """Joint positions, velocities and accelerations, each (nj, 2), read-only.
+
+        The last state's are kept: an output row asks twice at one state (the structure's
+        inertia loads, then the row itself)."""
+        key = None
+        if type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray \
+                and q.ndim == 1:
+            key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
+            if self._last_joints is not None and self._last_joints[0] == key:
+                return self._last_joints[1]
         v, vd, vdd = self.element_derivatives(q, qd, qdd)
-        return (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        out = (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        if key is not None:
+            for a in out:
+                a.setflags(write=False)
+            self._last_joints = (key, out)
+        return out
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""

@@ -20,7 +20,8 @@ import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
-from .geometry import NUMPY_FROM, Geometry, _int_array, _lookup, signed_lists
+from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
+    signed_lists
 from .io.deck import MAX_COUNT
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
@@ -54,28 +55,39 @@ class _Report:
         return (record, number) not in self.broken
 
 
-def validate(model) -> list[Problem]:
-    """Every problem of ``model``: errors and warnings, grouped by check."""
+def validate(model, keep: dict | None = None) -> list[Problem]:
+    """Every problem of ``model``: errors and warnings, grouped by check.
+
+    ``keep``, a dict, receives the ``roles`` and ``geometry`` built on the way, for a run
+    of the same, unchanged model to start from (:func:`dames_core.api.iterate`).
+    """
     r = _Report()
-    if not _number_types(model, r):
+    columns = element_columns(model)   # each element field read once, for every check
+    joint_columns = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
+    if not _number_types(model, columns, joint_columns, r):
         return r.problems   # every later check counts and computes with these
     _characteristic(model, r)
-    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r)
-    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r)
+    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
+    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
     _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
-    _element_records(model, joints, r)
+    _element_records(model, columns, joints, r)
     _loops(model, elements, r)
     _joint_paths(model, elements, r)
     _variable_masses(model, elements, joints, r)
-    roles = freedom_roles(model)
-    _freedom_places(roles, r)
+    roles = freedom_roles(model, columns)
+    if keep is not None:
+        keep["roles"] = roles
+    grouped = _grouped_uses(roles)   # read by both freedom checks
+    _freedom_places(roles, grouped, r)
     _primaries(model, elements, roles, r)
     if not 0 <= model.char.nco <= MAX_COUNT:
         return r.problems   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
-    geometry = Geometry(model)
+    geometry = Geometry(model, columns)
+    if keep is not None:
+        keep["geometry"] = geometry
     _element_lengths(model, geometry, q0, r)
-    _freedom_axes(model, roles, geometry, q0, r)
+    _freedom_axes(model, roles, grouped, geometry, q0, r)
     _code(model, r)
     _constraint_count(model, r)
     _loop_independence(model, geometry, q0, r)
@@ -99,11 +111,17 @@ def _listing(numbers) -> str:
     return numbers[0] if len(numbers) == 1 else ", ".join(numbers[:-1]) + " and " + numbers[-1]
 
 
-def _numbered(records, attr, count, record, count_field, r) -> dict:
+def _numbered(records, attr, count, record, count_field, r, columns=None) -> dict:
     """Numbers unique and in 1..count; returns number -> (first) record of that number.
 
     Misnumbered records stay in the map, so references to them are not reported again.
+    ``columns`` (:class:`~dames_core.geometry.Columns` of ``records``): many plain-int
+    numbers are checked with numpy first.
     """
+    numbers = columns.array(attr) if columns is not None else None
+    if numbers is not None and numbers.size and numbers.min() >= 1 and \
+            numbers.max() <= count and _distinct(numbers):
+        return dict(zip(numbers.tolist(), records))   # all unique and in range
     out = {}
     for x in records:
         n = int(getattr(x, attr))
@@ -118,7 +136,7 @@ def _numbered(records, attr, count, record, count_field, r) -> dict:
 
 
 # -- the characteristic record -----------------------------------------------------------
-def _number_types(model, r) -> bool:
+def _number_types(model, columns, joints, r) -> bool:
     """Counts are integers, real fields finite numbers.  The readers make sure of it; a
     model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
     before = len(r.problems)
@@ -126,17 +144,20 @@ def _number_types(model, r) -> bool:
         value = getattr(model.char, name)
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
-    records = [("characteristic", None, model.char)]
-    records += [("element", e.ne, e) for e in model.elements]
-    records += [("joint", j.jn, j) for j in model.joints]
-    records += [("variable mass", i, v) for i, v in enumerate(model.variable_masses, 1)]
-    records += [("primary", p.k, p) for p in model.primaries]
-    for record, number, rec in records:
-        for name in _float_fields(type(rec)):
-            value = getattr(rec, name)
-            if not (type(value) is float and value - value == 0.0) and not _finite(value):
-                r.error(record, number, name,
-                        f"{name} = {getattr(rec, name)!r} must be a finite number")
+    groups = (("characteristic", [model.char], None, lambda i, x: None),
+              ("element", model.elements, columns, lambda i, x: x.ne),
+              ("joint", model.joints, joints, lambda i, x: x.jn),
+              ("variable mass", model.variable_masses, None, lambda i, x: i),
+              ("primary", model.primaries, None, lambda i, x: x.k))
+    for record, recs, cols, number in groups:
+        if _all_finite(recs, cols):
+            continue   # the usual case: nothing to report, no look at each value
+        for i, rec in enumerate(recs, 1):
+            for name in _float_fields(type(rec)):
+                value = getattr(rec, name)
+                if not (type(value) is float and value - value == 0.0) and not _finite(value):
+                    r.error(record, number(i, rec), name,
+                            f"{name} = {getattr(rec, name)!r} must be a finite number")
     for i, value in enumerate(model.estimates, 1):
         if not _finite(value):
             r.error("estimates", None, f"estimate({i})",
@@ -145,6 +166,28 @@ def _number_types(model, r) -> bool:
 
 
 _FLOAT_FIELDS: dict = {}   # record class -> its float fields (fields() is slow per record)
+
+
+def _all_finite(records, columns) -> bool:
+    """Every float field of ``records`` (of one class) is a finite float: many with numpy
+    (``columns``), a few by one sum.  False says: check them record by record."""
+    records = list(records)
+    if not records:
+        return True
+    if len(set(map(type, records))) != 1:
+        return False
+    names = _float_fields(type(records[0]))
+    if columns is not None:
+        for name in names:
+            col = columns.array(name, (float,), float)
+            if col is None or not np.isfinite(col).all():
+                return False
+        return True
+    values = [getattr(rec, name) for rec in records for name in names]
+    if not set(map(type, values)) <= {float}:
+        return False
+    total = sum(values)   # nan or inf when any value is (or the sum overflows: then look)
+    return total - total == 0.0
 
 
 def _float_fields(cls) -> tuple:
@@ -201,9 +244,9 @@ def _characteristic(model, r):
 
 
 # -- element records -----------------------------------------------------------------------
-def _element_records(model, joints, r):
+def _element_records(model, columns, joints, r):
     nco = model.char.nco
-    for e in model.elements:
+    for e in _elements_to_check(model, columns, joints):
         ne = int(e.ne)
         for name, what in (("nii", "initial"), ("nti", "terminal")):
             j = int(getattr(e, name))
@@ -240,6 +283,34 @@ def _element_records(model, joints, r):
                         "may use 0")
 
 
+def _elements_to_check(model, columns, joints) -> list:
+    """The elements :func:`_element_records` may find a problem with: with numpy, the
+    ones failing a check (in order); all of them when few or a field is no plain number.
+    """
+    els, nco = model.elements, model.char.nco
+    if columns is None:
+        return els
+    cols = {name: columns.array(name) for name in
+            ("ne", "nii", "nti", "ivl", "ialv", "igiv", "igtv")}
+    ar, ami = (columns.array(name, (int, float), float) for name in ("ar", "ami"))
+    N = columns.slots()
+    if any(c is None for c in cols.values()) or ar is None or ami is None or N is None:
+        return els
+    try:
+        known = np.fromiter(joints, np.int64, len(joints))
+    except OverflowError:
+        return els
+    nii, nti = cols["nii"], cols["nti"]
+    bad = ~np.isin(nii, known) | ~np.isin(nti, known) | (nii == nti)
+    if nco >= 0:
+        for name in ("ivl", "ialv", "igiv", "igtv"):
+            bad |= np.abs(cols[name]) > nco
+    bad |= (ar < 0) | (ami < 0) | ((ar == 0) != (ami == 0))
+    virtual = (ar == 0) & (ami == 0)
+    bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~virtual)
+    return [els[i] for i in np.flatnonzero(bad)]
+
+
 def _element_lengths(model, geometry, q0, r):
     """Elastic elements need a positive length at the initial estimates.
 
@@ -252,8 +323,9 @@ def _element_lengths(model, geometry, q0, r):
     why = ("it must be positive" if structure else
            f"the structure would need a positive one (kd = {model.char.kd} does not build it)")
     L, _ = geometry.lengths_angles(q0)
-    for e, length in zip(model.elements, L):
-        if not e.is_virtual and not length > 0 and r.ok("element", int(e.ne)):
+    for i in np.flatnonzero(~geometry.virtual & ~(L > 0)).tolist():
+        e, length = model.elements[i], L[i]
+        if r.ok("element", int(e.ne)):
             field = "ivl" if int(e.ivl) else "cl"
             report("element", int(e.ne), field,
                    f"elastic element {e.ne} has the length {length:.6g} at the initial "
@@ -287,11 +359,13 @@ def _clean_walks(lists, elements, r):
     report in order.
 
     Returns (clean, empty, first start joint, last end joint) per list, or None when an
-    entry is no integer numpy holds or the lists are short (then the Python checks are
-    cheaper); an empty list counts as clean.
+    entry is no integer numpy holds; an empty list counts as clean.  Short lists are
+    walked value by value (cheaper than numpy's ~1 us a call).
     """
-    if sum(map(len, lists)) < NUMPY_FROM or not elements:
+    if not elements or not lists:
         return None
+    if sum(map(len, lists)) < NUMPY_FROM:
+        return _clean_walks_by_value(lists, elements, r)
     table = signed_lists(lists)
     bad = r.numbers_broken("element", "nii", "nti")
     known = {n: i for i, n in enumerate(elements) if n not in bad}
@@ -323,6 +397,38 @@ def _clean_walks(lists, elements, r):
     return ~wrong, empty, first, last
 
 
+def _clean_walks_by_value(lists, elements, r):
+    """:func:`_clean_walks` for a few short lists, value by value (cheaper than numpy);
+    None when an entry is no plain int (the per-entry checks then convert it)."""
+    bad = r.numbers_broken("element", "nii", "nti")
+    ends = {n: (e.nii, e.nti) for n, e in elements.items() if n not in bad}
+    if not all(type(x) is int for pair in ends.values() for x in pair):
+        return None
+    clean, empty, first, last = [], [], [], []
+    for signed in lists:
+        ok, start, prev = True, -1, None
+        for s in signed:
+            if type(s) is not int:
+                return None
+            pair = ends.get(abs(s)) if s else None
+            if pair is None:
+                ok = False
+                break
+            a, b = pair if s > 0 else pair[::-1]
+            if prev is None:
+                start = a
+            elif a != prev:
+                ok = False
+                break
+            prev = b
+        clean.append(ok)
+        empty.append(not signed)
+        first.append(start)
+        last.append(prev if prev is not None else -1)
+    return (np.array(clean, bool), np.array(empty, bool), np.array(first, np.int64),
+            np.array(last, np.int64))
+
+
 def _chain(signed, elements, r, record, number, field, failure) -> list:
     """Report every link where one element does not start where the previous one ends.
 
@@ -342,8 +448,9 @@ def _loops(model, elements, r):
     if walks is not None:
         clean, empty, first, last = walks
         clean &= ~empty & (last == first)   # closed
+    clean = clean.tolist() if walks is not None else None
     for pos, lp in enumerate(model.loops):
-        if walks is not None and clean[pos]:
+        if clean is not None and clean[pos]:
             continue   # closes with known elements: nothing to report
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
@@ -372,19 +479,22 @@ def _joint_paths(model, elements, r):
                     f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
     walks = _clean_walks([j.path for j in model.joints], elements, r)
+    clean = None
     if walks is not None:
         clean, empty, first, last = walks
         base = set(bases)
         ok_start = [not base or f in base for f in first.tolist()]
         ok_end = [e == int(j.jn) for e, j in zip(last.tolist(), model.joints)]
-        clean &= empty | (np.array(ok_start, bool) & np.array(ok_end, bool))
+        clean = (clean & (empty | (np.array(ok_start, bool) & np.array(ok_end, bool)))).tolist()
     for pos, j in enumerate(model.joints):
+        if clean is not None and clean[pos] and j.xma >= 0 and j.xmoi >= 0:
+            continue   # runs from the base to its joint, no negative mass: nothing to report
         jn = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
             name = "xma" if j.xma < 0 else "xmoi"
             r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
                                        f"{name} = {getattr(j, name)} cannot be negative")
-        if walks is not None and clean[pos]:
+        if clean is not None and clean[pos]:
             continue   # runs from the base to its joint: nothing to report
         signed = [int(s) for s in j.path]
         if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
@@ -424,11 +534,12 @@ def _variable_masses(model, elements, joints, r):
 
 
 # -- freedom numbers -------------------------------------------------------------------------
-def _freedom_places(roles, r):
+def _freedom_places(roles, grouped, r):
     """Each active or primary freedom sits at one joint, either as a rotation or a shift."""
-    for n, uses in sorted(roles.uses.items()):
+    for n in _mixed_freedoms(roles, grouped):
         if n == roles.restrained:
             continue
+        uses = roles.uses[n]
         joints = roles.joints_of(n)
         if len(joints) > 1:
             ne, end, kind = next(u for u in uses if roles.joint_at(u) != roles.joint_at(uses[0]))
@@ -444,7 +555,8 @@ def _freedom_places(roles, r):
                     f"({_uses_text(uses)})")
     # counted, not listed: a mistyped restrained number (1e9) must not build a huge list
     top = roles.restrained or 0
-    used = {n for n in set(roles.uses) | set(roles.primary) if 0 < n < top}
+    numbers = grouped[1][grouped[2]].tolist() if grouped is not None else roles.numbers()
+    used = {n for n in set(numbers) | set(roles.primary) if 0 < n < top}
     n_unused = max(top - 1, 0) - len(used)
     if n_unused:
         shown = [n for n in range(1, min(top, len(used) + 12)) if n not in used][:10]
@@ -456,10 +568,80 @@ def _freedom_places(roles, r):
                "used by no elastic element")
 
 
-def _freedom_axes(model, roles, geometry, q0, r):
+def _distinct(a) -> bool:
+    """No value of the int array ``a`` comes twice (a count when they are about 1..n)."""
+    if not a.size:
+        return True
+    lo, hi = int(a.min()), int(a.max())
+    if lo >= 0 and hi <= 4 * a.size + 64:
+        return int(np.bincount(a).max()) <= 1
+    return np.unique(a).size == a.size
+
+
+def _grouped_uses(roles):
+    """The use table sorted by freedom number (element order kept within one number) and
+    the start of each number's run; None when the roles were read value by value or
+    element numbers repeat (a use's joint is then that of the last element so numbered).
+    """
+    t = roles.table
+    if t is None or not _distinct(t.element_ne):
+        return None
+    order = np.argsort(t.number, kind="stable")
+    number = t.number[order]
+    heads = np.flatnonzero(np.r_[True, number[1:] != number[:-1]]) if number.size else \
+        np.zeros(0, np.int64)
+    return order, number, heads
+
+
+def _mixed_freedoms(roles, grouped) -> list:
+    """Sorted freedom numbers used at more than one joint or both as a rotation and a
+    translation: all of them when numpy cannot tell."""
+    if grouped is None:
+        return sorted(roles.uses)
+    order, number, heads = grouped
+    if not number.size:
+        return []
+    joint, rotation = roles.table.joint[order], roles.table.slot[order] % 3 == 0
+    mixed = (np.minimum.reduceat(joint, heads) != np.maximum.reduceat(joint, heads)) | \
+        (np.minimum.reduceat(rotation, heads) != np.maximum.reduceat(rotation, heads))
+    mixed &= number[heads] != roles.restrained   # held at every support: never reported
+    return number[heads[mixed]].tolist()
+
+
+def _shared_translations(roles, grouped, geometry, q0, r) -> list:
+    """Sorted freedom numbers that :func:`_freedom_axes` must look at: shared, first used
+    as a translation, and with a use off the first one's axis or an element reported
+    at one of its slots (all of them when numpy cannot tell)."""
+    if grouped is None:
+        return sorted(roles.uses)
+    order, number, heads = grouped
+    if not number.size:
+        return []
+    t = roles.table
+    slot, ne = t.slot[order], t.ne[order]
+    sizes = np.diff(np.r_[heads, number.size])
+    first = np.repeat(heads, sizes)   # the first use of each use's number
+    look = (sizes >= 2) & (slot[heads] % 3 != 0) & (number[heads] != roles.restrained)
+    reported = np.zeros(number.size, bool)
+    for s, name in enumerate(SLOT_NAMES):   # the loop skips a number with a reported slot
+        broken = r.broken_numbers.get(("element", name))
+        if broken:
+            reported |= (slot == s) & np.isin(ne, np.fromiter(broken, np.int64, len(broken)))
+    look &= ~np.logical_or.reduceat(reported, heads)
+    if not look.any():
+        return []
+    row = _lookup(ne, geometry.element_index)
+    angles = geometry.slot_angles(q0)[row, slot]
+    off = np.degrees(np.angle(np.exp(1j * (angles - angles[first]))))
+    odd = np.logical_or.reduceat(np.abs(off) > 1e-6, heads)
+    return number[heads[look & odd]].tolist()
+
+
+def _freedom_axes(model, roles, grouped, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
     slot_angles = row = None   # built when a translation is shared
-    for n, uses in sorted(roles.uses.items()):
+    for n in _shared_translations(roles, grouped, geometry, q0, r):
+        uses = roles.uses[n]
         if n == roles.restrained or uses[0][2] == "rotation" or len(uses) < 2 or \
                 any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
             continue   # restrained, a rotation, used once, or already reported

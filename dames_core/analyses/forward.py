@@ -27,7 +27,6 @@ import numpy as np
 
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
-from ..freedoms import freedom_roles
 from ..inertia import MassModel
 from ..integrators import IntegrationError, check_choice, integrate
 from ..virtual_work import GeneralizedForces
@@ -63,12 +62,12 @@ class Forward:
         self.ordinary = np.flatnonzero(mask)
         self.kin = setup.kinematics(unknown=self.ordinary)
         self.kin.check_counts()
-        self.roles = freedom_roles(model)
+        self.roles = setup.roles
         self.masses = MassModel(model, g)
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
         self.eom = EquationsOfMotion(g, self.masses, self.forces,
                                      self.kin if self.ordinary.size else None, self.primary)
-        self.structure_step = StructureStep(setup)   # sets setup.n_free
+        self.structure_step = StructureStep(setup, self.masses)   # sets setup.n_free
         self.structure_ok = True
         self._slots = self._primary_slots(model)
         # elements whose length is a primary coordinate k: by virtual work their axial
@@ -186,7 +185,9 @@ class Forward:
         q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
         q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
         if self._drives is None:      # constant on this path: from the first row
-            self._drives = self.forces.load_parts(t, q, qd.copy())["drives"][p]
+            # fpc(k) alone, as load_parts puts it on coordinate k (validate: one record
+            # per k), without the geometric terms
+            self._drives = 0.0 + self.forces._user_values(t, q, qd.copy())[1]
         T, V = self.eom.energy(q, qd)
         drives = self._drives.copy()
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
