@@ -37,6 +37,13 @@ class IntegrationError(RuntimeError):
         super().__init__(message)
 
 
+def not_finite(method, t) -> IntegrationError:
+    """The failure of a state or right-hand side that is no longer finite."""
+    return IntegrationError(
+        f"the {method} integrator stopped at t = {t:.9g}: the state or its derivative is "
+        f"not finite (a velocity, acceleration or load beyond floating point)", t)
+
+
 def thesis_step(f, t, y, dt, n, dy=None):
     """One step of eq. 40-41 from (t, y); ``dy = f(t, y)`` may be passed when known."""
     dy = f(t, y) if dy is None else dy
@@ -85,12 +92,17 @@ def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rt
     for t0, t1 in zip(grid[:-1], grid[1:]):
         h = t1 - t0
         y = thesis_step(f, t0, y, h, n) if integrator == "thesis" else rk4_step(f, t0, y, h)
+        if not np.all(np.isfinite(y)):
+            raise not_finite(integrator, float(t1))
         yield float(t1), y.copy()
 
 
 def _adaptive(f, grid, y0, method, rtol, atol, max_step):
     solver = ADAPTIVE_METHODS[method](f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
                                       max_step=max_step)
+    if not (np.all(np.isfinite(solver.f)) and np.isfinite(solver.h_abs)):
+        # a NaN first step would make solve_ivp's step loop spin for ever
+        raise not_finite(method, float(grid[0]))
     i = 1
     tiny = MIN_STEP_FRACTION * float(np.min(np.diff(grid)))
     while i < grid.size:
@@ -100,6 +112,8 @@ def _adaptive(f, grid, y0, method, rtol, atol, max_step):
         message = solver.step()
         if solver.status == "failed":
             raise IntegrationError(f"the {method} integrator failed: {message}", solver.t)
+        if not (np.all(np.isfinite(solver.y)) and np.isfinite(solver.h_abs)):
+            raise not_finite(method, float(solver.t))
         if solver.step_size is not None and solver.step_size < tiny and solver.t < grid[-1]:
             # steps this small crawl towards a singularity for minutes and gain nothing
             raise IntegrationError(

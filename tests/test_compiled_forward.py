@@ -1,6 +1,7 @@
 """The compiled forward path (dames_core/compiled/tree_dop853.py) against the numpy path,
 closed forms and independent solutions; its fallbacks and its failures."""
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -145,3 +146,21 @@ def test_shipped_pendulum_with_its_structure_rows(monkeypatch):
     for name in ("X", "element_loads"):
         a, b = getattr(fast, name), getattr(slow, name)
         assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(b).max()), name
+
+
+@pytest.mark.parametrize("integrator", ["adaptive", "rk4", "thesis"])
+def test_a_state_beyond_floating_point_stops_every_integrator(monkeypatch, integrator):
+    """tiv = 1e200: solve_ivp's first step came out NaN and its step loop spun for ever;
+    now every path stops at the first non-finite state, with one message."""
+    model = chain(2)
+    model.primaries[0].tiv = 1e200
+    messages = set()
+    for jit in ("1", "0"):
+        monkeypatch.setenv("DAMES_JIT", jit)
+        with warnings.catch_warnings(), pytest.raises(AnalysisFailure) as exc:
+            warnings.simplefilter("ignore", RuntimeWarning)   # numpy's overflow warnings
+            api.run(model, integrator=integrator)
+        messages.add(str(exc.value))
+        assert "is not finite" in str(exc.value) and exc.value.partial is not None
+    assert len(messages) == 1
+

@@ -168,6 +168,7 @@ TRIGGERS = {
     "RUN-INTEGRATOR": failing_run(lambda: _partial_cases().pendulum_driven_by("1/(0.1-tm)")),
     "RUN-MECHANISM": lambda t: ["run", "--quiet", "--out", str(t), str(model_file(
         t, lambda m: [setattr(e, "ami", 0.0) for e in m.elements], "portal-frame.dat"))],
+    "RUN-NOT-FINITE": failing_run(lambda: _runaway_pendulum()),
     "RUN-PRIMARY-MASS": failing_run(lambda: _massless_pendulum()),
     # usage
     "USAGE-FORMAT": lambda t: ["run", str(EXAMPLES / "fourbar.dames"), "--format", "xls"],
@@ -178,6 +179,12 @@ TRIGGERS = {
     "USAGE-OUTPUT-EVERY": lambda t: ["run", "--quiet", "--out", str(t),
                                      str(EXAMPLES / "fourbar.dames"), "--output-every", "0"],
 }
+
+
+def _runaway_pendulum():
+    m = api.load(EXAMPLES / "ex1a-pendulum-free.dames")
+    m.primaries[0].tiv = 1e200
+    return m
 
 
 def _massless_pendulum():

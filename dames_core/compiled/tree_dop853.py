@@ -21,7 +21,7 @@ ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
 N_STAGES, N_EXTENDED = 12, 16
 
 # status codes of advance()
-RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING = 0, 1, 2, 3, 4
+RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING, NOT_FINITE = 0, 1, 2, 3, 4, 5
 
 
 def coefficients():
@@ -288,6 +288,9 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
         h = 0.0
         t_new = t
         while not accepted:
+            if not np.isfinite(h_abs):
+                status = NOT_FINITE
+                break
             if h_abs < min_step:
                 status = TOO_SMALL
                 break
@@ -348,6 +351,10 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
                 h_abs *= factor
                 rejected = True
         if status != RUNNING:
+            break
+        if not (np.all(np.isfinite(y_new)) and np.isfinite(h_abs)):
+            status = NOT_FINITE          # as the Python loop checks after each step
+            t = t_new
             break
         t_old = t
         h_prev = h
@@ -412,7 +419,7 @@ class TreeIntegrator:
         raise AnalysisFailure("the reduced mass matrix is not positive definite", time=t)
 
     def integrate(self, grid, y0, rtol, atol, method="DOP853"):
-        from ..integrators import IntegrationError, MIN_STEP_FRACTION
+        from ..integrators import IntegrationError, MIN_STEP_FRACTION, not_finite
         grid = np.ascontiguousarray(grid, dtype=float)
         y = np.array(y0, dtype=float)
         yield float(grid[0]), y.copy()
@@ -426,9 +433,11 @@ class TreeIntegrator:
         work = np.empty(y.size)
         h_abs, ok = initial_step(float(grid[0]), y, f, float(grid[-1]), rtol, atol,
                                  self.ip, self.fp, work)
+        self.evaluations += 2
+        if not (np.all(np.isfinite(f)) and np.isfinite(h_abs)):
+            raise not_finite(method, float(grid[0]))
         if not ok:
             self._not_positive()
-        self.evaluations += 2
         tiny = MIN_STEP_FRACTION * float(np.min(np.diff(grid)))
         st = np.array([grid[0], h_abs, grid[0], 0.0, rtol, atol, tiny, 0.0])
         y_old = y.copy()
@@ -449,6 +458,8 @@ class TreeIntegrator:
             if status == TOO_SMALL:
                 raise IntegrationError(f"the {method} integrator failed: Required step size "
                                        f"is less than spacing between numbers.", st[0])
+            if status == NOT_FINITE:
+                raise not_finite(method, float(st[0]))
             if status == CRAWLING:
                 raise IntegrationError(
                     f"the {method} integrator cannot meet its tolerance (rtol {rtol:g}, atol "
