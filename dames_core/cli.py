@@ -11,6 +11,7 @@ import numpy as np
 import signal
 import sys
 import threading
+import warnings
 import time
 from pathlib import Path
 
@@ -122,9 +123,16 @@ def _run(args) -> int:
                                              "atol", "tolerance", "output_every")
                if getattr(args, k) is not None}
     bar = _ProgressBar(disabled=args.quiet)
+    met = []
     try:
-        with _ctrl_c_cancels() as cancel:
-            results = api.run(model, progress=bar.update, cancel=cancel, **options)
+        try:
+            with _ctrl_c_cancels() as cancel, _numpy_warnings_summed(met):
+                results = api.run(model, progress=bar.update, cancel=cancel, **options)
+        finally:
+            bar.close()
+            if met:
+                print(f"dames: warning: the run met floating-point overflow or invalid "
+                      f"values {len(met)} time(s) (first: {met[0]})", file=sys.stderr)
     except DamesError as exc:
         bar.close()
         # a failed or stopped run (an EvaluationError may carry partial results too)
@@ -136,6 +144,23 @@ def _run(args) -> int:
     written = write_results(results, out_dir, path.stem, args.format, model)
     print(_summary(path, results, _listing(written, path.stem), out_dir))
     return EXIT_OK
+
+
+@contextlib.contextmanager
+def _numpy_warnings_summed(met):
+    """numpy's RuntimeWarnings (overflow, invalid value) of a run go to ``met``, for one
+    line to the user instead of Python's warning text with source lines."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        try:
+            yield
+        finally:
+            met.extend(str(w.message) for w in caught
+                       if issubclass(w.category, RuntimeWarning))
+    # warnings of other categories go on to the user as usual
+    for w in caught:
+        if not issubclass(w.category, RuntimeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 @contextlib.contextmanager

@@ -282,3 +282,17 @@ def test_run_passes_the_forward_dynamics_options(tmp_path, capsys):
     assert main(["run", str(src), "--out", str(tmp_path / "c"), "--quiet",
                  "--method", "Foo"]) == 2
     assert "unknown adaptive method 'Foo'" in capsys.readouterr().err
+
+
+def test_numpy_overflow_warnings_reach_the_user_as_one_line(tmp_path, capsys):
+    """A run that overflows (tiv = 1e200) stops with its error; numpy's RuntimeWarnings
+    are summed into one line, without Python's warning text and source lines."""
+    from dames_core import api
+    model = api.load(ROOT / "examples" / "ex1a-pendulum-free.dames")
+    model.primaries[0].tiv = 1e200
+    path = tmp_path / "runaway.dames"
+    api.save(model, path)
+    assert main(["run", "--quiet", "--out", str(tmp_path), str(path)]) == 3
+    err = capsys.readouterr().err
+    assert err.count("floating-point overflow or invalid values") == 1
+    assert "RuntimeWarning" not in err and "is not finite" in err
