@@ -44,6 +44,15 @@ def not_finite(method, t) -> IntegrationError:
         f"not finite (a velocity, acceleration or load beyond floating point)", t)
 
 
+def crawling(method, rtol, atol, h, t) -> IntegrationError:
+    """The failure of an adaptive step below MIN_STEP_FRACTION of the output interval."""
+    return IntegrationError(
+        f"the {method} integrator cannot meet its tolerance (rtol {rtol:g}, atol "
+        f"{atol:g}): its step fell to {h:.3g} at t = {t:.9g}, "
+        f"{MIN_STEP_FRACTION:g} of the output interval; the motion is probably "
+        f"singular there (a load or a velocity without bound)", t)
+
+
 def thesis_step(f, t, y, dt, n, dy=None):
     """One step of eq. 40-41 from (t, y); ``dy = f(t, y)`` may be passed when known."""
     dy = f(t, y) if dy is None else dy
@@ -116,11 +125,7 @@ def _adaptive(f, grid, y0, method, rtol, atol, max_step):
             raise not_finite(method, float(solver.t))
         if solver.step_size is not None and solver.step_size < tiny and solver.t < grid[-1]:
             # steps this small crawl towards a singularity for minutes and gain nothing
-            raise IntegrationError(
-                f"the {method} integrator cannot meet its tolerance (rtol {rtol:g}, atol "
-                f"{atol:g}): its step fell to {solver.step_size:.3g} at t = {solver.t:.9g}, "
-                f"{MIN_STEP_FRACTION:g} of the output interval; the motion is probably "
-                f"singular there (a load or a velocity without bound)", solver.t)
+            raise crawling(method, rtol, atol, solver.step_size, solver.t)
         # every output time passed by this step comes from its dense output
         if i < grid.size and grid[i] <= solver.t:
             dense = solver.dense_output()

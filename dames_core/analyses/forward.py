@@ -34,13 +34,6 @@ from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 FORMULATIONS = ("reduced", "thesis")
-
-
-class _Kinematic:
-    """The q, qd, qdd of a state, as the structure row reads them from a DynState."""
-
-    def __init__(self, q, qd, qdd):
-        self.q, self.qd, self.qdd = q, qd, qdd
 ENERGY_LABELS = ["kinetic", "potential", "work of loads", "work of constraints", "total"]
 
 
@@ -167,15 +160,8 @@ class Forward:
         else:
             self.rhs(t, y)
             s = self._memo[2]
-        T, V = self.eom.energy(s.q, s.qd)
-        energy = [T, V, y[2 * self.n], y[2 * self.n + 1], T + V - y[2 * self.n] - y[-1]]
-        drives = s.parts["drives"][self.primary]
-        row = dict(energy=energy, drives=drives)
-        if self._axial:
-            row["axial_drive_loads"] = [-sign * drives[i] for _, i, sign in self._axial]
-        if structure:
-            row.update(self._structure_row(t, s))
-        return s, row
+        return s, self._row(t, y, s.q, s.qd, s.qdd, s.parts["drives"][self.primary],
+                            structure)
 
     def compiled_output(self, compiled, t, y, structure=True):
         """(q, qd, qdd, add_row keywords) of one output step of the compiled path: the
@@ -188,21 +174,26 @@ class Forward:
             # fpc(k) alone, as load_parts puts it on coordinate k (validate: one record
             # per k), without the geometric terms
             self._drives = 0.0 + self.forces._user_values(t, q, qd.copy())[1]
+        return q, qd, qdd, self._row(t, y, q, qd, qdd, self._drives.copy(), structure)
+
+    def _row(self, t, y, q, qd, qdd, drives, structure):
+        """The add_row keywords of a state: energy, drives, axial drive loads, and the
+        structure solve when asked."""
+        n = self.n
         T, V = self.eom.energy(q, qd)
-        drives = self._drives.copy()
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
                    drives=drives)
         if self._axial:
             row["axial_drive_loads"] = [-sign * drives[i] for _, i, sign in self._axial]
-        if structure and self.structure_ok:
-            row.update(self._structure_row(t, _Kinematic(q, qd, qdd)))
-        return q, qd, qdd, row
+        if structure:
+            row.update(self._structure_row(t, q, qd, qdd))
+        return row
 
-    def _structure_row(self, t, s):
+    def _structure_row(self, t, q, qd, qdd):
         if not self.structure_ok:
             return {}
         try:
-            row = self.structure_step.row(t, s.q, s.qd, s.qdd)
+            row = self.structure_step.row(t, q, qd, qdd)
         except AnalysisFailure as exc:
             # the motion does not need the structure: say why it is missing, go on
             self.structure_ok = False
@@ -213,14 +204,12 @@ class Forward:
         row["primary_loads"] = self.primary_loads(Pe)
         return row
 
-    def compiled_integrator(self, opts, t0, q0):
+    def compiled_integrator(self, integrator, method, rtol, atol, t0, q0):
         """The compiled DOP853 (:mod:`dames_core.compiled.tree_dop853`) when it applies:
         every coordinate primary, constant masses and loads (#usload and #drive
         constant), the default integrator and method, numba importable; else None."""
-        if not (self._free and opts.get("integrator", "adaptive") == "adaptive"
-                and opts.get("method", "DOP853") == "DOP853"):
+        if not (self._free and integrator == "adaptive" and method == "DOP853"):
             return None
-        rtol, atol = float(opts.get("rtol", 1e-10)), float(opts.get("atol", 1e-10))
         if not (np.isfinite(rtol) and np.isfinite(atol) and rtol > 0 and atol >= 0):
             return None      # scipy's own checks report these
         from .. import compiled
@@ -265,15 +254,16 @@ def solve(model, opts):
                   method=opts.get("method") if integrator == "adaptive" else None)
     residual = 0.0
     every, last = b.every, len(times) - 1
+    method = opts.get("method", "DOP853")
     rtol, atol = float(opts.get("rtol", 1e-10)), float(opts.get("atol", 1e-10))
-    compiled = fwd.compiled_integrator(opts, float(times[0]), q0)
+    compiled = fwd.compiled_integrator(integrator, method, rtol, atol, float(times[0]), q0)
     b.info["compiled"] = compiled is not None
     with keeping_partial(b):
         if compiled is not None:
             gen = compiled.integrate(times, y0, rtol, atol)
         else:
             gen = integrate(fwd.rhs, times, y0, integrator=integrator, n=fwd.n,
-                            method=opts.get("method", "DOP853"), rtol=rtol, atol=atol)
+                            method=method, rtol=rtol, atol=atol)
         try:
             for step, (t, y) in enumerate(gen):
                 # rows that output_every drops need no structure solve (the last is kept)

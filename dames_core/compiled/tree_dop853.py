@@ -13,6 +13,8 @@ release the GIL (``nogil``), so the desktop program paints while its worker inte
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit
 
@@ -24,6 +26,7 @@ N_STAGES, N_EXTENDED = 12, 16
 RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING, NOT_FINITE = 0, 1, 2, 3, 4, 5
 
 
+@functools.cache
 def coefficients():
     """DOP853's tableau from scipy (A, B, C, E3, E5, D), as contiguous arrays."""
     from scipy.integrate._ivp import dop853_coefficients as co
@@ -320,7 +323,9 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
                 break
             n5 = 0.0
             n3 = 0.0
+            finite = True
             for m in range(N):
+                finite = finite and np.isfinite(y_new[m])
                 scale = atol + max(abs(y[m]), abs(y_new[m])) * rtol
                 a5 = 0.0
                 a3 = 0.0
@@ -352,7 +357,7 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
                 rejected = True
         if status != RUNNING:
             break
-        if not (np.all(np.isfinite(y_new)) and np.isfinite(h_abs)):
+        if not (finite and np.isfinite(h_abs)):
             status = NOT_FINITE          # as the Python loop checks after each step
             t = t_new
             break
@@ -419,7 +424,8 @@ class TreeIntegrator:
         raise AnalysisFailure("the reduced mass matrix is not positive definite", time=t)
 
     def integrate(self, grid, y0, rtol, atol, method="DOP853"):
-        from ..integrators import IntegrationError, MIN_STEP_FRACTION, not_finite
+        from ..integrators import (IntegrationError, MIN_STEP_FRACTION, crawling,
+                                   not_finite)
         grid = np.ascontiguousarray(grid, dtype=float)
         y = np.array(y0, dtype=float)
         yield float(grid[0]), y.copy()
@@ -461,8 +467,4 @@ class TreeIntegrator:
             if status == NOT_FINITE:
                 raise not_finite(method, float(st[0]))
             if status == CRAWLING:
-                raise IntegrationError(
-                    f"the {method} integrator cannot meet its tolerance (rtol {rtol:g}, atol "
-                    f"{atol:g}): its step fell to {abs(st[3]):.3g} at t = {st[0]:.9g}, "
-                    f"{MIN_STEP_FRACTION:g} of the output interval; the motion is probably "
-                    f"singular there (a load or a velocity without bound)", st[0])
+                raise crawling(method, rtol, atol, abs(st[3]), st[0])
