@@ -59,22 +59,24 @@ class _Selector:
     rows map onto 0..M-1 in order): one numpy call instead of two matrix products.
     """
 
-    def __init__(self, S, M):
-        if sp.issparse(S):
-            S = sp.coo_array(S)
-            S.eliminate_zeros()
-            order = np.argsort(S.row, kind="stable")
-            rows, cols, signs = S.row[order], S.col[order], S.data[order]
-        else:   # numpy's nonzero is row-major: the rows ascend, as the stable sort gives
-            rows, cols = np.nonzero(S)
-            signs = S[rows, cols]
-        self.rows, self.cols, self.signs = rows, cols, signs.astype(float)
+    def __init__(self, entries, M):
+        """``entries``: (rows ascending, cols, signs) as :class:`Geometry` keeps them for
+        SL and SA (lists for few elements, arrays otherwise)."""
+        rows, cols, signs = entries
+        if isinstance(cols, list):   # few: Python's checks cost less than numpy calls
+            self.injective = len(set(cols)) == len(cols)
+            self.identity = (self.injective and cols == list(range(M))
+                             and all(s == 1.0 for s in signs))
+        else:
+            self.injective = np.unique(cols).size == cols.size
+            self.identity = (self.injective and cols.size == M
+                             and np.array_equal(cols, np.arange(M))
+                             and bool(np.all(signs == 1.0)))
+        self.rows = np.asarray(rows, dtype=np.intp)
+        self.cols = np.asarray(cols, dtype=np.intp)
+        self.signs = np.asarray(signs, dtype=float)
         self.M = M
         self._matrix_t = None   # S^T over the used rows: only a non-injective S needs it
-        self.injective = np.unique(self.cols).size == self.cols.size
-        self.identity = (self.injective and self.cols.size == M
-                         and np.array_equal(self.cols, np.arange(M))
-                         and bool(np.all(self.signs == 1.0)))
 
     @property
     def matrix_t(self):
@@ -122,13 +124,13 @@ class EquationsOfMotion:
         self.primary = np.asarray(primary, dtype=int)
         self.n = self.primary.size
         self.gravity = masses.gravity
-        self._SL = _Selector(geom.SL, self.M)
-        self._SA = _Selector(geom.SA, self.M)
+        self._SL = _Selector(geom.SL_entries, self.M)
+        self._SA = _Selector(geom.SA_entries, self.M)
         self._P = geom._dense(geom.P)
         self._R = masses.rotation_jacobian()
         self._W = None if masses.has_variable else self._weights(masses.m0)
         self._W_blocks = None   # the blocks of a constant W, at the first mass_matrix()
-        self._pp = np.ix_(self.primary, self.primary)
+        self._pp_index = None   # np.ix_ of the primaries, when first needed
         self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
@@ -137,10 +139,17 @@ class EquationsOfMotion:
         if self.free:
             # the weight of the mass beyond each element, -i g m @ P (complex x + i y)
             self._weight = -1j * self.gravity * (masses.m0 @ self._P)
-            self._identity = bool(np.array_equal(self.primary, np.arange(self.M)))
+            self._identity = self.primary.tolist() == list(range(self.M))
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
+
+    @property
+    def _pp(self):
+        """The (primary, primary) block's index of Mq."""
+        if self._pp_index is None:
+            self._pp_index = np.ix_(self.primary, self.primary)
+        return self._pp_index
 
     def _weights(self, m):
         return self._P.T @ (m[:, None] * self._P)

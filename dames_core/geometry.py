@@ -225,24 +225,29 @@ class Geometry:
             signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
             n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
                 else None
+        # their entries (rows ascending, cols, signs) are kept: dynamics selects with them
         if n is None and dense:   # few, or not all numpy integers: one value at a time
             self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
+            entries = [([], [], []) for _ in range(4)]
             for r, four in enumerate(signed):
-                for S, number in zip(out, four):
+                for S, (rows, cols, vals), number in zip(out, entries, four):
                     k, sign = _signed_index(number)
                     if 0 <= k < M:
                         S[r, k] = sign
+                        rows.append(r); cols.append(k); vals.append(sign)
         elif n is None:
+            entries = [_coordinate_matrix([four[i] for four in signed], M) for i in range(4)]
             self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
-                        False) for i in range(4))
+                _matrix(*e, (nel, M), dense, False) for e in entries)
         else:   # the same entries as _coordinate_matrix, without a Python loop
             n = n.reshape(nel, 4).T
             k = np.abs(n) - 1
             rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
+            entries = [(r, ki[r], np.sign(ni[r]).astype(float)) for r, ki, ni in zip(rows, k, n)]
             self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(r, ki[r], np.sign(ni[r]).astype(float), (nel, M), dense, False)
-                for r, ki, ni in zip(rows, k, n))
+                _matrix(*e, (nel, M), dense, False) for e in entries)
+        #: (rows, cols, signs) of SL and SA: lists or int/float arrays, one entry a row at most
+        self.SL_entries, self.SA_entries = entries[0], entries[1]
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
         # P is built on first use (validate() never needs it: nj^2 / 2 entries in a

@@ -53,8 +53,9 @@ class Forward:
         mask = np.ones(g.M, bool)
         mask[self.primary] = False
         self.ordinary = np.flatnonzero(mask)
-        self.kin = setup.kinematics(unknown=self.ordinary)
-        self.kin.check_counts()
+        self._kin = None
+        if self.ordinary.size or setup.system.m:   # else nothing to solve, nothing to count
+            self.kin.check_counts()
         self.roles = setup.roles
         self.masses = MassModel(model, g)
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
@@ -73,6 +74,14 @@ class Forward:
         self._memo = None
         self._free = self.eom.free and self.formulation == "reduced"
         self._drives = None
+
+    @property
+    def kin(self):
+        """The kinematics of the ordinary coordinates (built when first asked: a model
+        whose coordinates are all primary and unconstrained never needs it)."""
+        if self._kin is None:
+            self._kin = self.setup.kinematics(unknown=self.ordinary)
+        return self._kin
 
     # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
     def _primary_slots(self, model):
