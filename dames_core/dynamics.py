@@ -263,7 +263,7 @@ class EquationsOfMotion:
         and #usload sets nothing (usl loads follow the joints, fpc does not)."""
         if self._fixed is not None:
             return self._fixed
-        parts = self.forces.load_parts(t, q, qd.copy())
+        parts = self.forces.load_parts(t, q, qd.copy(), weights=False)
         out = parts["loads"] + parts["drives"]
         uc = self.forces.uc
         if uc.constant("usload") and uc.constant("drive") and \
@@ -341,11 +341,15 @@ class EquationsOfMotion:
             f"eigenvalue {w.min():.3g})", time=t, details={"coordinates": null})
 
     # -- energy ----------------------------------------------------------------------------
-    def energy(self, q, qd):
-        """(kinetic, potential) of the lumped masses and inertias."""
+    def energy(self, q, qd, qdd=None):
+        """(kinetic, potential) of the lumped masses and inertias; with ``qdd`` (which
+        they do not depend on) the joints' terms are those an output row shares."""
         m, I = self.masses.masses(q)
-        v, vd, _ = self.geom.element_derivatives(q, qd)
-        pos, vel = self._P @ v, self._P @ vd
+        if qdd is None:
+            v, vd, _ = self.geom.element_derivatives(q, qd)
+            pos, vel = self._P @ v, self._P @ vd
+        else:
+            pos, vel, _ = self.geom.joint_kinematics(q, qd, qdd)
         thd = self._R @ qd
         T = 0.5 * float(m @ (vel ** 2).sum(axis=1) + I @ (thd ** 2))
         V = self.gravity * float(m @ pos[:, 1])

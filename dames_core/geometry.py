@@ -327,23 +327,34 @@ class Geometry:
         return L, np.cos(th), np.sin(th)
 
     def element_derivatives(self, q, qd, qdd=None):
-        """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2)."""
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(qd, dtype=float)
-        L, th = self.lengths_angles(q)
-        Ld, thd = self.SL @ qd, self.SA @ qd
+        """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
+        :meth:`element_terms`."""
+        out = self.element_terms(q, qd, qdd)
+        return out[:, 0:2], out[:, 2:4], (None if qdd is None else out[:, 4:6])
+
+    def element_terms(self, q, qd, qdd=None):
+        """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
+        one array, so that the joints' sums of all three are one product."""
+        # the rates of all three in one product each (SL, SA have one entry a row at
+        # most, so each column is exactly SL @ q, SL @ qd, ...)
+        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float).T
+        dL, dth = self.SL @ x, self.SA @ x
+        L, th = self.cl + dL[:, 0], self.alc + dth[:, 0]
+        Ld, thd = dL[:, 1], dth[:, 1]
         c, s = np.cos(th), np.sin(th)
-        v = _pairs(L * c, L * s)
+        out = np.empty((self.nel, 4 if qdd is None else 6))
+        out[:, 0] = L * c
+        out[:, 1] = L * s
         w = L * thd
-        vd = _pairs(Ld * c - w * s, Ld * s + w * c)
-        if qdd is None:
-            return v, vd, None
-        qdd = np.asarray(qdd, dtype=float)
-        Ldd, thdd = self.SL @ qdd, self.SA @ qdd
-        a_e = Ldd - L * thd * thd
-        a_n = L * thdd + 2.0 * Ld * thd
-        vdd = _pairs(a_e * c - a_n * s, a_e * s + a_n * c)
-        return v, vd, vdd
+        out[:, 2] = Ld * c - w * s
+        out[:, 3] = Ld * s + w * c
+        if qdd is not None:
+            Ldd, thdd = dL[:, 2], dth[:, 2]
+            a_e = Ldd - L * thd * thd
+            a_n = L * thdd + 2.0 * Ld * thd
+            out[:, 4] = a_e * c - a_n * s
+            out[:, 5] = a_e * s + a_n * c
+        return out
 
     def element_jacobians(self, q, trig=None):
         """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
@@ -394,11 +405,11 @@ class Geometry:
             key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
             if self._last_joints is not None and self._last_joints[0] == key:
                 return self._last_joints[1]
-        v, vd, vdd = self.element_derivatives(q, qd, qdd)
-        out = (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        x = np.asarray(self.P @ self.element_terms(q, qd, qdd))   # (nj, 6): one product
         if key is not None:
-            for a in out:
-                a.setflags(write=False)
+            x.setflags(write=False)      # the views below are read-only too
+        out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])
+        if key is not None:
             self._last_joints = (key, out)
         return out
 

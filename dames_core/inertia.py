@@ -28,6 +28,8 @@ class MassModel:
         self.rot_element = np.array(
             [geom.element_index.get(abs(int(j.path[-1])), -1) if j.path else -1
              for j in model.joints], dtype=int)
+        self._turning = np.flatnonzero(self.rot_element >= 0)     # joints with a path
+        self._turned_by = self.rot_element[self._turning]
         vm = list(model.variable_masses)
         self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm], dtype=int)
         self.vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm], dtype=int)
@@ -60,20 +62,23 @@ class MassModel:
 
     def joint_rotation(self, q, qd=None, qdd=None):
         """Orientation of each joint's inertia, and its rates (0 where no path)."""
-        sel = self.rot_element >= 0
-        th = np.zeros(len(self.m0)); thd = np.zeros_like(th); thdd = np.zeros_like(th)
+        th = np.zeros(len(self.m0))
         _, theta = self.geom.lengths_angles(q)
-        th[sel] = theta[self.rot_element[sel]]
-        if qd is not None:
-            thd[sel] = (self.geom.SA @ np.asarray(qd, float))[self.rot_element[sel]]
-        if qdd is not None:
-            thdd[sel] = (self.geom.SA @ np.asarray(qdd, float))[self.rot_element[sel]]
-        return th, thd, thdd
+        th[self._turning] = theta[self._turned_by]
+        zero = np.zeros_like(th)
+        return (th, zero if qd is None else self.rotation_rate(qd),
+                zero.copy() if qdd is None else self.rotation_rate(qdd))
+
+    def rotation_rate(self, x):
+        """(nj,) the rate of each joint's inertia orientation for the coordinate rates x
+        (velocities or accelerations; 0 where no path)."""
+        out = np.zeros(len(self.m0))
+        out[self._turning] = (self.geom.SA @ np.asarray(x, float))[self._turned_by]
+        return out
 
     def rotation_jacobian(self):
         """(nj, M): d theta_joint / d phi (constant: orientations are linear in phi)."""
         SA = self.geom._dense(self.geom.SA)
         out = np.zeros((len(self.m0), self.geom.M))
-        sel = self.rot_element >= 0
-        out[sel] = SA[self.rot_element[sel]]
+        out[self._turning] = SA[self._turned_by]
         return out

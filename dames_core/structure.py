@@ -111,7 +111,8 @@ class Structure:
         self.rows = self._active_rows(self.N)
         self.end_joint = np.stack([g.nii[self.elastic], g.nti[self.elastic]], axis=1) \
             if self.elastic.size else np.zeros((0, 2), int)
-        self._build_assembly()
+        self.sparse = self.n_active > SPARSE_FROM
+        self._k_flat = None           # the assembly's index arrays, at the first stiffness()
         self._build_reaction_groups(els)
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
         self._symbolic = None         # and its compiled.sparse_cholesky.Symbolic
@@ -126,7 +127,8 @@ class Structure:
         return np.where(active[at] == numbers, at, -1)
 
     def _build_assembly(self):
-        """Flat positions of the Ke entries that land in K (both rows active)."""
+        """Flat positions of the Ke entries that land in K (both rows active); built
+        when K is first formed (a run whose structure fails before never needs them)."""
         r = self.rows
         act = r >= 0
         ok = act[:, :, None] & act[:, None, :]
@@ -136,7 +138,6 @@ class Structure:
         ci = np.tile(r, (1, 6)).ravel()[self._k_sel]
         self._k_rows, self._k_cols = ri, ci
         self._k_flat = ri * self.n_active + ci
-        self.sparse = self.n_active > SPARSE_FROM
 
     def _build_reaction_groups(self, els):
         """Held slots (restrained or primary) grouped by freedom, joint, kind and axes.
@@ -169,11 +170,13 @@ class Structure:
         self.n_reactions = len(labels)
         self._held = np.flatnonzero(group.ravel() >= 0)
         # driving loads: held rotations of restrained number on elements turned by a coordinate
-        turned = np.flatnonzero([int(e.ialv) != 0 for e in els])
-        turned_groups = group[turned]
         drive, dlabels = [], []
+        restrained = self.roles.restrained
+        if any(kind == "rotation" and n == restrained for n, _, kind, _ in self.reaction_keys):
+            turned = np.flatnonzero([int(e.ialv) != 0 for e in els])
+            turned_groups = group[turned]
         for i, (n, j, kind, _) in enumerate(self.reaction_keys):
-            if not turned.size or kind != "rotation" or n != self.roles.restrained:
+            if kind != "rotation" or n != restrained or not turned.size:
                 continue
             members = turned[(turned_groups == i).any(axis=1)]
             if members.size:
@@ -200,6 +203,8 @@ class Structure:
     def stiffness(self, Ke):
         """K over the active freedoms: dense (Np, Np) or sparse CSC."""
         n = self.n_active
+        if self._k_flat is None:
+            self._build_assembly()
         data = Ke.ravel()[self._k_sel]
         if self.sparse:
             return sp.csc_array((data, (self._k_rows, self._k_cols)), shape=(n, n))

@@ -43,9 +43,12 @@ class LoadVector:
         self.trans_slot = np.full((nj, 2), -1, dtype=int)
         ends = st.end_joint.ravel()                  # element order, initial end first
         known = np.flatnonzero(ends >= 0)
-        joints, first = np.unique(ends[known], return_index=True)
-        self.trans_slot[joints, 0] = known[first] // 2
-        self.trans_slot[joints, 1] = 3 * (known[first] % 2)
+        if known.size:
+            joints, first = np.unique(ends[known], return_index=True)
+            self.trans_slot[joints, 0] = known[first] // 2
+            self.trans_slot[joints, 1] = 3 * (known[first] % 2)
+        #: joints where no elastic element ends: a load there has nowhere to go
+        self.homeless = np.flatnonzero(self.trans_slot[:, 0] < 0)
         self.rot_slot = self._rotation_slots()
         self.usl_target = self._usl_targets()
         self.warnings: list = []
@@ -56,8 +59,10 @@ class LoadVector:
         st = self.st
         pos = {int(i): k for k, i in enumerate(st.elastic)}
         out = self.trans_slot.copy()
-        for j, e in enumerate(self.masses.rot_element):
-            k = pos.get(int(e))
+        if not pos:
+            return out
+        for j, e in enumerate(self.masses.rot_element.tolist()):
+            k = pos.get(e)
             if k is None:
                 continue   # no path, or a virtual element: the first elastic end
             if st.end_joint[k, 1] == j:
@@ -108,9 +113,9 @@ class LoadVector:
         _, _, acc = st.geom.joint_kinematics(q, qd, qdd)
         force = -m[:, None] * np.asarray(acc)
         force[:, 1] -= m * self.masses.gravity
-        _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
-        moment = -I * thdd
-        self._check_homeless(force, moment, t)
+        moment = -I * self.masses.rotation_rate(qdd)
+        if self.homeless.size:
+            self._check_homeless(force, moment, t)
         angles = st.geom.slot_angles(q)[st.elastic]
         j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
         k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
@@ -131,10 +136,10 @@ class LoadVector:
 
     def _check_homeless(self, force, moment, t):
         """A joint with a load but no elastic element: the load has nowhere to go."""
-        lost = (self.trans_slot[:, 0] < 0) & ((np.abs(force).sum(axis=1) > 0) |
-                                               (np.abs(moment) > 0))
-        if lost.any():
-            names = [str(self.st.geom.joint_numbers[j]) for j in np.flatnonzero(lost)]
+        h = self.homeless
+        lost = h[(np.abs(force[h]).sum(axis=1) > 0) | (np.abs(moment[h]) > 0)]
+        if lost.size:
+            names = [str(self.st.geom.joint_numbers[j]) for j in lost.tolist()]
             raise AnalysisFailure(
                 f"joint(s) {', '.join(names)} carry a mass or inertia load but no "
                 f"non-virtual element ends there: the structure cannot take the load",

@@ -113,25 +113,34 @@ class GeneralizedForces:
         return {int(k): float(v) for k, v in loads.items() if float(v) != 0.0}, drives
 
     # -- C and its parts ---------------------------------------------------------------
-    def load_parts(self, t, q, qd, qdd=None) -> dict:
-        """C split by source: 'weights', 'loads' (usl), 'drives' (fpc); each (M,)."""
+    def load_parts(self, t, q, qd, qdd=None, weights=True) -> dict:
+        """C split by source: 'weights', 'loads' (usl), 'drives' (fpc); each (M,).
+        ``weights=False``: the user parts alone (the joint Jacobians only when a usl
+        force needs them)."""
         q = np.asarray(q, dtype=float)
-        dX, dY = self.geom.joint_jacobians(q)
-        m, _ = self.masses.masses(q)
-        weights = -self.masses.gravity * (m @ dY)
+        jac = self.geom.joint_jacobians(q) if weights else None
+        out = {}
+        if weights:
+            m, _ = self.masses.masses(q)
+            out["weights"] = -self.masses.gravity * (m @ jac[1])
         loads, drives = self._user_values(t, q, qd, qdd)
         usl = np.zeros(self.M)
-        SA = self.geom._dense(self.geom.SA)
+        if loads:
+            SA = self.geom._dense(self.geom.SA)
         for n, P in loads.items():
             tg = self.target(n)
             if tg[0] == "moment":
                 usl += P * SA[tg[1]]
             else:
+                if jac is None:
+                    jac = self.geom.joint_jacobians(q)
+                dX, dY = jac
                 g = self._axis_angle(q, tg)
                 usl += P * (np.cos(g) * dX[tg[1]] + np.sin(g) * dY[tg[1]])
         fpc = np.zeros(self.M)
         np.add.at(fpc, self.fpc_index, drives)
-        return {"weights": weights, "loads": usl, "drives": fpc}
+        out.update(loads=usl, drives=fpc)
+        return out
 
     def applied(self, t, q, qd, qdd=None) -> np.ndarray:
         """C (M,): the generalized forces of all applied loads on all coordinates."""

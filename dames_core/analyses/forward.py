@@ -85,32 +85,35 @@ class Forward:
 
     # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
     def _primary_slots(self, model):
-        """For each primary record: (elastic element rows, slot columns) at its freedom npf."""
+        """(elastic element rows, slot columns, primary record) of the slots where each
+        primary record's freedom npf sits on one of its listed elements, flat."""
         st = self.structure_step.structure
         pos = {int(i): k for k, i in enumerate(st.elastic)}
-        out, problems = [], []
-        for i, p in enumerate(model.primaries, start=1):
-            rows, cols = [], []
+        index = self.setup.geom.element_index
+        rows, cols, which, problems = [], [], [], []
+        for i, p in enumerate(model.primaries):
+            npf, before = int(p.npf), len(rows)
             for ne in p.elements:
-                e = self.setup.geom.element_index.get(abs(int(ne)))
+                e = index.get(abs(int(ne)))
                 k = pos.get(e) if e is not None else None
                 if k is None:
                     continue
-                for s in np.flatnonzero(st.N[k] == int(p.npf)):
-                    rows.append(k); cols.append(int(s))
-            if not rows and self.formulation == "thesis":
-                problems.append(Problem("primary", i, "npf",
+                for s, n in enumerate(st.N[k].tolist()):
+                    if n == npf:
+                        rows.append(k); cols.append(s); which.append(i)
+            if len(rows) == before and self.formulation == "thesis":
+                problems.append(Problem("primary", i + 1, "npf",
                                         f"no listed element ({', '.join(map(str, p.elements))}) "
                                         f"has freedom {p.npf}: the thesis formulation cannot "
-                                        f"equate fpc({i}) to an element load"))
-            out.append((np.array(rows, int), np.array(cols, int)))
+                                        f"equate fpc({i + 1}) to an element load"))
         if problems:
             raise ModelError(problems)
-        return out
+        return np.array(rows, int), np.array(cols, int), np.array(which, int)
 
     def primary_loads(self, Pe):
         """(npc,) the loads on the listed elements at their primary freedom (eq. 37)."""
-        return np.array([Pe[r, c].sum() for r, c in self._slots])
+        rows, cols, which = self._slots
+        return np.bincount(which, weights=Pe[rows, cols], minlength=self.n)
 
     # -- the thesis formulation (steps 2-7) --------------------------------------------------
     def thesis_accelerations(self, t, q, qd, qdd0, B, parts):
@@ -189,7 +192,7 @@ class Forward:
         """The add_row keywords of a state: energy, drives, axial drive loads, and the
         structure solve when asked."""
         n = self.n
-        T, V = self.eom.energy(q, qd)
+        T, V = self.eom.energy(q, qd, qdd)
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
                    drives=drives)
         if self._axial:
