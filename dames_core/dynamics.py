@@ -351,6 +351,6 @@ class EquationsOfMotion:
         else:
             pos, vel, _ = self.geom.joint_kinematics(q, qd, qdd)
         thd = self._R @ qd
-        T = 0.5 * float(m @ (vel ** 2).sum(axis=1) + I @ (thd ** 2))
+        T = 0.5 * float(m @ (vel[:, 0] ** 2 + vel[:, 1] ** 2) + I @ (thd ** 2))
         V = self.gravity * float(m @ pos[:, 1])
         return T, V

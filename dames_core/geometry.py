@@ -42,6 +42,9 @@ def _signed_index(n: int) -> tuple[int, float]:
     return abs(n) - 1, (1.0 if n > 0 else -1.0)
 
 
+_NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
+
+
 def _pairs(x, y):
     """(n, 2) with columns x and y (cheaper than np.column_stack for short vectors)."""
     out = np.empty((x.size, 2))
@@ -334,27 +337,29 @@ class Geometry:
 
     def element_terms(self, q, qd, qdd=None):
         """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
-        one array, so that the joints' sums of all three are one product."""
+        one array, so that the joints' sums of all three are one product.
+
+        Each is ``a e + b n`` (e = (cos, sin), n = (-sin, cos)) with (a, b) = (L, 0),
+        (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd): formed for all three at once."""
         # the rates of all three in one product each (SL, SA have one entry a row at
         # most, so each column is exactly SL @ q, SL @ qd, ...)
         x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float).T
-        dL, dth = self.SL @ x, self.SA @ x
-        L, th = self.cl + dL[:, 0], self.alc + dth[:, 0]
-        Ld, thd = dL[:, 1], dth[:, 1]
-        c, s = np.cos(th), np.sin(th)
-        out = np.empty((self.nel, 4 if qdd is None else 6))
-        out[:, 0] = L * c
-        out[:, 1] = L * s
-        w = L * thd
-        out[:, 2] = Ld * c - w * s
-        out[:, 3] = Ld * s + w * c
+        a, b = self.SL @ x, self.SA @ x        # (nel, 2|3): L - cl, Ld, Ldd; th - alc, ...
+        a[:, 0] += self.cl
+        L, thd = a[:, 0], b[:, 1]
+        e = np.empty((self.nel, 2))
+        th = self.alc + b[:, 0]
+        np.cos(th, out=e[:, 0])
+        np.sin(th, out=e[:, 1])
+        n = e[:, ::-1] * _NORMAL
         if qdd is not None:
-            Ldd, thdd = dL[:, 2], dth[:, 2]
-            a_e = Ldd - L * thd * thd
-            a_n = L * thdd + 2.0 * Ld * thd
-            out[:, 4] = a_e * c - a_n * s
-            out[:, 5] = a_e * s + a_n * c
-        return out
+            a[:, 2] -= L * thd * thd
+            b[:, 2] *= L
+            b[:, 2] += 2.0 * a[:, 1] * thd
+        b[:, 1] *= L
+        b[:, 0] = 0.0
+        out = a[:, :, None] * e[:, None, :] + b[:, :, None] * n[:, None, :]
+        return out.reshape(self.nel, 2 * x.shape[1])
 
     def element_jacobians(self, q, trig=None):
         """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""

@@ -28,7 +28,7 @@ class MassModel:
         self.rot_element = np.array(
             [geom.element_index.get(abs(int(j.path[-1])), -1) if j.path else -1
              for j in model.joints], dtype=int)
-        self._turning = np.flatnonzero(self.rot_element >= 0)     # joints with a path
+        self._turning = (self.rot_element >= 0).nonzero()[0]     # joints with a path
         self._turned_by = self.rot_element[self._turning]
         vm = list(model.variable_masses)
         self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm], dtype=int)

@@ -103,7 +103,7 @@ class Structure:
         self.roles = roles or freedom_roles(model)
         self.E = float(model.char.el)
         self.n_active = self.roles.n_active
-        self.elastic = np.flatnonzero(~g.virtual)          # elements in the structure
+        self.elastic = (~g.virtual).nonzero()[0]           # elements in the structure
         els = [model.elements[i] for i in self.elastic]
         self.N = np.array([e.N for e in els], dtype=int).reshape(-1, 6)
         self.area = np.array([float(e.ar) for e in els])
@@ -168,7 +168,7 @@ class Structure:
         self.reaction_labels = labels
         self.slot_group = group
         self.n_reactions = len(labels)
-        self._held = np.flatnonzero(group.ravel() >= 0)
+        self._held = (group.ravel() >= 0).nonzero()[0]
         # driving loads: held rotations of restrained number on elements turned by a coordinate
         drive, dlabels = [], []
         restrained = self.roles.restrained

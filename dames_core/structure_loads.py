@@ -42,14 +42,19 @@ class LoadVector:
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
         self.trans_slot = np.full((nj, 2), -1, dtype=int)
         ends = st.end_joint.ravel()                  # element order, initial end first
-        known = np.flatnonzero(ends >= 0)
+        known = (ends >= 0).nonzero()[0]
         if known.size:
             joints, first = np.unique(ends[known], return_index=True)
             self.trans_slot[joints, 0] = known[first] // 2
             self.trans_slot[joints, 1] = 3 * (known[first] % 2)
         #: joints where no elastic element ends: a load there has nowhere to go
-        self.homeless = np.flatnonzero(self.trans_slot[:, 0] < 0)
+        self.homeless = (self.trans_slot[:, 0] < 0).nonzero()[0]
         self.rot_slot = self._rotation_slots()
+        # (joints, elastic element, slot offset) of the ends that take each joint's loads
+        j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
+        self._trans_ends = (j, self.trans_slot[j, 0], self.trans_slot[j, 1])
+        j = (self.rot_slot[:, 0] >= 0).nonzero()[0]
+        self._rot_ends = (j, self.rot_slot[j, 0], self.rot_slot[j, 1])
         self.usl_target = self._usl_targets()
         self.warnings: list = []
 
@@ -117,14 +122,13 @@ class LoadVector:
         if self.homeless.size:
             self._check_homeless(force, moment, t)
         angles = st.geom.slot_angles(q)[st.elastic]
-        j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
-        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
+        j, k, off = self._trans_ends
         for axis in (1, 2):      # x' then y': the global force's component on each axis
             a = angles[k, off + axis]
             value = force[j, 0] * np.cos(a) + force[j, 1] * np.sin(a)
             self._put(P, P_held, k, off + axis, value)
-        j = np.flatnonzero(self.rot_slot[:, 0] >= 0)
-        self._put(P, P_held, self.rot_slot[j, 0], self.rot_slot[j, 1], moment[j])
+        j, k, s = self._rot_ends
+        self._put(P, P_held, k, s, moment[j])
         return P, P_held
 
     def _put(self, P, P_held, k, s, value):
@@ -137,7 +141,8 @@ class LoadVector:
     def _check_homeless(self, force, moment, t):
         """A joint with a load but no elastic element: the load has nowhere to go."""
         h = self.homeless
-        lost = h[(np.abs(force[h]).sum(axis=1) > 0) | (np.abs(moment[h]) > 0)]
+        F = np.abs(force[h])
+        lost = h[(F[:, 0] + F[:, 1] > 0) | (np.abs(moment[h]) > 0)]   # (no slow sum())
         if lost.size:
             names = [str(self.st.geom.joint_numbers[j]) for j in lost.tolist()]
             raise AnalysisFailure(

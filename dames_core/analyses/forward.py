@@ -52,7 +52,7 @@ class Forward:
         self.primary = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
         mask = np.ones(g.M, bool)
         mask[self.primary] = False
-        self.ordinary = np.flatnonzero(mask)
+        self.ordinary = mask.nonzero()[0]
         self._kin = None
         if self.ordinary.size or setup.system.m:   # else nothing to solve, nothing to count
             self.kin.check_counts()
