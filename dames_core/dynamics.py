@@ -263,12 +263,12 @@ class EquationsOfMotion:
         and #usload sets nothing (usl loads follow the joints, fpc does not)."""
         if self._fixed is not None:
             return self._fixed
-        parts = self.forces.load_parts(t, q, qd.copy(), weights=False)
+        values = self.forces._user_values(t, q, qd.copy())
+        parts = self.forces.load_parts(t, q, qd, weights=False, values=values)
         out = parts["loads"] + parts["drives"]
         uc = self.forces.uc
-        if uc.constant("usload") and uc.constant("drive") and \
-                not any(uc.loads(t, q, qd).values()):
-            self._fixed = out
+        if uc.constant("usload") and uc.constant("drive") and not values[0]:
+            self._fixed = out     # (values[0]: the usl values that are not zero)
         return out
 
     def _full_identity(self):

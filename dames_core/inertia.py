@@ -31,10 +31,17 @@ class MassModel:
         self._turning = (self.rot_element >= 0).nonzero()[0]     # joints with a path
         self._turned_by = self.rot_element[self._turning]
         vm = list(model.variable_masses)
-        self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm], dtype=int)
-        self.vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm], dtype=int)
-        self.vm_e2 = np.array([geom.element_index.get(int(v.im2), -1) for v in vm], dtype=int)
-        self.vm_den = np.array([float(v.den) for v in vm])
+        if not vm:   # as usual: the empty arrays without four conversions
+            self.vm_joint = self.vm_e1 = self.vm_e2 = np.zeros(0, dtype=int)
+            self.vm_den = np.zeros(0)
+        else:
+            self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm],
+                                     dtype=int)
+            self.vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm],
+                                  dtype=int)
+            self.vm_e2 = np.array([geom.element_index.get(int(v.im2), -1) for v in vm],
+                                  dtype=int)
+            self.vm_den = np.array([float(v.den) for v in vm])
         self.gravity = float(model.char.gr)
 
     @property

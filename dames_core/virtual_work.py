@@ -55,6 +55,7 @@ class GeneralizedForces:
         self.M = geom.M
         # fpc(i) acts on the coordinate of the i-th primary record
         self.fpc_index = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
+        self._fpc_unique = len(set(self.fpc_index.tolist())) == self.fpc_index.size
         self._targets = {}   # freedom number -> what a usl(i) acts on (built on demand)
 
     # -- where a usl(i) acts ----------------------------------------------------------
@@ -113,17 +114,17 @@ class GeneralizedForces:
         return {int(k): float(v) for k, v in loads.items() if float(v) != 0.0}, drives
 
     # -- C and its parts ---------------------------------------------------------------
-    def load_parts(self, t, q, qd, qdd=None, weights=True) -> dict:
+    def load_parts(self, t, q, qd, qdd=None, weights=True, values=None) -> dict:
         """C split by source: 'weights', 'loads' (usl), 'drives' (fpc); each (M,).
         ``weights=False``: the user parts alone (the joint Jacobians only when a usl
-        force needs them)."""
+        force needs them); ``values``: :meth:`_user_values` at this state, when known."""
         q = np.asarray(q, dtype=float)
         jac = self.geom.joint_jacobians(q) if weights else None
         out = {}
         if weights:
             m, _ = self.masses.masses(q)
             out["weights"] = -self.masses.gravity * (m @ jac[1])
-        loads, drives = self._user_values(t, q, qd, qdd)
+        loads, drives = self._user_values(t, q, qd, qdd) if values is None else values
         usl = np.zeros(self.M)
         if loads:
             SA = self.geom._dense(self.geom.SA)
@@ -138,7 +139,10 @@ class GeneralizedForces:
                 g = self._axis_angle(q, tg)
                 usl += P * (np.cos(g) * dX[tg[1]] + np.sin(g) * dY[tg[1]])
         fpc = np.zeros(self.M)
-        np.add.at(fpc, self.fpc_index, drives)
+        if self._fpc_unique:
+            fpc[self.fpc_index] += drives     # as add.at, without its cost
+        else:
+            np.add.at(fpc, self.fpc_index, drives)
         out.update(loads=usl, drives=fpc)
         return out
 
