@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import AnalysisFailure
+from .geometry import DEG
 from .inertia import MassModel
 from .structure import Structure
 
@@ -50,11 +51,16 @@ class LoadVector:
         #: joints where no elastic element ends: a load there has nowhere to go
         self.homeless = (self.trans_slot[:, 0] < 0).nonzero()[0]
         self.rot_slot = self._rotation_slots()
-        # (joints, elastic element, slot offset) of the ends that take each joint's loads
+        # the ends that take each joint's loads, and where their slots land (constant)
         j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
-        self._trans_ends = (j, self.trans_slot[j, 0], self.trans_slot[j, 1])
+        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
+        self._trans_joints = j
+        self._trans_element = st.elastic[k]           # its axes: gamma_i or gamma_t
+        self._trans_initial = off == 0
+        self._x_slots, self._y_slots = self._slots(k, off + 1), self._slots(k, off + 2)
         j = (self.rot_slot[:, 0] >= 0).nonzero()[0]
-        self._rot_ends = (j, self.rot_slot[j, 0], self.rot_slot[j, 1])
+        self._rot_joints = j
+        self._rot_slots = self._slots(self.rot_slot[j, 0], self.rot_slot[j, 1])
         self.usl_target = self._usl_targets()
         self.warnings: list = []
 
@@ -121,22 +127,35 @@ class LoadVector:
         moment = -I * self.masses.rotation_rate(qdd)
         if self.homeless.size:
             self._check_homeless(force, moment, t)
-        angles = st.geom.slot_angles(q)[st.elastic]
-        j, k, off = self._trans_ends
-        for axis in (1, 2):      # x' then y': the global force's component on each axis
-            a = angles[k, off + axis]
-            value = force[j, 0] * np.cos(a) + force[j, 1] * np.sin(a)
-            self._put(P, P_held, k, off + axis, value)
-        j, k, s = self._rot_ends
-        self._put(P, P_held, k, s, moment[j])
+        # the global force's components on the x' (gamma) and y' (gamma + 90 deg) axes
+        gi, gt = st.geom.freedom_angles(q)
+        e, j = self._trans_element, self._trans_joints
+        gamma = np.where(self._trans_initial, gi[e], gt[e])
+        fx, fy = force[j, 0], force[j, 1]
+        for a, slots in ((gamma, self._x_slots), (gamma + 90 * DEG, self._y_slots)):
+            self._put(P, P_held, slots, fx * np.cos(a) + fy * np.sin(a))
+        self._put(P, P_held, self._rot_slots, moment[self._rot_joints])
         return P, P_held
 
-    def _put(self, P, P_held, k, s, value):
-        s = np.broadcast_to(s, k.shape)
+    def _slots(self, k, s):
+        """Where loads at the elastic slots (k, s) go: (which of them are active, their K
+        rows, which are held, their reaction groups, whether no K row comes twice)."""
         rows = self.st.rows[k, s]
         act = rows >= 0
-        np.add.at(P, rows[act], value[act])
-        np.add.at(P_held, self.st.slot_group[k[~act], s[~act]], value[~act])
+        held = ~act
+        rows = rows[act]
+        return (act.nonzero()[0], rows, held.nonzero()[0], self.st.slot_group[k[held], s[held]],
+                np.unique(rows).size == rows.size)
+
+    @staticmethod
+    def _put(P, P_held, slots, value):
+        active, rows, held, groups, unique = slots
+        if unique:
+            P[rows] += value[active]        # as add.at, without its cost
+        else:
+            np.add.at(P, rows, value[active])
+        if held.size:   # one slot per joint: a reaction group comes once
+            P_held[groups] += value[held]
 
     def _check_homeless(self, force, moment, t):
         """A joint with a load but no elastic element: the load has nowhere to go."""
