@@ -51,16 +51,7 @@ class LoadVector:
         #: joints where no elastic element ends: a load there has nowhere to go
         self.homeless = (self.trans_slot[:, 0] < 0).nonzero()[0]
         self.rot_slot = self._rotation_slots()
-        # the ends that take each joint's loads, and where their slots land (constant)
-        j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
-        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
-        self._trans_joints = j
-        self._trans_element = st.elastic[k]           # its axes: gamma_i or gamma_t
-        self._trans_initial = off == 0
-        self._x_slots, self._y_slots = self._slots(k, off + 1), self._slots(k, off + 2)
-        j = (self.rot_slot[:, 0] >= 0).nonzero()[0]
-        self._rot_joints = j
-        self._rot_slots = self._slots(self.rot_slot[j, 0], self.rot_slot[j, 1])
+        self._landing = None   # where the joints' loads land, at the first assembly
         self.usl_target = self._usl_targets()
         self.warnings: list = []
 
@@ -127,15 +118,27 @@ class LoadVector:
         moment = -I * self.masses.rotation_rate(qdd)
         if self.homeless.size:
             self._check_homeless(force, moment, t)
+        if self._landing is None:
+            self._landing = self._landing_slots()
+        j, e, initial, x_slots, y_slots, rj, r_slots = self._landing
         # the global force's components on the x' (gamma) and y' (gamma + 90 deg) axes
         gi, gt = st.geom.freedom_angles(q)
-        e, j = self._trans_element, self._trans_joints
-        gamma = np.where(self._trans_initial, gi[e], gt[e])
+        gamma = np.where(initial, gi[e], gt[e])
         fx, fy = force[j, 0], force[j, 1]
-        for a, slots in ((gamma, self._x_slots), (gamma + 90 * DEG, self._y_slots)):
+        for a, slots in ((gamma, x_slots), (gamma + 90 * DEG, y_slots)):
             self._put(P, P_held, slots, fx * np.cos(a) + fy * np.sin(a))
-        self._put(P, P_held, self._rot_slots, moment[self._rot_joints])
+        self._put(P, P_held, r_slots, moment[rj])
         return P, P_held
+
+    def _landing_slots(self):
+        """(joints with a translational end, its element, whether at its initial end (the
+        axes gamma_i), its x' and y' slots, joints with a rotation end, its slots)."""
+        j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
+        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
+        rj = (self.rot_slot[:, 0] >= 0).nonzero()[0]
+        return (j, self.st.elastic[k], off == 0, self._slots(k, off + 1),
+                self._slots(k, off + 2), rj, self._slots(self.rot_slot[rj, 0],
+                                                         self.rot_slot[rj, 1]))
 
     def _slots(self, k, s):
         """Where loads at the elastic slots (k, s) go: (which of them are active, their K
@@ -145,7 +148,7 @@ class LoadVector:
         held = ~act
         rows = rows[act]
         return (act.nonzero()[0], rows, held.nonzero()[0], self.st.slot_group[k[held], s[held]],
-                np.unique(rows).size == rows.size)
+                len(set(rows.tolist())) == rows.size)
 
     @staticmethod
     def _put(P, P_held, slots, value):
