@@ -63,7 +63,9 @@ class Forward:
                                      self.kin if self.ordinary.size else None, self.primary)
         self.structure_step = StructureStep(setup, self.masses)   # sets setup.n_free
         self.structure_ok = True
-        self._slots = self._primary_slots(model)
+        # where fpc(k) acts: checked now for the thesis formulation, else found when a
+        # structure row first needs it (a chain's never does)
+        self._slots = self._primary_slots(model) if self.formulation == "thesis" else None
         # elements whose length is a primary coordinate k: by virtual work their axial
         # force is -fpc(k) * sign (a spring strut; tension positive, as natural loads)
         rec = {int(p.k): i for i, p in enumerate(model.primaries)}
@@ -112,6 +114,8 @@ class Forward:
 
     def primary_loads(self, Pe):
         """(npc,) the loads on the listed elements at their primary freedom (eq. 37)."""
+        if self._slots is None:
+            self._slots = self._primary_slots(self.setup.model)
         rows, cols, which = self._slots
         return np.bincount(which, weights=Pe[rows, cols], minlength=self.n)
 
