@@ -42,6 +42,9 @@ def _signed_index(n: int) -> tuple[int, float]:
     return abs(n) - 1, (1.0 if n > 0 else -1.0)
 
 
+_NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
+
+
 def _pairs(x, y):
     """(n, 2) with columns x and y (cheaper than np.column_stack for short vectors)."""
     out = np.empty((x.size, 2))
@@ -225,24 +228,29 @@ class Geometry:
             signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
             n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
                 else None
+        # their entries (rows ascending, cols, signs) are kept: dynamics selects with them
         if n is None and dense:   # few, or not all numpy integers: one value at a time
             self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
+            entries = [([], [], []) for _ in range(4)]
             for r, four in enumerate(signed):
-                for S, number in zip(out, four):
+                for S, (rows, cols, vals), number in zip(out, entries, four):
                     k, sign = _signed_index(number)
                     if 0 <= k < M:
                         S[r, k] = sign
+                        rows.append(r); cols.append(k); vals.append(sign)
         elif n is None:
+            entries = [_coordinate_matrix([four[i] for four in signed], M) for i in range(4)]
             self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(*_coordinate_matrix([four[i] for four in signed], M), (nel, M), dense,
-                        False) for i in range(4))
+                _matrix(*e, (nel, M), dense, False) for e in entries)
         else:   # the same entries as _coordinate_matrix, without a Python loop
             n = n.reshape(nel, 4).T
             k = np.abs(n) - 1
             rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
+            entries = [(r, ki[r], np.sign(ni[r]).astype(float)) for r, ki, ni in zip(rows, k, n)]
             self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(r, ki[r], np.sign(ni[r]).astype(float), (nel, M), dense, False)
-                for r, ki, ni in zip(rows, k, n))
+                _matrix(*e, (nel, M), dense, False) for e in entries)
+        #: (rows, cols, signs) of SL and SA: lists or int/float arrays, one entry a row at most
+        self.SL_entries, self.SA_entries = entries[0], entries[1]
 
         self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
         # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
@@ -322,23 +330,36 @@ class Geometry:
         return L, np.cos(th), np.sin(th)
 
     def element_derivatives(self, q, qd, qdd=None):
-        """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2)."""
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(qd, dtype=float)
-        L, th = self.lengths_angles(q)
-        Ld, thd = self.SL @ qd, self.SA @ qd
-        c, s = np.cos(th), np.sin(th)
-        v = _pairs(L * c, L * s)
-        w = L * thd
-        vd = _pairs(Ld * c - w * s, Ld * s + w * c)
-        if qdd is None:
-            return v, vd, None
-        qdd = np.asarray(qdd, dtype=float)
-        Ldd, thdd = self.SL @ qdd, self.SA @ qdd
-        a_e = Ldd - L * thd * thd
-        a_n = L * thdd + 2.0 * Ld * thd
-        vdd = _pairs(a_e * c - a_n * s, a_e * s + a_n * c)
-        return v, vd, vdd
+        """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
+        :meth:`element_terms`."""
+        out = self.element_terms(q, qd, qdd)
+        return out[:, 0:2], out[:, 2:4], (None if qdd is None else out[:, 4:6])
+
+    def element_terms(self, q, qd, qdd=None):
+        """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
+        one array, so that the joints' sums of all three are one product.
+
+        Each is ``a e + b n`` (e = (cos, sin), n = (-sin, cos)) with (a, b) = (L, 0),
+        (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd): formed for all three at once."""
+        # the rates of all three in one product each (SL, SA have one entry a row at
+        # most, so each column is exactly SL @ q, SL @ qd, ...)
+        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float).T
+        a, b = self.SL @ x, self.SA @ x        # (nel, 2|3): L - cl, Ld, Ldd; th - alc, ...
+        a[:, 0] += self.cl
+        L, thd = a[:, 0], b[:, 1]
+        e = np.empty((self.nel, 2))
+        th = self.alc + b[:, 0]
+        np.cos(th, out=e[:, 0])
+        np.sin(th, out=e[:, 1])
+        n = e[:, ::-1] * _NORMAL
+        if qdd is not None:
+            a[:, 2] -= L * thd * thd
+            b[:, 2] *= L
+            b[:, 2] += 2.0 * a[:, 1] * thd
+        b[:, 1] *= L
+        b[:, 0] = 0.0
+        out = a[:, :, None] * e[:, None, :] + b[:, :, None] * n[:, None, :]
+        return out.reshape(self.nel, 2 * x.shape[1])
 
     def element_jacobians(self, q, trig=None):
         """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
@@ -389,11 +410,11 @@ class Geometry:
             key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
             if self._last_joints is not None and self._last_joints[0] == key:
                 return self._last_joints[1]
-        v, vd, vdd = self.element_derivatives(q, qd, qdd)
-        out = (np.asarray(self.P @ v), np.asarray(self.P @ vd), np.asarray(self.P @ vdd))
+        x = np.asarray(self.P @ self.element_terms(q, qd, qdd))   # (nj, 6): one product
         if key is not None:
-            for a in out:
-                a.setflags(write=False)
+            x.setflags(write=False)      # the views below are read-only too
+        out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])
+        if key is not None:
             self._last_joints = (key, out)
         return out
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import AnalysisFailure
+from .geometry import DEG
 from .inertia import MassModel
 from .structure import Structure
 
@@ -42,11 +43,15 @@ class LoadVector:
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
         self.trans_slot = np.full((nj, 2), -1, dtype=int)
         ends = st.end_joint.ravel()                  # element order, initial end first
-        known = np.flatnonzero(ends >= 0)
-        joints, first = np.unique(ends[known], return_index=True)
-        self.trans_slot[joints, 0] = known[first] // 2
-        self.trans_slot[joints, 1] = 3 * (known[first] % 2)
+        known = (ends >= 0).nonzero()[0]
+        if known.size:
+            joints, first = np.unique(ends[known], return_index=True)
+            self.trans_slot[joints, 0] = known[first] // 2
+            self.trans_slot[joints, 1] = 3 * (known[first] % 2)
+        #: joints where no elastic element ends: a load there has nowhere to go
+        self.homeless = (self.trans_slot[:, 0] < 0).nonzero()[0]
         self.rot_slot = self._rotation_slots()
+        self._landing = None   # where the joints' loads land, at the first assembly
         self.usl_target = self._usl_targets()
         self.warnings: list = []
 
@@ -56,8 +61,10 @@ class LoadVector:
         st = self.st
         pos = {int(i): k for k, i in enumerate(st.elastic)}
         out = self.trans_slot.copy()
-        for j, e in enumerate(self.masses.rot_element):
-            k = pos.get(int(e))
+        if not pos:
+            return out
+        for j, e in enumerate(self.masses.rot_element.tolist()):
+            k = pos.get(e)
             if k is None:
                 continue   # no path, or a virtual element: the first elastic end
             if st.end_joint[k, 1] == j:
@@ -108,33 +115,58 @@ class LoadVector:
         _, _, acc = st.geom.joint_kinematics(q, qd, qdd)
         force = -m[:, None] * np.asarray(acc)
         force[:, 1] -= m * self.masses.gravity
-        _, _, thdd = self.masses.joint_rotation(q, qd, qdd)
-        moment = -I * thdd
-        self._check_homeless(force, moment, t)
-        angles = st.geom.slot_angles(q)[st.elastic]
-        j = np.flatnonzero(self.trans_slot[:, 0] >= 0)
-        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
-        for axis in (1, 2):      # x' then y': the global force's component on each axis
-            a = angles[k, off + axis]
-            value = force[j, 0] * np.cos(a) + force[j, 1] * np.sin(a)
-            self._put(P, P_held, k, off + axis, value)
-        j = np.flatnonzero(self.rot_slot[:, 0] >= 0)
-        self._put(P, P_held, self.rot_slot[j, 0], self.rot_slot[j, 1], moment[j])
+        moment = -I * self.masses.rotation_rate(qdd)
+        if self.homeless.size:
+            self._check_homeless(force, moment, t)
+        if self._landing is None:
+            self._landing = self._landing_slots()
+        j, e, initial, x_slots, y_slots, rj, r_slots = self._landing
+        # the global force's components on the x' (gamma) and y' (gamma + 90 deg) axes
+        gi, gt = st.geom.freedom_angles(q)
+        gamma = np.where(initial, gi[e], gt[e])
+        fx, fy = force[j, 0], force[j, 1]
+        for a, slots in ((gamma, x_slots), (gamma + 90 * DEG, y_slots)):
+            self._put(P, P_held, slots, fx * np.cos(a) + fy * np.sin(a))
+        self._put(P, P_held, r_slots, moment[rj])
         return P, P_held
 
-    def _put(self, P, P_held, k, s, value):
-        s = np.broadcast_to(s, k.shape)
+    def _landing_slots(self):
+        """(joints with a translational end, its element, whether at its initial end (the
+        axes gamma_i), its x' and y' slots, joints with a rotation end, its slots)."""
+        j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
+        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
+        rj = (self.rot_slot[:, 0] >= 0).nonzero()[0]
+        return (j, self.st.elastic[k], off == 0, self._slots(k, off + 1),
+                self._slots(k, off + 2), rj, self._slots(self.rot_slot[rj, 0],
+                                                         self.rot_slot[rj, 1]))
+
+    def _slots(self, k, s):
+        """Where loads at the elastic slots (k, s) go: (which of them are active, their K
+        rows, which are held, their reaction groups, whether no K row comes twice)."""
         rows = self.st.rows[k, s]
         act = rows >= 0
-        np.add.at(P, rows[act], value[act])
-        np.add.at(P_held, self.st.slot_group[k[~act], s[~act]], value[~act])
+        held = ~act
+        rows = rows[act]
+        return (act.nonzero()[0], rows, held.nonzero()[0], self.st.slot_group[k[held], s[held]],
+                len(set(rows.tolist())) == rows.size)
+
+    @staticmethod
+    def _put(P, P_held, slots, value):
+        active, rows, held, groups, unique = slots
+        if unique:
+            P[rows] += value[active]        # as add.at, without its cost
+        else:
+            np.add.at(P, rows, value[active])
+        if held.size:   # one slot per joint: a reaction group comes once
+            P_held[groups] += value[held]
 
     def _check_homeless(self, force, moment, t):
         """A joint with a load but no elastic element: the load has nowhere to go."""
-        lost = (self.trans_slot[:, 0] < 0) & ((np.abs(force).sum(axis=1) > 0) |
-                                               (np.abs(moment) > 0))
-        if lost.any():
-            names = [str(self.st.geom.joint_numbers[j]) for j in np.flatnonzero(lost)]
+        h = self.homeless
+        F = np.abs(force[h])
+        lost = h[(F[:, 0] + F[:, 1] > 0) | (np.abs(moment[h]) > 0)]   # (no slow sum())
+        if lost.size:
+            names = [str(self.st.geom.joint_numbers[j]) for j in lost.tolist()]
             raise AnalysisFailure(
                 f"joint(s) {', '.join(names)} carry a mass or inertia load but no "
                 f"non-virtual element ends there: the structure cannot take the load",

@@ -52,9 +52,10 @@ class Forward:
         self.primary = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
         mask = np.ones(g.M, bool)
         mask[self.primary] = False
-        self.ordinary = np.flatnonzero(mask)
-        self.kin = setup.kinematics(unknown=self.ordinary)
-        self.kin.check_counts()
+        self.ordinary = mask.nonzero()[0]
+        self._kin = None
+        if self.ordinary.size or setup.system.m:   # else nothing to solve, nothing to count
+            self.kin.check_counts()
         self.roles = setup.roles
         self.masses = MassModel(model, g)
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
@@ -62,7 +63,9 @@ class Forward:
                                      self.kin if self.ordinary.size else None, self.primary)
         self.structure_step = StructureStep(setup, self.masses)   # sets setup.n_free
         self.structure_ok = True
-        self._slots = self._primary_slots(model)
+        # where fpc(k) acts: checked now for the thesis formulation, else found when a
+        # structure row first needs it (a chain's never does)
+        self._slots = self._primary_slots(model) if self.formulation == "thesis" else None
         # elements whose length is a primary coordinate k: by virtual work their axial
         # force is -fpc(k) * sign (a spring strut; tension positive, as natural loads)
         rec = {int(p.k): i for i, p in enumerate(model.primaries)}
@@ -74,34 +77,47 @@ class Forward:
         self._free = self.eom.free and self.formulation == "reduced"
         self._drives = None
 
+    @property
+    def kin(self):
+        """The kinematics of the ordinary coordinates (built when first asked: a model
+        whose coordinates are all primary and unconstrained never needs it)."""
+        if self._kin is None:
+            self._kin = self.setup.kinematics(unknown=self.ordinary)
+        return self._kin
+
     # -- where fpc(k) acts in the structure (thesis step 6) ------------------------------
     def _primary_slots(self, model):
-        """For each primary record: (elastic element rows, slot columns) at its freedom npf."""
+        """(elastic element rows, slot columns, primary record) of the slots where each
+        primary record's freedom npf sits on one of its listed elements, flat."""
         st = self.structure_step.structure
         pos = {int(i): k for k, i in enumerate(st.elastic)}
-        out, problems = [], []
-        for i, p in enumerate(model.primaries, start=1):
-            rows, cols = [], []
+        index = self.setup.geom.element_index
+        rows, cols, which, problems = [], [], [], []
+        for i, p in enumerate(model.primaries):
+            npf, before = int(p.npf), len(rows)
             for ne in p.elements:
-                e = self.setup.geom.element_index.get(abs(int(ne)))
+                e = index.get(abs(int(ne)))
                 k = pos.get(e) if e is not None else None
                 if k is None:
                     continue
-                for s in np.flatnonzero(st.N[k] == int(p.npf)):
-                    rows.append(k); cols.append(int(s))
-            if not rows and self.formulation == "thesis":
-                problems.append(Problem("primary", i, "npf",
+                for s, n in enumerate(st.N[k].tolist()):
+                    if n == npf:
+                        rows.append(k); cols.append(s); which.append(i)
+            if len(rows) == before and self.formulation == "thesis":
+                problems.append(Problem("primary", i + 1, "npf",
                                         f"no listed element ({', '.join(map(str, p.elements))}) "
                                         f"has freedom {p.npf}: the thesis formulation cannot "
-                                        f"equate fpc({i}) to an element load"))
-            out.append((np.array(rows, int), np.array(cols, int)))
+                                        f"equate fpc({i + 1}) to an element load"))
         if problems:
             raise ModelError(problems)
-        return out
+        return np.array(rows, int), np.array(cols, int), np.array(which, int)
 
     def primary_loads(self, Pe):
         """(npc,) the loads on the listed elements at their primary freedom (eq. 37)."""
-        return np.array([Pe[r, c].sum() for r, c in self._slots])
+        if self._slots is None:
+            self._slots = self._primary_slots(self.setup.model)
+        rows, cols, which = self._slots
+        return np.bincount(which, weights=Pe[rows, cols], minlength=self.n)
 
     # -- the thesis formulation (steps 2-7) --------------------------------------------------
     def thesis_accelerations(self, t, q, qd, qdd0, B, parts):
@@ -180,7 +196,7 @@ class Forward:
         """The add_row keywords of a state: energy, drives, axial drive loads, and the
         structure solve when asked."""
         n = self.n
-        T, V = self.eom.energy(q, qd)
+        T, V = self.eom.energy(q, qd, qdd)
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
                    drives=drives)
         if self._axial:
