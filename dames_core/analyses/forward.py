@@ -165,22 +165,24 @@ class Forward:
 
     def compiled_output(self, compiled, t, y, structure=True):
         """(q, qd, qdd, add_row keywords) of one output step of the compiled path: the
-        same row as :meth:`output` (every coordinate primary, the loads constant)."""
+        same row as :meth:`output` (every coordinate primary, the loads constant); the
+        derivative and the energy come with the row from the compiled loop."""
         n, p, M = self.n, self.primary, self.eom.M
-        dy = compiled.evaluate(t, y)
+        dy, T, V = compiled.row_values(t, y)
         q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
         q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
-        if self._drives is None:      # constant on this path: from the first row
-            # fpc(k) alone, as load_parts puts it on coordinate k (validate: one record
-            # per k), without the geometric terms
-            self._drives = 0.0 + self.forces._user_values(t, q, qd.copy())[1]
-        return q, qd, qdd, self._row(t, y, q, qd, qdd, self._drives.copy(), structure)
+        if self._drives is None:      # constant on this path
+            # fpc(k) alone: the fixed user parts are usl = 0 plus fpc(k) on coordinate
+            # k (validate: one record per k)
+            self._drives = 0.0 + self.eom._fixed[p]
+        return q, qd, qdd, self._row(t, y, q, qd, qdd, self._drives.copy(), structure,
+                                     energy=(T, V))
 
-    def _row(self, t, y, q, qd, qdd, drives, structure):
+    def _row(self, t, y, q, qd, qdd, drives, structure, energy=None):
         """The add_row keywords of a state: energy, drives, axial drive loads, and the
-        structure solve when asked."""
+        structure solve when asked; ``energy`` (T, V) when the caller has it."""
         n = self.n
-        T, V = self.eom.energy(q, qd)
+        T, V = self.eom.energy(q, qd) if energy is None else energy
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
                    drives=drives)
         if self._axial:

@@ -34,21 +34,44 @@ def coefficients():
                  for a in (co.A, co.B, co.C, co.E3, co.E5, co.D))
 
 
-def workspace(n, M, nel):
-    """The scratch array of :func:`rhs` (one per model: no allocation per evaluation)."""
-    return np.zeros(2 * M + 12 * nel + M + M * M + n * n + n)
+#: rows of the element scratch array: cos th, sin th, L, L cos, L sin, the acceleration
+#: with qdd_p = 0 (x, y) and W times it (x, y)
+_C, _S, _L, _LC, _LS, _VX, _VY, _UX, _UY = range(9)
+#: from this size on LAPACK's blocked potrf beats the loop below
+LAPACK_FROM = 48
+
+
+def workspace(n, nel):
+    """The scratch arrays of :func:`rhs` (one set per model: no allocation per
+    evaluation): the element terms (9, nel), Mq's lower triangle (n, n), a column and C's reciprocal
+    diagonal (2, n)."""
+    return np.zeros((9, nel)), np.zeros((n, n)), np.zeros((2, n))
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(A, x, n):
-    """A x = b in place (x holds b): Cholesky A = C C^T, C in A's lower triangle.
-    False when A is not positive definite (or not finite)."""
-    if n > 32:      # LAPACK's blocked potrf pays off
-        try:
-            C = np.linalg.cholesky(A)
-        except Exception:
+def _lapack_cholesky(A):
+    """C in A's lower triangle (LAPACK's potrf reads the lower triangle of a C array)."""
+    try:
+        C = np.linalg.cholesky(A)
+    except Exception:
+        return False
+    A[:, :] = C
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _cholesky_solve(A, x, col, n):
+    """A x = b in place (x holds b; A's lower triangle only): Cholesky A = C C^T, C in
+    A's lower triangle.  False when A is not positive definite (or not finite).
+
+    The divisions by C's diagonal are products with its reciprocals (col[1]): the
+    small factorisation waits on a division's latency."""
+    inv = col[1]
+    if n >= LAPACK_FROM:
+        if not _lapack_cholesky(A):
             return False
-        A[:, :] = C
+        for k in range(n):
+            inv[k] = 1.0 / A[k, k]
     else:
         for j in range(n):
             d = A[j, j]
@@ -58,129 +81,167 @@ def _cholesky_solve(A, x, n):
                 return False
             d = np.sqrt(d)
             A[j, j] = d
+            r = 1.0 / d
+            inv[j] = r
             for i in range(j + 1, n):
                 v = A[i, j]
                 for k in range(j):
                     v -= A[i, k] * A[j, k]
-                A[i, j] = v / d
-    for i in range(n):            # C x' = b
-        acc = x[i]
-        for j in range(i):
-            acc -= A[i, j] * x[j]
-        x[i] = acc / A[i, i]
-    for i in range(n - 1, -1, -1):  # C^T x = x'
-        acc = x[i]
-        for j in range(i + 1, n):
-            acc -= A[j, i] * x[j]
-        x[i] = acc / A[i, i]
+                A[i, j] = v * r
+    for j in range(n):                # C x' = b, column by column
+        v = x[j] * inv[j]
+        x[j] = v
+        for i in range(j + 1, n):
+            x[i] -= A[i, j] * v
+    for j in range(n - 1, -1, -1):    # C^T x = x', row j of C at a time
+        v = x[j] * inv[j]
+        x[j] = v
+        for i in range(j):
+            x[i] -= A[j, i] * v
     return True
 
 
 @njit(cache=True, nogil=True)
 def rhs(t, y, ip, fp, out):
-    """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive."""
-    prim, lr, lc, ar, ac = ip
-    cl, alc, ls, sa, W, wx, wy, rot, applied, fail, ws = fp
-    n = prim.size
-    M = applied.size
+    """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive.
+
+    Everything in the order of the primaries (all coordinates are primary here): each
+    element's length and angle follow at most one of them (``eL``, ``eA``: its position
+    or -1; ``lr, lp`` and ``ar, ap``: the selector rows and their positions), so the
+    reduced mass matrix is built directly, its lower triangle only."""
+    eL, eA, lr, lp, ar, ap = ip
+    cl, alc, sL, sA, ls, sa, W, wx, wy, rot, applied, fail, E, A, col = fp
+    n = applied.size
     nel = cl.size
-    o = 0
-    q = ws[o:o + M]; o += M
-    qd = ws[o:o + M]; o += M
-    L = ws[o:o + nel]; o += nel
-    th = ws[o:o + nel]; o += nel
-    Ld = ws[o:o + nel]; o += nel
-    thd = ws[o:o + nel]; o += nel
-    c = ws[o:o + nel]; o += nel
-    s = ws[o:o + nel]; o += nel
-    vx = ws[o:o + nel]; o += nel
-    vy = ws[o:o + nel]; o += nel
-    zr = ws[o:o + nel]; o += nel
-    zi = ws[o:o + nel]; o += nel
-    lc_ = ws[o:o + nel]; o += nel
-    ls_ = ws[o:o + nel]; o += nel
-    f = ws[o:o + M]; o += M
-    Mq = ws[o:o + M * M].reshape((M, M)); o += M * M
-    A = ws[o:o + n * n].reshape((n, n)); o += n * n
-    x = ws[o:o + n]
-    q[:] = 0.0
-    qd[:] = 0.0
-    for k in range(n):
-        q[prim[k]] = y[k]
-        qd[prim[k]] = y[n + k]
     for e in range(nel):
-        L[e] = cl[e]
-        th[e] = alc[e]
-        Ld[e] = 0.0
-        thd[e] = 0.0
-    for i in range(lr.size):
-        L[lr[i]] += ls[i] * q[lc[i]]
-        Ld[lr[i]] += ls[i] * qd[lc[i]]
-    for i in range(ar.size):
-        th[ar[i]] += sa[i] * q[ac[i]]
-        thd[ar[i]] += sa[i] * qd[ac[i]]
-    for e in range(nel):
-        ce, se = np.cos(th[e]), np.sin(th[e])
-        c[e], s[e] = ce, se
-        lc_[e], ls_[e] = L[e] * ce, L[e] * se
+        L = cl[e]
+        th = alc[e]
+        Ld = 0.0
+        thd = 0.0
+        k = eL[e]
+        if k >= 0:
+            L += sL[e] * y[k]
+            Ld = sL[e] * y[n + k]
+        k = eA[e]
+        if k >= 0:
+            th += sA[e] * y[k]
+            thd = sA[e] * y[n + k]
+        ce, se = np.cos(th), np.sin(th)
+        E[_C, e], E[_S, e], E[_L, e] = ce, se, L
+        E[_LC, e], E[_LS, e] = L * ce, L * se
         # the element's acceleration with qdd_p = 0: (-L thd^2 + 2i Ld thd) e
-        ae = -L[e] * thd[e] * thd[e]
-        an = 2.0 * Ld[e] * thd[e]
-        vx[e] = ae * ce - an * se
-        vy[e] = ae * se + an * ce
-    # the load each element carries: its weight beyond less W times those
-    # accelerations, in the element's frame (along, across)
+        ae = -L * thd * thd
+        an = 2.0 * Ld * thd
+        E[_VX, e] = ae * ce - an * se
+        E[_VY, e] = ae * se + an * ce
+        E[_UX, e] = 0.0
+        E[_UY, e] = 0.0
+    # W times those accelerations, column by column (W is symmetric): each sum in the
+    # order of a row's dot product, and the inner loop runs along contiguous memory
+    for j in range(nel):
+        vx, vy = E[_VX, j], E[_VY, j]
+        for e in range(nel):
+            E[_UX, e] += W[j, e] * vx
+            E[_UY, e] += W[j, e] * vy
+    # the load each element carries (its weight beyond less W a), in the element's frame
+    # (along, across), at the coordinates that move it
+    x = out[n:2 * n]
+    for k in range(n):
+        x[k] = applied[k]
     for e in range(nel):
-        ux = 0.0
-        uy = 0.0
-        for j in range(nel):
-            ux += W[e, j] * vx[j]
-            uy += W[e, j] * vy[j]
-        fx = wx[e] - ux
-        fy = wy[e] - uy
-        zr[e] = c[e] * fx + s[e] * fy
-        zi[e] = c[e] * fy - s[e] * fx
-    for k in range(M):
-        f[k] = applied[k]
-    for i in range(lr.size):
-        f[lc[i]] += ls[i] * zr[lr[i]]
-    for i in range(ar.size):
-        f[ac[i]] += sa[i] * L[ar[i]] * zi[ar[i]]
-    # Mq = rot + S_A^T (W o K_AA) S_A + S_L^T (W o K_LL) S_L + (cross + cross^T)
-    Mq[:, :] = rot
-    for i in range(ar.size):
-        a = ar[i]
-        for j in range(ar.size):
-            b = ar[j]
-            Mq[ac[i], ac[j]] += sa[i] * sa[j] * W[a, b] * (lc_[a] * lc_[b] + ls_[a] * ls_[b])
-    for i in range(lr.size):
-        a = lr[i]
-        for j in range(lr.size):
-            b = lr[j]
-            Mq[lc[i], lc[j]] += ls[i] * ls[j] * W[a, b] * (c[a] * c[b] + s[a] * s[b])
-        for j in range(ar.size):
-            b = ar[j]
-            v = ls[i] * sa[j] * W[a, b] * (s[a] * lc_[b] - c[a] * ls_[b])
-            Mq[lc[i], ac[j]] += v
-            Mq[ac[j], lc[i]] += v
+        fx = wx[e] - E[_UX, e]
+        fy = wy[e] - E[_UY, e]
+        ce, se = E[_C, e], E[_S, e]
+        k = eL[e]
+        if k >= 0:
+            x[k] += sL[e] * (ce * fx + se * fy)
+        k = eA[e]
+        if k >= 0:
+            x[k] += sA[e] * E[_L, e] * (ce * fy - se * fx)
+    # Mq = rot + S_A^T (W o K_AA) S_A + S_L^T (W o K_LL) S_L + (cross + cross^T), its
+    # lower triangle: the pair of selector rows i >= j once (W o K is symmetric), at
+    # (max, min) of their positions; twice when both rows move one coordinate
     for i in range(n):
-        x[i] = f[prim[i]]
-        for j in range(n):
-            A[i, j] = Mq[prim[i], prim[j]]
-    ok = _cholesky_solve(A, x, n)
+        for j in range(i + 1):
+            A[i, j] = rot[i, j]
+    for i in range(ar.size):
+        a, p, si = ar[i], ap[i], sa[i]
+        lca, lsa = E[_LC, a], E[_LS, a]
+        for j in range(i + 1):
+            b, r = ar[j], ap[j]
+            v = si * sa[j] * W[a, b] * (lca * E[_LC, b] + lsa * E[_LS, b])
+            if p > r:
+                A[p, r] += v
+            elif p < r:
+                A[r, p] += v
+            else:
+                A[p, p] += v if j == i else v + v
+    for i in range(lr.size):
+        a, p, si = lr[i], lp[i], ls[i]
+        ca, sa_ = E[_C, a], E[_S, a]
+        for j in range(i + 1):
+            b, r = lr[j], lp[j]
+            v = si * ls[j] * W[a, b] * (ca * E[_C, b] + sa_ * E[_S, b])
+            if p > r:
+                A[p, r] += v
+            elif p < r:
+                A[r, p] += v
+            else:
+                A[p, p] += v if j == i else v + v
+        for j in range(ar.size):
+            b, r = ar[j], ap[j]
+            v = si * sa[j] * W[a, b] * (sa_ * E[_LC, b] - ca * E[_LS, b])
+            if p > r:
+                A[p, r] += v
+            elif p < r:
+                A[r, p] += v
+            else:
+                A[p, p] += v + v
+    ok = _cholesky_solve(A, x, col, n)
     if not ok:
         fail[0] = t                        # where, for the caller's message
         fail[1:] = y
     power = 0.0
-    for k in range(M):
-        power += applied[k] * qd[k]
     for k in range(n):
+        power += applied[k] * y[n + k]
         out[k] = y[n + k]
-        out[n + k] = x[k]
     out[2 * n] = power
     for k in range(2 * n + 1, out.size):
         out[k] = 0.0
     return ok
+
+
+@njit(cache=True, nogil=True)
+def _energy(y, fp):
+    """(T, V) of the state of the last :func:`rhs` call: T = 1/2 |C^T qd|^2 with its
+    Cholesky factor C (Mq = C C^T), V = g sum m_j y_j = -sum_e wy_e L_e sin th_e."""
+    wy, E, A = fp[8], fp[12], fp[13]
+    n = A.shape[0]
+    T = 0.0
+    for j in range(n):
+        acc = 0.0
+        for i in range(j, n):
+            acc += A[i, j] * y[n + i]
+        T += acc * acc
+    V = 0.0
+    for e in range(wy.size):
+        V -= wy[e] * E[_LS, e]
+    return 0.5 * T, V
+
+
+@njit(cache=True, nogil=True)
+def _row_values(t, row, N, ip, fp):
+    """An output row [y | dy | T, V] from its y: False when Mq is not positive."""
+    ok = rhs(t, row[:N], ip, fp, row[N:2 * N])
+    if ok:
+        row[2 * N], row[2 * N + 1] = _energy(row[:N], fp)
+    return ok
+
+
+@njit(cache=True, nogil=True)
+def evaluate_row(t, row, ip, fp):
+    """:func:`_row_values` for a row outside a run (one dispatch)."""
+    return _row_values(t, row, (row.size - 2) // 2, ip, fp)
 
 
 @njit(cache=True, nogil=True)
@@ -234,43 +295,83 @@ def _dense_coefficients(K, y_old, y, f, h, t_old, A, C, D, F, ip, fp):
 @njit(cache=True, nogil=True)
 def _dense_value(F, t_old, h, y_old, t, out):
     x = (t - t_old) / h
-    y = np.zeros(y_old.size)
+    out[:] = 0.0
     for i in range(F.shape[0]):
-        y += F[F.shape[0] - 1 - i]
+        out += F[F.shape[0] - 1 - i]
         if i % 2 == 0:
-            y *= x
+            out *= x
         else:
-            y *= 1.0 - x
-    out[:] = y + y_old
+            out *= 1.0 - x
+    out += y_old
 
 
 @njit(cache=True, nogil=True)
-def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3, E5, D):
-    """Integrate on from st = [t, h_abs, t_old, h_prev, rtol, atol, tiny, pending]
-    and fill ``out`` with the states at grid[i], grid[i+1], ...
+def start(grid, rtol, atol, min_step_fraction, S, st, row, ip, fp):
+    """The first row [y0 | dy | T, V] (y0 in S[0]), f = S[1] and the first step (scipy's
+    order of checks); st = [t, h_abs, t_old, h_prev, rtol, atol, tiny, pending] for
+    :func:`advance`.  Returns (status, evaluations)."""
+    y, f = S[0], S[1]
+    N = y.size
+    row[:N] = y
+    if not _row_values(grid[0], row, N, ip, fp):
+        return NOT_POSITIVE, 1
+    f[:] = row[N:2 * N]
+    if grid.size < 2:
+        return DONE, 1
+    t0, t_bound = grid[0], grid[grid.size - 1]
+    h_abs, ok = initial_step(t0, y, f, t_bound, rtol, atol, ip, fp, S[3])
+    finite = np.isfinite(h_abs)
+    for m in range(N):
+        finite = finite and np.isfinite(f[m])
+    if not finite:
+        return NOT_FINITE, 2
+    if not ok:
+        return NOT_POSITIVE, 2
+    tiny = np.inf
+    for m in range(grid.size - 1):
+        tiny = min(tiny, grid[m + 1] - grid[m])
+    st[0], st[1], st[2], st[3] = t0, h_abs, t0, 0.0
+    st[4], st[5], st[6], st[7] = rtol, atol, min_step_fraction * tiny, 0.0
+    S[2] = y
+    return RUNNING, 2
+
+
+@njit(cache=True, nogil=True)
+def advance(st, S, K, F, grid, i, rows, max_evals, ip, fp, co):
+    """Integrate on from st (see :func:`start`; y, f, y_old in S[0], S[1], S[2]) and fill
+    ``rows`` with [y | dy | T, V] at grid[i], grid[i+1], ...
 
     Returns (i, rows filled, status, evaluations).  ``pending`` = 1 while the
     interpolant F of the last step still has grid times to give.
     """
+    A, B, C, E3, E5, D = co
+    y, f, y_old = S[0], S[1], S[2]
     t, h_abs, t_old, h_prev = st[0], st[1], st[2], st[3]
     rtol, atol, tiny = st[4], st[5], st[6]
     t_bound = grid[grid.size - 1]
     k = 0
     nev = 0
     status = RUNNING
-    cap = out.shape[0]
+    cap = rows.shape[0]
     N = y.size
     ys = np.empty(N)          # a stage's state
     y_new = np.empty(N)
+    acc = np.empty(N)
     while True:
         # the grid times the last step passed
         while st[7] == 1.0 and i < grid.size and grid[i] <= t and k < cap:
             if grid[i] == t:
-                out[k] = y
+                rows[k, :N] = y
             else:
-                _dense_value(F, t_old, t - t_old, y_old, grid[i], out[k])
+                _dense_value(F, t_old, t - t_old, y_old, grid[i], rows[k, :N])
+            nev += 1
+            if not _row_values(grid[i], rows[k], N, ip, fp):
+                status = NOT_POSITIVE
+                break
             i += 1
             k += 1
+        if status != RUNNING:
+            break
         if i < grid.size and grid[i] <= t:
             break                          # the buffer is full: the caller drains it
         st[7] = 0.0
@@ -282,7 +383,8 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
         if t == t_bound:
             status = DONE
             break
-        # one step (scipy's RungeKutta._step_impl)
+        # one step (scipy's RungeKutta._step_impl); the stage sums run along the state
+        # (contiguous), each in scipy's order of the stages
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:
             h_abs = min_step
@@ -304,36 +406,42 @@ def advance(st, y, f, y_old, K, F, grid, i, out, max_evals, ip, fp, A, B, C, E3,
             h_abs = abs(h)
             K[0] = f
             for s in range(1, N_STAGES):
+                acc[:] = 0.0
+                for r in range(s):
+                    a = A[s, r]
+                    for m in range(N):
+                        acc[m] += a * K[r, m]
                 for m in range(N):
-                    acc = 0.0
-                    for r in range(s):
-                        acc += A[s, r] * K[r, m]
-                    ys[m] = y[m] + h * acc
+                    ys[m] = y[m] + h * acc[m]
                 if not rhs(t + C[s] * h, ys, ip, fp, K[s]):
                     status = NOT_POSITIVE
+            acc[:] = 0.0
+            for r in range(N_STAGES):
+                b = B[r]
+                for m in range(N):
+                    acc[m] += b * K[r, m]
             for m in range(N):
-                acc = 0.0
-                for r in range(N_STAGES):
-                    acc += B[r] * K[r, m]
-                y_new[m] = y[m] + h * acc
+                y_new[m] = y[m] + h * acc[m]
             if not rhs(t + h, y_new, ip, fp, K[N_STAGES]):
                 status = NOT_POSITIVE
             nev += N_STAGES
             if status == NOT_POSITIVE:
                 break
+            ys[:] = 0.0               # the errors of order 5 (ys) and 3 (acc)
+            acc[:] = 0.0
+            for r in range(N_STAGES + 1):
+                e5, e3 = E5[r], E3[r]
+                for m in range(N):
+                    ys[m] += e5 * K[r, m]
+                    acc[m] += e3 * K[r, m]
             n5 = 0.0
             n3 = 0.0
             finite = True
             for m in range(N):
                 finite = finite and np.isfinite(y_new[m])
                 scale = atol + max(abs(y[m]), abs(y_new[m])) * rtol
-                a5 = 0.0
-                a3 = 0.0
-                for r in range(N_STAGES + 1):
-                    a5 += E5[r] * K[r, m]
-                    a3 += E3[r] * K[r, m]
-                a5 /= scale
-                a3 /= scale
+                a5 = ys[m] / scale
+                a3 = acc[m] / scale
                 n5 += a5 * a5
                 n3 += a3 * a3
             if n5 == 0.0 and n3 == 0.0:
@@ -385,35 +493,62 @@ class TreeIntegrator:
 
     Built from an :class:`~dames_core.dynamics.EquationsOfMotion` whose ``free`` is true
     and whose user parts are fixed (``eom._fixed``); ``integrate`` has the protocol of
-    :func:`dames_core.integrators.integrate`.
+    :func:`dames_core.integrators.integrate`, and :meth:`row_values` gives the derivative
+    and energy of the rows it yields (computed with them, in the compiled loop).
     """
 
     #: evaluations per compiled call: about 0.1 s of work, so cancel stays prompt
     WORK_PER_CALL = 2e7
 
     def __init__(self, eom):
-        i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)   # noqa: E731
-        f64 = lambda a: np.ascontiguousarray(a, dtype=float)      # noqa: E731
         SL, SA, g = eom._SL, eom._SA, eom.geom
+        p = eom.primary
+        n, nel = p.size, g.nel
+        if eom._identity:        # the primaries are the coordinates in order (a chain)
+            lp, ap, rot, applied = SL.cols, SA.cols, eom._rot, eom._fixed
+        else:                    # coordinate -> its primary's position
+            pos = np.empty(eom.M, dtype=np.int64)
+            pos[p] = np.arange(n)
+            lp, ap = pos[SL.cols], pos[SA.cols]
+            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
+        i64 = np.int64
+        lr, lp = np.asarray(SL.rows, i64), np.asarray(lp, i64)
+        ar, ap = np.asarray(SA.rows, i64), np.asarray(ap, i64)
+        # per element: the position its length / angle follows (-1: none), the sign
+        eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
+        sL, sA = np.zeros(nel), np.zeros(nel)
+        eL[lr], sL[lr], eA[ar], sA[ar] = lp, SL.signs, ap, SA.signs
         self.eom = eom
-        self.n = eom.n
-        self.ip = (i64(eom.primary), i64(SL.rows), i64(SL.cols), i64(SA.rows), i64(SA.cols))
-        self.fail = np.zeros(2 * self.n + 3)
-        self.fp = (f64(g.cl), f64(g.alc), f64(SL.signs), f64(SA.signs), f64(eom._W),
-                   f64(eom._weight.real), f64(eom._weight.imag), f64(eom._rot),
-                   f64(eom._fixed), self.fail, workspace(self.n, eom.M, g.nel))
+        self.n = n
+        self.ip = (eL, eA, lr, lp, ar, ap)
+        self.fail = np.zeros(2 * n + 3)
+        contiguous = np.ascontiguousarray
+        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, SL.signs,
+                   SA.signs, contiguous(eom._W, float), eom._weight.real.copy(),
+                   eom._weight.imag.copy(), contiguous(rot, float),
+                   contiguous(applied, float), self.fail, *workspace(n, nel))
         self.coef = coefficients()
         self.evaluations = 0
-        nel = g.nel
-        self.max_evals = int(max(64, self.WORK_PER_CALL / (nel * nel + self.n ** 3 + 100)))
+        self.max_evals = int(max(64, self.WORK_PER_CALL / (nel * nel + n ** 3 + 100)))
+        self._last = None       # (y, row) of the row integrate() yielded last
 
     def evaluate(self, t, y):
-        """One compiled evaluation (for output rows and tests)."""
-        out = np.empty(y.size)
-        self.evaluations += 1
-        if not rhs(float(t), np.ascontiguousarray(y, dtype=float), self.ip, self.fp, out):
-            self._not_positive()
-        return out
+        """One compiled evaluation dy (for tests)."""
+        return self.row_values(t, y)[0]
+
+    def row_values(self, t, y):
+        """(dy, T, V) at an output state: those computed with the row when ``y`` is the
+        array integrate() yielded last (passed back unchanged), else one evaluation."""
+        N = y.size
+        if self._last is not None and self._last[0] is y:
+            row = self._last[1]
+        else:
+            row = np.empty(2 * N + 2)
+            row[:N] = y
+            self.evaluations += 1
+            if not evaluate_row(float(t), row, self.ip, self.fp):
+                self._not_positive()
+        return row[N:2 * N], float(row[-2]), float(row[-1])
 
     def _not_positive(self):
         """The numpy path's own message for the state where the Cholesky failed."""
@@ -423,42 +558,45 @@ class TreeIntegrator:
         self.eom.free_accelerations(t, y[:n], y[n:2 * n])   # raises with the coordinates
         raise AnalysisFailure("the reduced mass matrix is not positive definite", time=t)
 
+    def _yield_row(self, t, row, N):
+        y = row[:N]
+        self._last = (y, row)
+        return float(t), y
+
     def integrate(self, grid, y0, rtol, atol, method="DOP853"):
         from ..integrators import (IntegrationError, MIN_STEP_FRACTION, crawling,
                                    not_finite)
         grid = np.ascontiguousarray(grid, dtype=float)
-        y = np.array(y0, dtype=float)
-        yield float(grid[0]), y.copy()
-        if grid.size < 2:
-            return
+        N = len(y0)
+        S = np.empty((4, N))          # y, f, y_old, a scratch state
+        S[0] = y0
+        st = np.empty(8)
+        row = np.empty(2 * N + 2)
         rtol = max(float(rtol), 100 * np.finfo(float).eps)   # as scipy's validate_tol
         atol = float(atol)
-        f = np.empty(y.size)
-        if not rhs(float(grid[0]), y, self.ip, self.fp, f):
-            self._not_positive()
-        work = np.empty(y.size)
-        h_abs, ok = initial_step(float(grid[0]), y, f, float(grid[-1]), rtol, atol,
-                                 self.ip, self.fp, work)
-        self.evaluations += 2
-        if not (np.all(np.isfinite(f)) and np.isfinite(h_abs)):
+        status, nev = start(grid, rtol, atol, MIN_STEP_FRACTION, S, st, row, self.ip,
+                            self.fp)
+        self.evaluations += nev
+        if status == NOT_POSITIVE and nev == 1:
+            self._not_positive()            # the first row itself fails
+        yield self._yield_row(grid[0], row, N)
+        if status == NOT_FINITE:
             raise not_finite(method, float(grid[0]))
-        if not ok:
+        if status == NOT_POSITIVE:
             self._not_positive()
-        tiny = MIN_STEP_FRACTION * float(np.min(np.diff(grid)))
-        st = np.array([grid[0], h_abs, grid[0], 0.0, rtol, atol, tiny, 0.0])
-        y_old = y.copy()
-        K = np.zeros((N_EXTENDED, y.size))
-        F = np.zeros((7, y.size))
-        out = np.empty((min(grid.size, 1024), y.size))
-        A, B, C, E3, E5, D = self.coef
+        if status == DONE:
+            return
+        K = np.zeros((N_EXTENDED, N))
+        F = np.zeros((7, N))
+        rows = np.empty((min(grid.size, 1024), 2 * N + 2))
         i = 1
         while i < grid.size:
-            i, k, status, nev = advance(st, y, f, y_old, K, F, grid, i, out, self.max_evals,
-                                        self.ip, self.fp, A, B, C, E3, E5, D)
+            i, k, status, nev = advance(st, S, K, F, grid, i, rows, self.max_evals,
+                                        self.ip, self.fp, self.coef)
             self.evaluations += nev
             first = i - k
             for r in range(k):
-                yield float(grid[first + r]), out[r].copy()
+                yield self._yield_row(grid[first + r], rows[r].copy(), N)
             if status == NOT_POSITIVE:
                 self._not_positive()
             if status == TOO_SMALL:
