@@ -254,13 +254,14 @@ class EquationsOfMotion:
         and #usload sets nothing (usl loads follow the joints, fpc does not)."""
         if self._fixed is not None:
             return self._fixed
-        parts = self.forces.load_parts(t, q, qd.copy())
-        out = parts["loads"] + parts["drives"]
         uc = self.forces.uc
-        if uc.constant("usload") and uc.constant("drive") and \
-                not any(uc.loads(t, q, qd).values()):
-            self._fixed = out
-        return out
+        if uc.constant("usload") and uc.constant("drive"):
+            loads, drives = self.forces._user_values(t, q, qd.copy())
+            if not loads:     # the usl part is zero: fpc alone (no joint Jacobians)
+                self._fixed = self.forces.drive_part(drives) + 0.0
+                return self._fixed
+        parts = self.forces.load_parts(t, q, qd.copy())
+        return parts["loads"] + parts["drives"]
 
     def _full_identity(self):
         B = np.zeros((self.M, self.n))

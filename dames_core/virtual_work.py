@@ -129,9 +129,13 @@ class GeneralizedForces:
             else:
                 g = self._axis_angle(q, tg)
                 usl += P * (np.cos(g) * dX[tg[1]] + np.sin(g) * dY[tg[1]])
+        return {"weights": weights, "loads": usl, "drives": self.drive_part(drives)}
+
+    def drive_part(self, drives) -> np.ndarray:
+        """C's fpc part (M,): fpc(i) on the coordinate of the i-th primary record."""
         fpc = np.zeros(self.M)
         np.add.at(fpc, self.fpc_index, drives)
-        return {"weights": weights, "loads": usl, "drives": fpc}
+        return fpc
 
     def applied(self, t, q, qd, qdd=None) -> np.ndarray:
         """C (M,): the generalized forces of all applied loads on all coordinates."""
