@@ -164,3 +164,56 @@ def test_a_state_beyond_floating_point_stops_every_integrator(monkeypatch, integ
         assert "is not finite" in str(exc.value) and exc.value.partial is not None
     assert len(messages) == 1
 
+
+
+def _rigid_l(order=(1, 2, 3)):
+    """Two elements turning with phi1 (a rigid L) and a strut sliding with phi3: the
+    selectors share a coordinate and move lengths; primaries listed in ``order``."""
+    from test_fast_paths import _model
+    from dames_core.model import Element, Joint, PrimaryCoordinate
+    els = [Element(ne=1, cl=1.0, ialv=1, nii=1, nti=2),
+           Element(ne=2, cl=0.5, alc=90.0, ialv=1, nii=2, nti=3),
+           Element(ne=3, cl=0.7, ialv=2, ivl=-3, nii=3, nti=4)]
+    joints = [Joint(jn=1), Joint(jn=2, xma=1.0, path=[1]),
+              Joint(jn=3, xma=2.0, xmoi=0.3, path=[1, 2]), Joint(jn=4, xma=0.5, path=[1, 2, 3])]
+    prim = [PrimaryCoordinate(k=k, ti=1.5 if k == 3 else 0.0, elements=[1]) for k in order]
+    return _model(els, joints, prim, drive="fpc(2) = 0.75\nreturn\n")
+
+
+@pytest.mark.parametrize("build", [
+    lambda: telescope("fpc(1) = 1.5\nfpc(3) = -0.25\nreturn\n"),
+    lambda: _rigid_l(), lambda: _rigid_l((3, 1, 2)),
+    lambda: chain(9), lambda: chain(50),          # the loop Cholesky and LAPACK's
+], ids=["telescope", "rigid-L", "rigid-L-312", "chain9", "chain50"])
+def test_kernel_derivative_and_energy_match_the_numpy_path(build):
+    """The compiled rhs (Mq's lower triangle in the primaries' order) and the energy
+    from its Cholesky factor against free_accelerations and eom.energy, to 1e-12."""
+    from test_fast_paths import forward
+    fwd = forward(build())
+    y0, q0 = fwd.initial_state(fwd.setup.model)
+    comp = fwd.compiled_integrator("adaptive", "DOP853", 1e-8, 1e-8, 0.0, q0)
+    assert comp is not None
+    eom, n, p, M = fwd.eom, fwd.n, fwd.primary, fwd.eom.M
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        y = np.concatenate([y0[:n] + rng.uniform(-1, 1, n), rng.normal(0, 2, n), [0.3, 0.1]])
+        dy, T, V = comp.row_values(0.5, y)
+        qdd_p, power = eom.free_accelerations(0.5, y[:n], y[n:2 * n])
+        scale = max(1.0, np.abs(qdd_p).max())
+        assert np.abs(dy[n:2 * n] - qdd_p).max() <= 1e-12 * scale
+        assert np.array_equal(dy[:n], y[n:2 * n]) and dy[-1] == 0.0
+        assert abs(dy[2 * n] - power) <= 1e-12 * max(1.0, abs(power))
+        q, qd = np.zeros(M), np.zeros(M)
+        q[p], qd[p] = y[:n], y[n:2 * n]
+        T0, V0 = eom.energy(q, qd)
+        assert abs(T - T0) <= 1e-12 * max(1.0, T0)
+        assert abs(V - V0) <= 1e-12 * max(1.0, abs(V0))
+
+
+def test_rows_carry_the_values_of_their_own_state(monkeypatch):
+    """A rigid L with primaries out of order, output every 0.05 s: the compiled rows
+    (derivative and energy from the loop) agree with the numpy path's."""
+    model = _rigid_l((3, 1, 2))
+    model.char.dt, model.char.tt = 0.05, 1.0
+    fast, slow = _both(model, monkeypatch, rtol=1e-10, atol=1e-10)
+    _same_rows(fast, slow, 1e-8)
