@@ -169,8 +169,11 @@ class Forward:
         derivative and the energy come with the row from the compiled loop."""
         n, p, M = self.n, self.primary, self.eom.M
         dy, T, V = compiled.row_values(t, y)
-        q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
-        q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
+        if self.eom._identity:        # the primaries are the coordinates in order
+            q, qd, qdd = y[:n].copy(), y[n:2 * n].copy(), dy[n:2 * n].copy()
+        else:
+            q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
+            q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
         if self._drives is None:      # constant on this path
             # fpc(k) alone: the fixed user parts are usl = 0 plus fpc(k) on coordinate
             # k (validate: one record per k)

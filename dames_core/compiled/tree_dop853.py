@@ -532,10 +532,6 @@ class TreeIntegrator:
         self.max_evals = int(max(64, self.WORK_PER_CALL / (nel * nel + n ** 3 + 100)))
         self._last = None       # (y, row) of the row integrate() yielded last
 
-    def evaluate(self, t, y):
-        """One compiled evaluation dy (for tests)."""
-        return self.row_values(t, y)[0]
-
     def row_values(self, t, y):
         """(dy, T, V) at an output state: those computed with the row when ``y`` is the
         array integrate() yielded last (passed back unchanged), else one evaluation."""
