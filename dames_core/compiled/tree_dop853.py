@@ -1,14 +1,18 @@
 """Forward dynamics of an all-primary model under constant loads, compiled with numba.
 
 The right-hand side is :meth:`dames_core.dynamics.EquationsOfMotion.free_accelerations`
-written as loops over the selector rows (each element's length and angle move with at
-most one coordinate), so one evaluation costs O(nel^2) flops and no Python calls.  The
-integrator is scipy's DOP853 (``scipy.integrate.DOP853``: the same tableau, error norm,
-step-size control, initial step and 7th-order dense output, ported line by line), so a
-run gives scipy's steps to rounding; the tests compare both paths.
+written as loops over the elements and selector rows (each element's length and angle
+move with at most one coordinate) in the primaries' order, the reduced mass matrix's
+lower triangle built in place, so one evaluation costs O(nel^2) flops, no Python calls
+and no allocation.  The integrator is scipy's DOP853 (``scipy.integrate.DOP853``: the
+same tableau, error norm, step-size control, initial step and 7th-order dense output,
+ported line by line), so a run gives scipy's steps to rounding; the tests compare both
+paths.
 
-Python calls :func:`advance` in chunks (at most ``max_evals`` evaluations or a full
-output buffer per call) so that progress, cancel and Ctrl+C keep working; the kernels
+Python calls :func:`start` once and :func:`advance` in chunks (at most ``max_evals``
+evaluations or a full output buffer per call) so that progress, cancel and Ctrl+C keep
+working; the rows come back with their derivative and energy (one more evaluation each,
+as the numpy path's output step), so a short run costs two compiled calls.  The kernels
 release the GIL (``nogil``), so the desktop program paints while its worker integrates.
 """
 from __future__ import annotations
