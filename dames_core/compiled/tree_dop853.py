@@ -69,34 +69,38 @@ def _cholesky_solve(A, x, col, n):
     A's lower triangle.  False when A is not positive definite (or not finite).
 
     The divisions by C's diagonal are products with its reciprocals (col[1]): the
-    small factorisation waits on a division's latency."""
+    small factorisation waits on a division's latency; the loop form solves C x' = b
+    row by row along with C (the same sums as column by column, overlapped)."""
     inv = col[1]
     if n >= LAPACK_FROM:
         if not _lapack_cholesky(A):
             return False
-        for k in range(n):
-            inv[k] = 1.0 / A[k, k]
+        for j in range(n):            # C x' = b, column by column
+            inv[j] = 1.0 / A[j, j]
+            v = x[j] * inv[j]
+            x[j] = v
+            for i in range(j + 1, n):
+                x[i] -= A[i, j] * v
     else:
         for j in range(n):
             d = A[j, j]
+            v = x[j]                  # C x' = b along with row j of C
             for k in range(j):
-                d -= A[j, k] * A[j, k]
+                c = A[j, k]
+                d -= c * c
+                v -= c * x[k]
             if not d > 0.0:
                 return False
             d = np.sqrt(d)
             A[j, j] = d
             r = 1.0 / d
             inv[j] = r
+            x[j] = v * r
             for i in range(j + 1, n):
-                v = A[i, j]
+                w = A[i, j]
                 for k in range(j):
-                    v -= A[i, k] * A[j, k]
-                A[i, j] = v * r
-    for j in range(n):                # C x' = b, column by column
-        v = x[j] * inv[j]
-        x[j] = v
-        for i in range(j + 1, n):
-            x[i] -= A[i, j] * v
+                    w -= A[i, k] * A[j, k]
+                A[i, j] = w * r
     for j in range(n - 1, -1, -1):    # C^T x = x', row j of C at a time
         v = x[j] * inv[j]
         x[j] = v
