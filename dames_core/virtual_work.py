@@ -138,13 +138,17 @@ class GeneralizedForces:
                 dX, dY = jac
                 g = self._axis_angle(q, tg)
                 usl += P * (np.cos(g) * dX[tg[1]] + np.sin(g) * dY[tg[1]])
+        out.update(loads=usl, drives=self.drive_part(drives))
+        return out
+
+    def drive_part(self, drives) -> np.ndarray:
+        """C's fpc part (M,): fpc(i) on the coordinate of the i-th primary record."""
         fpc = np.zeros(self.M)
         if self._fpc_unique:
             fpc[self.fpc_index] += drives     # as add.at, without its cost
         else:
             np.add.at(fpc, self.fpc_index, drives)
-        out.update(loads=usl, drives=fpc)
-        return out
+        return fpc
 
     def applied(self, t, q, qd, qdd=None) -> np.ndarray:
         """C (M,): the generalized forces of all applied loads on all coordinates."""
