@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,14 +40,21 @@ def options_for(model: Model, overrides: dict) -> dict:
     """The run options: the project's settings, overridden by the caller's keywords."""
     # the fields one by one: asdict() would deep-copy the gui layout only to drop it
     # (every other setting is a number, a flag or a name)
-    opts = {f.name: getattr(model.settings, f.name) for f in dataclasses.fields(model.settings)
-            if f.name != "gui"}
+    settings = model.settings
+    opts = {name: getattr(settings, name) for name in _option_names(type(settings))}
     unknown = sorted(set(overrides) - set(opts))
     if unknown:
         raise UsageError(f"unknown run option(s): {', '.join(unknown)}; "
                          f"known: {', '.join(sorted(opts))}")
     opts.update({k: v for k, v in overrides.items() if v is not None})
     return opts
+
+
+@functools.lru_cache(maxsize=8)
+def _option_names(cls) -> tuple:
+    """The run options a settings class holds: its fields but the GUI layout (read once:
+    dataclasses.fields costs more than the rest of options_for)."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.name != "gui")
 
 
 def iterate(model: Model, **options) -> Iterator[Progress]:

@@ -26,13 +26,24 @@ ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "el
 
 def _rows(source, n, partial, message, copy=False) -> "Results":
     """Results of the first n rows of a Results or a ResultsBuilder."""
-    cut = (lambda a: a[:n].copy()) if copy else (lambda a: a[:n])
+    if copy:
+        arrays = [getattr(source, name)[:n].copy() for name in ARRAYS]
+        extras = {k: v[:n].copy() for k, v in source.extras.items()}
+    else:
+        arrays = [getattr(source, name)[:n] for name in ARRAYS]
+        extras = {k: v[:n] for k, v in source.extras.items()}
     return Results(
-        kind=source.kind, **{name: cut(getattr(source, name)) for name in ARRAYS},
-        extras={k: cut(v) for k, v in source.extras.items()},
+        kind=source.kind, **dict(zip(ARRAYS, arrays)), extras=extras,
         extra_labels=dict(source.extra_labels), joint_numbers=list(source.joint_numbers),
         element_numbers=list(source.element_numbers), partial=partial, message=message,
         warnings=list(source.warnings), info=dict(source.info))
+
+
+def _nans(shape) -> np.ndarray:
+    """np.full(shape, nan) in two C calls (np.full costs ~1 us in Python a call)."""
+    a = np.empty(shape)
+    a.fill(np.nan)
+    return a
 
 
 @dataclass
@@ -83,7 +94,6 @@ class ResultsBuilder:
 
     def __init__(self, kind: str, n: int, M: int, nj: int, Np: int, nel: int,
                  joint_numbers=(), element_numbers=(), every: int = 1):
-        nan = np.nan
         self.kind = kind
         self.every = max(1, int(every))
         n = -(-n // self.every) + (self.every > 1)   # kept rows + the latest one's slot
@@ -91,15 +101,15 @@ class ResultsBuilder:
         self.count = 0          # rows kept
         self.offered = 0        # rows offered by add()
         self.pending = False    # slot ``count`` holds the latest, not (yet) kept, row
-        self.t = np.full(n, nan)
-        self.q = np.full((n, M), nan)
-        self.qd = np.full((n, M), nan)
-        self.qdd = np.full((n, M), nan)
-        self.joint_pos = np.full((n, nj, 2), nan)
-        self.joint_vel = np.full((n, nj, 2), nan)
-        self.joint_acc = np.full((n, nj, 2), nan)
-        self.X = np.full((n, Np), nan)
-        self.element_loads = np.full((n, nel, 6), nan)
+        self.t = _nans(n)
+        self.q = _nans((n, M))
+        self.qd = _nans((n, M))
+        self.qdd = _nans((n, M))
+        self.joint_pos = _nans((n, nj, 2))
+        self.joint_vel = _nans((n, nj, 2))
+        self.joint_acc = _nans((n, nj, 2))
+        self.X = _nans((n, Np))
+        self.element_loads = _nans((n, nel, 6))
         self.extras: dict = {}
         self.extra_labels: dict = {}
         self.joint_numbers = list(joint_numbers)
@@ -111,10 +121,10 @@ class ResultsBuilder:
         extra = max(16, self.capacity)
         for name in ARRAYS:
             a = getattr(self, name)
-            pad = np.full((extra,) + a.shape[1:], np.nan)
+            pad = _nans((extra,) + a.shape[1:])
             setattr(self, name, np.concatenate([a, pad]))
         for k, a in self.extras.items():
-            pad = np.full((extra,) + a.shape[1:], np.nan)
+            pad = _nans((extra,) + a.shape[1:])
             self.extras[k] = np.concatenate([a, pad])
         self.capacity += extra
 
@@ -137,7 +147,7 @@ class ResultsBuilder:
         for k, v in extras.items():
             v = np.asarray(v, dtype=float)
             if k not in self.extras:
-                self.extras[k] = np.full((self.capacity,) + v.shape, np.nan)
+                self.extras[k] = _nans((self.capacity,) + v.shape)
             self.extras[k][i] = v
         # a row between kept ones stays in the next free slot until the next row
         keep = self.offered % self.every == 0

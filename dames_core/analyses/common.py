@@ -5,6 +5,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from ..api import Progress
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
@@ -88,7 +89,6 @@ class Setup:
         b.add(t, q=q, qd=qd, qdd=qdd, joint_pos=pos, joint_vel=vel, joint_acc=acc, **more)
 
     def progress(self, step, total, t):
-        from ..api import Progress
         return Progress(step=step, total=total, time=t)
 
     def finish(self, b, message=""):
