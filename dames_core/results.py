@@ -145,10 +145,11 @@ class ResultsBuilder:
             if val is not None:
                 getattr(self, name)[i] = val
         for k, v in extras.items():
-            v = np.asarray(v, dtype=float)
-            if k not in self.extras:
-                self.extras[k] = _nans((self.capacity,) + v.shape)
-            self.extras[k][i] = v
+            a = self.extras.get(k)
+            if a is None:   # the first row of an extra gives its shape
+                v = np.asarray(v, dtype=float)
+                a = self.extras[k] = _nans((self.capacity,) + v.shape)
+            a[i] = v
         # a row between kept ones stays in the next free slot until the next row
         keep = self.offered % self.every == 0
         self.offered += 1

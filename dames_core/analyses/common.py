@@ -12,6 +12,7 @@ from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Pr
 from ..freedoms import freedom_roles
 from ..geometry import Geometry
 from ..kinematics import Kinematics
+from ..lang import UserCode   # the language compiles the three sections once a text
 from ..results import ResultsBuilder
 
 
@@ -41,7 +42,6 @@ class Setup:
     """The pieces built once per run from a model snapshot."""
 
     def __init__(self, model, opts, kind, n_free=None):
-        from ..lang import UserCode   # the language compiles the three sections once
         self.model = model
         self.opts = opts
         self.kind = kind

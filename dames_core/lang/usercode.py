@@ -154,10 +154,12 @@ class UserCode:
 
     # -- running a section ------------------------------------------------------------------
     def _run_cached(self, name, sec, t, q, qd, nst=1.0, qdd=None):
-        """_run, once only for a constant section (it writes no state: it reads none)."""
+        """_run of q, qd (and qdd) as float arrays, once only for a constant section (it
+        writes no state: it reads none)."""
         if name in self._cache:
             return self._cache[name]
-        out = self._run(sec, t, q, qd, nst, qdd)
+        out = self._run(sec, t, np.asarray(q, float), np.asarray(qd, float), nst,
+                        None if qdd is None else np.asarray(qdd, float))
         if self._constant[name] and not sec.writes_state:
             self._cache[name] = out
         return out
@@ -259,15 +261,12 @@ class UserCode:
 
     def loads(self, t, q, qd, qdd=None) -> dict:
         """{freedom number: usl(i)}."""
-        out = self._run_cached("usload", self._load, t, np.asarray(q, float),
-                               np.asarray(qd, float), 1.0,
-                               None if qdd is None else np.asarray(qdd, float))
+        out = self._run_cached("usload", self._load, t, q, qd, 1.0, qdd)
         return {int(k): float(v) for k, v in self._output(self._load, out, "usl").items()}
 
     def drives(self, t, q, qd) -> np.ndarray:
         """fpc(1..npc) as an array."""
-        out = self._run_cached("drive", self._drive, t, np.asarray(q, float),
-                               np.asarray(qd, float))
+        out = self._run_cached("drive", self._drive, t, q, qd)
         f = np.zeros(self.npc)
         for k, v in self._output(self._drive, out, "fpc").items():
             f[k - 1] = v      # k <= npc is checked when compiling or running
