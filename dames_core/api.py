@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import operator
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,8 +41,8 @@ def options_for(model: Model, overrides: dict) -> dict:
     """The run options: the project's settings, overridden by the caller's keywords."""
     # the fields one by one: asdict() would deep-copy the gui layout only to drop it
     # (every other setting is a number, a flag or a name)
-    settings = model.settings
-    opts = {name: getattr(settings, name) for name in _option_names(type(settings))}
+    names, values = _option_names(type(model.settings))
+    opts = dict(zip(names, values(model.settings)))
     unknown = sorted(set(overrides) - set(opts))
     if unknown:
         raise UsageError(f"unknown run option(s): {', '.join(unknown)}; "
@@ -52,9 +53,12 @@ def options_for(model: Model, overrides: dict) -> dict:
 
 @functools.lru_cache(maxsize=8)
 def _option_names(cls) -> tuple:
-    """The run options a settings class holds: its fields but the GUI layout (read once:
-    dataclasses.fields costs more than the rest of options_for)."""
-    return tuple(f.name for f in dataclasses.fields(cls) if f.name != "gui")
+    """The run options a settings class holds, its fields but the GUI layout, and a
+    getter of their values as a tuple (read once: dataclasses.fields costs more than the
+    rest of options_for)."""
+    names = tuple(f.name for f in dataclasses.fields(cls) if f.name != "gui")
+    get = operator.attrgetter(*names)
+    return names, get if len(names) > 1 else lambda settings: (get(settings),)
 
 
 def iterate(model: Model, **options) -> Iterator[Progress]:

@@ -139,11 +139,11 @@ class ResultsBuilder:
             for a in self.extras.values():
                 a[i] = np.nan
         self.t[i] = t
-        for name, val in (("q", q), ("qd", qd), ("qdd", qdd), ("joint_pos", joint_pos),
-                          ("joint_vel", joint_vel), ("joint_acc", joint_acc), ("X", X),
-                          ("element_loads", element_loads)):
+        for a, val in ((self.q, q), (self.qd, qd), (self.qdd, qdd), (self.joint_pos, joint_pos),
+                       (self.joint_vel, joint_vel), (self.joint_acc, joint_acc), (self.X, X),
+                       (self.element_loads, element_loads)):
             if val is not None:
-                getattr(self, name)[i] = val
+                a[i] = val
         for k, v in extras.items():
             a = self.extras.get(k)
             if a is None:   # the first row of an extra gives its shape

@@ -262,7 +262,8 @@ class UserCode:
     def loads(self, t, q, qd, qdd=None) -> dict:
         """{freedom number: usl(i)}."""
         out = self._run_cached("usload", self._load, t, q, qd, 1.0, qdd)
-        return {int(k): float(v) for k, v in self._output(self._load, out, "usl").items()}
+        usl = self._output(self._load, out, "usl")
+        return {int(k): float(v) for k, v in usl.items()} if usl else {}
 
     def drives(self, t, q, qd) -> np.ndarray:
         """fpc(1..npc) as an array."""
