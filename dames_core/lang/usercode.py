@@ -26,7 +26,11 @@ _STATE = {"ti", "tiv", "tia", "tm", "nst"}
 def _initial_state(model):
     M = model.char.nco
     q = np.array(model.initial_coordinates(), dtype=float).reshape(M)
-    return q, np.array(model.initial_velocities(), dtype=float)
+    qd = np.zeros(M)
+    for p in model.primaries:
+        if 1 <= p.k <= M:
+            qd[p.k - 1] = float(p.tiv)
+    return q, qd
 
 
 @functools.lru_cache(maxsize=64)   # kept with the compiled section (a tree walk a run)
