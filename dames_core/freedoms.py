@@ -157,9 +157,10 @@ def _use_table(cols):
     return UseTable(N[k, slot], ne[k], slot, joint, ne, nii, nti)
 
 
-def freedom_roles(model, columns=None) -> FreedomRoles:
+def freedom_roles(model, columns=None, elastic=None) -> FreedomRoles:
     """Read the roles of the freedom numbers from the model's element and primary records
-    (``columns``: the :class:`~dames_core.geometry.Columns` of the elements, when read)."""
+    (``columns``: the :class:`~dames_core.geometry.Columns` of the elements, when read;
+    ``elastic``: the non-virtual elements in order, when known)."""
     from .geometry import element_columns
     cols = columns if columns is not None else element_columns(model)
     table = _use_table(cols) if cols is not None else None
@@ -169,7 +170,7 @@ def freedom_roles(model, columns=None) -> FreedomRoles:
         restrained = int(used[-1]) if used.size else None
     else:
         uses, element_joints = {}, {}
-        for e in model.elements:
+        for e in model.elements if elastic is None else elastic:
             if e.is_virtual:
                 continue
             element_joints[int(e.ne)] = (int(e.nii), int(e.nti))

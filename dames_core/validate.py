@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import fields
+from itertools import chain, repeat
+from operator import attrgetter, eq, not_
 
 import numpy as np
 
@@ -66,7 +68,8 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     joint_columns = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
     if not _number_types(model, columns, joint_columns, r):
         return r.problems   # every later check counts and computes with these
-    _characteristic(model, r)
+    elastic = [e for e in model.elements if not e.is_virtual]
+    _characteristic(model, elastic, r)
     elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
     joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
     _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
@@ -74,7 +77,7 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     _loops(model, elements, r)
     _joint_paths(model, elements, r)
     _variable_masses(model, elements, joints, r)
-    roles = freedom_roles(model, columns)
+    roles = freedom_roles(model, columns, elastic)
     if keep is not None:
         keep["roles"] = roles
     grouped = _grouped_uses(roles)   # read by both freedom checks
@@ -86,7 +89,8 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     geometry = Geometry(model, columns)
     if keep is not None:
         keep["geometry"] = geometry
-    _element_lengths(model, geometry, q0, r)
+    if elastic:   # (virtual elements may have any length)
+        _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, grouped, geometry, q0, r)
     _code(model, r)
     _constraint_count(model, r)
@@ -118,10 +122,15 @@ def _numbered(records, attr, count, record, count_field, r, columns=None) -> dic
     ``columns`` (:class:`~dames_core.geometry.Columns` of ``records``): many plain-int
     numbers are checked with numpy first.
     """
-    numbers = columns.array(attr) if columns is not None else None
-    if numbers is not None and numbers.size and numbers.min() >= 1 and \
-            numbers.max() <= count and _distinct(numbers):
-        return dict(zip(numbers.tolist(), records))   # all unique and in range
+    if columns is not None:
+        numbers = columns.array(attr)
+        if numbers is not None and numbers.size and numbers.min() >= 1 and \
+                numbers.max() <= count and _distinct(numbers):
+            return dict(zip(numbers.tolist(), records))   # all unique and in range
+    elif records:
+        numbered = _numbered_at_once(records, attr, count)
+        if numbered is not None:
+            return numbered
     out = {}
     for x in records:
         n = int(getattr(x, attr))
@@ -135,25 +144,41 @@ def _numbered(records, attr, count, record, count_field, r, columns=None) -> dic
     return out
 
 
+def _numbered_at_once(records, attr, count) -> dict | None:
+    """number -> record of a few records whose numbers are plain ints, unique and in
+    1..count, tested on the list of them; else None (then look at each)."""
+    numbers = list(map(attrgetter(attr), records))
+    if set(map(type, numbers)) == {int} and min(numbers) >= 1 and max(numbers) <= count \
+            and len(set(numbers)) == len(numbers):
+        return dict(zip(numbers, records))
+    return None
+
+
 # -- the characteristic record -----------------------------------------------------------
 def _number_types(model, columns, joints, r) -> bool:
     """Counts are integers, real fields finite numbers.  The readers make sure of it; a
     model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
     before = len(r.problems)
-    for name in model.char.INTEGER_FIELDS:
-        value = getattr(model.char, name)
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            r.error("characteristic", None, name, f"{name} = {value!r} must be a whole number")
-    groups = (("characteristic", [model.char], None, lambda i, x: None),
+    c = model.char
+    if set(map(type, map(getattr, repeat(c), c.INTEGER_FIELDS))) != {int}:
+        for name in c.INTEGER_FIELDS:
+            value = getattr(c, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                r.error("characteristic", None, name,
+                        f"{name} = {value!r} must be a whole number")
+    groups = (("characteristic", [c], None, lambda i, x: None),
               ("element", model.elements, columns, lambda i, x: x.ne),
               ("joint", model.joints, joints, lambda i, x: x.jn),
               ("variable mass", model.variable_masses, None, lambda i, x: i),
               ("primary", model.primaries, None, lambda i, x: x.k))
+    # the usual case: nothing to report, no look at each value (the groups of a few
+    # records all at once)
+    few_finite = _all_finite_by_value([recs for _, recs, cols, _ in groups if cols is None])
     for record, recs, cols, number in groups:
-        if _all_finite(recs, cols):
-            continue   # the usual case: nothing to report, no look at each value
+        if cols is None and few_finite or _all_finite(recs, cols):
+            continue
         for i, rec in enumerate(recs, 1):
-            for name in _float_fields(type(rec)):
+            for name in _float_fields(type(rec))[0]:
                 value = getattr(rec, name)
                 if not (type(value) is float and value - value == 0.0) and not _finite(value):
                     r.error(record, number(i, rec), name,
@@ -174,16 +199,27 @@ def _all_finite(records, columns) -> bool:
     records = list(records)
     if not records:
         return True
-    if len(set(map(type, records))) != 1:
-        return False
-    names = _float_fields(type(records[0]))
     if columns is not None:
+        if len(set(map(type, records))) != 1:
+            return False
+        names = _float_fields(type(records[0]))[0]
         for name in names:
             col = columns.array(name, (float,), float)
             if col is None or not np.isfinite(col).all():
                 return False
         return True
-    values = [getattr(rec, name) for rec in records for name in names]
+    return _all_finite_by_value([records])
+
+
+def _all_finite_by_value(record_lists) -> bool:
+    """:func:`_all_finite` of a few lists of records (each of one class), by one sum."""
+    values = []
+    for records in record_lists:
+        if records:
+            cls = type(records[0])
+            if set(map(type, records)) != {cls}:
+                return False
+            values += chain.from_iterable(map(_float_fields(cls)[1], records))
     if not set(map(type, values)) <= {float}:
         return False
     total = sum(values)   # nan or inf when any value is (or the sum overflows: then look)
@@ -191,8 +227,13 @@ def _all_finite(records, columns) -> bool:
 
 
 def _float_fields(cls) -> tuple:
+    """(the float fields of ``cls``, a function giving a record's values of them as a
+    tuple): one call a record instead of one getattr a field."""
     if cls not in _FLOAT_FIELDS:
-        _FLOAT_FIELDS[cls] = tuple(f.name for f in fields(cls) if f.type in (float, "float"))
+        names = tuple(f.name for f in fields(cls) if f.type in (float, "float"))
+        read = attrgetter(*names) if len(names) > 1 else \
+            (lambda rec: (getattr(rec, names[0]),)) if names else (lambda rec: ())
+        _FLOAT_FIELDS[cls] = names, read
     return _FLOAT_FIELDS[cls]
 
 
@@ -203,7 +244,7 @@ def _finite(value) -> bool:
         bool(np.isfinite(value))
 
 
-def _characteristic(model, r):
+def _characteristic(model, elastic, r):
     c = model.char
     counts = (("nel", model.elements, "element records"), ("nl", model.loops, "loop records"),
               ("nj", model.joints, "joint records"),
@@ -236,7 +277,6 @@ def _characteristic(model, r):
         elif not c.tt >= c.dt:
             r.error("characteristic", None, "tt",
                     f"the total time tt = {c.tt} is shorter than one increment dt = {c.dt}")
-    elastic = [e for e in model.elements if not e.is_virtual]
     if elastic and c.kd in (1, 2) and not c.el > 0:
         r.error("characteristic", None, "el",
                 f"the modulus of elasticity el = {c.el} must be positive: elements "
@@ -289,7 +329,7 @@ def _elements_to_check(model, columns, joints) -> list:
     """
     els, nco = model.elements, model.char.nco
     if columns is None:
-        return els
+        return _elements_to_check_by_value(els, nco, joints)
     cols = {name: columns.array(name) for name in
             ("ne", "nii", "nti", "ivl", "ialv", "igiv", "igtv")}
     ar, ami = (columns.array(name, (int, float), float) for name in ("ar", "ami"))
@@ -309,6 +349,30 @@ def _elements_to_check(model, columns, joints) -> list:
     virtual = (ar == 0) & (ami == 0)
     bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~virtual)
     return [els[i] for i in np.flatnonzero(bad)]
+
+
+_ELEMENT_CHECKED = attrgetter("nii", "nti", "ivl", "ialv", "igiv", "igtv", "ar", "ami", "N")
+
+
+def _elements_to_check_by_value(els, nco, joints) -> list:
+    """:func:`_elements_to_check` for a few elements: none when every check passes for
+    all of them, tested field by field over the whole list (loops in C, no Python per
+    element); else all of them.  The raw values are compared, not int() of them: a value
+    that passes here passes the checks after int() too (a float joint number in
+    ``joints`` equals its int; abs(int(k)) <= abs(k); an elastic N >= 1 has int(N) >= 1)."""
+    if not els:
+        return els
+    nii, nti, ivl, ialv, igiv, igtv, ar, ami, N = zip(*map(_ELEMENT_CHECKED, els))
+    try:
+        slots = list(chain.from_iterable(N))
+        fine = joints.keys() >= {*nii, *nti} and not any(map(eq, nii, nti)) and \
+            (nco < 0 or max(map(abs, ivl + ialv + igiv + igtv)) <= nco) and \
+            min(ar) >= 0 and min(ami) >= 0 and all(map(eq, map(not_, ar), map(not_, ami))) \
+            and (min(slots) >= 1 or min(slots) >= 0 and all(min(n) >= 1 for n, a in zip(N, ar)
+                                                             if a))   # only virtual 0s
+    except (TypeError, ValueError):   # a value that is no number (or an empty N): look
+        return els
+    return [] if fine else els
 
 
 def _element_lengths(model, geometry, q0, r):
@@ -354,17 +418,17 @@ def _ends_known(signed, r) -> bool:
 def _clean_walks(lists, elements, r):
     """Which signed element lists surely pass the per-entry checks of _loops and
     _joint_paths: every entry an element with valid joints, each one starting where the
-    previous one ends.  All lists at once with numpy (a chain's joint paths hold
-    nj^2 / 2 entries); the lists not found clean take the per-entry checks, which
+    previous one ends.  The lists not found clean take the per-entry checks, which
     report in order.
 
-    Returns (clean, empty, first start joint, last end joint) per list, or None when an
-    entry is no integer numpy holds; an empty list counts as clean.  Short lists are
-    walked value by value (cheaper than numpy's ~1 us a call).
+    Returns, per list, None when not surely clean, else the walk's (first start joint,
+    last end joint); () for an empty list.  None for all when an entry is no integer
+    numpy holds.  Many lists at once with numpy (a frame's 1e5 joint paths), a few one
+    by one (cheaper than numpy's ~1 us a call).
     """
     if not elements or not lists:
         return None
-    if sum(map(len, lists)) < NUMPY_FROM:
+    if len(lists) < 2 * NUMPY_FROM:   # (one by one costs ~1 us a list: 2x numpy's calls)
         return _clean_walks_by_value(lists, elements, r)
     table = signed_lists(lists)
     bad = r.numbers_broken("element", "nii", "nti")
@@ -375,7 +439,7 @@ def _clean_walks(lists, elements, r):
     rows, signed = table
     n = len(lists)
     if not rows.size:
-        return np.ones(n, bool), np.ones(n, bool), np.full(n, -1), np.full(n, -1)
+        return [()] * n
     idx = _lookup(np.abs(signed), known)
     wrong = np.zeros(n, bool)
     wrong[rows[(idx < 0) | (signed == 0)]] = True
@@ -394,39 +458,59 @@ def _clean_walks(lists, elements, r):
     last[rows[heads]] = end[tails]
     empty = np.ones(n, bool)
     empty[rows] = False
-    return ~wrong, empty, first, last
+    return [() if e else None if w else (f, t) for w, e, f, t in
+            zip(wrong.tolist(), empty.tolist(), first.tolist(), last.tolist())]
 
 
 def _clean_walks_by_value(lists, elements, r):
-    """:func:`_clean_walks` for a few short lists, value by value (cheaper than numpy);
-    None when an entry is no plain int (the per-entry checks then convert it)."""
+    """:func:`_clean_walks` for a few lists, one by one.  Joint paths mostly extend
+    another joint's path (a chain's hold nj^2 / 2 entries): a path whose head (all but
+    its last entry) is a clean walk seen before is checked by its last link alone."""
     bad = r.numbers_broken("element", "nii", "nti")
-    ends = {n: (e.nii, e.nti) for n, e in elements.items() if n not in bad}
-    if not all(type(x) is int for pair in ends.values() for x in pair):
+    oriented = {}   # signed element number -> (start, end) joints traversed that way
+    for n, e in elements.items():
+        if n > 0 and n not in bad:
+            oriented[n], oriented[-n] = (e.nii, e.nti), (e.nti, e.nii)
+    if not set(map(type, chain.from_iterable(oriented.values()))) <= {int}:
+        return None   # the per-entry checks convert them
+    get = oriented.get   # a float 2.0 finds element 2, as int(2.0) does; 2.5 finds none
+    walks = {(): ()}   # entries -> their walk (as returned) or None: not clean
+    out = []
+    try:
+        for signed in lists:
+            key = tuple(signed)
+            walk = walks.get(key, False)
+            if walk is False:
+                head, pair = walks.get(key[:-1], False), get(key[-1])
+                if head is False:   # not seen: walk every entry
+                    walk = _walk(key, get)
+                elif head is None or pair is None:
+                    walk = None
+                elif head == ():
+                    walk = pair
+                else:
+                    walk = (head[0], pair[1]) if pair[0] == head[1] else None
+                walks[key] = walk
+            out.append(walk)
+    except TypeError:   # an entry no number can be (a list): the per-entry checks say so
         return None
-    clean, empty, first, last = [], [], [], []
-    for signed in lists:
-        ok, start, prev = True, -1, None
-        for s in signed:
-            if type(s) is not int:
-                return None
-            pair = ends.get(abs(s)) if s else None
-            if pair is None:
-                ok = False
-                break
-            a, b = pair if s > 0 else pair[::-1]
-            if prev is None:
-                start = a
-            elif a != prev:
-                ok = False
-                break
-            prev = b
-        clean.append(ok)
-        empty.append(not signed)
-        first.append(start)
-        last.append(prev if prev is not None else -1)
-    return (np.array(clean, bool), np.array(empty, bool), np.array(first, np.int64),
-            np.array(last, np.int64))
+    return out
+
+
+def _walk(signed, get):
+    """The (start, end) joints of a walk along the signed elements; None when one is
+    unknown or does not start where the previous one ends."""
+    start = prev = None
+    for s in signed:
+        pair = get(s)
+        if pair is None:
+            return None
+        if prev is None:
+            start = pair[0]
+        elif pair[0] != prev:
+            return None
+        prev = pair[1]
+    return start, prev
 
 
 def _chain(signed, elements, r, record, number, field, failure) -> list:
@@ -445,12 +529,9 @@ def _chain(signed, elements, r, record, number, field, failure) -> list:
 
 def _loops(model, elements, r):
     walks = _clean_walks([lp.elements for lp in model.loops], elements, r)
-    if walks is not None:
-        clean, empty, first, last = walks
-        clean &= ~empty & (last == first)   # closed
-    clean = clean.tolist() if walks is not None else None
     for pos, lp in enumerate(model.loops):
-        if clean is not None and clean[pos]:
+        walk = walks[pos] if walks is not None else None
+        if walk and walk[1] == walk[0]:
             continue   # closes with known elements: nothing to report
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
@@ -479,22 +560,19 @@ def _joint_paths(model, elements, r):
                     f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
     walks = _clean_walks([j.path for j in model.joints], elements, r)
-    clean = None
-    if walks is not None:
-        clean, empty, first, last = walks
-        base = set(bases)
-        ok_start = [not base or f in base for f in first.tolist()]
-        ok_end = [e == int(j.jn) for e, j in zip(last.tolist(), model.joints)]
-        clean = (clean & (empty | (np.array(ok_start, bool) & np.array(ok_end, bool)))).tolist()
+    base = set(bases)
     for pos, j in enumerate(model.joints):
-        if clean is not None and clean[pos] and j.xma >= 0 and j.xmoi >= 0:
-            continue   # runs from the base to its joint, no negative mass: nothing to report
+        walk = walks[pos] if walks is not None else None
+        clean = walk == () or walk is not None and (not base or walk[0] in base) and \
+            walk[1] == int(j.jn)   # runs from the base to its joint
+        if clean and j.xma >= 0 and j.xmoi >= 0:
+            continue   # and no negative mass: nothing to report
         jn = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
             name = "xma" if j.xma < 0 else "xmoi"
             r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
                                        f"{name} = {getattr(j, name)} cannot be negative")
-        if clean is not None and clean[pos]:
+        if clean:
             continue   # runs from the base to its joint: nothing to report
         signed = [int(s) for s in j.path]
         if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
@@ -671,13 +749,14 @@ def _uses_text(uses) -> str:
 
 def _primaries(model, elements, roles, r):
     nco = model.char.nco
-    ks = [int(p.k) for p in model.primaries]
-    for pos, p in enumerate(model.primaries):
-        k, npf = int(p.k), int(p.npf)
+    ks, seen = [int(p.k) for p in model.primaries], set()
+    for p, k in zip(model.primaries, ks):
+        npf = int(p.npf)
         if not 1 <= k <= nco:
             r.error("primary", k, "k", f"primary coordinate phi{k} is outside 1..nco (= {nco})")
-        elif k in ks[:pos]:
+        elif k in seen:
             r.error("primary", k, "k", f"two primary records name coordinate phi{k}")
+        seen.add(k)
         if npf < 0:
             r.error("primary", k, "npf", f"the primary freedom npf = {npf} cannot be negative")
             continue
