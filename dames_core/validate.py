@@ -122,15 +122,10 @@ def _numbered(records, attr, count, record, count_field, r, columns=None) -> dic
     ``columns`` (:class:`~dames_core.geometry.Columns` of ``records``): many plain-int
     numbers are checked with numpy first.
     """
-    if columns is not None:
-        numbers = columns.array(attr)
-        if numbers is not None and numbers.size and numbers.min() >= 1 and \
-                numbers.max() <= count and _distinct(numbers):
-            return dict(zip(numbers.tolist(), records))   # all unique and in range
-    elif records:
-        numbered = _numbered_at_once(records, attr, count)
-        if numbered is not None:
-            return numbered
+    numbers = columns.array(attr) if columns is not None else None
+    if numbers is not None and numbers.size and numbers.min() >= 1 and \
+            numbers.max() <= count and _distinct(numbers):
+        return dict(zip(numbers.tolist(), records))   # all unique and in range
     out = {}
     for x in records:
         n = int(getattr(x, attr))
@@ -142,16 +137,6 @@ def _numbered(records, attr, count, record, count_field, r, columns=None) -> dic
                                      f"(= {count})")
         out[n] = x
     return out
-
-
-def _numbered_at_once(records, attr, count) -> dict | None:
-    """number -> record of a few records whose numbers are plain ints, unique and in
-    1..count, tested on the list of them; else None (then look at each)."""
-    numbers = list(map(attrgetter(attr), records))
-    if set(map(type, numbers)) == {int} and min(numbers) >= 1 and max(numbers) <= count \
-            and len(set(numbers)) == len(numbers):
-        return dict(zip(numbers, records))
-    return None
 
 
 # -- the characteristic record -----------------------------------------------------------

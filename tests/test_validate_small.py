@@ -1,5 +1,5 @@
 """validate() of a small model tests each check over whole lists first (the element
-checks, the numbering, the finiteness of the real fields, the loop and path walks) and
+checks, the finiteness of the real fields, the loop and path walks) and
 looks at each record only where a test fails: the same problems, in the same order, as
 looking at every record."""
 from __future__ import annotations
@@ -77,7 +77,6 @@ def _record_by_record(monkeypatch, build):
         mp.setattr(validate_module, "_elements_to_check_by_value", lambda els, nco, j: els)
         mp.setattr(validate_module, "_clean_walks_by_value", lambda lists, els, r: None)
         mp.setattr(validate_module, "_all_finite_by_value", lambda record_lists: False)
-        mp.setattr(validate_module, "_numbered_at_once", lambda records, attr, count: None)
         return build()
 
 
@@ -98,18 +97,17 @@ def test_whole_list_tests_report_what_looking_at_each_record_reports(monkeypatch
 
 def test_the_slips_reach_every_whole_list_test():
     """The cases above take both answers of each test (else they test nothing)."""
-    seen = {name: set() for name in ("elements", "walks", "finite", "numbered")}
+    seen = {name: set() for name in ("elements", "walks", "finite")}
     spies = {"elements": "_elements_to_check_by_value", "walks": "_clean_walks_by_value",
-             "finite": "_all_finite_by_value", "numbered": "_numbered_at_once"}
+             "finite": "_all_finite_by_value"}
     with pytest.MonkeyPatch.context() as mp:
         for name, attr in spies.items():
             real = getattr(validate_module, attr)
 
             def spy(*args, _real=real, _name=name):
                 out = _real(*args)
-                seen[_name].add(bool(out) if _name == "finite" else out is None or
-                                (out == [] if _name == "elements" else None in out
-                                 if _name == "walks" else False))
+                seen[_name].add(bool(out) if _name == "finite" else out == [] if
+                                _name == "elements" else out is None or None in out)
                 return out
             mp.setattr(validate_module, attr, spy)
         for m in _cases():
