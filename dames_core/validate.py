@@ -321,12 +321,14 @@ def _elements_to_check(model, columns, joints) -> list:
     N = columns.slots()
     if any(c is None for c in cols.values()) or ar is None or ami is None or N is None:
         return els
-    try:
-        known = np.fromiter(joints, np.int64, len(joints))
-    except OverflowError:
-        return els
     nii, nti = cols["nii"], cols["nti"]
-    bad = ~np.isin(nii, known) | ~np.isin(nti, known) | (nii == nti)
+    bad = nii == nti
+    if not joints.keys() >= {*columns.values("nii"), *columns.values("nti")}:
+        try:   # (isin costs more than the set, which tells when every joint is known)
+            known = np.fromiter(joints, np.int64, len(joints))
+        except OverflowError:
+            return els
+        bad |= ~np.isin(nii, known) | ~np.isin(nti, known)
     if nco >= 0:
         for name in ("ivl", "ialv", "igiv", "igtv"):
             bad |= np.abs(cols[name]) > nco
@@ -406,10 +408,11 @@ def _clean_walks(lists, elements, r):
     previous one ends.  The lists not found clean take the per-entry checks, which
     report in order.
 
-    Returns, per list, None when not surely clean, else the walk's (first start joint,
-    last end joint); () for an empty list.  None for all when an entry is no integer
-    numpy holds.  Many lists at once with numpy (a frame's 1e5 joint paths), a few one
-    by one (cheaper than numpy's ~1 us a call).
+    Returns lists (clean, empty, first start joint, last end joint), one entry per
+    list (no tuple per list: 1e5 new tuples set off the garbage collector), or None
+    when an entry is no integer numpy holds; an empty list counts as clean.  Many lists
+    at once with numpy (a frame's 1e5 joint paths), a few one by one (cheaper than
+    numpy's ~1 us a call).
     """
     if not elements or not lists:
         return None
@@ -424,7 +427,7 @@ def _clean_walks(lists, elements, r):
     rows, signed = table
     n = len(lists)
     if not rows.size:
-        return [()] * n
+        return [True] * n, [True] * n, [-1] * n, [-1] * n
     idx = _lookup(np.abs(signed), known)
     wrong = np.zeros(n, bool)
     wrong[rows[(idx < 0) | (signed == 0)]] = True
@@ -443,8 +446,7 @@ def _clean_walks(lists, elements, r):
     last[rows[heads]] = end[tails]
     empty = np.ones(n, bool)
     empty[rows] = False
-    return [() if e else None if w else (f, t) for w, e, f, t in
-            zip(wrong.tolist(), empty.tolist(), first.tolist(), last.tolist())]
+    return (~wrong).tolist(), empty.tolist(), first.tolist(), last.tolist()
 
 
 def _clean_walks_by_value(lists, elements, r):
@@ -459,7 +461,7 @@ def _clean_walks_by_value(lists, elements, r):
     if not set(map(type, chain.from_iterable(oriented.values()))) <= {int}:
         return None   # the per-entry checks convert them
     get = oriented.get   # a float 2.0 finds element 2, as int(2.0) does; 2.5 finds none
-    walks = {(): ()}   # entries -> their walk (as returned) or None: not clean
+    walks = {(): ()}   # entries -> (start, end) of their walk, None: not clean; () empty
     out = []
     try:
         for signed in lists:
@@ -479,7 +481,8 @@ def _clean_walks_by_value(lists, elements, r):
             out.append(walk)
     except TypeError:   # an entry no number can be (a list): the per-entry checks say so
         return None
-    return out
+    return ([w is not None for w in out], [w == () for w in out],
+            [w[0] if w else -1 for w in out], [w[1] if w else -1 for w in out])
 
 
 def _walk(signed, get):
@@ -513,10 +516,10 @@ def _chain(signed, elements, r, record, number, field, failure) -> list:
 
 
 def _loops(model, elements, r):
-    walks = _clean_walks([lp.elements for lp in model.loops], elements, r)
-    for pos, lp in enumerate(model.loops):
-        walk = walks[pos] if walks is not None else None
-        if walk and walk[1] == walk[0]:
+    walks = _clean_walks([lp.elements for lp in model.loops], elements, r) or \
+        (repeat(False),) * 4   # (then none is clean)
+    for lp, clean, empty, first, last in zip(model.loops, *walks):
+        if clean and not empty and last == first:
             continue   # closes with known elements: nothing to report
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
@@ -544,12 +547,11 @@ def _joint_paths(model, elements, r):
             r.error("joint", jn, "npe",
                     f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
-    walks = _clean_walks([j.path for j in model.joints], elements, r)
+    walks = _clean_walks([j.path for j in model.joints], elements, r) or \
+        (repeat(False),) * 4   # (then none is clean)
     base = set(bases)
-    for pos, j in enumerate(model.joints):
-        walk = walks[pos] if walks is not None else None
-        clean = walk == () or walk is not None and (not base or walk[0] in base) and \
-            walk[1] == int(j.jn)   # runs from the base to its joint
+    for j, clean, empty, first, last in zip(model.joints, *walks):
+        clean = empty or clean and (not base or first in base) and last == int(j.jn)
         if clean and j.xma >= 0 and j.xmoi >= 0:
             continue   # and no negative mass: nothing to report
         jn = int(j.jn)

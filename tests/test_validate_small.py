@@ -107,7 +107,7 @@ def test_the_slips_reach_every_whole_list_test():
             def spy(*args, _real=real, _name=name):
                 out = _real(*args)
                 seen[_name].add(bool(out) if _name == "finite" else out == [] if
-                                _name == "elements" else out is None or None in out)
+                                _name == "elements" else out is None or not all(out[0]))
                 return out
             mp.setattr(validate_module, attr, spy)
         for m in _cases():
