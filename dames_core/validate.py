@@ -310,7 +310,8 @@ def _element_records(model, columns, joints, r):
 
 def _elements_to_check(model, columns, joints) -> list:
     """The elements :func:`_element_records` may find a problem with: with numpy, the
-    ones failing a check (in order); all of them when few or a field is no plain number.
+    ones failing a check (in order); all of them when a field is no plain number; of a
+    few elements, none or all (:func:`_elements_to_check_by_value`).
     """
     els, nco = model.elements, model.char.nco
     if columns is None:
