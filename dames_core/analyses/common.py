@@ -5,12 +5,14 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from ..api import Progress
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
 from ..freedoms import freedom_roles
 from ..geometry import Geometry
 from ..kinematics import Kinematics
+from ..lang import UserCode   # the language compiles the three sections once a text
 from ..results import ResultsBuilder
 
 
@@ -40,7 +42,6 @@ class Setup:
     """The pieces built once per run from a model snapshot."""
 
     def __init__(self, model, opts, kind, n_free=None):
-        from ..lang import UserCode   # the language compiles the three sections once
         self.model = model
         self.opts = opts
         self.kind = kind
@@ -88,7 +89,6 @@ class Setup:
         b.add(t, q=q, qd=qd, qdd=qdd, joint_pos=pos, joint_vel=vel, joint_acc=acc, **more)
 
     def progress(self, step, total, t):
-        from ..api import Progress
         return Progress(step=step, total=total, time=t)
 
     def finish(self, b, message=""):
