@@ -127,11 +127,11 @@ class EquationsOfMotion:
         self._SL = _Selector(geom.SL_entries, self.M)
         self._SA = _Selector(geom.SA_entries, self.M)
         self._P = geom._dense(geom.P)
-        self._R = masses.rotation_jacobian()
+        self._R_dense = None    # d theta_joint / d phi, when the numpy path first needs it
         self._W = None if masses.has_variable else self._weights(masses.m0)
         self._W_blocks = None   # the blocks of a constant W, at the first mass_matrix()
         self._pp_index = None   # np.ix_ of the primaries, when first needed
-        self._rot = None if masses.has_variable else self._R.T @ (masses.I0[:, None] * self._R)
+        self._rot = None if masses.has_variable else masses.rotation_inertia(masses.I0)
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
         # no ordinary coordinates and constant masses: free_accelerations() applies
@@ -143,6 +143,13 @@ class EquationsOfMotion:
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
+
+    @property
+    def _R(self):
+        """(nj, M) d theta_joint / d phi (the compiled path never needs it)."""
+        if self._R_dense is None:
+            self._R_dense = self.masses.rotation_jacobian()
+        return self._R_dense
 
     @property
     def _pp(self):
@@ -162,7 +169,7 @@ class EquationsOfMotion:
         if self._W is None:
             m, I = self.masses.masses(q)
             blocks = self._blocks(self._weights(m))
-            rot = self._R.T @ (I[:, None] * self._R)
+            rot = self.masses.rotation_inertia(I)
         else:
             if self._W_blocks is None:
                 self._W_blocks = self._blocks(self._W)

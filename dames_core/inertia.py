@@ -83,6 +83,17 @@ class MassModel:
         out[self._turning] = (self.geom.SA @ np.asarray(x, float))[self._turned_by]
         return out
 
+    def rotation_inertia(self, I):
+        """(M, M) R^T diag(I) R, R = :meth:`rotation_jacobian`: diagonal, formed without R
+        (an element's angle follows one coordinate at most, with sign +-1)."""
+        rows, cols, _ = self.geom.SA_entries
+        M = self.geom.M
+        col = np.full(self.geom.nel, M, dtype=np.intp)     # M: the angle follows none
+        col[np.asarray(rows, dtype=np.intp)] = cols
+        d = np.bincount(col[self._turned_by], weights=np.asarray(I, float)[self._turning],
+                        minlength=M + 1)
+        return np.diag(d[:M])
+
     def rotation_jacobian(self):
         """(nj, M): d theta_joint / d phi (constant: orientations are linear in phi)."""
         SA = self.geom._dense(self.geom.SA)
