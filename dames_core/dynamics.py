@@ -124,8 +124,7 @@ class EquationsOfMotion:
         self.primary = np.asarray(primary, dtype=int)
         self.n = self.primary.size
         self.gravity = masses.gravity
-        self._SL = _Selector(geom.SL_entries, self.M)
-        self._SA = _Selector(geom.SA_entries, self.M)
+        self._selectors = None  # (SL, SA) as _Selector, when the numpy path first needs them
         self._P = geom._dense(geom.P)
         self._R_dense = None    # d theta_joint / d phi, when the numpy path first needs it
         self._W = None if masses.has_variable else self._weights(masses.m0)
@@ -143,6 +142,16 @@ class EquationsOfMotion:
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
+
+    def _selector_pair(self):
+        """(SL, SA) as :class:`_Selector` (the compiled path reads Geometry's entries)."""
+        if self._selectors is None:
+            g = self.geom
+            self._selectors = (_Selector(g.SL_entries, self.M), _Selector(g.SA_entries, self.M))
+        return self._selectors
+
+    _SL = property(lambda self: self._selector_pair()[0])
+    _SA = property(lambda self: self._selector_pair()[1])
 
     @property
     def _R(self):

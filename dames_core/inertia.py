@@ -88,10 +88,16 @@ class MassModel:
         (an element's angle follows one coordinate at most, with sign +-1)."""
         rows, cols, _ = self.geom.SA_entries
         M = self.geom.M
-        col = np.full(self.geom.nel, M, dtype=np.intp)     # M: the angle follows none
-        col[np.asarray(rows, dtype=np.intp)] = cols
-        d = np.bincount(col[self._turned_by], weights=np.asarray(I, float)[self._turning],
-                        minlength=M + 1)
+        if isinstance(cols, list):   # few: a dict costs less than numpy calls
+            col = dict(zip(rows, cols))
+            d = [0.0] * (M + 1)        # d[M]: joints whose element's angle follows none
+            for j, e in zip(self._turning.tolist(), self._turned_by.tolist()):
+                d[col.get(e, M)] += float(I[j])
+        else:
+            at = np.full(self.geom.nel, M, dtype=np.intp)
+            at[rows] = cols
+            d = np.bincount(at[self._turned_by], weights=np.asarray(I, float)[self._turning],
+                            minlength=M + 1)
         return np.diag(d[:M])
 
     def rotation_jacobian(self):

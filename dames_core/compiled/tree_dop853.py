@@ -509,30 +509,31 @@ class TreeIntegrator:
     WORK_PER_CALL = 2e7
 
     def __init__(self, eom):
-        SL, SA, g = eom._SL, eom._SA, eom.geom
+        g = eom.geom
+        (lr, lc, ls), (ar, ac, as_) = g.SL_entries, g.SA_entries   # one entry a row at most
         p = eom.primary
         n, nel = p.size, g.nel
-        if eom._identity:        # the primaries are the coordinates in order (a chain)
-            lp, ap, rot, applied = SL.cols, SA.cols, eom._rot, eom._fixed
-        else:                    # coordinate -> its primary's position
-            pos = np.empty(eom.M, dtype=np.int64)
-            pos[p] = np.arange(n)
-            lp, ap = pos[SL.cols], pos[SA.cols]
-            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
         i64 = np.int64
-        lr, lp = np.asarray(SL.rows, i64), np.asarray(lp, i64)
-        ar, ap = np.asarray(SA.rows, i64), np.asarray(ap, i64)
+        lr, lp, ar, ap = (np.asarray(x, i64) for x in (lr, lc, ar, ac))
+        if eom._identity:        # the primaries are the coordinates in order (a chain)
+            rot, applied = eom._rot, eom._fixed
+        else:                    # coordinate -> its primary's position
+            pos = np.empty(eom.M, dtype=i64)
+            pos[p] = np.arange(n)
+            lp, ap = pos[lp], pos[ap]
+            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
+        ls, as_ = np.asarray(ls, float), np.asarray(as_, float)
         # per element: the position its length / angle follows (-1: none), the sign
         eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
         sL, sA = np.zeros(nel), np.zeros(nel)
-        eL[lr], sL[lr], eA[ar], sA[ar] = lp, SL.signs, ap, SA.signs
+        eL[lr], sL[lr], eA[ar], sA[ar] = lp, ls, ap, as_
         self.eom = eom
         self.n = n
         self.ip = (eL, eA, lr, lp, ar, ap)
         self.fail = np.zeros(2 * n + 3)
         contiguous = np.ascontiguousarray
-        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, SL.signs,
-                   SA.signs, contiguous(eom._W, float), eom._weight.real.copy(),
+        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, ls,
+                   as_, contiguous(eom._W, float), eom._weight.real.copy(),
                    eom._weight.imag.copy(), contiguous(rot, float),
                    contiguous(applied, float), self.fail, *workspace(n, nel))
         self.coef = coefficients()
