@@ -24,8 +24,17 @@ import numpy as np
 ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "element_loads")
 
 
-def _rows(source, n, partial, message, copy=False) -> "Results":
-    """Results of the first n rows of a Results or a ResultsBuilder."""
+def _rows(source, n, partial, message, copy=False, handover=False) -> "Results":
+    """Results of the first n rows of a Results or a ResultsBuilder; ``handover``: the
+    builder is done with and filled to the end, so its arrays and lists are the
+    Results' own (no views, no copies)."""
+    if handover:
+        arrays = [getattr(source, name) for name in ARRAYS]
+        return Results(
+            kind=source.kind, **dict(zip(ARRAYS, arrays)), extras=source.extras,
+            extra_labels=source.extra_labels, joint_numbers=source.joint_numbers,
+            element_numbers=source.element_numbers, partial=partial, message=message,
+            warnings=source.warnings, info=source.info)
     if copy:
         arrays = [getattr(source, name)[:n].copy() for name in ARRAYS]
         extras = {k: v[:n].copy() for k, v in source.extras.items()}
@@ -177,4 +186,6 @@ class ResultsBuilder:
         """The rows so far as Results.  ``last``: the builder is done with, so arrays
         it has filled to the end are handed over, not copied."""
         n = self.count + self.pending
-        return _rows(self, n, partial, message, copy=not (last and n == self.capacity))
+        if last and n == self.capacity:
+            return _rows(self, n, partial, message, handover=True)
+        return _rows(self, n, partial, message, copy=True)

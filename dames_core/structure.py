@@ -145,9 +145,16 @@ class Structure:
         Slots of several elements that hold the same direction at the same joint
         make one reaction; translations with differently defined axes stay apart.
         """
+        held_slots = np.nonzero(self.rows < 0)
+        if not held_slots[0].size:   # no support (a chain of virtual elements): no reactions
+            self.reaction_keys, self.reaction_labels, self.driving_labels = [], [], []
+            self.slot_group = np.full(self.N.shape, -1, dtype=int)
+            self.n_reactions = 0
+            self._held, self.driving_groups = np.zeros(0, np.intp), np.zeros(0, dtype=int)
+            return
         keys, labels, group = {}, [], np.full(self.N.shape, -1, dtype=int)
         g = self.geom
-        for k, s in zip(*np.nonzero(self.rows < 0)):    # element order, then slot order
+        for k, s in zip(*held_slots):    # element order, then slot order
             e, (end, kind), n = els[k], SLOTS[s], int(self.N[k, s])
             j = int(e.nii if end == "i" else e.nti)
             axes = None if kind == "rotation" else (
