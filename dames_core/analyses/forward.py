@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import compiled as kernels   # light: numba is imported only when a kernel is built
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
 from ..inertia import MassModel
@@ -233,8 +234,7 @@ class Forward:
             return None
         if not (np.isfinite(rtol) and np.isfinite(atol) and rtol > 0 and atol >= 0):
             return None      # scipy's own checks report these
-        from .. import compiled
-        if not compiled.enabled():
+        if not kernels.enabled():
             return None
         if self.setup.system.m:
             return None

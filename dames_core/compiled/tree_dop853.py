@@ -22,6 +22,9 @@ import functools
 import numpy as np
 from numba import njit
 
+from ..errors import AnalysisFailure
+from ..integrators import IntegrationError, MIN_STEP_FRACTION, crawling, not_finite
+
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
 N_STAGES, N_EXTENDED = 12, 16
@@ -557,7 +560,6 @@ class TreeIntegrator:
 
     def _not_positive(self):
         """The numpy path's own message for the state where the Cholesky failed."""
-        from ..errors import AnalysisFailure
         t, y = float(self.fail[0]), self.fail[1:]
         n = self.n
         self.eom.free_accelerations(t, y[:n], y[n:2 * n])   # raises with the coordinates
@@ -569,8 +571,6 @@ class TreeIntegrator:
         return float(t), y
 
     def integrate(self, grid, y0, rtol, atol, method="DOP853"):
-        from ..integrators import (IntegrationError, MIN_STEP_FRACTION, crawling,
-                                   not_finite)
         grid = np.ascontiguousarray(grid, dtype=float)
         N = len(y0)
         S = np.empty((4, N))          # y, f, y_old, a scratch state
