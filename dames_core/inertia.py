@@ -89,10 +89,10 @@ class MassModel:
         rows, cols, _ = self.geom.SA_entries
         M = self.geom.M
         if isinstance(cols, list):   # few: a dict costs less than numpy calls
-            col = dict(zip(rows, cols))
+            col, inertia = dict(zip(rows, cols)), np.asarray(I, float).tolist()
             d = [0.0] * (M + 1)        # d[M]: joints whose element's angle follows none
             for j, e in zip(self._turning.tolist(), self._turned_by.tolist()):
-                d[col.get(e, M)] += float(I[j])
+                d[col.get(e, M)] += inertia[j]
         else:
             at = np.full(self.geom.nel, M, dtype=np.intp)
             at[rows] = cols

@@ -66,13 +66,20 @@ def test_mass_matrix_and_inertial_force_match_the_joint_jacobians(car):
     assert V == pytest.approx(mm.gravity * m @ g.joint_positions(q)[:, 1], rel=1e-12)
 
 
-def test_rotation_inertia_is_r_transpose_i_r(car):
-    """The diagonal formed from SA's entries equals the dense product it replaces."""
-    mm = car.masses
+@pytest.mark.parametrize("links", [None, 3, 40])
+def test_rotation_inertia_is_r_transpose_i_r(car, links):
+    """The diagonal formed from SA's entries (lists for few elements, arrays for many)
+    equals the dense product it replaces."""
+    from bench import chain
+    fwd = car if links is None else Forward(
+        Setup(chain.chain_model(links), {}, kind="forward"))
+    mm = fwd.masses
     R = mm.rotation_jacobian()
     I = RNG.uniform(0.5, 2.0, R.shape[0])
     assert np.allclose(mm.rotation_inertia(I), R.T @ (I[:, None] * R), rtol=1e-14, atol=0)
-    assert np.allclose(car.eom._rot, R.T @ (mm.I0[:, None] * R), rtol=1e-14, atol=0)
+    assert np.allclose(fwd.eom._rot, R.T @ (mm.I0[:, None] * R), rtol=1e-14, atol=0)
+    if links == 40:
+        assert not isinstance(fwd.setup.geom.SA_entries[1], list)
 
 
 def test_partitioned_state_satisfies_the_constraints_and_b_spans_them(car):
