@@ -22,6 +22,9 @@ import functools
 import numpy as np
 from numba import njit
 
+from ..errors import AnalysisFailure
+from ..integrators import IntegrationError, MIN_STEP_FRACTION, crawling, not_finite
+
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
 N_STAGES, N_EXTENDED = 12, 16
@@ -509,30 +512,31 @@ class TreeIntegrator:
     WORK_PER_CALL = 2e7
 
     def __init__(self, eom):
-        SL, SA, g = eom._SL, eom._SA, eom.geom
+        g = eom.geom
+        (lr, lc, ls), (ar, ac, as_) = g.SL_entries, g.SA_entries   # one entry a row at most
         p = eom.primary
         n, nel = p.size, g.nel
-        if eom._identity:        # the primaries are the coordinates in order (a chain)
-            lp, ap, rot, applied = SL.cols, SA.cols, eom._rot, eom._fixed
-        else:                    # coordinate -> its primary's position
-            pos = np.empty(eom.M, dtype=np.int64)
-            pos[p] = np.arange(n)
-            lp, ap = pos[SL.cols], pos[SA.cols]
-            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
         i64 = np.int64
-        lr, lp = np.asarray(SL.rows, i64), np.asarray(lp, i64)
-        ar, ap = np.asarray(SA.rows, i64), np.asarray(ap, i64)
+        lr, lp, ar, ap = (np.asarray(x, i64) for x in (lr, lc, ar, ac))
+        if eom._identity:        # the primaries are the coordinates in order (a chain)
+            rot, applied = eom._rot, eom._fixed
+        else:                    # coordinate -> its primary's position
+            pos = np.empty(eom.M, dtype=i64)
+            pos[p] = np.arange(n)
+            lp, ap = pos[lp], pos[ap]
+            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
+        ls, as_ = np.asarray(ls, float), np.asarray(as_, float)
         # per element: the position its length / angle follows (-1: none), the sign
         eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
         sL, sA = np.zeros(nel), np.zeros(nel)
-        eL[lr], sL[lr], eA[ar], sA[ar] = lp, SL.signs, ap, SA.signs
+        eL[lr], sL[lr], eA[ar], sA[ar] = lp, ls, ap, as_
         self.eom = eom
         self.n = n
         self.ip = (eL, eA, lr, lp, ar, ap)
         self.fail = np.zeros(2 * n + 3)
         contiguous = np.ascontiguousarray
-        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, SL.signs,
-                   SA.signs, contiguous(eom._W, float), eom._weight.real.copy(),
+        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, ls,
+                   as_, contiguous(eom._W, float), eom._weight.real.copy(),
                    eom._weight.imag.copy(), contiguous(rot, float),
                    contiguous(applied, float), self.fail, *workspace(n, nel))
         self.coef = coefficients()
@@ -556,7 +560,6 @@ class TreeIntegrator:
 
     def _not_positive(self):
         """The numpy path's own message for the state where the Cholesky failed."""
-        from ..errors import AnalysisFailure
         t, y = float(self.fail[0]), self.fail[1:]
         n = self.n
         self.eom.free_accelerations(t, y[:n], y[n:2 * n])   # raises with the coordinates
@@ -568,8 +571,6 @@ class TreeIntegrator:
         return float(t), y
 
     def integrate(self, grid, y0, rtol, atol, method="DOP853"):
-        from ..integrators import (IntegrationError, MIN_STEP_FRACTION, crawling,
-                                   not_finite)
         grid = np.ascontiguousarray(grid, dtype=float)
         N = len(y0)
         S = np.empty((4, N))          # y, f, y_old, a scratch state
