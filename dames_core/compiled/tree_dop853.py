@@ -112,6 +112,19 @@ def _cholesky_solve(A, x, col, n):
     return True
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _add_lower(A, p, r, v, same_row):
+    """A term v of the pair of selector rows at positions (p, r), into A's lower
+    triangle; a pair of two rows on one coordinate adds v and its mirror (v twice),
+    a row with itself once."""
+    if p > r:
+        A[p, r] += v
+    elif p < r:
+        A[r, p] += v
+    else:
+        A[p, p] += v if same_row else v + v
+
+
 @njit(cache=True, nogil=True)
 def rhs(t, y, ip, fp, out):
     """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive.
@@ -181,33 +194,18 @@ def rhs(t, y, ip, fp, out):
         for j in range(i + 1):
             b, r = ar[j], ap[j]
             v = si * sa[j] * W[a, b] * (lca * E[_LC, b] + lsa * E[_LS, b])
-            if p > r:
-                A[p, r] += v
-            elif p < r:
-                A[r, p] += v
-            else:
-                A[p, p] += v if j == i else v + v
+            _add_lower(A, p, r, v, j == i)
     for i in range(lr.size):
         a, p, si = lr[i], lp[i], ls[i]
         ca, sa_ = E[_C, a], E[_S, a]
         for j in range(i + 1):
             b, r = lr[j], lp[j]
             v = si * ls[j] * W[a, b] * (ca * E[_C, b] + sa_ * E[_S, b])
-            if p > r:
-                A[p, r] += v
-            elif p < r:
-                A[r, p] += v
-            else:
-                A[p, p] += v if j == i else v + v
+            _add_lower(A, p, r, v, j == i)
         for j in range(ar.size):
             b, r = ar[j], ap[j]
             v = si * sa[j] * W[a, b] * (sa_ * E[_LC, b] - ca * E[_LS, b])
-            if p > r:
-                A[p, r] += v
-            elif p < r:
-                A[r, p] += v
-            else:
-                A[p, p] += v + v
+            _add_lower(A, p, r, v, False)
     ok = _cholesky_solve(A, x, col, n)
     if not ok:
         fail[0] = t                        # where, for the caller's message
