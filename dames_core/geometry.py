@@ -82,10 +82,11 @@ def _matrix(rows, cols, vals, shape, dense, repeats=True):
     ``repeats=False`` promises that no (row, col) comes twice (a cheaper dense fill)."""
     if not dense:
         return sp.csr_array((vals, (rows, cols)), shape=shape)
+    if not len(rows):   # (a model without loops)
+        return np.zeros(shape)
     if not repeats:
         out = np.zeros(shape)
-        if len(rows):
-            out[rows, cols] = vals
+        out[rows, cols] = vals
         return out
     flat = np.bincount(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64),
                        weights=np.asarray(vals, float), minlength=shape[0] * shape[1])
@@ -233,9 +234,12 @@ class Geometry:
             self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
             entries = [([], [], []) for _ in range(4)]
             for r, four in enumerate(signed):
+                if four == (0, 0, 0, 0):
+                    continue   # (most often: a fixed element)
                 for S, (rows, cols, vals), number in zip(out, entries, four):
-                    k, sign = _signed_index(number)
-                    if 0 <= k < M:
+                    n = int(number)   # _signed_index inline: 32 calls cost more than the rest
+                    if n and abs(n) <= M:
+                        k, sign = abs(n) - 1, (1.0 if n > 0 else -1.0)
                         S[r, k] = sign
                         rows.append(r); cols.append(k); vals.append(sign)
         elif n is None:
