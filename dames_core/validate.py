@@ -60,8 +60,9 @@ class _Report:
 def validate(model, keep: dict | None = None) -> list[Problem]:
     """Every problem of ``model``: errors and warnings, grouped by check.
 
-    ``keep``, a dict, receives the ``roles`` and ``geometry`` built on the way, for a run
-    of the same, unchanged model to start from (:func:`dames_core.api.iterate`).
+    ``keep``, a dict, receives the ``roles``, ``geometry`` and ``usercode`` (without
+    derivatives: :meth:`~dames_core.lang.usercode.UserCode.for_run`) built on the way, for
+    a run of the same, unchanged model to start from (:func:`dames_core.api.iterate`).
     """
     r = _Report()
     columns = element_columns(model)   # each element field read once, for every check
@@ -93,7 +94,7 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
         _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, grouped, geometry, q0, r)
     _code(model, r)
-    _constraint_count(model, r)
+    _constraint_count(model, r, keep)
     _loop_independence(model, geometry, q0, r)
     return r.problems
 
@@ -788,8 +789,9 @@ def _code(model, r):
         r.error("code", None, _code_place(exc), exc.message)
 
 
-def _constraint_count(model, r):
-    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons."""
+def _constraint_count(model, r, keep=None):
+    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons (its UserCode
+    goes to ``keep``: the run's Setup builds on it instead of compiling and running again)."""
     c = model.char
     if c.kd not in (0, 1, 3) or not r.ok("code", None):
         return   # static analysis (kd = 2) solves no position; or the code is reported
@@ -799,6 +801,8 @@ def _constraint_count(model, r):
     except LanguageError as exc:
         r.error("code", None, _code_place(exc), exc.message)
         return
+    if keep is not None:
+        keep["usercode"] = uc
     h, w = int(uc.ntc), int(uc.nsc)
     free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium") else 0)
     q = len(model.loops)   # the loop records, should nl disagree (reported above)

@@ -8,6 +8,7 @@ results attached.  ``dames_core.api.run`` drives it; so can a Qt worker.
 from __future__ import annotations
 
 import importlib
+import sys
 
 from ..errors import NotImplementedAnalysis
 
@@ -26,4 +27,7 @@ def solver_for(kind: str):
     name = MODULES.get(kind)
     if name is None:
         raise NotImplementedAnalysis(f"there is no analysis of kind '{kind}'")
-    return importlib.import_module(f"{__name__}.{name}").solve
+    name = f"{__name__}.{name}"
+    # an imported module from sys.modules: import_module's checks cost more (each run)
+    module = sys.modules.get(name)
+    return (module if module is not None else importlib.import_module(name)).solve

@@ -45,11 +45,15 @@ class Setup:
         self.model = model
         self.opts = opts
         self.kind = kind
-        self.uc = UserCode.from_model(model, derive=opts.get("derive", True),
-                                      check=opts.get("check_derivatives", True))
         kept = opts.get(VALIDATED) or {}
         if kept.get("model") is not model:   # built by validate() from this very model only
             kept = {}
+        derive, check = opts.get("derive", True), opts.get("check_derivatives", True)
+        # validate()'s code has run #uscons once already; taken once (pop): it keeps the
+        # warnings and checks of one run
+        uc = kept.pop("usercode", None)
+        self.uc = uc.for_run(derive, check) if uc is not None else \
+            UserCode.from_model(model, derive=derive, check=check)
         self.geom = kept["geometry"] if "geometry" in kept else Geometry(model)
         self._roles = kept.get("roles")
         self.system = ConstraintSystem(model, self.uc, self.geom)

@@ -118,19 +118,32 @@ class UserCode:
         self.n = self.ntc + self.nsc
         self.derivatives, self.derivation_note = None, "derivation is off"
         if derive:
-            self.derivatives, why = _derivation(cons, self.M)
-            if self.derivatives is not None:
-                self.derivation_note = "derived with sympy"
-            else:
-                self.derivation_note = why
-                self.warnings.append(f"#uscons: the derivatives could not be derived "
-                                     f"({why}); the hand-written entries are used")
-            if self.derivatives and (self.derivatives.ntc, self.derivatives.nsc) != \
-                    (self.ntc, self.nsc):
-                self.derivation_note = "the derived counts differ from the initial run"
-                self.warnings.append(f"#uscons: {self.derivation_note}; the hand-written "
-                                     f"entries are used")
-                self.derivatives = None
+            self._derive()
+
+    def for_run(self, derive=True, check=True) -> "UserCode":
+        """This code, built with derive and check off (validate()'s, from the same model),
+        made what ``from_model(model, derive, check)`` builds: the sections and the initial
+        run of #uscons are the same, only the derivatives and the checks are added."""
+        self.check = check
+        if derive:
+            self._derive()
+        return self
+
+    def _derive(self):
+        """The derivatives of #uscons from sympy, or the warning why there are none."""
+        self.derivatives, why = _derivation(self._cons, self.M)
+        if self.derivatives is not None:
+            self.derivation_note = "derived with sympy"
+        else:
+            self.derivation_note = why
+            self.warnings.append(f"#uscons: the derivatives could not be derived "
+                                 f"({why}); the hand-written entries are used")
+        if self.derivatives and (self.derivatives.ntc, self.derivatives.nsc) != \
+                (self.ntc, self.nsc):
+            self.derivation_note = "the derived counts differ from the initial run"
+            self.warnings.append(f"#uscons: {self.derivation_note}; the hand-written "
+                                 f"entries are used")
+            self.derivatives = None
 
     @classmethod
     def from_model(cls, model, derive=True, check=True) -> "UserCode":
