@@ -93,8 +93,8 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     if elastic:   # (virtual elements may have any length)
         _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, grouped, geometry, q0, r)
-    _code(model, r)
-    _constraint_count(model, r, keep)
+    sections = _code(model, r)
+    _constraint_count(model, r, sections, keep)
     _loop_independence(model, geometry, q0, r)
     return r.problems
 
@@ -783,21 +783,25 @@ def _primaries(model, elements, roles, r):
 # -- code and counts -------------------------------------------------------------------------
 def _code(model, r):
     """Every compile error of the three sections, at its line and column (any kd: a
-    static analysis runs #usload too)."""
-    from .lang.usercode import check_model_code   # loads sympy: only when needed
-    for exc in check_model_code(model):
+    static analysis runs #usload too).  Returns the compiled sections when all compile."""
+    from .lang.usercode import compile_model_code   # loads sympy: only when needed
+    sections, errors = compile_model_code(model)
+    for exc in errors:
         r.error("code", None, _code_place(exc), exc.message)
+    return None if errors else sections
 
 
-def _constraint_count(model, r, keep=None):
-    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons (its UserCode
-    goes to ``keep``: the run's Setup builds on it instead of compiling and running again)."""
+def _constraint_count(model, r, sections=None, keep=None):
+    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons (``sections``:
+    :func:`_code`'s; the UserCode goes to ``keep``: the run's Setup builds on it instead
+    of compiling and running #uscons again)."""
     c = model.char
     if c.kd not in (0, 1, 3) or not r.ok("code", None):
         return   # static analysis (kd = 2) solves no position; or the code is reported
     from .lang.usercode import UserCode
     try:   # runs #uscons once at the initial state; derivatives are the run's business
-        uc = UserCode.from_model(model, derive=False, check=False)
+        uc = UserCode(model, sections, derive=False, check=False) if sections is not None \
+            else UserCode.from_model(model, derive=False, check=False)
     except LanguageError as exc:
         r.error("code", None, _code_place(exc), exc.message)
         return

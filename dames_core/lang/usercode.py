@@ -97,6 +97,12 @@ def check_model_code(model) -> list:
     return _compile_all(model)[1]
 
 
+def compile_model_code(model) -> tuple:
+    """({section: CompiledSection}, [every LanguageError]): the sections for
+    ``UserCode(model, sections)`` when the list is empty (validate() checks, then counts)."""
+    return _compile_all(model)
+
+
 class UserCode:
     """The three sections of a model, ready to evaluate (see the module docstring)."""
 
