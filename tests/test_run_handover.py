@@ -67,10 +67,10 @@ def _geometry_arrays(g):
                             *[list(map(list, e)) for e in (g.SL_entries, g.SA_entries)]]
 
 
-@pytest.mark.parametrize("model", _models(), ids=lambda m: m.title[:20])
+# the few-element path only: from 16 elements the numbers go through numpy
+@pytest.mark.parametrize("model", [m for m in _models() if len(m.elements) < 16],
+                         ids=lambda m: m.title[:20])
 def test_few_element_geometry_reads_other_number_types_as_int_and_float_do(model):
-    if len(model.elements) >= 16:
-        pytest.skip("many elements take numpy's path")
     odd = copy.deepcopy(model)
     for e in odd.elements:   # numpy integers and whole floats for the signed numbers
         e.ivl, e.ialv = np.int64(e.ivl), float(e.ialv)
