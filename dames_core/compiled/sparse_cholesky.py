@@ -232,18 +232,24 @@ def _numeric(tree, uptr, uidx, indptr, indices, data, l_ptr, l_val, pivots):
         l_val[l_ptr[k]:l_ptr[k] + m * s] = f[:m * s]
     return True
 
+
+@nb.njit(cache=True, inline="always")
+def _front(tree, uptr, l_ptr, l_val, y, k, dims):
+    """Front k of a sweep: its rows lo:hi, sizes s (pivots) and u (update rows), its
+    factor columns lk, a copy of y over its pivots; dims <- (s, u, s + u) for BLAS."""
+    lo, hi = tree[k, 0], tree[k, 1]
+    s, u = hi - lo, uptr[k + 1] - uptr[k]
+    dims[0], dims[1], dims[2] = s, u, s + u
+    return lo, hi, s, u, l_val[l_ptr[k]:l_ptr[k + 1]], y[lo:hi].copy()
+
+
 @nb.njit(cache=True)
 def _solve(tree, uptr, uidx, l_ptr, l_val, y):
     """y <- K^-1 y in the factor's order: L z = y front by front, then L^T x = z."""
     nn = tree.shape[0]
     dims = np.zeros(3, np.int32)
     for k in range(nn):
-        lo, hi = tree[k, 0], tree[k, 1]
-        s, u = hi - lo, uptr[k + 1] - uptr[k]
-        m = s + u
-        lk = l_val[l_ptr[k]:l_ptr[k + 1]]
-        ys = y[lo:hi].copy()
-        dims[0], dims[1], dims[2] = s, u, m
+        lo, hi, s, u, lk, ys = _front(tree, uptr, l_ptr, l_val, y, k, dims)
         dtrsv(CH_L.ctypes, CH_N.ctypes, CH_N.ctypes, dims[0:].ctypes, lk.ctypes, dims[2:].ctypes,
               ys.ctypes, INC.ctypes)
         y[lo:hi] = ys
@@ -256,12 +262,7 @@ def _solve(tree, uptr, uidx, l_ptr, l_val, y):
             for i in range(u):
                 y[uidx[uptr[k] + i]] -= w[i]
     for k in range(nn - 1, -1, -1):
-        lo, hi = tree[k, 0], tree[k, 1]
-        s, u = hi - lo, uptr[k + 1] - uptr[k]
-        m = s + u
-        lk = l_val[l_ptr[k]:l_ptr[k + 1]]
-        ys = y[lo:hi].copy()
-        dims[0], dims[1], dims[2] = s, u, m
+        lo, hi, s, u, lk, ys = _front(tree, uptr, l_ptr, l_val, y, k, dims)
         if u:
             xu = np.empty(u)
             for i in range(u):

@@ -125,6 +125,19 @@ def _add_lower(A, p, r, v, same_row):
         A[p, p] += v if same_row else v + v
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _add_quadratic(A, rows, pos, signs, W, X, Y):
+    """A += S^T (W o K) S over one selector's rows (rows, their positions among the
+    primaries, signs), K_ab = X_a X_b + Y_a Y_b, into A's lower triangle."""
+    for i in range(rows.size):
+        a, p, si = rows[i], pos[i], signs[i]
+        xa, ya = X[a], Y[a]
+        for j in range(i + 1):
+            b = rows[j]
+            _add_lower(A, p, pos[j], si * signs[j] * W[a, b] * (xa * X[b] + ya * Y[b]),
+                       j == i)
+
+
 @njit(cache=True, nogil=True)
 def rhs(t, y, ip, fp, out):
     """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive.
@@ -188,20 +201,11 @@ def rhs(t, y, ip, fp, out):
     for i in range(n):
         for j in range(i + 1):
             A[i, j] = rot[i, j]
-    for i in range(ar.size):
-        a, p, si = ar[i], ap[i], sa[i]
-        lca, lsa = E[_LC, a], E[_LS, a]
-        for j in range(i + 1):
-            b, r = ar[j], ap[j]
-            v = si * sa[j] * W[a, b] * (lca * E[_LC, b] + lsa * E[_LS, b])
-            _add_lower(A, p, r, v, j == i)
-    for i in range(lr.size):
+    _add_quadratic(A, ar, ap, sa, W, E[_LC], E[_LS])     # K_AA = L_a L_b cos(th_a - th_b)
+    _add_quadratic(A, lr, lp, ls, W, E[_C], E[_S])       # K_LL = cos(th_a - th_b)
+    for i in range(lr.size):                             # K_LA = L_b sin(th_a - th_b)
         a, p, si = lr[i], lp[i], ls[i]
         ca, sa_ = E[_C, a], E[_S, a]
-        for j in range(i + 1):
-            b, r = lr[j], lp[j]
-            v = si * ls[j] * W[a, b] * (ca * E[_C, b] + sa_ * E[_S, b])
-            _add_lower(A, p, r, v, j == i)
         for j in range(ar.size):
             b, r = ar[j], ap[j]
             v = si * sa[j] * W[a, b] * (sa_ * E[_LC, b] - ca * E[_LS, b])
