@@ -26,16 +26,12 @@ ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc", "X", "el
 
 def _rows(source, n, partial, message, copy=False, handover=False) -> "Results":
     """Results of the first n rows of a Results or a ResultsBuilder; ``handover``: the
-    builder is done with and filled to the end, so its arrays and lists are the
-    Results' own (no views, no copies)."""
+    builder is done with and filled to the end, so its arrays are the Results' own (no
+    views, no copies)."""
     if handover:
         arrays = [getattr(source, name) for name in ARRAYS]
-        return Results(
-            kind=source.kind, **dict(zip(ARRAYS, arrays)), extras=source.extras,
-            extra_labels=source.extra_labels, joint_numbers=source.joint_numbers,
-            element_numbers=source.element_numbers, partial=partial, message=message,
-            warnings=source.warnings, info=source.info)
-    if copy:
+        extras = source.extras
+    elif copy:
         arrays = [getattr(source, name)[:n].copy() for name in ARRAYS]
         extras = {k: v[:n].copy() for k, v in source.extras.items()}
     else:

@@ -80,8 +80,9 @@ def _derivation(sec, M):
         return None, str(e)
 
 
-def _compile_all(model):
-    """({section: CompiledSection}, [every LanguageError])."""
+def compile_model_code(model) -> tuple:
+    """({section: CompiledSection}, [every LanguageError]): the sections for
+    ``UserCode(model, sections)`` when the list is empty (validate() checks, then counts)."""
     M, npc = int(model.char.nco), int(model.char.npc)
     compiled, errors = {}, []
     for name in SECTION_NAMES:
@@ -94,13 +95,7 @@ def _compile_all(model):
 
 def check_model_code(model) -> list:
     """Every compile error of the model's three sections (an empty list when all is well)."""
-    return _compile_all(model)[1]
-
-
-def compile_model_code(model) -> tuple:
-    """({section: CompiledSection}, [every LanguageError]): the sections for
-    ``UserCode(model, sections)`` when the list is empty (validate() checks, then counts)."""
-    return _compile_all(model)
+    return compile_model_code(model)[1]
 
 
 class UserCode:
@@ -153,7 +148,7 @@ class UserCode:
 
     @classmethod
     def from_model(cls, model, derive=True, check=True) -> "UserCode":
-        sections, errors = _compile_all(model)
+        sections, errors = compile_model_code(model)
         if errors:
             first = errors[0]
             if len(errors) > 1:
