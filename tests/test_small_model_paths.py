@@ -161,9 +161,13 @@ def test_user_parts_without_weights_are_load_parts_own():
         assert np.array_equal(part[k], full[k])
 
 
-def test_chain_warns_that_its_structure_cannot_take_the_masses():
+@pytest.mark.parametrize("jit", ["1", "0"])
+def test_chain_warns_that_its_structure_cannot_take_the_masses(jit, monkeypatch):
+    """The same warning on the compiled path and on the numpy path."""
+    from dames_core import compiled
+    monkeypatch.setenv("DAMES_JIT", jit)
     r = api.run(chain_model(3), rtol=1e-6, atol=1e-6)
     assert r.warnings == [
         "no structure output from t = 0 on: t = 0: joint(s) 2, 3, 4 carry a mass or inertia "
         "load but no non-virtual element ends there: the structure cannot take the load"]
-    assert r.info["compiled"] in (True, False) and "primary_loads" not in r.extras
+    assert r.info["compiled"] is compiled.enabled() and "primary_loads" not in r.extras
