@@ -12,6 +12,11 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
 
+#: the project's copy of the thesis decks (../shared/thesis-decks, checked line by line),
+#: so that a clone alone passes the tests; test_thesis_decks_copy keeps them equal
+TESTS_DECKS = ROOT / "tests" / "thesis-decks"
+
+
 def _find_shared() -> Path:
     for base in (ROOT.parent / "shared", ROOT / "shared"):
         if (base / "thesis-decks").is_dir():
@@ -20,7 +25,7 @@ def _find_shared() -> Path:
 
 
 SHARED = _find_shared()
-THESIS_DECKS = SHARED / "thesis-decks"
+THESIS_DECKS = SHARED / "thesis-decks" if (SHARED / "thesis-decks").is_dir() else TESTS_DECKS
 
 
 def thesis_deck(name: str) -> Path:

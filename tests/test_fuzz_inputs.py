@@ -16,6 +16,7 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from conftest import THESIS_DECKS
 from dames_core.errors import DamesError, FileFormatError, LanguageError, ModelError
 from dames_core.io.deck import parse_deck
 from dames_core.io.project import parse_project
@@ -31,8 +32,7 @@ settings.register_profile("long", max_examples=10**4, **_common)
 PROFILE = os.environ.get("DAMES_FUZZ_PROFILE", "ci")
 FUZZ = settings.get_profile(PROFILE)
 
-DECKS = sorted((ROOT / "examples").glob("*.dat")) + \
-    sorted((ROOT.parent / "shared" / "thesis-decks").glob("*.dat"))
+DECKS = sorted((ROOT / "examples").glob("*.dat")) + sorted(THESIS_DECKS.glob("*.dat"))
 DECK_TEXTS = [p.read_text(encoding="utf-8", errors="replace") for p in DECKS]
 PROJECT_TEXTS = [p.read_text() for p in sorted((ROOT / "examples").glob("*.dames"))]
 
