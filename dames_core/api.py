@@ -1,16 +1,13 @@
 """The one door into the core: ``load`` a model, ``run`` its analysis."""
 from __future__ import annotations
 
-import dataclasses
-import functools
-import operator
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
 from .errors import Cancelled, DamesError, ModelError, UsageError
-from .model import Model
+from .model import Model, run_option_fields
 from .results import Results
 
 
@@ -41,7 +38,7 @@ def options_for(model: Model, overrides: dict) -> dict:
     """The run options: the project's settings, overridden by the caller's keywords."""
     # the fields one by one: asdict() would deep-copy the gui layout only to drop it
     # (every other setting is a number, a flag or a name)
-    names, values = _option_names(type(model.settings))
+    names, values = run_option_fields(type(model.settings))
     opts = dict(zip(names, values(model.settings)))
     unknown = sorted(set(overrides) - set(opts))
     if unknown:
@@ -49,16 +46,6 @@ def options_for(model: Model, overrides: dict) -> dict:
                          f"known: {', '.join(sorted(opts))}")
     opts.update({k: v for k, v in overrides.items() if v is not None})
     return opts
-
-
-@functools.lru_cache(maxsize=8)
-def _option_names(cls) -> tuple:
-    """The run options a settings class holds, its fields but the GUI layout, and a
-    getter of their values as a tuple (read once: dataclasses.fields costs more than the
-    rest of options_for)."""
-    names = tuple(f.name for f in dataclasses.fields(cls) if f.name != "gui")
-    get = operator.attrgetter(*names)
-    return names, get if len(names) > 1 else lambda settings: (get(settings),)
 
 
 def iterate(model: Model, **options) -> Iterator[Progress]:

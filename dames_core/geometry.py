@@ -27,6 +27,8 @@ from operator import attrgetter
 import numpy as np
 import scipy.sparse as sp
 
+from .plan import part
+
 DEG = np.pi / 180.0
 _DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
 #: index lists from this many entries are converted with numpy; shorter ones one value
@@ -176,6 +178,17 @@ class Columns:
         return None if ar is None or ami is None else (ar == 0) & (ami == 0)
 
 
+def _read_only(parts):
+    """``parts`` with every numpy array in it (also inside tuples) made read-only: the
+    parts of a plan are shared by every run of the topology."""
+    for x in parts:
+        if isinstance(x, np.ndarray):
+            x.setflags(write=False)
+        elif isinstance(x, tuple):
+            _read_only(x)
+    return parts
+
+
 def element_columns(model) -> Columns | None:
     """The :class:`Columns` of the model's elements when there are enough to pay for
     numpy (else None: one value at a time is cheaper)."""
@@ -197,21 +210,16 @@ def _read_columns(cols: Columns) -> dict | None:
 class Geometry:
     """The model's topology as index arrays, and its vectorised geometric terms."""
 
-    def __init__(self, model, columns: Columns | None = None):
+    def __init__(self, model, columns: Columns | None = None, plan: dict | None = None):
         els = list(model.elements)
-        self.M = M = int(model.char.nco)
-        self.nel = nel = len(els)
+        self.M = int(model.char.nco)
+        self.nel = len(els)
+        self.nl = len(model.loops)
+        #: the model's topology plan (:mod:`dames_core.plan`): the index arrays come from
+        #: it, and the parts built from this geometry go to it (None: no plan)
+        self.plan = plan
         cols = columns if columns is not None else element_columns(model)
         read = _read_columns(cols) if cols is not None else None
-        self.element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
-        self.joint_numbers = [int(j.jn) for j in model.joints]
-        self.nj = len(self.joint_numbers)
-        self.nl = nl = len(model.loops)
-        e_index = {ne: i for i, ne in enumerate(self.element_numbers)}
-        j_index = {jn: i for i, jn in enumerate(self.joint_numbers)}
-        self.element_index = e_index
-        self.joint_index = j_index
-
         if read:
             self.cl = read["cl"].copy()
             self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
@@ -220,6 +228,22 @@ class Geometry:
             self.alc = np.array([float(e.alc) * DEG for e in els])
             self.gic = np.array([float(e.gic) * DEG for e in els])
             self.gtc = np.array([float(e.gtc) * DEG for e in els])
+        (self.element_numbers, self.joint_numbers, self.element_index, self.joint_index,
+         self.SL, self.SA, self.SGI, self.SGT, self.SL_entries, self.SA_entries, self.C,
+         self.nii, self.nti, self.virtual, self._path_source) = \
+            part(plan, "geometry", lambda: self._index(model, els, read))
+        self.nj = len(self.joint_numbers)
+        self._P = None
+        self._last_joints = None   # (state, joint_kinematics) of the last state asked
+
+    def _index(self, model, els, read) -> tuple:
+        """The topology's index arrays (read-only when kept in a plan), as a tuple in the
+        order :meth:`__init__` unpacks."""
+        M, nel, nl = self.M, self.nel, self.nl
+        element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
+        joint_numbers = [int(j.jn) for j in model.joints]
+        e_index = {ne: i for i, ne in enumerate(element_numbers)}
+        j_index = {jn: i for i, jn in enumerate(joint_numbers)}
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
@@ -231,7 +255,7 @@ class Geometry:
                 else None
         # their entries (rows ascending, cols, signs) are kept: dynamics selects with them
         if n is None and dense:   # few, or not all numpy integers: one value at a time
-            self.SL, self.SA, self.SGI, self.SGT = out = [np.zeros((nel, M)) for _ in range(4)]
+            out = [np.zeros((nel, M)) for _ in range(4)]
             entries = [([], [], []) for _ in range(4)]
             for r, four in enumerate(signed):
                 if four == (0, 0, 0, 0):
@@ -244,48 +268,54 @@ class Geometry:
                         rows.append(r); cols.append(k); vals.append(sign)
         elif n is None:
             entries = [_coordinate_matrix([four[i] for four in signed], M) for i in range(4)]
-            self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(*e, (nel, M), dense, False) for e in entries)
+            out = [_matrix(*e, (nel, M), dense, False) for e in entries]
         else:   # the same entries as _coordinate_matrix, without a Python loop
             n = n.reshape(nel, 4).T
             k = np.abs(n) - 1
             rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
             entries = [(r, ki[r], np.sign(ni[r]).astype(float)) for r, ki, ni in zip(rows, k, n)]
-            self.SL, self.SA, self.SGI, self.SGT = (
-                _matrix(*e, (nel, M), dense, False) for e in entries)
+            out = [_matrix(*e, (nel, M), dense, False) for e in entries]
         #: (rows, cols, signs) of SL and SA: lists or int/float arrays, one entry a row at most
-        self.SL_entries, self.SA_entries = entries[0], entries[1]
+        SL_entries, SA_entries = (tuple(e) for e in entries[:2])
 
-        self.C = self._incidence([lp.elements for lp in model.loops], e_index, nl)
+        C = self._incidence([lp.elements for lp in model.loops], e_index, nl, nel)
         # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
         # chain); the paths are copied now, so P is that of the model as it was: as
         # arrays when long (a list per joint of 1e5 sets off the garbage collector)
         paths = [j.path for j in model.joints]
         table = signed_lists(paths) if sum(map(len, paths)) >= NUMPY_FROM else None
-        self._path_table = table
-        self._paths = None if table is not None else [list(p) for p in paths]
-        self._P = None
-        self._last_joints = None   # (state, joint_kinematics) of the last state asked
+        path_source = (table, None if table is not None else [list(p) for p in paths])
         # joints at the ends of every element (-1 when the joint number is unknown)
         if read:
-            self.nii = _lookup(read["nii"], j_index).astype(int)
-            self.nti = _lookup(read["nti"], j_index).astype(int)
-            self.virtual = read["virtual"]
+            nii = _lookup(read["nii"], j_index).astype(int)
+            nti = _lookup(read["nti"], j_index).astype(int)
+            virtual = read["virtual"]
         else:
-            self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
-            self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
-            self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+            nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
+            nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
+            virtual = np.array([e.is_virtual for e in els], dtype=bool)
+        index = (element_numbers, joint_numbers, e_index, j_index, *out, SL_entries,
+                 SA_entries, C, nii, nti, virtual, path_source)
+        if self.plan is not None:
+            _read_only(index)
+        return index
 
     @property
     def P(self):
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         if self._P is None:
-            self._P = self._incidence(self._paths, self.element_index, self.nj,
-                                      self._path_table)
-            self._paths = self._path_table = None
+            self._P = part(self.plan, "P", self._path_incidence)
+            if self.plan is None:
+                self._path_source = None   # (a large model's paths: no longer needed)
         return self._P
 
-    def _incidence(self, lists, e_index, nrows, table=None):
+    def _path_incidence(self):
+        table, paths = self._path_source
+        P = self._incidence(paths, self.element_index, self.nj, self.nel, table)
+        return _read_only((P,))[0] if self.plan is not None else P
+
+    @staticmethod
+    def _incidence(lists, e_index, nrows, nel, table=None):
         """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
         ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
         if table is None:
@@ -303,7 +333,7 @@ class Geometry:
                     i = e_index.get(abs(s)) if s else None
                     if i is not None:
                         rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
-        return _matrix(rows, cols, vals, (nrows, self.nel), nrows * self.nel <= _DENSE_LIMIT)
+        return _matrix(rows, cols, vals, (nrows, nel), nrows * nel <= _DENSE_LIMIT)
 
     # -- element terms -----------------------------------------------------------------
     def lengths_angles(self, q):

@@ -14,7 +14,9 @@ are built by the analyses from a model snapshot.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field, asdict
+import functools
+from dataclasses import asdict, dataclass, field, fields
+from operator import attrgetter
 
 ANALYSIS_NAMES = {
     0: "kinematic analysis",
@@ -175,6 +177,16 @@ class Settings:
     #: keep every N-th output step (and the last) in the results: long runs in little memory
     output_every: int = 1
     gui: dict = field(default_factory=dict)  #: window layout, chosen curves ...
+
+
+@functools.lru_cache(maxsize=8)
+def run_option_fields(cls) -> tuple:
+    """The run options a settings class holds, its fields but the GUI layout, and a
+    getter of their values as a tuple (read once: dataclasses.fields costs more than
+    the rest of api.options_for)."""
+    names = tuple(f.name for f in fields(cls) if f.name != "gui")
+    get = attrgetter(*names)
+    return names, get if len(names) > 1 else lambda settings: (get(settings),)
 
 
 @dataclass

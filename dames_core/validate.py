@@ -25,6 +25,7 @@ from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
 from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
     signed_lists
 from .io.deck import MAX_COUNT
+from .plan import register, registered, topology_key
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -71,23 +72,28 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
         return r.problems   # every later check counts and computes with these
     elastic = [e for e in model.elements if not e.is_virtual]
     _characteristic(model, elastic, r)
-    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
-    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
-    _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
-    _element_records(model, columns, joints, r)
-    _loops(model, elements, r)
-    _joint_paths(model, elements, r)
-    _variable_masses(model, elements, joints, r)
-    roles = freedom_roles(model, columns, elastic)
+    # the topology checks read the key's fields only: a topology they found no error
+    # in finds none again, and its plan has their warnings and the roles
+    # (dames_core.plan); a new one gets them
+    key = topology_key(model) if columns is None and joint_columns is None and \
+        not r.problems else None   # (after a problem, the checks' state is not the same)
+    plan = registered(key)
+    if plan is not None:   # its warnings again, new objects (a caller may edit its list)
+        roles, grouped = plan["roles"], plan["grouped"]
+        r.problems.extend(Problem(*p) for p in plan["warnings"])
+    else:
+        roles, grouped = _topology(model, columns, joint_columns, elastic, r)
+        if key is not None and all(p.severity == "warning" for p in r.problems):
+            warnings = tuple((p.record, p.number, p.field, p.message, p.severity)
+                             for p in r.problems)
+            plan = dict(roles=roles, grouped=grouped, warnings=warnings)
+            register(key, plan)
     if keep is not None:
         keep["roles"] = roles
-    grouped = _grouped_uses(roles)   # read by both freedom checks
-    _freedom_places(roles, grouped, r)
-    _primaries(model, elements, roles, r)
     if not 0 <= model.char.nco <= MAX_COUNT:
         return r.problems   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
-    geometry = Geometry(model, columns)
+    geometry = Geometry(model, columns, plan)
     if keep is not None:
         keep["geometry"] = geometry
     if elastic:   # (virtual elements may have any length)
@@ -97,6 +103,23 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     _constraint_count(model, r, sections, keep)
     _loop_independence(model, geometry, q0, r)
     return r.problems
+
+
+def _topology(model, columns, joint_columns, elastic, r):
+    """The checks of the numbers, records, loops, paths and freedoms, which read the
+    topology alone; returns the freedom roles and their grouped uses."""
+    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
+    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
+    _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
+    _element_records(model, columns, joints, r)
+    _loops(model, elements, r)
+    _joint_paths(model, elements, r)
+    _variable_masses(model, elements, joints, r)
+    roles = freedom_roles(model, columns, elastic)
+    grouped = _grouped_uses(roles)   # read by both freedom checks
+    _freedom_places(roles, grouped, r)
+    _primaries(model, elements, roles, r)
+    return roles, grouped
 
 
 # -- helpers ---------------------------------------------------------------------------
