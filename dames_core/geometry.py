@@ -178,17 +178,6 @@ class Columns:
         return None if ar is None or ami is None else (ar == 0) & (ami == 0)
 
 
-def _read_only(parts):
-    """``parts`` with every numpy array in it (also inside tuples) made read-only: the
-    parts of a plan are shared by every run of the topology."""
-    for x in parts:
-        if isinstance(x, np.ndarray):
-            x.setflags(write=False)
-        elif isinstance(x, tuple):
-            _read_only(x)
-    return parts
-
-
 def element_columns(model) -> Columns | None:
     """The :class:`Columns` of the model's elements when there are enough to pay for
     numpy (else None: one value at a time is cheaper)."""
@@ -237,8 +226,7 @@ class Geometry:
         self._last_joints = None   # (state, joint_kinematics) of the last state asked
 
     def _index(self, model, els, read) -> tuple:
-        """The topology's index arrays (read-only when kept in a plan), as a tuple in the
-        order :meth:`__init__` unpacks."""
+        """The topology's index arrays, as a tuple in the order :meth:`__init__` unpacks."""
         M, nel, nl = self.M, self.nel, self.nl
         element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
         joint_numbers = [int(j.jn) for j in model.joints]
@@ -294,11 +282,8 @@ class Geometry:
             nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
             nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
             virtual = np.array([e.is_virtual for e in els], dtype=bool)
-        index = (element_numbers, joint_numbers, e_index, j_index, *out, SL_entries,
-                 SA_entries, C, nii, nti, virtual, path_source)
-        if self.plan is not None:
-            _read_only(index)
-        return index
+        return (element_numbers, joint_numbers, e_index, j_index, *out, SL_entries,
+                SA_entries, C, nii, nti, virtual, path_source)
 
     @property
     def P(self):
@@ -311,8 +296,7 @@ class Geometry:
 
     def _path_incidence(self):
         table, paths = self._path_source
-        P = self._incidence(paths, self.element_index, self.nj, self.nel, table)
-        return _read_only((P,))[0] if self.plan is not None else P
+        return self._incidence(paths, self.element_index, self.nj, self.nel, table)
 
     @staticmethod
     def _incidence(lists, e_index, nrows, nel, table=None):

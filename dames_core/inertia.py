@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import Geometry
+from .plan import part
 
 
 class MassModel:
@@ -24,25 +25,29 @@ class MassModel:
         self.geom = geom
         self.m0 = np.array([float(j.xma) for j in model.joints])
         self.I0 = np.array([float(j.xmoi) for j in model.joints])
+        vm = list(model.variable_masses)
+        self.vm_den = np.array([float(v.den) for v in vm]) if vm else np.zeros(0)
+        (self.rot_element, self._turning, self._turned_by, self.vm_joint, self.vm_e1,
+         self.vm_e2) = part(geom.plan, "masses", lambda: self._index(model, geom))
+        self.gravity = float(model.char.gr)
+
+    @staticmethod
+    def _index(model, geom) -> tuple:
+        """(rot_element, turning joints, their elements, the variable masses' joint and
+        elements): the topology's."""
         # element whose orientation the joint's inertia follows (-1: none, path empty)
-        self.rot_element = np.array(
+        rot_element = np.array(
             [geom.element_index.get(abs(int(j.path[-1])), -1) if j.path else -1
              for j in model.joints], dtype=int)
-        self._turning = (self.rot_element >= 0).nonzero()[0]     # joints with a path
-        self._turned_by = self.rot_element[self._turning]
+        turning = (rot_element >= 0).nonzero()[0]     # joints with a path
         vm = list(model.variable_masses)
-        if not vm:   # as usual: the empty arrays without four conversions
-            self.vm_joint = self.vm_e1 = self.vm_e2 = np.zeros(0, dtype=int)
-            self.vm_den = np.zeros(0)
+        if not vm:   # as usual: the empty arrays without three conversions
+            vm_joint = vm_e1 = vm_e2 = np.zeros(0, dtype=int)
         else:
-            self.vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm],
-                                     dtype=int)
-            self.vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm],
-                                  dtype=int)
-            self.vm_e2 = np.array([geom.element_index.get(int(v.im2), -1) for v in vm],
-                                  dtype=int)
-            self.vm_den = np.array([float(v.den) for v in vm])
-        self.gravity = float(model.char.gr)
+            vm_joint = np.array([geom.joint_index.get(int(v.mnv), -1) for v in vm], dtype=int)
+            vm_e1 = np.array([geom.element_index.get(int(v.im1), -1) for v in vm], dtype=int)
+            vm_e2 = np.array([geom.element_index.get(int(v.im2), -1) for v in vm], dtype=int)
+        return rot_element, turning, rot_element[turning], vm_joint, vm_e1, vm_e2
 
     @property
     def has_variable(self) -> bool:

@@ -28,6 +28,8 @@ from collections import OrderedDict
 from itertools import chain
 from operator import attrgetter, not_
 
+import numpy as np
+
 from .model import run_option_fields
 
 MAX_PLANS = 32        # topologies kept (the most recently used)
@@ -114,12 +116,22 @@ def clear() -> None:
 
 def part(plan: dict | None, name: str, build):
     """``plan[name]``, built by ``build()`` when the plan has none yet (without a plan,
-    built every time)."""
+    built every time).  Its numpy arrays (also inside tuples) are made read-only: every
+    run of the topology shares them, and none may change them."""
     if plan is None:
         return build()
     value = plan.get(name, _NONE)
     if value is _NONE:
-        value = plan[name] = build()
+        value = plan[name] = _read_only(build())
+    return value
+
+
+def _read_only(value):
+    if isinstance(value, np.ndarray):
+        value.setflags(write=False)
+    elif isinstance(value, tuple):
+        for x in value:
+            _read_only(x)
     return value
 
 

@@ -36,6 +36,7 @@ from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
 from .geometry import Geometry
 from .ordering import nested_dissection
+from .plan import part
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
@@ -103,19 +104,29 @@ class Structure:
         self.roles = roles or freedom_roles(model)
         self.E = float(model.char.el)
         self.n_active = self.roles.n_active
-        self.elastic = (~g.virtual).nonzero()[0]           # elements in the structure
-        els = [model.elements[i] for i in self.elastic]
-        self.N = np.array([e.N for e in els], dtype=int).reshape(-1, 6)
+        (self.elastic, self.N, self.rows, self.end_joint, self.reaction_keys,
+         self.reaction_labels, self.driving_labels, self.slot_group, self.n_reactions,
+         self._held, self.driving_groups) = part(g.plan, "structure", lambda: self._index(model))
+        els = [model.elements[i] for i in self.elastic.tolist()]
         self.area = np.array([float(e.ar) for e in els])
         self.inertia = np.array([float(e.ami) for e in els])
-        self.rows = self._active_rows(self.N)
-        self.end_joint = np.stack([g.nii[self.elastic], g.nti[self.elastic]], axis=1) \
-            if self.elastic.size else np.zeros((0, 2), int)
         self.sparse = self.n_active > SPARSE_FROM
         self._k_flat = None           # the assembly's index arrays, at the first stiffness()
-        self._build_reaction_groups(els)
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
         self._symbolic = None         # and its compiled.sparse_cholesky.Symbolic
+
+    def _index(self, model) -> tuple:
+        """The elastic elements, their freedom numbers, K rows and end joints, and the
+        reaction groups: the topology's (and the supports' axes gic, gtc), as a tuple in
+        the order :meth:`__init__` unpacks."""
+        g = self.geom
+        elastic = (~g.virtual).nonzero()[0]           # elements in the structure
+        els = [model.elements[i] for i in elastic]
+        N = np.array([e.N for e in els], dtype=int).reshape(-1, 6)
+        rows = self._active_rows(N)
+        end_joint = np.stack([g.nii[elastic], g.nti[elastic]], axis=1) \
+            if elastic.size else np.zeros((0, 2), int)
+        return (elastic, N, rows, end_joint, *self._reaction_groups(els, N, rows, elastic))
 
     # -- index arrays ------------------------------------------------------------------
     def _active_rows(self, numbers):
@@ -139,23 +150,22 @@ class Structure:
         self._k_rows, self._k_cols = ri, ci
         self._k_flat = ri * self.n_active + ci
 
-    def _build_reaction_groups(self, els):
-        """Held slots (restrained or primary) grouped by freedom, joint, kind and axes.
+    def _reaction_groups(self, els, N, rows, elastic):
+        """Held slots (restrained or primary) grouped by freedom, joint, kind and axes:
+        (keys, labels, driving labels, slot -> group, count, the held slots, the driving
+        groups).
 
         Slots of several elements that hold the same direction at the same joint
         make one reaction; translations with differently defined axes stay apart.
         """
-        held_slots = np.nonzero(self.rows < 0)
+        held_slots = np.nonzero(rows < 0)
         if not held_slots[0].size:   # no support (a chain of virtual elements): no reactions
-            self.reaction_keys, self.reaction_labels, self.driving_labels = [], [], []
-            self.slot_group = np.full(self.N.shape, -1, dtype=int)
-            self.n_reactions = 0
-            self._held, self.driving_groups = np.zeros(0, np.intp), np.zeros(0, dtype=int)
-            return
-        keys, labels, group = {}, [], np.full(self.N.shape, -1, dtype=int)
+            return ((), (), (), np.full(N.shape, -1, dtype=int), 0, np.zeros(0, np.intp),
+                    np.zeros(0, dtype=int))
+        keys, labels, group = {}, [], np.full(N.shape, -1, dtype=int)
         g = self.geom
         for k, s in zip(*held_slots):    # element order, then slot order
-            e, (end, kind), n = els[k], SLOTS[s], int(self.N[k, s])
+            e, (end, kind), n = els[k], SLOTS[s], int(N[k, s])
             j = int(e.nii if end == "i" else e.nti)
             axes = None if kind == "rotation" else (
                 (float(e.gic), int(e.igiv)) if end == "i" else (float(e.gtc), int(e.igtv)))
@@ -171,27 +181,24 @@ class Structure:
             if len(idx) > 1:
                 for m, i in enumerate(idx):
                     labels[i] = f"{lab} #{m + 1}"
-        self.reaction_keys = list(keys)
-        self.reaction_labels = labels
-        self.slot_group = group
-        self.n_reactions = len(labels)
-        self._held = (group.ravel() >= 0).nonzero()[0]
+        reaction_keys = tuple(keys)
+        held = (group.ravel() >= 0).nonzero()[0]
         # driving loads: held rotations of restrained number on elements turned by a coordinate
         drive, dlabels = [], []
         restrained = self.roles.restrained
-        if any(kind == "rotation" and n == restrained for n, _, kind, _ in self.reaction_keys):
+        if any(kind == "rotation" and n == restrained for n, _, kind, _ in reaction_keys):
             turned = np.flatnonzero([int(e.ialv) != 0 for e in els])
             turned_groups = group[turned]
-        for i, (n, j, kind, _) in enumerate(self.reaction_keys):
+        for i, (n, j, kind, _) in enumerate(reaction_keys):
             if kind != "rotation" or n != restrained or not turned.size:
                 continue
             members = turned[(turned_groups == i).any(axis=1)]
             if members.size:
-                names = ", ".join(str(int(g.element_numbers[self.elastic[m]])) for m in members)
+                names = ", ".join(str(int(g.element_numbers[elastic[m]])) for m in members)
                 drive.append(i)
                 dlabels.append(f"T at joint {j} (rotation {n}, element {names})")
-        self.driving_groups = np.array(drive, dtype=int)
-        self.driving_labels = dlabels
+        return (reaction_keys, tuple(labels), tuple(dlabels), group, len(labels), held,
+                np.array(drive, dtype=int))
 
     # -- per configuration ----------------------------------------------------------------
     def element_matrices(self, q, t=None):

@@ -29,6 +29,7 @@ import numpy as np
 from .errors import AnalysisFailure
 from .geometry import DEG
 from .inertia import MassModel
+from .plan import part
 from .structure import Structure
 
 
@@ -39,28 +40,32 @@ class LoadVector:
         self.st = st = structure
         g = st.geom
         self.masses = masses or MassModel(model, g)
-        nj = g.nj
+        self.trans_slot, self.homeless, self.rot_slot, self.usl_target = \
+            part(g.plan, "loads", self._index)
+        self._landing = None   # where the joints' loads land, at the first assembly
+        self.warnings: list = []
+
+    def _index(self) -> tuple:
+        """(trans_slot, homeless, rot_slot, usl_target): the topology's."""
+        st = self.st
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
-        self.trans_slot = np.full((nj, 2), -1, dtype=int)
+        trans_slot = np.full((st.geom.nj, 2), -1, dtype=int)
         ends = st.end_joint.ravel()                  # element order, initial end first
         known = (ends >= 0).nonzero()[0]
         if known.size:
             joints, first = np.unique(ends[known], return_index=True)
-            self.trans_slot[joints, 0] = known[first] // 2
-            self.trans_slot[joints, 1] = 3 * (known[first] % 2)
+            trans_slot[joints, 0] = known[first] // 2
+            trans_slot[joints, 1] = 3 * (known[first] % 2)
         #: joints where no elastic element ends: a load there has nowhere to go
-        self.homeless = (self.trans_slot[:, 0] < 0).nonzero()[0]
-        self.rot_slot = self._rotation_slots()
-        self._landing = None   # where the joints' loads land, at the first assembly
-        self.usl_target = self._usl_targets()
-        self.warnings: list = []
+        homeless = (trans_slot[:, 0] < 0).nonzero()[0]
+        return trans_slot, homeless, self._rotation_slots(trans_slot), self._usl_targets()
 
-    def _rotation_slots(self):
+    def _rotation_slots(self, trans_slot):
         """(nj, 2): the element end whose rotation takes the joint's -I theta_ddot: the
         end at that joint of the element the inertia turns with (``MassModel``)."""
         st = self.st
         pos = {int(i): k for k, i in enumerate(st.elastic)}
-        out = self.trans_slot.copy()
+        out = trans_slot.copy()
         if not pos:
             return out
         for j, e in enumerate(self.masses.rot_element.tolist()):
@@ -119,7 +124,7 @@ class LoadVector:
         if self.homeless.size:
             self._check_homeless(force, moment, t)
         if self._landing is None:
-            self._landing = self._landing_slots()
+            self._landing = part(st.geom.plan, "landing", self._landing_slots)
         j, e, initial, x_slots, y_slots, rj, r_slots = self._landing
         # the global force's components on the x' (gamma) and y' (gamma + 90 deg) axes
         gi, gt = st.geom.freedom_angles(q)

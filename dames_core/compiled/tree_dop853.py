@@ -519,7 +519,8 @@ class TreeIntegrator:
         p = eom.primary
         n, nel = p.size, g.nel
         i64 = np.int64
-        lr, lp, ar, ap = (np.asarray(x, i64) for x in (lr, lc, ar, ac))
+        # copies: a plan's entries are read-only arrays, which numba would compile for anew
+        lr, lp, ar, ap = (np.array(x, i64) for x in (lr, lc, ar, ac))
         if eom._identity:        # the primaries are the coordinates in order (a chain)
             rot, applied = eom._rot, eom._fixed
         else:                    # coordinate -> its primary's position
@@ -527,7 +528,7 @@ class TreeIntegrator:
             pos[p] = np.arange(n)
             lp, ap = pos[lp], pos[ap]
             rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
-        ls, as_ = np.asarray(ls, float), np.asarray(as_, float)
+        ls, as_ = np.array(ls, float), np.array(as_, float)
         # per element: the position its length / angle follows (-1: none), the sign
         eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
         sL, sA = np.zeros(nel), np.zeros(nel)
