@@ -417,8 +417,9 @@ class Geometry:
         """(nj, 2): every joint's x, y from its element path."""
         return np.asarray(self.P @ self.element_vectors(q))
 
-    def joint_kinematics(self, q, qd, qdd):
-        """Joint positions, velocities and accelerations, each (nj, 2), read-only.
+    def joint_kinematics(self, q, qd, qdd, terms=None):
+        """Joint positions, velocities and accelerations, each (nj, 2), read-only;
+        ``terms``: :meth:`element_terms` (q, qd, qdd) when the caller has them.
 
         The last state's are kept: an output row asks twice at one state (the structure's
         inertia loads, then the row itself)."""
@@ -428,7 +429,9 @@ class Geometry:
             key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
             if self._last_joints is not None and self._last_joints[0] == key:
                 return self._last_joints[1]
-        x = np.asarray(self.P @ self.element_terms(q, qd, qdd))   # (nj, 6): one product
+        if terms is None:
+            terms = self.element_terms(q, qd, qdd)
+        x = np.asarray(self.P @ terms)   # (nj, 6): one product
         if key is not None:
             x.setflags(write=False)      # the views below are read-only too
         out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])

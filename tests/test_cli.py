@@ -286,10 +286,12 @@ def test_run_passes_the_forward_dynamics_options(tmp_path, capsys):
 
 def test_numpy_overflow_warnings_reach_the_user_as_one_line(tmp_path, capsys):
     """A run that overflows (tiv = 1e200) stops with its error; numpy's RuntimeWarnings
-    are summed into one line, without Python's warning text and source lines."""
+    are summed into one line, without Python's warning text and source lines (the rk4
+    integrator: the numpy path; the compiled one computes its rows without numpy)."""
     from dames_core import api
     model = api.load(ROOT / "examples" / "ex1a-pendulum-free.dames")
     model.primaries[0].tiv = 1e200
+    model.settings.integrator = "rk4"
     path = tmp_path / "runaway.dames"
     api.save(model, path)
     assert main(["run", "--quiet", "--out", str(tmp_path), str(path)]) == 3

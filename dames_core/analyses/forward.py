@@ -30,12 +30,21 @@ from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
 from ..inertia import MassModel
 from ..integrators import IntegrationError, check_choice, integrate
+from ..plan import part
 from ..virtual_work import GeneralizedForces
 from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 FORMULATIONS = ("reduced", "thesis")
 ENERGY_LABELS = ["kinetic", "potential", "work of loads", "work of constraints", "total"]
+
+
+def _partition(model) -> tuple:
+    """(primary, ordinary): the 0-based indices of the primary and ordinary coordinates."""
+    primary = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
+    mask = np.ones(int(model.char.nco), bool)
+    mask[primary] = False
+    return primary, mask.nonzero()[0]
 
 
 class Forward:
@@ -50,10 +59,7 @@ class Forward:
                              f"{', '.join(FORMULATIONS)}")
         check_choice(opts.get("integrator", "adaptive"), opts.get("method", "DOP853"))
         g = setup.geom
-        self.primary = np.array([int(p.k) - 1 for p in model.primaries], dtype=int)
-        mask = np.ones(g.M, bool)
-        mask[self.primary] = False
-        self.ordinary = mask.nonzero()[0]
+        self.primary, self.ordinary = part(g.plan, "partition", lambda: _partition(model))
         self._kin = None
         if self.ordinary.size or setup.system.m:   # else nothing to solve, nothing to count
             self.kin.check_counts()
@@ -69,14 +75,20 @@ class Forward:
         self._slots = self._primary_slots(model) if self.formulation == "thesis" else None
         # elements whose length is a primary coordinate k: by virtual work their axial
         # force is -fpc(k) * sign (a spring strut; tension positive, as natural loads)
-        rec = {int(p.k): i for i, p in enumerate(model.primaries)}
-        self._axial = [(int(e.ne), rec[abs(int(e.ivl))], 1.0 if int(e.ivl) > 0 else -1.0)
-                       for e in model.elements if abs(int(e.ivl)) in rec]
+        self._axial = part(setup.geom.plan, "axial", lambda: self._axial_struts(model))
         self.n = self.primary.size
         self.evaluations = 0
         self._memo = None
         self._free = self.eom.free and self.formulation == "reduced"
         self._drives = None
+
+    @staticmethod
+    def _axial_struts(model) -> tuple:
+        """((element number, primary record, sign), ...) of the elements whose length is
+        a primary coordinate."""
+        rec = {int(p.k): i for i, p in enumerate(model.primaries)}
+        return tuple((int(e.ne), rec[abs(int(e.ivl))], 1.0 if int(e.ivl) > 0 else -1.0)
+                     for e in model.elements if abs(int(e.ivl)) in rec)
 
     @property
     def kin(self):
@@ -191,6 +203,8 @@ class Forward:
         else:
             q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
             q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
+        # the joints' kinematics from the compiled row: the structure and the row ask
+        self.setup.geom.joint_kinematics(q, qd, qdd, terms=compiled.element_terms(t, y))
         if self._drives is None:      # constant on this path
             # fpc(k) alone: the fixed user parts are usl = 0 plus fpc(k) on coordinate
             # k (validate: one record per k)
@@ -251,15 +265,23 @@ class Forward:
 
     def label(self, b, model):
         self.structure_step.label(b)
-        b.extra_labels["energy"] = list(ENERGY_LABELS)
-        names = [f"fpc({i}) on phi{p.k} at freedom {p.npf}"
-                 for i, p in enumerate(model.primaries, start=1)]
-        b.extra_labels["drives"] = names
-        b.extra_labels["axial_drive_loads"] = [
-            f"N e{ne} (phi{model.primaries[i].k})" for ne, i, _ in self._axial]
-        b.extra_labels["primary_loads"] = [
-            f"P at freedom {p.npf} of element(s) {', '.join(map(str, p.elements))}"
-            for p in model.primaries]
+        for name, labels in part(self.setup.geom.plan, "forward labels",
+                                 lambda: self._labels(model)):
+            b.extra_labels[name] = list(labels)
+
+    def _labels(self, model) -> tuple:
+        """((extra, its column names), ...) of the forward rows: the topology's (the
+        numbers as int(): a plan's key compares them by value)."""
+        prims = [(int(p.k), int(p.npf), [int(ne) for ne in p.elements])
+                 for p in model.primaries]
+        return (("energy", tuple(ENERGY_LABELS)),
+                ("drives", tuple(f"fpc({i}) on phi{k} at freedom {npf}"
+                                 for i, (k, npf, _) in enumerate(prims, start=1))),
+                ("axial_drive_loads", tuple(f"N e{ne} (phi{prims[i][0]})"
+                                            for ne, i, _ in self._axial)),
+                ("primary_loads", tuple(
+                    f"P at freedom {npf} of element(s) {', '.join(map(str, listed))}"
+                    for _, npf, listed in prims)))
 
 
 def solve(model, opts):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plan import part
 from ..structure import Structure
 from ..structure_loads import LoadVector
 from .common import Setup, keeping_partial
@@ -26,13 +27,18 @@ class StructureStep:
 
     def label(self, builder):
         """Column names of X and of the extras this step adds."""
+        for name, labels in part(self.setup.geom.plan, "structure labels", self.labels):
+            builder.extra_labels[name] = list(labels)
+
+    def labels(self) -> tuple:
+        """((extra, its column names), ...) of X and the extras: the topology's."""
         st, g = self.structure, self.setup.geom
-        builder.extra_labels["X"] = list(st.roles.active)
-        builder.extra_labels["loads"] = [f"P{n}" for n in st.roles.active]
-        builder.extra_labels["reactions"] = list(st.reaction_labels)
-        builder.extra_labels["driving_loads"] = list(st.driving_labels)
-        builder.extra_labels["natural_loads"] = [
-            f"{name} e{ne}" for ne in g.element_numbers for name in ("N", "Mi", "Mt")]
+        return (("X", tuple(st.roles.active)),
+                ("loads", tuple(f"P{n}" for n in st.roles.active)),
+                ("reactions", tuple(st.reaction_labels)),
+                ("driving_loads", tuple(st.driving_labels)),
+                ("natural_loads", tuple(f"{name} e{ne}" for ne in g.element_numbers
+                                        for name in ("N", "Mi", "Mt"))))
 
     def row(self, t, q, qd, qdd):
         """dict of add_row keywords: X, element_loads and the extras at this state."""

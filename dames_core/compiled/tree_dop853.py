@@ -258,6 +258,37 @@ def evaluate_row(t, row, ip, fp):
 
 
 @njit(cache=True, nogil=True)
+def element_terms(row, ip, fp, out):
+    """:meth:`dames_core.geometry.Geometry.element_terms` (nel, 6) of an output row
+    [y | dy | T, V]: v, dv/dt, d2v/dt2 of each element, each ``a e + b n`` with (a, b) =
+    (L, 0), (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd), e = (cos, sin),
+    n = (-sin, cos)."""
+    eL, eA = ip[0], ip[1]
+    cl, alc, sL, sA = fp[0], fp[1], fp[2], fp[3]
+    N = (row.size - 2) // 2
+    n = (N - 2) // 2
+    for e in range(cl.size):
+        L, th = cl[e], alc[e]
+        Ld = Ldd = thd = thdd = 0.0
+        k = eL[e]
+        if k >= 0:
+            L += sL[e] * row[k]
+            Ld = sL[e] * row[n + k]
+            Ldd = sL[e] * row[N + n + k]
+        k = eA[e]
+        if k >= 0:
+            th += sA[e] * row[k]
+            thd = sA[e] * row[n + k]
+            thdd = sA[e] * row[N + n + k]
+        c, s = np.cos(th), np.sin(th)
+        a1, b1 = Ld, L * thd
+        a2, b2 = Ldd - L * thd * thd, L * thdd + 2.0 * Ld * thd
+        out[e, 0], out[e, 1] = L * c, L * s
+        out[e, 2], out[e, 3] = a1 * c - b1 * s, a1 * s + b1 * c
+        out[e, 4], out[e, 5] = a2 * c - b2 * s, a2 * s + b2 * c
+
+
+@njit(cache=True, nogil=True)
 def _rms(x):
     return np.sqrt(np.sum(x * x) / x.size)
 
@@ -551,15 +582,27 @@ class TreeIntegrator:
         """(dy, T, V) at an output state: those computed with the row when ``y`` is the
         array integrate() yielded last (passed back unchanged), else one evaluation."""
         N = y.size
-        if self._last is not None and self._last[0] is y:
-            row = self._last[1]
-        else:
-            row = np.empty(2 * N + 2)
-            row[:N] = y
-            self.evaluations += 1
-            if not evaluate_row(float(t), row, self.ip, self.fp):
-                self._not_positive()
+        row = self._row(t, y)
         return row[N:2 * N], float(row[-2]), float(row[-1])
+
+    def element_terms(self, t, y):
+        """The (nel, 6) element terms (:meth:`Geometry.element_terms`) of an output
+        state, from its row (one compiled call instead of a dozen numpy ones)."""
+        out = np.empty((self.fp[0].size, 6))
+        element_terms(self._row(t, y), self.ip, self.fp, out)
+        return out
+
+    def _row(self, t, y):
+        if self._last is not None and self._last[0] is y:
+            return self._last[1]
+        N = y.size
+        row = np.empty(2 * N + 2)
+        row[:N] = y
+        self.evaluations += 1
+        if not evaluate_row(float(t), row, self.ip, self.fp):
+            self._not_positive()
+        self._last = (y, row)
+        return row
 
     def _not_positive(self):
         """The numpy path's own message for the state where the Cholesky failed."""
