@@ -1,0 +1,423 @@
+"""Topology plans (dames_core.plan): with or without a plan, validate() and api.run()
+give exactly the same answers.
+
+The tests compare whole outcomes (every field of the Results, or the exception; the
+list of problems) of models run cold (no plan, or an empty store) and warm (after a
+model of the same topology registered its plan), so they hold whatever parts the plan
+comes to keep."""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import random
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from dames_core import api, plan
+from dames_core.results import Results
+from dames_core.validate import validate
+
+from bench import chain
+from conftest import EXAMPLES
+from test_validate_small import MODELS as SMALL_MODELS, _broken
+
+
+@pytest.fixture(autouse=True)
+def _empty_store():
+    plan.clear()
+    yield
+    plan.clear()
+
+
+# -- the models and their value-changed copies -------------------------------------------
+def _short(model):
+    """``model`` with a run of a few steps (tt is a value, not topology)."""
+    c = model.char
+    if c.kd in (0, 1) and c.dt and c.dt > 0:
+        c.tt = min(c.tt, 6 * c.dt)
+    return model
+
+
+def _all_models():
+    """Every model of test_validate_small (thesis decks, .dames examples, chains 1, 3, 8)
+    and the .dat examples, with short runs."""
+    models = [copy.deepcopy(m) for m in SMALL_MODELS]
+    models += [api.load(p) for p in sorted(EXAMPLES.glob("*.dat"))]
+    return [_short(m) for m in models]
+
+
+MODELS = _all_models()
+NAMES = [getattr(m, "source", None) or m.title for m in MODELS]
+NAMES = [str(n).rsplit("/", 1)[-1] for n in NAMES]
+
+
+def _vary(model, mass=1.1, stiff=1.3, geo=0.002, start=0.01):
+    """A copy with other values and the same topology: masses, inertias, densities
+    (the nonzero ones), areas and moments of area (keeping which are zero), E, g, the
+    primaries' start, lengths and angles (slightly)."""
+    m = copy.deepcopy(model)
+    for j in m.joints:
+        if j.xma:
+            j.xma *= mass
+        if j.xmoi:
+            j.xmoi *= mass
+    for v in m.variable_masses:
+        if v.den:
+            v.den *= mass
+    for e in m.elements:
+        if e.ar:
+            e.ar *= stiff
+        if e.ami:
+            e.ami *= stiff
+        if e.cl:
+            e.cl *= 1 + geo
+        if e.alc:
+            e.alc += 50 * geo   # degrees
+    m.char.el *= 1.2
+    m.char.gr *= 0.9
+    for p in m.primaries:
+        p.ti += start
+        p.tiv += start
+    return m
+
+
+# -- outcomes -----------------------------------------------------------------------------
+def _outcome(call, *args):
+    """What ``call(*args)`` gives: its value, or ("raised", type, str, partial)."""
+    try:
+        return call(*args)
+    except Exception as exc:   # the warm call must fail the same way
+        return ("raised", type(exc), str(exc), getattr(exc, "partial", None))
+
+
+def _differences(a, b, where="outcome") -> list[str]:
+    """Where ``a`` and ``b`` differ (arrays exactly, NaN equal to NaN; Results and
+    problems field by field; dicts, lists and tuples entry by entry)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape or a.dtype != b.dtype:
+            return [f"{where}: {a.shape} {a.dtype} != {b.shape} {b.dtype}"]
+        same = np.array_equal(a, b, equal_nan=True) if a.dtype.kind in "fc" else \
+            np.array_equal(a, b)
+        return [] if same else [f"{where}: arrays differ"]
+    if type(a) is not type(b):
+        return [f"{where}: {type(a).__name__} != {type(b).__name__} ({a!r:.200} / {b!r:.200})"]
+    if dataclasses.is_dataclass(a):
+        return [d for f in dataclasses.fields(a)
+                for d in _differences(getattr(a, f.name), getattr(b, f.name),
+                                      f"{where}.{f.name}")]
+    if isinstance(a, dict):
+        if list(a) != list(b):
+            return [f"{where}: keys {list(a)} != {list(b)}"]
+        return [d for k in a for d in _differences(a[k], b[k], f"{where}[{k!r}]")]
+    if isinstance(a, (list, tuple)):
+        if len(a) != len(b):
+            return [f"{where}: length {len(a)} != {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b))
+                for d in _differences(x, y, f"{where}[{i}]")]
+    if isinstance(a, float) and a != a and b != b:
+        return []
+    return [] if a == b else [f"{where}: {a!r:.200} != {b!r:.200}"]
+
+
+def _assert_same(a, b, what=""):
+    diffs = _differences(a, b)
+    assert not diffs, f"{what}: " + "; ".join(diffs[:10])
+
+
+def _run(model):
+    return _outcome(api.run, model)
+
+
+def _validate(model):
+    return _outcome(validate, model)
+
+
+class _NoPlans:
+    """No model has a plan (every module's topology_key answers None): the path
+    without plans, to compare with."""
+
+    def __enter__(self):
+        self.mp = pytest.MonkeyPatch()
+        real = plan.topology_key
+        for module in list(sys.modules.values()):
+            if module is not None and getattr(module, "__name__", "").startswith("dames_core") \
+                    and getattr(module, "topology_key", None) is real:
+                self.mp.setattr(module, "topology_key", lambda model: None)
+        plan.clear()
+        return self
+
+    def __exit__(self, *exc):
+        self.mp.undo()
+        plan.clear()
+
+
+# -- 1. sweeps: a run with its topology's plan is the run without ---------------------------
+@pytest.mark.parametrize("m1", MODELS, ids=NAMES)
+def test_a_sweep_runs_as_without_plans(m1):
+    m2, m3 = _vary(m1), _vary(m1, mass=0.8, stiff=1.7, geo=-0.003, start=-0.02)
+    assert plan.topology_key(m2) == plan.topology_key(m1) == plan.topology_key(m3)
+    with _NoPlans():
+        none = [_run(m2), _run(m3)]
+        none_checks = [_validate(m2), _validate(m3)]
+    plan.clear()
+    cold2 = _run(m2)
+    plan.clear()
+    cold3, cold_checks = _run(m3), [_validate(m2), _validate(m3)]
+    plan.clear()
+    first = _run(m1)
+    assert plan._plans or plan.topology_key(m1) is None or isinstance(first, tuple), \
+        "a clean small model registers its plan"
+    warm2, warm2_again, warm3 = _run(m2), _run(m2), _run(m3)
+    warm_checks = [_validate(m2), _validate(m3)]
+    _assert_same(none[0], cold2, "m2 without plans / cold")
+    _assert_same(none[1], cold3, "m3 without plans / cold")
+    _assert_same(cold2, warm2, "m2 cold / warm")
+    _assert_same(cold2, warm2_again, "m2 cold / warm again")
+    _assert_same(cold3, warm3, "m3 cold / warm")
+    _assert_same(none_checks, cold_checks, "validate without plans / cold")
+    _assert_same(cold_checks, warm_checks, "validate cold / warm")
+    with _NoPlans():
+        _assert_same(_run(m1), first, "m1 without plans / registering its plan")
+
+
+def test_the_sweeps_run_the_analyses_and_reach_the_plans():
+    """The sweep test above compares finished runs of every analysis, warm ones with a
+    plan (else it tests nothing)."""
+    kinds, finished = set(), 0
+    for m in MODELS:
+        plan.clear()
+        out = _run(_vary(m))
+        if isinstance(out, Results):
+            finished += 1
+            kinds.add(out.kind)
+            assert plan._plans, "a finished small run registered its plan"
+    assert finished >= len(MODELS) - 2
+    assert {"kinematic", "forward", "static", "equilibrium"} <= kinds, kinds
+
+
+# -- 2. validate on broken models, before and after a clean one's plan ---------------------
+@pytest.mark.parametrize("m", MODELS, ids=NAMES)
+def test_a_broken_model_is_reported_as_without_plans(m):
+    rng = random.Random(hash(m.title) % 1000 + 7)
+    for _ in range(6):
+        b = _broken(m, rng)
+        with _NoPlans():
+            none = _validate(b)
+            clean = _validate(m)
+        plan.clear()
+        cold = _validate(b)
+        plan.clear()
+        for other in (m, _vary(m), _vary(m, mass=0.7, stiff=2.0)):
+            validate(other)   # registers m's topology when it is clean
+        warm = _validate(b)
+        _assert_same(none, cold, "broken: without plans / cold")
+        _assert_same(cold, warm, "broken: cold / after m's plan")
+        # the reverse: a broken model's check leaves no plan that changes m's
+        plan.clear()
+        validate(b)
+        _assert_same(clean, _validate(m), "m after a broken copy / without plans")
+        _assert_same(clean, _validate(m), "m again")
+        _assert_same(cold, _validate(b), "broken again, after m")
+
+
+def test_a_topology_with_errors_registers_no_plan():
+    m = chain.chain_model(3)
+    m.elements[1].nti = 1   # element 2 ends where it starts: a topology error
+    assert plan.topology_key(m) is not None
+    assert any(p.severity == "error" for p in validate(m))
+    assert not plan._plans
+    assert _differences(validate(m), validate(copy.deepcopy(m))) == []
+
+
+# -- 3. the key ------------------------------------------------------------------------
+def _key_after(model, change):
+    m = copy.deepcopy(model)
+    change(m)
+    return plan.topology_key(m)
+
+
+_TOPOLOGY_CHANGES = {
+    "nii": lambda m: setattr(m.elements[0], "nii", 3),
+    "nti": lambda m: setattr(m.elements[0], "nti", 1),
+    "ivl": lambda m: setattr(m.elements[0], "ivl", 1),
+    "ialv": lambda m: setattr(m.elements[0], "ialv", -1),
+    "igiv": lambda m: setattr(m.elements[0], "igiv", 1),
+    "igtv": lambda m: setattr(m.elements[1], "igtv", 2),
+    "N": lambda m: setattr(m.elements[0], "N", (1, 0, 0, 0, 0, 0)),
+    "gic": lambda m: setattr(m.elements[0], "gic", 30.0),
+    "gtc": lambda m: setattr(m.elements[0], "gtc", 30.0),
+    "elastic": lambda m: (setattr(m.elements[0], "ar", 1e-4), setattr(m.elements[0], "ami", 1e-8)),
+    "ne": lambda m: setattr(m.elements[2], "ne", 9),
+    "jn": lambda m: setattr(m.joints[3], "jn", 9),
+    "path": lambda m: m.joints[2].path.append(2),
+    "path sign": lambda m: m.joints[2].path.__setitem__(0, -1),
+    "loop": lambda m: m.loops.append(type(m.loops[0])(ln=2, elements=[1, 2])) if m.loops
+    else setattr(m.char, "nl", 1),
+    "primary k": lambda m: setattr(m.primaries[0], "k", 2),
+    "primary npf": lambda m: setattr(m.primaries[0], "npf", 1),
+    "primary elements": lambda m: m.primaries[0].elements.append(2),
+    "uscons": lambda m: setattr(m.code, "uscons", m.code.uscons + "\n"),
+    "usload": lambda m: setattr(m.code, "usload", "x=1\n" + m.code.usload),
+    "drive": lambda m: setattr(m.code, "drive", m.code.drive.replace("=0", "=0.0", 1)),
+    "setting": lambda m: setattr(m.settings, "tolerance", 1e-9),
+    "integrator": lambda m: setattr(m.settings, "integrator", "rk4"),
+    "kd": lambda m: setattr(m.char, "kd", 0),
+    "nco": lambda m: setattr(m.char, "nco", 4),
+    "estimates": lambda m: m.estimates.append(0.0),
+}
+
+
+def test_values_keep_the_key():
+    for m in MODELS:
+        key = plan.topology_key(m)
+        assert key is not None, m.title
+        assert plan.topology_key(_vary(m)) == key
+        assert plan.topology_key(_vary(m, mass=0.5, stiff=3.0, geo=0.01, start=0.3)) == key
+        other = copy.deepcopy(m)
+        other.char.dt, other.char.tt, other.title = 0.125, 0.5, "another title"
+        assert plan.topology_key(other) == key
+
+
+def test_a_loop_list_is_in_the_key():
+    m = next(m for m in MODELS if m.loops)
+    key = plan.topology_key(m)
+    assert _key_after(m, lambda x: x.loops[0].elements.reverse()) not in (key, None)
+    assert _key_after(m, lambda x: x.loops[0].elements.__setitem__(
+        0, -x.loops[0].elements[0])) not in (key, None)
+
+
+@pytest.mark.parametrize("name", list(_TOPOLOGY_CHANGES))
+def test_a_topology_change_changes_the_key(name):
+    m = chain.chain_model(3)
+    key = plan.topology_key(m)
+    assert key is not None
+    changed = _key_after(m, _TOPOLOGY_CHANGES[name])
+    assert changed is not None and changed != key
+
+
+@pytest.mark.parametrize("change", [
+    lambda m: setattr(m.elements[0], "ar", -1.0),
+    lambda m: (setattr(m.elements[0], "ar", 1.0), setattr(m.elements[0], "ami", -1.0)),
+    lambda m: setattr(m.joints[1], "xma", -1.0),
+    lambda m: setattr(m.joints[1], "xmoi", -0.5),
+    lambda m: setattr(m.elements[0], "ami", 1e-8),              # ar = 0, ami != 0
+    lambda m: setattr(m.elements[0], "nii", [1]),               # a list: unhashable
+    lambda m: setattr(m.settings, "method", ["DOP853"]),       # an unhashable setting
+], ids=["ar<0", "ami<0", "xma<0", "xmoi<0", "ar=0,ami!=0", "nii list", "setting list"])
+def test_no_key(change):
+    assert _key_after(chain.chain_model(3), change) is None
+
+
+def test_no_key_for_a_negative_density():
+    m = next((m for m in MODELS if m.variable_masses), None)
+    if m is None:
+        pytest.skip("no model with a variable mass")
+    assert plan.topology_key(m) is not None
+    assert _key_after(m, lambda x: setattr(x.variable_masses[0], "den", -1.0)) is None
+
+
+def test_no_key_for_a_large_model():
+    assert plan.topology_key(chain.chain_model(70)) is None
+    validate(chain.chain_model(70))
+    assert not plan._plans
+
+
+# -- 4. the parts are read-only ---------------------------------------------------------
+def _arrays(x, seen=None):
+    """Every numpy array in ``x``, through dicts, tuples and lists."""
+    seen = set() if seen is None else seen
+    if id(x) in seen:
+        return
+    seen.add(id(x))
+    if isinstance(x, np.ndarray):
+        yield x
+    elif isinstance(x, dict):
+        for v in x.values():
+            yield from _arrays(v, seen)
+    elif isinstance(x, (tuple, list)):
+        for v in x:
+            yield from _arrays(v, seen)
+
+
+def _example(name):
+    return _short(api.load(EXAMPLES / name))
+
+
+@pytest.mark.parametrize("name", ["ex3-car-rough-road.dames", "ex5-3r-robot.dames",
+                                  "fourbar.dames", "ex8a-spine-load-set-1.dames",
+                                  "portal-frame.dat"])
+def test_the_plans_arrays_are_read_only(name):
+    api.run(_example(name))
+    api.run(_vary(_example(name)))   # a warm run too: whatever it adds
+    assert plan._plans
+    arrays = [a for p in list(plan._plans.values()) for a in _arrays(p)]
+    assert arrays
+    writable = [a.shape for a in arrays if a.flags.writeable]
+    assert not writable, f"writable plan arrays: {writable}"
+
+
+def test_a_run_cannot_write_into_its_plan():
+    m = _example("fourbar.dames")
+    api.run(m)
+    kept = {}
+    validate(_vary(m), keep=kept)
+    geometry = kept["geometry"]
+    assert geometry.plan is not None
+    SL = geometry.SL
+    if not isinstance(SL, np.ndarray):
+        SL = SL.data   # a sparse matrix: its values
+    with pytest.raises(ValueError):
+        SL[...] = 7.0
+    with pytest.raises(ValueError):
+        geometry.P[...] = 7.0
+    plan_free = copy.deepcopy(m)
+    with _NoPlans():
+        expected = _run(plan_free)
+    _assert_same(expected, _run(m), "after the writes were refused")
+
+
+# -- 5. threads -----------------------------------------------------------------------
+def test_threads_sweeping_share_the_plans():
+    bases = [_short(chain.chain_model(3, dt=0.5)), _example("ex2-double-pendulum.dames")]
+    sweeps = [[_vary(b, mass=1 + 0.05 * i, start=0.01 * i) for i in range(20)] for b in bases]
+    expected = []
+    for sweep in sweeps:
+        for m in sweep:
+            plan.clear()
+            expected.append(_run(m))
+    plan.clear()
+    got = [[None] * len(s) for s in sweeps]
+    start = threading.Barrier(len(sweeps))
+
+    def work(k):
+        start.wait()
+        for i, m in enumerate(sweeps[k]):
+            got[k][i] = _run(m)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(len(sweeps))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    flat = [r for s in got for r in s]
+    for i, (a, b) in enumerate(zip(expected, flat)):
+        assert isinstance(a, Results), a
+        _assert_same(a, b, f"run {i}")
+
+
+# -- 6. the store is bounded ----------------------------------------------------------
+def test_the_store_keeps_at_most_MAX_PLANS():
+    keys = []
+    for i in range(plan.MAX_PLANS + 5):
+        m = chain.chain_model(1 + i % 40)
+        m.settings.tolerance = 1e-10 * (1 + i)   # a setting: another topology each time
+        validate(m)
+        keys.append(plan.topology_key(m))
+        assert len(plan._plans) <= plan.MAX_PLANS
+    assert len(set(keys)) == len(keys)
+    assert plan.registered(keys[-1]) is not None     # the latest is kept
+    assert plan.registered(keys[0]) is None          # the oldest is gone
