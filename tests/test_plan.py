@@ -180,6 +180,7 @@ def test_a_sweep_runs_as_without_plans(m1):
     _assert_same(cold3, warm3, "m3 cold / warm")
     _assert_same(none_checks, cold_checks, "validate without plans / cold")
     _assert_same(cold_checks, warm_checks, "validate cold / warm")
+    _assert_same(first, _run(m1), "m1 after the sweep / registering its plan")
     with _NoPlans():
         _assert_same(_run(m1), first, "m1 without plans / registering its plan")
 
@@ -202,7 +203,7 @@ def test_the_sweeps_run_the_analyses_and_reach_the_plans():
 # -- 2. validate on broken models, before and after a clean one's plan ---------------------
 @pytest.mark.parametrize("m", MODELS, ids=NAMES)
 def test_a_broken_model_is_reported_as_without_plans(m):
-    rng = random.Random(hash(m.title) % 1000 + 7)
+    rng = random.Random(m.title + " plan")   # (a str seed: the same in every process)
     for _ in range(6):
         b = _broken(m, rng)
         with _NoPlans():
@@ -222,6 +223,41 @@ def test_a_broken_model_is_reported_as_without_plans(m):
         _assert_same(clean, _validate(m), "m after a broken copy / without plans")
         _assert_same(clean, _validate(m), "m again")
         _assert_same(cold, _validate(b), "broken again, after m")
+
+
+_VALUE_SLIPS = {   # wrong values in fields the key does not hold
+    "cl nan": lambda m: setattr(m.elements[0], "cl", float("nan")),
+    "cl 0": lambda m: [setattr(e, "cl", 0.0) for e in m.elements],
+    "alc inf": lambda m: setattr(m.elements[-1], "alc", float("inf")),
+    "xma nan": lambda m: setattr(m.joints[-1], "xma", float("nan")),
+    "ti nan": lambda m: [setattr(p, "ti", float("nan")) for p in m.primaries[:1]],
+    "ti far": lambda m: [setattr(p, "ti", p.ti + 90.0) for p in m.primaries],
+    "tiv inf": lambda m: [setattr(p, "tiv", float("inf")) for p in m.primaries[:1]],
+    "estimate nan": lambda m: m.estimates and m.estimates.__setitem__(0, float("nan")),
+    "dt nan": lambda m: setattr(m.char, "dt", float("nan")),
+    "gr nan": lambda m: setattr(m.char, "gr", float("nan")),
+    "el -1": lambda m: setattr(m.char, "el", -1.0),
+    "ar nan": lambda m: [setattr(e, "ar", float("nan")) for e in m.elements
+                         if not e.is_virtual][:1],
+}
+
+
+@pytest.mark.parametrize("m", MODELS, ids=NAMES)
+def test_wrong_values_of_a_planned_topology_are_reported_as_without_plans(m):
+    """A slip in a value keeps the topology (or has no key): the model's plan, made
+    by a clean copy, must not hide nor add a problem."""
+    for name, slip in _VALUE_SLIPS.items():
+        b = copy.deepcopy(m)
+        slip(b)
+        assert plan.topology_key(b) in (plan.topology_key(m), None), name
+        with _NoPlans():
+            expected = _validate(b)
+        validate(m)
+        _assert_same(expected, _validate(b), name)
+        _assert_same(expected, _validate(b), name + ", again")
+        plan.clear()
+        _assert_same(expected, _validate(b), name + ", cold")
+        _assert_same(expected, _validate(b), name + ", after itself")
 
 
 def test_a_topology_with_errors_registers_no_plan():
@@ -380,6 +416,35 @@ def test_a_run_cannot_write_into_its_plan():
     _assert_same(expected, _run(m), "after the writes were refused")
 
 
+def _sparse_chain():
+    """A small model (60 elements) with so many coordinates (4260) that its incidence
+    matrices are sparse (geometry._DENSE_LIMIT), and a clean topology (the coordinate
+    count's error is found after the topology checks)."""
+    n, extra = 60, 4200
+    m = chain.chain_model(n)
+    m.char.nco, m.estimates = n + extra, [0.0] * extra
+    for p in m.primaries:
+        p.k += extra
+    for e in m.elements:
+        e.ialv += extra
+    return m
+
+
+@pytest.mark.xfail(strict=True, reason="geometry._read_only makes numpy arrays read-only, "
+                   "not a sparse SL/SA/C of a plan (a small model with > 250000 / nel "
+                   "coordinates): for the lead to decide")
+def test_a_sparse_geometry_of_a_plan_refuses_writes_too():
+    m = _sparse_chain()
+    validate(m)
+    assert plan._plans
+    kept = {}
+    validate(m, keep=kept)
+    SA = kept["geometry"].SA
+    assert not isinstance(SA, np.ndarray)   # sparse
+    with pytest.raises(ValueError):
+        SA.data[...] = 7.0
+
+
 # -- 5. threads -----------------------------------------------------------------------
 def test_threads_sweeping_share_the_plans():
     bases = [_short(chain.chain_model(3, dt=0.5)), _example("ex2-double-pendulum.dames")]
@@ -421,3 +486,42 @@ def test_the_store_keeps_at_most_MAX_PLANS():
     assert len(set(keys)) == len(keys)
     assert plan.registered(keys[-1]) is not None     # the latest is kept
     assert plan.registered(keys[0]) is None          # the oldest is gone
+
+
+# -- numbers typed otherwise (2.0, numpy's 2) share the plan of the same numbers --------
+def _retyped(model, to):
+    """A copy with the whole numbers of the topology fields as ``to(n)`` (float, numpy
+    ints): the key compares them by value."""
+    m = copy.deepcopy(model)
+    for e in m.elements:
+        for name in ("ne", "nii", "nti", "ivl", "ialv", "igiv", "igtv"):
+            setattr(e, name, to(getattr(e, name)))
+        e.N = tuple(map(to, e.N))
+    for j in m.joints:
+        j.jn, j.path = to(j.jn), [to(x) for x in j.path]
+    for lp in m.loops:
+        lp.ln, lp.elements = to(lp.ln), [to(x) for x in lp.elements]
+    for v in m.variable_masses:
+        v.mnv, v.im1, v.im2 = to(v.mnv), to(v.im1), to(v.im2)
+    for p in m.primaries:
+        p.npf, p.elements = to(p.npf), [to(x) for x in p.elements]
+        if to is not float:
+            p.k = to(p.k)
+    return m
+
+
+@pytest.mark.parametrize("to", [float, np.int64, np.int32], ids=["float", "int64", "int32"])
+@pytest.mark.parametrize("m1", MODELS, ids=NAMES)
+def test_numbers_typed_otherwise_run_as_without_plans(m1, to):
+    m2 = _retyped(_vary(m1), to)
+    assert plan.topology_key(m2) == plan.topology_key(m1)
+    with _NoPlans():
+        none, none_check = _run(m2), _validate(m2)
+    _run(m1)
+    _assert_same(none, _run(m2), "typed otherwise: without plans / warm")
+    _assert_same(none_check, _validate(m2), "validate: without plans / warm")
+    plan.clear()
+    _run(m2)   # and the other way round: its plan serves the model as typed
+    with _NoPlans():
+        expected = _run(m1)
+    _assert_same(expected, _run(m1), "m1 after the retyped model's plan")
