@@ -200,6 +200,53 @@ def test_the_sweeps_run_the_analyses_and_reach_the_plans():
     assert {"kinematic", "forward", "static", "equilibrium"} <= kinds, kinds
 
 
+def _first(items, test):
+    return next((x for x in items if test(x)), None)
+
+
+def _flip(record, name):
+    if record is not None:
+        setattr(record, name, -getattr(record, name))
+
+
+_NEIGHBOUR_TOPOLOGIES = {   # a change of topology, to a clean model or not
+    "ivl sign": lambda m: _flip(_first(m.elements, lambda e: e.ivl), "ivl"),
+    "ialv sign": lambda m: _flip(_first(m.elements, lambda e: e.ialv), "ialv"),
+    "ends swapped": lambda m: [setattr(e, "nii", e.nti) or setattr(e, "nti", n)
+                               for e, n in [(m.elements[-1], m.elements[-1].nii)]],
+    "N swapped": lambda m: [setattr(e, "N", e.N[3:] + e.N[:3])
+                            for e in m.elements if not e.is_virtual][:1],
+    "made virtual": lambda m: [setattr(e, "ar", 0.0) or setattr(e, "ami", 0.0)
+                               for e in m.elements if not e.is_virtual][:1],
+    "path shorter": lambda m: [j.path.pop() for j in m.joints if j.path][-1:],
+    "loop reversed": lambda m: [lp.elements.reverse() for lp in m.loops][:1],
+    "integrator": lambda m: setattr(m.settings, "integrator", "rk4"),
+    "kd": lambda m: setattr(m.char, "kd", {0: 1, 1: 0, 2: 0, 3: 2}.get(m.char.kd, 0)),
+}
+
+
+@pytest.mark.parametrize("name", ["3-link pendulum chain", "fourbar.dames",
+                                  "ex3-car-rough-road.dames", "ex5-3r-robot.dames",
+                                  "portal-frame.dat", "ex8a-spine-load-set-1.dames"])
+def test_a_neighbour_topology_runs_as_without_plans(name):
+    """A model that differs from a planned one in its topology is checked and run as
+    without plans (the key must hold every field a part of the plan reads)."""
+    m = MODELS[NAMES.index(name)]
+    for change, apply in _NEIGHBOUR_TOPOLOGIES.items():
+        other = copy.deepcopy(m)
+        apply(other)
+        with _NoPlans():
+            expected = [_validate(other), _run(other)]
+        plan.clear()
+        _run(m)
+        _assert_same(expected, [_validate(other), _run(other)], f"{change}, after m")
+        _run(other)
+        _assert_same(expected[1], _run(other), f"{change}, after itself")
+        with _NoPlans():
+            expected_m = _run(m)
+        _assert_same(expected_m, _run(m), f"m after {change}")
+
+
 # -- 2. validate on broken models, before and after a clean one's plan ---------------------
 @pytest.mark.parametrize("m", MODELS, ids=NAMES)
 def test_a_broken_model_is_reported_as_without_plans(m):
@@ -447,8 +494,11 @@ def test_a_sparse_geometry_of_a_plan_refuses_writes_too():
 
 # -- 5. threads -----------------------------------------------------------------------
 def test_threads_sweeping_share_the_plans():
-    bases = [_short(chain.chain_model(3, dt=0.5)), _example("ex2-double-pendulum.dames")]
-    sweeps = [[_vary(b, mass=1 + 0.05 * i, start=0.01 * i) for i in range(20)] for b in bases]
+    """Two sweeps of each of two topologies at once: four threads build and share the
+    two plans."""
+    bases = [_short(chain.chain_model(3, dt=0.5)), _example("ex2-double-pendulum.dames")] * 2
+    sweeps = [[_vary(b, mass=1 + 0.05 * i + 0.01 * k, start=0.01 * i) for i in range(20)]
+              for k, b in enumerate(bases)]
     expected = []
     for sweep in sweeps:
         for m in sweep:
@@ -513,7 +563,7 @@ def _retyped(model, to):
 @pytest.mark.parametrize("to", [float, np.int64, np.int32], ids=["float", "int64", "int32"])
 @pytest.mark.parametrize("m1", MODELS, ids=NAMES)
 def test_numbers_typed_otherwise_run_as_without_plans(m1, to):
-    m2 = _retyped(_vary(m1), to)
+    m2 = _retyped(_vary(m1, start=0.0), to)   # (ex7's equilibrium fails from another start)
     assert plan.topology_key(m2) == plan.topology_key(m1)
     with _NoPlans():
         none, none_check = _run(m2), _validate(m2)
