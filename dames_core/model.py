@@ -261,8 +261,8 @@ class Model:
         (the constraints' velocity solve gives those)."""
         phid = [0.0] * self.M
         for p in self.primaries:
-            if 1 <= p.k <= self.M:   # validate() reports a k out of range
-                phid[p.k - 1] = float(p.tiv)
+            if 1 <= p.k <= self.M and p.k == int(p.k):   # validate() reports the others
+                phid[int(p.k) - 1] = float(p.tiv)
         return phid
 
     def copy(self) -> "Model":

@@ -29,6 +29,7 @@ from itertools import chain
 from operator import attrgetter, not_
 
 import numpy as np
+import scipy.sparse as sp
 
 from .model import run_option_fields
 
@@ -132,6 +133,10 @@ def _read_only(value):
     elif isinstance(value, tuple):
         for x in value:
             _read_only(x)
+    elif sp.issparse(value):   # (a model of few elements but very many coordinates)
+        for a in (getattr(value, name, None) for name in ("data", "indices", "indptr")):
+            if isinstance(a, np.ndarray):
+                a.setflags(write=False)
     return value
 
 

@@ -764,6 +764,11 @@ def _primaries(model, elements, roles, r):
     ks, seen = [int(p.k) for p in model.primaries], set()
     for p, k in zip(model.primaries, ks):
         npf = int(p.npf)
+        if k != p.k or npf != p.npf:   # (a float 2.0 is 2; int() would make 2.5 a 2)
+            name, value = ("k", p.k) if k != p.k else ("npf", p.npf)
+            r.error("primary", k, name, f"{name} = {value!r} of primary coordinate phi{k} "
+                                        "must be a whole number")
+            continue
         if not 1 <= k <= nco:
             r.error("primary", k, "k", f"primary coordinate phi{k} is outside 1..nco (= {nco})")
         elif k in seen:

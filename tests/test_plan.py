@@ -477,9 +477,6 @@ def _sparse_chain():
     return m
 
 
-@pytest.mark.xfail(strict=True, reason="geometry._read_only makes numpy arrays read-only, "
-                   "not a sparse SL/SA/C of a plan (a small model with > 250000 / nel "
-                   "coordinates): for the lead to decide")
 def test_a_sparse_geometry_of_a_plan_refuses_writes_too():
     m = _sparse_chain()
     validate(m)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import numpy as np
 import pytest
 
 from dames_core.api import load
@@ -455,3 +456,20 @@ def test_a_real_field_that_is_not_a_finite_number_is_a_problem(value):
     m = deck("ex6-slider-crank-equilibrium")
     m.estimates[1] = float("nan")
     assert "finite" in only_error(m, "estimates", None, "estimate(2)")
+
+
+def test_a_primary_numbered_by_a_float_runs_as_its_whole_number_or_is_reported():
+    """k = 2.0 (a model built in Python) is coordinate 2 (it crashed the initial state
+    once); k = 2.5 or npf = 1.5 is an error at that record, not a silent int()."""
+    from bench import chain
+    from dames_core import api
+    m = chain.chain_model(3)
+    expected = api.run(m).q
+    m.primaries[1].k = 2.0
+    assert not [p for p in validate(m) if p.severity == "error"]
+    assert np.array_equal(api.run(m).q, expected)
+    for name, value in (("k", 2.5), ("npf", 1.5)):
+        b = chain.chain_model(3)
+        setattr(b.primaries[1], name, value)
+        errors = [(p.record, p.number, p.field) for p in validate(b) if p.severity == "error"]
+        assert errors == [("primary", 2, name)]

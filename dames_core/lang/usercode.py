@@ -26,11 +26,7 @@ _STATE = {"ti", "tiv", "tia", "tm", "nst"}
 def _initial_state(model):
     M = model.char.nco
     q = np.array(model.initial_coordinates(), dtype=float).reshape(M)
-    qd = np.zeros(M)
-    for p in model.primaries:
-        if 1 <= p.k <= M:
-            qd[p.k - 1] = float(p.tiv)
-    return q, qd
+    return q, np.array(model.initial_velocities(), dtype=float).reshape(M)
 
 
 @functools.lru_cache(maxsize=64)   # kept with the compiled section (a tree walk a run)
