@@ -74,29 +74,44 @@ def _single_threaded_blas(gen):
     The systems of a time step are small: with OpenBLAS's threads a 128 x 128
     Cholesky took 235 ms on a loaded 2-core machine instead of 0.7 ms.
     """
-    blas = _blas_controller()
-    if all(lib.num_threads == 1 for lib in blas.lib_controllers):
+    blas, thread_counts = _blas_controller()
+    if all(count() == 1 for count in thread_counts):
         return (yield from gen)   # one thread already: limit() would cost more than the run
     with blas.limit(limits=1):
         return (yield from gen)
 
 
-_blas = None   # (the BLAS libraries' ThreadpoolController, len(sys.modules) at its scan)
+_blas = None   # (the BLAS libraries' ThreadpoolController, their thread-count getters,
+#                len(sys.modules) at its scan)
 
 
 def _blas_controller():
-    """The loaded BLAS libraries, scanned once rather than at every run.
+    """The loaded BLAS libraries and a getter of each one's thread count, scanned once
+    rather than at every run.
 
     threadpoolctl's scan of the loaded libraries costs ~1 ms, more than a short run
     itself; a library can only come with a new module, so a changed module count
-    scans again.
+    scans again.  An OpenBLAS's count is read by its own C function (threadpoolctl's
+    property finds the symbol again at every call: ~20 us of a short run, cold).
     """
     global _blas
     count = len(sys.modules)
-    if _blas is None or _blas[1] != count:
+    if _blas is None or _blas[2] != count:
         from threadpoolctl import ThreadpoolController
-        _blas = (ThreadpoolController().select(user_api="blas"), len(sys.modules))
-    return _blas[0]
+        blas = ThreadpoolController().select(user_api="blas")
+        _blas = (blas, tuple(map(_thread_count, blas.lib_controllers)), len(sys.modules))
+    return _blas[:2]
+
+
+def _thread_count(lib):
+    """A function of no arguments giving the thread count of the BLAS ``lib``."""
+    if getattr(lib, "internal_api", None) == "openblas":
+        name = "omp_get_max_threads" if getattr(lib, "threading_layer", None) == "openmp" \
+            else "openblas_get_num_threads"
+        get = getattr(lib, "_get_symbol", lambda name: None)(name)
+        if get is not None:
+            return get
+    return lib.get_num_threads
 
 
 def run(model: Model, *, progress: Callable[[Progress], None] | None = None,

@@ -9,13 +9,28 @@ from __future__ import annotations
 
 import os
 
+_OFF = ("0", "no", "off", "false")
+# os.environ.get of an unset variable raises and catches KeyError in Python code (~10 us
+# of a short run, cold): its mapping is read directly where it has one
+_DATA = getattr(os.environ, "_data", None)
+_KEY = os.environ.encodekey("DAMES_JIT") if _DATA is not None else None
+_numba = None   # True / False once numba's import was tried
+
 
 def enabled() -> bool:
     """True when compiled kernels may be used (numba importable, not switched off)."""
-    if os.environ.get("DAMES_JIT", "1").strip().lower() in ("0", "no", "off", "false"):
+    global _numba
+    if _DATA is not None:
+        raw = _DATA.get(_KEY)
+        value = os.environ.decodevalue(raw) if raw is not None else "1"
+    else:
+        value = os.environ.get("DAMES_JIT", "1")
+    if value.strip().lower() in _OFF:
         return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    if _numba is None:
+        try:
+            import numba  # noqa: F401
+            _numba = True
+        except ImportError:
+            _numba = False
+    return _numba
