@@ -1,6 +1,7 @@
 """The one door into the core: ``load`` a model, ``run`` its analysis."""
 from __future__ import annotations
 
+import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,19 +54,27 @@ def iterate(model: Model, **options) -> Iterator[Progress]:
 
     Validates first: a model with errors raises :class:`ModelError`, listing all.
     """
-    from .analyses import solver_for
-    from .analyses.common import VALIDATED
-    from .validate import validate
+    checks, analyses, VALIDATED = _analysis_modules()
     kept = {}
-    problems = [p for p in validate(model, keep=kept) if p.severity == "error"]
+    problems = [p for p in checks.validate(model, keep=kept) if p.severity == "error"]
     if problems:
         raise ModelError(problems)
     opts = options_for(model, options)
     # the run starts from validate's geometry and freedom roles (Setup): at 1e5
     # freedoms each costs ~0.3 s to build again; the model is a snapshot from here on
     opts[VALIDATED] = dict(kept, model=model)
-    solve = solver_for(model.kind)
+    solve = analyses.solver_for(model.kind)
     return _single_threaded_blas(solve(model, opts))
+
+
+@functools.cache
+def _analysis_modules():
+    """(dames_core.validate, dames_core.analyses, Setup's hand-over key), imported on the
+    first run (they import this module) and kept: an import statement costs ~10 us of a
+    short run, cold (the modules, not their functions: a test may replace those)."""
+    from . import analyses, validate
+    from .analyses.common import VALIDATED
+    return validate, analyses, VALIDATED
 
 
 def _single_threaded_blas(gen):

@@ -127,21 +127,37 @@ class EquationsOfMotion:
         self._selectors = None  # (SL, SA) as _Selector, when the numpy path first needs them
         self._P = geom._dense(geom.P)
         self._R_dense = None    # d theta_joint / d phi, when the numpy path first needs it
-        self._W = None if masses.has_variable else self._weights(masses.m0)
+        # W, R^T I R and the weights beyond each element of constant masses: built when
+        # the numpy path first needs them (the compiled path forms its own)
+        self._constant = {}
         self._W_blocks = None   # the blocks of a constant W, at the first mass_matrix()
         self._pp_index = None   # np.ix_ of the primaries, when first needed
-        self._rot = None if masses.has_variable else masses.rotation_inertia(masses.I0)
         # every coordinate primary (a chain): B is a permutation, no product needed
         self._all_primary = kin is None or kin.unknown.size == 0
         # no ordinary coordinates and constant masses: free_accelerations() applies
         self.free = self._all_primary and not masses.has_variable
         if self.free:
-            # the weight of the mass beyond each element, -i g m @ P (complex x + i y)
-            self._weight = -1j * self.gravity * (masses.m0 @ self._P)
             self._identity = self.primary.tolist() == list(range(self.M))
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
+
+    def _constant_part(self, name, build):
+        """A part of constant masses (None with variable masses), built once."""
+        if self.masses.has_variable:
+            return None
+        if name not in self._constant:
+            self._constant[name] = build()
+        return self._constant[name]
+
+    #: W = P^T diag(m) P of constant masses (None: variable masses)
+    _W = property(lambda self: self._constant_part("W", lambda: self._weights(self.masses.m0)))
+    #: R^T diag(I) R of constant inertias
+    _rot = property(lambda self: self._constant_part(
+        "rot", lambda: self.masses.rotation_inertia(self.masses.I0)))
+    #: the weight of the mass beyond each element, -i g m @ P (complex x + i y)
+    _weight = property(lambda self: self._constant_part(
+        "weight", lambda: -1j * self.gravity * (self.masses.m0 @ self._P)))
 
     def _selector_pair(self):
         """(SL, SA) as :class:`_Selector` (the compiled path reads Geometry's entries)."""

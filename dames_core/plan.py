@@ -115,15 +115,18 @@ def clear() -> None:
         _plans.clear()
 
 
-def part(plan: dict | None, name: str, build):
+def part(plan: dict | None, name: str, build, read_only: bool = True):
     """``plan[name]``, built by ``build()`` when the plan has none yet (without a plan,
     built every time).  Its numpy arrays (also inside tuples) are made read-only: every
-    run of the topology shares them, and none may change them."""
+    run of the topology shares them, and none may change them (``read_only=False``: the
+    inputs of compiled kernels, which numba would compile anew for read-only arrays;
+    the kernels only read them)."""
     if plan is None:
         return build()
     value = plan.get(name, _NONE)
     if value is _NONE:
-        value = plan[name] = _read_only(build())
+        value = build()
+        plan[name] = _read_only(value) if read_only else value
     return value
 
 

@@ -13,6 +13,7 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
+import functools
 import numbers
 from dataclasses import fields
 from itertools import chain, repeat
@@ -809,11 +810,18 @@ def _primaries(model, elements, roles, r):
 
 
 # -- code and counts -------------------------------------------------------------------------
+@functools.cache
+def _usercode():
+    """The user-code module, imported on the first check that needs it (and kept: an
+    import statement costs ~10 us of a short run, cold)."""
+    from .lang import usercode
+    return usercode
+
+
 def _code(model, r):
     """Every compile error of the three sections, at its line and column (any kd: a
     static analysis runs #usload too).  Returns the compiled sections when all compile."""
-    from .lang.usercode import compile_model_code   # loads sympy: only when needed
-    sections, errors = compile_model_code(model)
+    sections, errors = _usercode().compile_model_code(model)
     for exc in errors:
         r.error("code", None, _code_place(exc), exc.message)
     return None if errors else sections
@@ -826,7 +834,7 @@ def _constraint_count(model, r, sections=None, keep=None):
     c = model.char
     if c.kd not in (0, 1, 3) or not r.ok("code", None):
         return   # static analysis (kd = 2) solves no position; or the code is reported
-    from .lang.usercode import UserCode
+    UserCode = _usercode().UserCode
     try:   # runs #uscons once at the initial state; derivatives are the run's business
         uc = UserCode(model, sections, derive=False, check=False) if sections is not None \
             else UserCode.from_model(model, derive=False, check=False)

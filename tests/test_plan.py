@@ -437,10 +437,24 @@ def test_the_plans_arrays_are_read_only(name):
     api.run(_example(name))
     api.run(_vary(_example(name)))   # a warm run too: whatever it adds
     assert plan._plans
-    arrays = [a for p in list(plan._plans.values()) for a in _arrays(p)]
+    # the compiled integrator's index arrays stay writable (numba compiles anew for
+    # read-only arrays); its kernels only read them, and no run changes them (below)
+    arrays = [a for p in list(plan._plans.values())
+              for a in _arrays({k: v for k, v in p.items() if k != "tree index"})]
     assert arrays
     writable = [a.shape for a in arrays if a.flags.writeable]
     assert not writable, f"writable plan arrays: {writable}"
+
+
+def test_the_compiled_integrators_index_stays_as_built():
+    """The one writable part (the compiled kernels' inputs): unchanged by runs."""
+    m = _short(chain.chain_model(5, dt=0.5))
+    api.run(m)
+    (index,) = [p["tree index"] for p in plan._plans.values() if "tree index" in p]
+    before = [a.copy() for a in index]
+    for i in range(3):
+        api.run(_vary(m, mass=1.0 + 0.1 * i))
+    assert all(np.array_equal(a, b) for a, b in zip(index, before))
 
 
 def test_a_run_cannot_write_into_its_plan():

@@ -255,8 +255,7 @@ class Forward:
         self.eom._user_parts(t0, np.array(q0, float), np.zeros(self.eom.M))
         if self.eom._fixed is None:
             return None
-        from ..compiled.tree_dop853 import TreeIntegrator
-        return TreeIntegrator(self.eom)
+        return kernels.tree_integrator()(self.eom)
 
     def initial_state(self, model):
         q0 = np.array(model.initial_coordinates(), dtype=float)

@@ -7,6 +7,7 @@ GUI's start stay light) and the compiled code is cached on disk, so the compile 
 """
 from __future__ import annotations
 
+import functools
 import os
 
 _OFF = ("0", "no", "off", "false")
@@ -34,3 +35,11 @@ def enabled() -> bool:
         except ImportError:
             _numba = False
     return _numba
+
+
+@functools.cache
+def tree_integrator():
+    """:class:`~dames_core.compiled.tree_dop853.TreeIntegrator`, imported (numba) on
+    first use and kept (an import statement costs ~10 us of a short run, cold)."""
+    from .tree_dop853 import TreeIntegrator
+    return TreeIntegrator

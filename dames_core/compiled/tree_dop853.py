@@ -24,6 +24,7 @@ from numba import njit
 
 from ..errors import AnalysisFailure
 from ..integrators import IntegrationError, MIN_STEP_FRACTION, crawling, not_finite
+from ..plan import part
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
@@ -255,6 +256,30 @@ def _row_values(t, row, N, ip, fp):
 def evaluate_row(t, row, ip, fp):
     """:func:`_row_values` for a row outside a run (one dispatch)."""
     return _row_values(t, row, (row.size - 2) // 2, ip, fp)
+
+
+@njit(cache=True, nogil=True)
+def mass_terms(P, m, I, turning, turned_by, eA, g, W, wy, rot):
+    """The constant mass terms of :func:`rhs`: W = P^T diag(m) P, the weight beyond each
+    element wy = -g m @ P (its x part is 0), and rot = R^T diag(I) R in the primaries'
+    order (the inertia of joint turning[k] turns with the angle of element
+    turned_by[k], that is with primary eA[e], or with none)."""
+    nj, nel = P.shape
+    W[:, :] = 0.0
+    wy[:] = 0.0
+    rot[:, :] = 0.0
+    for j in range(nj):
+        mj = m[j]
+        for a in range(nel):
+            pa = mj * P[j, a]
+            if pa != 0.0:
+                wy[a] -= g * pa
+                for b in range(nel):
+                    W[a, b] += pa * P[j, b]
+    for k in range(turning.size):
+        c = eA[turned_by[k]]
+        if c >= 0:
+            rot[c, c] += I[turning[k]]
 
 
 @njit(cache=True, nogil=True)
@@ -532,6 +557,31 @@ def advance(st, S, K, F, grid, i, rows, max_evals, ip, fp, co):
     return i, k, status, nev
 
 
+def _index(eom) -> tuple:
+    """(eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, turning, turned_by): per element the
+    position of the primary its length / angle follows (-1: none) and the sign; the
+    selector rows, their positions and signs (:func:`rhs`); P and the joints whose
+    inertia turns with an element (:func:`mass_terms`), as copies."""
+    g = eom.geom
+    (lr, lc, ls), (ar, ac, as_) = g.SL_entries, g.SA_entries   # one entry a row at most
+    p = eom.primary
+    n, nel = p.size, g.nel
+    i64 = np.int64
+    lr, lp, ar, ap = (np.array(x, i64) for x in (lr, lc, ar, ac))   # (copies)
+    if not eom._identity:   # coordinate -> its primary's position
+        pos = np.empty(eom.M, dtype=i64)
+        pos[p] = np.arange(n)
+        lp, ap = pos[lp], pos[ap]
+    ls, as_ = np.array(ls, float), np.array(as_, float)
+    eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
+    sL, sA = np.zeros(nel), np.zeros(nel)
+    eL[lr], sL[lr], eA[ar], sA[ar] = lp, ls, ap, as_
+    ms = eom.masses
+    P = np.array(eom._P, float, order="C")
+    return (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, np.array(ms._turning, i64),
+            np.array(ms._turned_by, i64))
+
+
 class TreeIntegrator:
     """DOP853 on the compiled right-hand side of an all-primary, constant-load model.
 
@@ -546,33 +596,22 @@ class TreeIntegrator:
 
     def __init__(self, eom):
         g = eom.geom
-        (lr, lc, ls), (ar, ac, as_) = g.SL_entries, g.SA_entries   # one entry a row at most
         p = eom.primary
         n, nel = p.size, g.nel
-        i64 = np.int64
-        # copies: a plan's entries are read-only arrays, which numba would compile for anew
-        lr, lp, ar, ap = (np.array(x, i64) for x in (lr, lc, ar, ac))
-        if eom._identity:        # the primaries are the coordinates in order (a chain)
-            rot, applied = eom._rot, eom._fixed
-        else:                    # coordinate -> its primary's position
-            pos = np.empty(eom.M, dtype=i64)
-            pos[p] = np.arange(n)
-            lp, ap = pos[lp], pos[ap]
-            rot, applied = eom._rot[np.ix_(p, p)], eom._fixed[p]
-        ls, as_ = np.array(ls, float), np.array(as_, float)
-        # per element: the position its length / angle follows (-1: none), the sign
-        eL, eA = np.full(nel, -1, i64), np.full(nel, -1, i64)
-        sL, sA = np.zeros(nel), np.zeros(nel)
-        eL[lr], sL[lr], eA[ar], sA[ar] = lp, ls, ap, as_
+        # writable (numba compiles anew for read-only arrays); the kernels only read them
+        (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, turning, turned_by) = part(
+            g.plan, "tree index", lambda: _index(eom), read_only=False)
+        ms = eom.masses
+        W, wy, rot = np.empty((nel, nel)), np.empty(nel), np.empty((n, n))
+        mass_terms(P, ms.m0, ms.I0, turning, turned_by, eA, float(eom.gravity), W, wy, rot)
+        applied = np.ascontiguousarray(eom._fixed if eom._identity else eom._fixed[p], float)
         self.eom = eom
         self.n = n
         self.ip = (eL, eA, lr, lp, ar, ap)
         self.fail = np.zeros(2 * n + 3)
-        contiguous = np.ascontiguousarray
-        self.fp = (contiguous(g.cl, float), contiguous(g.alc, float), sL, sA, ls,
-                   as_, contiguous(eom._W, float), eom._weight.real.copy(),
-                   eom._weight.imag.copy(), contiguous(rot, float),
-                   contiguous(applied, float), self.fail, *workspace(n, nel))
+        # (Geometry's cl and alc: contiguous float arrays of this run's values)
+        self.fp = (g.cl, g.alc, sL, sA, ls, as_, W, np.zeros(nel), wy, rot, applied,
+                   self.fail, *workspace(n, nel))
         self.coef = coefficients()
         self.evaluations = 0
         self.max_evals = int(max(64, self.WORK_PER_CALL / (nel * nel + n ** 3 + 100)))
