@@ -417,9 +417,10 @@ class Geometry:
         """(nj, 2): every joint's x, y from its element path."""
         return np.asarray(self.P @ self.element_vectors(q))
 
-    def joint_kinematics(self, q, qd, qdd, terms=None):
+    def joint_kinematics(self, q, qd, qdd, joints=None):
         """Joint positions, velocities and accelerations, each (nj, 2), read-only;
-        ``terms``: :meth:`element_terms` (q, qd, qdd) when the caller has them.
+        ``joints``: P @ :meth:`element_terms` (q, qd, qdd), (nj, 6), when the caller has
+        it (the compiled rows).
 
         The last state's are kept: an output row asks twice at one state (the structure's
         inertia loads, then the row itself)."""
@@ -429,9 +430,8 @@ class Geometry:
             key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
             if self._last_joints is not None and self._last_joints[0] == key:
                 return self._last_joints[1]
-        if terms is None:
-            terms = self.element_terms(q, qd, qdd)
-        x = np.asarray(self.P @ terms)   # (nj, 6): one product
+        # (nj, 6): one product
+        x = np.asarray(self.P @ self.element_terms(q, qd, qdd)) if joints is None else joints
         if key is not None:
             x.setflags(write=False)      # the views below are read-only too
         out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])

@@ -187,8 +187,8 @@ def _rigid_l(order=(1, 2, 3)):
 ], ids=["telescope", "rigid-L", "rigid-L-312", "chain9", "chain50"])
 def test_kernel_derivative_and_energy_match_the_numpy_path(build):
     """The compiled rhs (Mq's lower triangle in the primaries' order), the energy from
-    its Cholesky factor and the element terms of a row against free_accelerations,
-    eom.energy and Geometry.element_terms, to 1e-12."""
+    its Cholesky factor and the joints' kinematics of a row against free_accelerations,
+    eom.energy and Geometry's, to 1e-12."""
     from test_fast_paths import forward
     fwd = forward(build())
     y0, q0 = fwd.initial_state(fwd.setup.model)
@@ -209,12 +209,13 @@ def test_kernel_derivative_and_energy_match_the_numpy_path(build):
         T0, V0 = eom.energy(q, qd)
         assert abs(T - T0) <= 1e-12 * max(1.0, T0)
         assert abs(V - V0) <= 1e-12 * max(1.0, abs(V0))
-        # the element terms of the row (the joints' kinematics) against Geometry's
+        # the joints' kinematics of the row against Geometry's
         qdd = np.zeros(M)
         qdd[p] = dy[n:2 * n]
-        terms = fwd.setup.geom.element_terms(q, qd, qdd)
-        assert np.abs(comp.element_terms(0.5, y) - terms).max() <= \
-            1e-12 * max(1.0, np.abs(terms).max())
+        g = fwd.setup.geom
+        joints = g.P @ g.element_terms(q, qd, qdd)
+        assert np.abs(comp.joint_terms(0.5, y) - joints).max() <= \
+            1e-12 * max(1.0, np.abs(joints).max())
 
 
 def test_rows_carry_the_values_of_their_own_state(monkeypatch):

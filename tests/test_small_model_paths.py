@@ -162,12 +162,25 @@ def test_user_parts_without_weights_are_load_parts_own():
 
 
 @pytest.mark.parametrize("jit", ["1", "0"])
-def test_chain_warns_that_its_structure_cannot_take_the_masses(jit, monkeypatch):
+def test_chain_warns_that_it_has_no_structure(jit, monkeypatch):
     """The same warning on the compiled path and on the numpy path."""
     from dames_core import compiled
     monkeypatch.setenv("DAMES_JIT", jit)
     r = api.run(chain_model(3), rtol=1e-6, atol=1e-6)
     assert r.warnings == [
-        "no structure output from t = 0 on: t = 0: joint(s) 2, 3, 4 carry a mass or inertia "
-        "load but no non-virtual element ends there: the structure cannot take the load"]
+        "no structure output from t = 0 on: t = 0: every element is virtual (ar = ami = 0): "
+        "there is no structure to carry the loads"]
     assert r.info["compiled"] is compiled.enabled() and "primary_loads" not in r.extras
+
+
+def test_a_loaded_joint_that_no_elastic_element_reaches_stops_the_structure_output():
+    """Element 1 elastic (clamped at joint 1), element 2 virtual: joint 3's mass has
+    nowhere to go in the structure; the motion goes on, the structure output stops."""
+    m = chain_model(2)
+    e = m.elements[0]
+    e.ar, e.ami, e.N = 1e-4, 1e-8, (7, 7, 7, 1, 2, 3)
+    r = api.run(m, rtol=1e-6, atol=1e-6)
+    assert r.warnings == [
+        "no structure output from t = 0 on: t = 0: joint(s) 3 carry a mass or inertia load "
+        "but no non-virtual element ends there: the structure cannot take the load"]
+    assert np.isfinite(r.q).all()

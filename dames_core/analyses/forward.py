@@ -204,7 +204,7 @@ class Forward:
             q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
             q[p], qd[p], qdd[p] = y[:n], y[n:2 * n], dy[n:2 * n]
         # the joints' kinematics from the compiled row: the structure and the row ask
-        self.setup.geom.joint_kinematics(q, qd, qdd, terms=compiled.element_terms(t, y))
+        self.setup.geom.joint_kinematics(q, qd, qdd, joints=compiled.joint_terms(t, y))
         if self._drives is None:      # constant on this path
             # fpc(k) alone: the fixed user parts are usl = 0 plus fpc(k) on coordinate
             # k (validate: one record per k)

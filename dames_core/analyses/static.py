@@ -9,10 +9,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import AnalysisFailure
 from ..plan import part
 from ..structure import Structure
 from ..structure_loads import LoadVector
 from .common import Setup, keeping_partial
+
+
+#: why a model whose elements are all virtual has no structure output (its structure
+#: would have no freedom, no support and no element: loads would have nowhere to go)
+NO_STRUCTURE = ("every element is virtual (ar = ami = 0): there is no structure to carry "
+                "the loads")
 
 
 class StructureStep:
@@ -42,6 +49,8 @@ class StructureStep:
 
     def row(self, t, q, qd, qdd):
         """dict of add_row keywords: X, element_loads and the extras at this state."""
+        if not self.structure.elastic.size:   # (a chain of rigid massless rods)
+            raise AnalysisFailure(NO_STRUCTURE, time=t)
         uc = self.setup.uc
         usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
         P, P_held = self.loads.assemble(t, q, qd, qdd, usl)

@@ -30,6 +30,8 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
 N_STAGES, N_EXTENDED = 12, 16
 
+_EPS = float(np.finfo(float).eps)
+
 # status codes of advance()
 RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING, NOT_FINITE = 0, 1, 2, 3, 4, 5
 
@@ -280,6 +282,22 @@ def mass_terms(P, m, I, turning, turned_by, eA, g, W, wy, rot):
         c = eA[turned_by[k]]
         if c >= 0:
             rot[c, c] += I[turning[k]]
+
+
+@njit(cache=True, nogil=True)
+def joint_terms(row, ip, fp, P, terms, out):
+    """P @ :func:`element_terms`: the joints' positions, velocities and accelerations
+    (nj, 6) of an output row."""
+    element_terms(row, ip, fp, terms)
+    nj, nel = P.shape
+    for j in range(nj):
+        for c in range(6):
+            out[j, c] = 0.0
+        for e in range(nel):
+            p = P[j, e]
+            if p != 0.0:
+                for c in range(6):
+                    out[j, c] += p * terms[e, c]
 
 
 @njit(cache=True, nogil=True)
@@ -607,6 +625,7 @@ class TreeIntegrator:
         applied = np.ascontiguousarray(eom._fixed if eom._identity else eom._fixed[p], float)
         self.eom = eom
         self.n = n
+        self._P, self._terms = P, np.empty((nel, 6))
         self.ip = (eL, eA, lr, lp, ar, ap)
         self.fail = np.zeros(2 * n + 3)
         # (Geometry's cl and alc: contiguous float arrays of this run's values)
@@ -624,11 +643,13 @@ class TreeIntegrator:
         row = self._row(t, y)
         return row[N:2 * N], float(row[-2]), float(row[-1])
 
-    def element_terms(self, t, y):
-        """The (nel, 6) element terms (:meth:`Geometry.element_terms`) of an output
-        state, from its row (one compiled call instead of a dozen numpy ones)."""
-        out = np.empty((self.fp[0].size, 6))
-        element_terms(self._row(t, y), self.ip, self.fp, out)
+    def joint_terms(self, t, y):
+        """P @ :meth:`Geometry.element_terms`: the (nj, 6) joint positions, velocities
+        and accelerations of an output state, from its row (one compiled call instead of
+        a dozen numpy ones; :meth:`Geometry.joint_kinematics`)."""
+        P = self._P
+        out = np.empty((P.shape[0], 6))
+        joint_terms(self._row(t, y), self.ip, self.fp, P, self._terms, out)
         return out
 
     def _row(self, t, y):
@@ -662,7 +683,7 @@ class TreeIntegrator:
         S[0] = y0
         st = np.empty(8)
         row = np.empty(2 * N + 2)
-        rtol = max(float(rtol), 100 * np.finfo(float).eps)   # as scipy's validate_tol
+        rtol = max(float(rtol), 100 * _EPS)   # as scipy's validate_tol
         atol = float(atol)
         status, nev = start(grid, rtol, atol, MIN_STEP_FRACTION, S, st, row, self.ip,
                             self.fp)
