@@ -92,11 +92,13 @@ def registered(key) -> dict | None:
     """The plan of a topology that validate() found clean, or None."""
     if key is None:
         return None
-    with _lock:
-        plan = _plans.get(key)
-        if plan is not None:
+    plan = _plans.get(key)   # (each OrderedDict call is atomic: no lock needed to read)
+    if plan is not None:
+        try:
             _plans.move_to_end(key)
-        return plan
+        except KeyError:      # evicted by another thread meanwhile: still a good plan
+            pass
+    return plan
 
 
 def register(key, plan: dict) -> None:

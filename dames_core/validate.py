@@ -100,8 +100,8 @@ def validate(model, keep: dict | None = None) -> list[Problem]:
     if elastic:   # (virtual elements may have any length)
         _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, roles, grouped, geometry, q0, r)
-    sections = _code(model, r)
-    _constraint_count(model, r, sections, keep)
+    sections = _code(model, r, plan)
+    _constraint_count(model, r, sections, keep, plan)
     _loop_independence(model, geometry, q0, r)
     return r.problems
 
@@ -818,29 +818,41 @@ def _usercode():
     return usercode
 
 
-def _code(model, r):
+def _code(model, r, plan=None):
     """Every compile error of the three sections, at its line and column (any kd: a
-    static analysis runs #usload too).  Returns the compiled sections when all compile."""
+    static analysis runs #usload too).  Returns the compiled sections when all compile
+    (kept in the topology ``plan``: its key holds their text)."""
+    if plan is not None and "sections" in plan:
+        return plan["sections"]
     sections, errors = _usercode().compile_model_code(model)
     for exc in errors:
         r.error("code", None, _code_place(exc), exc.message)
-    return None if errors else sections
+    if errors:
+        return None
+    if plan is not None:
+        plan["sections"] = sections
+    return sections
 
 
-def _constraint_count(model, r, sections=None, keep=None):
+def _constraint_count(model, r, sections=None, keep=None, plan=None):
     """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons (``sections``:
     :func:`_code`'s; the UserCode goes to ``keep``: the run's Setup builds on it instead
-    of compiling and running #uscons again)."""
+    of compiling and running #uscons again).  A #uscons that reads no state gives the
+    same counts to every model of the topology ``plan``: they are kept there."""
     c = model.char
     if c.kd not in (0, 1, 3) or not r.ok("code", None):
         return   # static analysis (kd = 2) solves no position; or the code is reported
     UserCode = _usercode().UserCode
+    counts = plan.get("uscons counts") if plan is not None and sections is not None else None
     try:   # runs #uscons once at the initial state; derivatives are the run's business
-        uc = UserCode(model, sections, derive=False, check=False) if sections is not None \
-            else UserCode.from_model(model, derive=False, check=False)
+        uc = UserCode(model, sections, derive=False, check=False, counts=counts) \
+            if sections is not None else UserCode.from_model(model, derive=False, check=False)
     except LanguageError as exc:
         r.error("code", None, _code_place(exc), exc.message)
         return
+    if counts is None and plan is not None and sections is not None and \
+            uc.fixed_counts is not None:
+        plan["uscons counts"] = uc.fixed_counts
     if keep is not None:
         keep["usercode"] = uc
     h, w = int(uc.ntc), int(uc.nsc)

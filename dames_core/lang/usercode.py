@@ -97,7 +97,10 @@ def check_model_code(model) -> list:
 class UserCode:
     """The three sections of a model, ready to evaluate (see the module docstring)."""
 
-    def __init__(self, model, sections, derive=True, check=True):
+    def __init__(self, model, sections, derive=True, check=True, counts=None):
+        """``counts``: (ntc, nsc) of these sections when known (:attr:`fixed_counts`
+        of an earlier UserCode of the same text, M and npc), else #uscons runs once at
+        the initial state to give them."""
         self.M, self.npc = int(model.char.nco), int(model.char.npc)
         self.sections = sections
         self.check = check
@@ -109,13 +112,23 @@ class UserCode:
         self._constant = {name: not _reads_state(sec) for name, sec in sections.items()}
         self._cache = {}       # section name -> outputs of a constant section
         self._checked = {}     # 'position'/'acceleration' -> the last time checked
-        q, qd = _initial_state(model)
-        out = self._run(cons, 0.0, q, qd, 1.0)
-        self.ntc, self.nsc = (self._count(out, n) for n in ("ntc", "nsc"))
+        if counts is None:
+            q, qd = _initial_state(model)
+            out = self._run(cons, 0.0, q, qd, 1.0)
+            counts = tuple(self._count(out, n) for n in ("ntc", "nsc"))
+        self.ntc, self.nsc = counts
         self.n = self.ntc + self.nsc
         self.derivatives, self.derivation_note = None, "derivation is off"
         if derive:
             self._derive()
+
+    @property
+    def fixed_counts(self) -> tuple | None:
+        """(ntc, nsc) when #uscons gives them whatever the model's values (it reads and
+        writes no state), else None."""
+        if self._constant["uscons"] and not self._cons.writes_state:
+            return self.ntc, self.nsc
+        return None
 
     def for_run(self, derive=True, check=True) -> "UserCode":
         """This code, built with derive and check off (validate()'s, from the same model),
