@@ -1,4 +1,4 @@
-"""``python3 -m bench [--cases 1,2] [--sizes 2=2,8 5=1000] [--repeats 5] [--smoke]``.
+"""``python3 -m bench [--cases 1,2] [--sizes 2=2,8 5=1000] [--repeats 11] [--smoke]``.
 
 Runs the cases of issue 10, prints one table (Markdown) and writes JSON
 (``bench/results.json`` for a full run): per row the wall time min/median over the repeats,
@@ -20,7 +20,7 @@ from . import cases
 
 @dataclass
 class Config:
-    repeats: int = 5
+    repeats: int = 11   # (a median of 5 sub-millisecond runs on a shared machine swings 20 %)
     smoke: bool = False
     sizes: dict = field(default_factory=dict)   # case -> list of sizes
     sympy_max: int = 16        # Kane + lambdify generation grows steeply beyond
@@ -46,7 +46,7 @@ def build_parser():
     p.add_argument("--cases", default="1,2,3,4,5,6,7", help="comma-separated case numbers")
     p.add_argument("--sizes", nargs="*", metavar="CASE=N,...",
                    help="sizes per case: 2 = chain links, 4 = steps, 5 = freedoms")
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=11)
     p.add_argument("--smoke", action="store_true",
                    help="each case once at its smallest size (the CI smoke run)")
     p.add_argument("--sympy-max", type=int, default=16, help="largest N for the sympy route")

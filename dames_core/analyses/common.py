@@ -1,6 +1,7 @@
 """What every analysis needs: user code, geometry, kinematics, the time grid, rows."""
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 
 import numpy as np
@@ -34,7 +35,7 @@ def time_grid(model) -> np.ndarray:
         raise ModelError([Problem("characteristic", None, "dt",
                                   f"tt / dt = {tt:g} / {dt:g} = {steps:.3g} time steps is more "
                                   f"than DAMES runs ({MAX_STEPS:.0e}); use a larger dt")])
-    n = int(np.floor(steps + 1e-9))
+    n = math.floor(steps + 1e-9)   # (a float: steps <= MAX_STEPS)
     return dt * np.arange(n + 1)
 
 
