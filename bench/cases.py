@@ -306,8 +306,10 @@ def case_6(cfg):
     calls = 200 if cfg.smoke else 20_000
     section, ti, tiv, tia = uc.sections["uscons"], q.tolist(), qd.tolist(), qd.tolist()
     out = []
-    # the section itself (lists in, outputs out, NaN check), then the UserCode contract
-    # calls that add the sympy-derived partials and the (ntc+nsc, M) arrays
+    # the section itself (lists in, outputs out, NaN check): the issue's "one evaluation
+    # of a compiled expression section", held to 5 us; then the UserCode calls a run
+    # makes, which add the sympy-derived partials (a second compiled function) and the
+    # (ntc+nsc, M) arrays, reported beside it
     for name, fn in (("section call", lambda: section(ti, tiv, tia, 0.1, 1.0)),
                      ("position", lambda: uc.position(0.1, q, qd)),
                      ("acceleration_terms", lambda: uc.acceleration_terms(0.1, q, qd))):
@@ -318,8 +320,8 @@ def case_6(cfg):
         us = 1e6 * m["median"] / calls
         out.append(row(6, "compiled #uscons (Example 4)", name, "DAMES", m, per="us per call",
                        per_value=us, setting=f"{calls} calls per repeat",
-                       target="<= 5 us" if name != "acceleration_terms" else "",
-                       met=bool(us <= 5.0) if name != "acceleration_terms" else None))
+                       target="<= 5 us" if name == "section call" else "",
+                       met=bool(us <= 5.0) if name == "section call" else None))
     # accuracy: the derived partials G against central differences of g
     h, G = 1e-6, uc.position(0.1, q, qd)[1]
     fd = np.column_stack([(uc.position(0.1, q + h * e, qd)[0] - uc.position(0.1, q - h * e, qd)[0])
