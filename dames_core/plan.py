@@ -17,9 +17,10 @@ group the reactions); a model with a negative ar, ami, xma, xmoi or den has no p
 
 Only models below ``NUMPY_FROM`` elements and joints have plans (their fixed cost is
 what a plan saves; a large model's key would cost more).  A plan is registered for
-later models only when validate() found no problem at all; the parts are read-only
-arrays and immutable values, so threads share them (two building one part at once
-build the same thing; the last one stays).
+later models only when validate()'s characteristic and topology checks found no error
+(the topology checks' warnings are kept with it and given again); the parts are
+read-only arrays and immutable values, so threads share them (two building one part at
+once build the same thing; the last one stays).
 """
 from __future__ import annotations
 
@@ -55,8 +56,7 @@ def topology_key(model):
     (validate's messages show their values); a value that cannot be hashed.
 
     Numbers compare by value (2.0 and numpy's 2 are 2): the parts read them with int()
-    and float(), as the checks do; a part that shows a number as it was typed (the
-    labels of the primary records) is not kept."""
+    and float(), as the checks do (the labels too)."""
     els, joints = model.elements, model.joints
     if len(els) >= _NUMPY_FROM or len(joints) >= _NUMPY_FROM:
         return None

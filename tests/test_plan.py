@@ -586,3 +586,9 @@ def test_numbers_typed_otherwise_run_as_without_plans(m1, to):
     with _NoPlans():
         expected = _run(m1)
     _assert_same(expected, _run(m1), "m1 after the retyped model's plan")
+
+
+def test_the_plans_size_limit_is_the_geometrys():
+    """plan keeps its own copy of NUMPY_FROM (geometry imports plan): the same number."""
+    from dames_core import geometry
+    assert plan._NUMPY_FROM == geometry.NUMPY_FROM
