@@ -185,6 +185,8 @@ def element_columns(model) -> Columns | None:
 
 
 _SIGNED = ("ivl", "ialv", "igiv", "igtv")
+_VALUES = attrgetter("cl", "alc", "gic", "gtc")
+_SCALE = np.array([1.0, DEG, DEG, DEG])   # cl as it is, the angles to radians
 
 
 def _read_columns(cols: Columns) -> dict | None:
@@ -212,11 +214,9 @@ class Geometry:
         if read:
             self.cl = read["cl"].copy()
             self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
-        else:
-            self.cl = np.array([float(e.cl) for e in els])
-            self.alc = np.array([float(e.alc) * DEG for e in els])
-            self.gic = np.array([float(e.gic) * DEG for e in els])
-            self.gtc = np.array([float(e.gtc) * DEG for e in els])
+        else:   # one conversion of the four fields of every element
+            self.cl, self.alc, self.gic, self.gtc = \
+                (np.array(list(map(_VALUES, els)), float).reshape(-1, 4) * _SCALE).T.copy()
         (self.element_numbers, self.joint_numbers, self.element_index, self.joint_index,
          self.SL, self.SA, self.SGI, self.SGT, self.SL_entries, self.SA_entries, self.C,
          self.nii, self.nti, self.virtual, self._path_source) = \

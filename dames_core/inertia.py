@@ -12,10 +12,14 @@ Everything is vectorised over joints; ``Geometry`` supplies the element terms.
 """
 from __future__ import annotations
 
+from operator import attrgetter
+
 import numpy as np
 
 from .geometry import Geometry
 from .plan import part
+
+_MASSES = attrgetter("xma", "xmoi")
 
 
 class MassModel:
@@ -23,8 +27,9 @@ class MassModel:
 
     def __init__(self, model, geom: Geometry):
         self.geom = geom
-        self.m0 = np.array([float(j.xma) for j in model.joints])
-        self.I0 = np.array([float(j.xmoi) for j in model.joints])
+        # rows of one (2, nj) array: one conversion of both fields of every joint
+        self.m0, self.I0 = \
+            np.array(list(map(_MASSES, model.joints)), float).reshape(-1, 2).T.copy()
         vm = list(model.variable_masses)
         self.vm_den = np.array([float(v.den) for v in vm]) if vm else np.zeros(0)
         (self.rot_element, self._turning, self._turned_by, self.vm_joint, self.vm_e1,

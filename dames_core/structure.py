@@ -26,6 +26,7 @@ that are positive definite are factored by a nested-dissection Cholesky; any oth
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import attrgetter
 
 import numpy as np
 import scipy.linalg as sla
@@ -37,6 +38,8 @@ from .freedoms import SLOTS, freedom_roles
 from .geometry import Geometry
 from .ordering import nested_dissection
 from .plan import part
+
+_SECTION = attrgetter("ar", "ami")   # an element's cross-section values
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
@@ -108,8 +111,8 @@ class Structure:
          self.reaction_labels, self.driving_labels, self.slot_group, self.n_reactions,
          self._held, self.driving_groups) = part(g.plan, "structure", lambda: self._index(model))
         els = [model.elements[i] for i in self.elastic.tolist()]
-        self.area = np.array([float(e.ar) for e in els])
-        self.inertia = np.array([float(e.ami) for e in els])
+        self.area, self.inertia = \
+            np.array(list(map(_SECTION, els)), float).reshape(-1, 2).T.copy()
         self.sparse = self.n_active > SPARSE_FROM
         self._k_flat = None           # the assembly's index arrays, at the first stiffness()
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
