@@ -178,6 +178,13 @@ class Columns:
         return None if ar is None or ami is None else (ar == 0) & (ami == 0)
 
 
+def value_rows(records, fields, width: int) -> np.ndarray:
+    """(width, n): ``width`` real fields of every record (``fields``: their attrgetter) as
+    C-contiguous float rows, in one conversion (a numpy call a field costs more for a
+    few records)."""
+    return np.array(list(map(fields, records)), float).reshape(-1, width).T.copy()
+
+
 def element_columns(model) -> Columns | None:
     """The :class:`Columns` of the model's elements when there are enough to pay for
     numpy (else None: one value at a time is cheaper)."""
@@ -186,7 +193,7 @@ def element_columns(model) -> Columns | None:
 
 _SIGNED = ("ivl", "ialv", "igiv", "igtv")
 _VALUES = attrgetter("cl", "alc", "gic", "gtc")
-_SCALE = np.array([1.0, DEG, DEG, DEG])   # cl as it is, the angles to radians
+_SCALE = np.array([[1.0], [DEG], [DEG], [DEG]])   # cl as it is, the angles to radians
 
 
 def _read_columns(cols: Columns) -> dict | None:
@@ -215,8 +222,7 @@ class Geometry:
             self.cl = read["cl"].copy()
             self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
         else:   # one conversion of the four fields of every element
-            self.cl, self.alc, self.gic, self.gtc = \
-                (np.array(list(map(_VALUES, els)), float).reshape(-1, 4) * _SCALE).T.copy()
+            self.cl, self.alc, self.gic, self.gtc = value_rows(els, _VALUES, 4) * _SCALE
         (self.element_numbers, self.joint_numbers, self.element_index, self.joint_index,
          self.SL, self.SA, self.SGI, self.SGT, self.SL_entries, self.SA_entries, self.C,
          self.nii, self.nti, self.virtual, self._path_source) = \

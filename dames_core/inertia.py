@@ -16,7 +16,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from .geometry import Geometry
+from .geometry import Geometry, value_rows
 from .plan import part
 
 _MASSES = attrgetter("xma", "xmoi")
@@ -27,9 +27,7 @@ class MassModel:
 
     def __init__(self, model, geom: Geometry):
         self.geom = geom
-        # rows of one (2, nj) array: one conversion of both fields of every joint
-        self.m0, self.I0 = \
-            np.array(list(map(_MASSES, model.joints)), float).reshape(-1, 2).T.copy()
+        self.m0, self.I0 = value_rows(model.joints, _MASSES, 2)
         vm = list(model.variable_masses)
         self.vm_den = np.array([float(v.den) for v in vm]) if vm else np.zeros(0)
         (self.rot_element, self._turning, self._turned_by, self.vm_joint, self.vm_e1,

@@ -35,7 +35,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
-from .geometry import Geometry
+from .geometry import Geometry, value_rows
 from .ordering import nested_dissection
 from .plan import part
 
@@ -111,8 +111,7 @@ class Structure:
          self.reaction_labels, self.driving_labels, self.slot_group, self.n_reactions,
          self._held, self.driving_groups) = part(g.plan, "structure", lambda: self._index(model))
         els = [model.elements[i] for i in self.elastic.tolist()]
-        self.area, self.inertia = \
-            np.array(list(map(_SECTION, els)), float).reshape(-1, 2).T.copy()
+        self.area, self.inertia = value_rows(els, _SECTION, 2)
         self.sparse = self.n_active > SPARSE_FROM
         self._k_flat = None           # the assembly's index arrays, at the first stiffness()
         self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
