@@ -77,7 +77,12 @@ class EvaluationError(LanguageError):
 
 @dataclass
 class Problem:
-    """One validation problem: where it is and a sentence a user understands."""
+    """One validation problem: where it is and a sentence a user understands.
+
+    The place is structured, never text to parse: the record kind and number and the
+    thesis field; for a code section its ``section`` and the ``line`` and ``column`` in
+    it; for a record of a model read from a deck, ``line`` and ``column`` of that field
+    in the deck (``section`` None)."""
 
     record: str            # 'characteristic', 'element', 'loop', 'joint', 'variable mass',
                            # 'primary', 'estimates', 'code'
@@ -85,8 +90,17 @@ class Problem:
     field: str | None      # thesis field name ('nii', 'N4', 'ivl', ...) or None
     message: str
     severity: str = "error"  # 'error' or 'warning'
+    section: str | None = None   # 'uscons', 'usload' or 'drive' for a code problem
+    line: int | None = None      # 1-based: in the section, or in the deck
+    column: int | None = None    # 1-based, with line
 
     def where(self) -> str:
+        if self.section is not None:
+            s = f"#{self.section}"
+            if self.line is not None:
+                s += f" line {self.line}" + (f", col {self.column}"
+                                             if self.column is not None else "")
+            return s
         s = self.record + (f" {self.number}" if self.number is not None else "")
         if self.field:
             s += f", field {self.field}"

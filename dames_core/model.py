@@ -205,6 +205,10 @@ class Model:
     settings: Settings = field(default_factory=Settings)
     source: str | None = None   # the file it was loaded from, if any (not saved)
     comments: str = ""          # free text / the deck's header comments (kept on round trip)
+    #: where each record field stood in the deck it was read from, (record, number,
+    #: field) -> (line, column), 1-based (field None: the record's first number); the
+    #: names are those of :class:`~dames_core.errors.Problem`.  Not saved.
+    locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     # -- convenient views -------------------------------------------------------------
     @property
@@ -271,4 +275,5 @@ class Model:
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("source", None)
+        d.pop("locations", None)
         return d
