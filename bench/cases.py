@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dames_core import api
+from dames_core import api, prepare
 
 from . import chain, frames, peer_exudyn, peer_sympy
 from .timing import interleaved, measure
@@ -258,7 +258,8 @@ def case_5(cfg):
         model = frames.frame_model(*frames.frame_size(f))
         n_top = model.code.usload.count("usl(")
         q = np.zeros(0)
-        step = StructureStep(Setup(model, api.options_for(model, {}), kind="static"))
+        _, assembly = prepare(model)
+        step = StructureStep(Setup(assembly, api.options_for(model, {}), kind="static"))
         st = step.structure
         P, held = step.loads.assemble(0.0, q, q, q, step.setup.uc.loads(0.0, q, q, q))
 

@@ -1,37 +1,28 @@
 """The one door into the core: ``load`` a model, ``run`` its analysis."""
 from __future__ import annotations
 
-import functools
-import sys
-from dataclasses import dataclass
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
+from threadpoolctl import ThreadpoolController
+
+from .analyses import solver_for
+from .assembly import Assembly, prepare
 from .errors import Cancelled, DamesError, ModelError, UsageError
+from .io import read_model, write_model
 from .model import Model, run_option_fields
-from .results import Results
-
-
-@dataclass
-class Progress:
-    """What an analysis reports as it goes (one per output step or iteration)."""
-
-    step: int            # output steps done (or iteration number for kd = 3)
-    total: int | None    # expected number of steps, None when unknown
-    time: float | None   # the current time (None for kd = 3)
-    message: str = ""
-    partial: Results | None = None   # set on request only (costly); GUI previews
+from .results import Progress, Results
 
 
 def load(path) -> Model:
     """Read a deck (``.dat``) or a project (``.dames``), whatever its extension says."""
-    from .io import read_model
     return read_model(Path(path))
 
 
 def save(model: Model, path) -> None:
     """Write a project (``.dames``) or a deck (``.dat``), atomically."""
-    from .io import write_model
     write_model(model, Path(path))
 
 
@@ -49,90 +40,75 @@ def options_for(model: Model, overrides: dict) -> dict:
     return opts
 
 
-def iterate(model: Model, **options) -> Iterator[Progress]:
+def iterate(model: Model | Assembly, *, single_blas_thread: bool = True,
+            **options) -> Iterator[Progress]:
     """The analysis as a generator of Progress; its return value is the Results.
 
-    Validates first: a model with errors raises :class:`ModelError`, listing all.
+    ``model``: a Model, prepared first (:func:`~dames_core.assembly.prepare`: a model
+    with errors raises :class:`ModelError`, listing all), or an Assembly.
+    ``single_blas_thread``: the run's linear algebra on one BLAS thread
+    (:func:`one_blas_thread`); False leaves the BLAS libraries' threads as they are.
     """
-    checks, analyses, VALIDATED = _analysis_modules()
-    kept = {}
-    problems = [p for p in checks.validate(model, keep=kept) if p.severity == "error"]
-    if problems:
-        raise ModelError(problems)
-    opts = options_for(model, options)
-    # the run starts from validate's geometry and freedom roles (Setup): at 1e5
-    # freedoms each costs ~0.3 s to build again; the model is a snapshot from here on
-    opts[VALIDATED] = dict(kept, model=model)
-    solve = analyses.solver_for(model.kind)
-    return _single_threaded_blas(solve(model, opts))
+    assembly = model if isinstance(model, Assembly) else _prepared(model)
+    opts = options_for(assembly.model, options)
+    gen = solver_for(assembly.kind)(assembly, opts)
+    return _one_blas_thread_for(gen) if single_blas_thread else gen
 
 
-@functools.cache
-def _analysis_modules():
-    """(dames_core.validate, dames_core.analyses, Setup's hand-over key), imported on the
-    first run (they import this module) and kept: an import statement costs ~10 us of a
-    short run, cold (the modules, not their functions: a test may replace those)."""
-    from . import analyses, validate
-    from .analyses.common import VALIDATED
-    return validate, analyses, VALIDATED
+def _prepared(model: Model) -> Assembly:
+    problems, assembly = prepare(model)
+    if assembly is None:
+        raise ModelError([p for p in problems if p.severity == "error"])
+    return assembly
 
 
-def _single_threaded_blas(gen):
-    """Run the analysis with one BLAS thread.
-
-    The systems of a time step are small: with OpenBLAS's threads a 128 x 128
-    Cholesky took 235 ms on a loaded 2-core machine instead of 0.7 ms.
-    """
-    blas, thread_counts = _blas_controller()
-    if all(count() == 1 for count in thread_counts):
-        return (yield from gen)   # one thread already: limit() would cost more than the run
-    with blas.limit(limits=1):
+def _one_blas_thread_for(gen):
+    with one_blas_thread():
         return (yield from gen)
 
 
-_blas = None   # (the BLAS libraries' ThreadpoolController, their thread-count getters,
-#                len(sys.modules) at its scan)
+_blas_lock = threading.Lock()
+_blas = dict(controller=None, limiter=None, users=0)
 
 
-def _blas_controller():
-    """The loaded BLAS libraries and a getter of each one's thread count, scanned once
-    rather than at every run.
+@contextmanager
+def one_blas_thread():
+    """The BLAS libraries on one thread while any run is inside (concurrency-safe: the
+    first run in sets the limit, the last one out restores the libraries' own).
 
-    threadpoolctl's scan of the loaded libraries costs ~1 ms, more than a short run
-    itself; a library can only come with a new module, so a changed module count
-    scans again.  An OpenBLAS's count is read by its own C function (threadpoolctl's
-    property finds the symbol again at every call: ~20 us of a short run, cold).
-    """
-    global _blas
-    count = len(sys.modules)
-    if _blas is None or _blas[2] != count:
-        from threadpoolctl import ThreadpoolController
-        blas = ThreadpoolController().select(user_api="blas")
-        _blas = (blas, tuple(map(_thread_count, blas.lib_controllers)), len(sys.modules))
-    return _blas[:2]
-
-
-def _thread_count(lib):
-    """A function of no arguments giving the thread count of the BLAS ``lib``."""
-    if getattr(lib, "internal_api", None) == "openblas":
-        name = "omp_get_max_threads" if getattr(lib, "threading_layer", None) == "openmp" \
-            else "openblas_get_num_threads"
-        get = getattr(lib, "_get_symbol", lambda name: None)(name)
-        if get is not None:
-            return get
-    return lib.get_num_threads
+    The systems of a time step are small: OpenBLAS's default thread pool made a
+    128 x 128 Cholesky hundreds of times slower on a loaded 2-core machine
+    (docs/performance.md).  The libraries are those loaded at the first run (numpy's
+    and scipy's, imported with dames_core).  The ``dames`` and ``dames-gui`` commands
+    also limit BLAS to one thread for the whole process."""
+    with _blas_lock:
+        if _blas["users"] == 0:
+            if _blas["controller"] is None:
+                _blas["controller"] = ThreadpoolController()
+            _blas["limiter"] = _blas["controller"].limit(limits=1, user_api="blas")
+        _blas["users"] += 1
+    try:
+        yield
+    finally:
+        with _blas_lock:
+            _blas["users"] -= 1
+            if _blas["users"] == 0:
+                _blas["limiter"].restore_original_limits()
+                _blas["limiter"] = None
 
 
-def run(model: Model, *, progress: Callable[[Progress], None] | None = None,
-        cancel: Callable[[], bool] | None = None, **options) -> Results:
-    """Run the model's analysis (chosen by kd and npc) to the end.
+def run(model: Model | Assembly, *, progress: Callable[[Progress], None] | None = None,
+        cancel: Callable[[], bool] | None = None, single_blas_thread: bool = True,
+        **options) -> Results:
+    """Run the analysis (chosen by kd and npc) of a Model, an Assembly or a model file
+    to the end.
 
     ``progress(p)`` is called at every step; when ``cancel()`` turns true the run
     stops and :class:`Cancelled` carries the partial results.
     """
     if isinstance(model, (str, Path)):
         model = load(model)
-    gen = iterate(model, **options)
+    gen = iterate(model, single_blas_thread=single_blas_thread, **options)
     last = None
     try:
         while True:

@@ -21,13 +21,13 @@ Index arrays are built once per model; nothing here loops over elements.
 """
 from __future__ import annotations
 
+import functools
 from itertools import chain
 from operator import attrgetter
 
 import numpy as np
 import scipy.sparse as sp
 
-from .plan import part
 
 DEG = np.pi / 180.0
 _DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
@@ -205,39 +205,44 @@ def _read_columns(cols: Columns) -> dict | None:
     return None if any(v is None for v in out.values()) else out
 
 
-class Geometry:
-    """The model's topology as index arrays, and its vectorised geometric terms."""
+def _incidence(lists, e_index, nrows, nel, table=None):
+    """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
+    ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
+    if table is None:
+        lists = list(lists)
+        table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
+    if table is not None:
+        rows, signed = table
+        cols = _lookup(np.abs(signed), e_index)
+        keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
+        rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)
+    else:
+        rows, cols, vals = [], [], []
+        for r, signed in enumerate(lists):
+            for s in map(int, signed):
+                i = e_index.get(abs(s)) if s else None
+                if i is not None:
+                    rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
+    return _matrix(rows, cols, vals, (nrows, nel), nrows * nel <= _DENSE_LIMIT)
 
-    def __init__(self, model, columns: Columns | None = None, plan: dict | None = None):
+
+class GeometryIndex:
+    """The topology's index arrays: what a model's numbers alone decide (the coordinate
+    numbers of the lengths and angles, the loops, the paths, the joints at the element
+    ends, which elements are virtual).  Built once per topology and shared, read-only,
+    by every :class:`Geometry` of it (an :class:`~dames_core.assembly.Assembly` and
+    those of :meth:`~dames_core.assembly.Assembly.with_values`)."""
+
+    def __init__(self, model, read: dict | None = None):
         els = list(model.elements)
-        self.M = int(model.char.nco)
-        self.nel = len(els)
-        self.nl = len(model.loops)
-        #: the model's topology plan (:mod:`dames_core.plan`): the index arrays come from
-        #: it, and the parts built from this geometry go to it (None: no plan)
-        self.plan = plan
-        cols = columns if columns is not None else element_columns(model)
-        read = _read_columns(cols) if cols is not None else None
-        if read:
-            self.cl = read["cl"].copy()
-            self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
-        else:   # one conversion of the four fields of every element
-            self.cl, self.alc, self.gic, self.gtc = value_rows(els, _VALUES, 4) * _SCALE
-        (self.element_numbers, self.joint_numbers, self.element_index, self.joint_index,
-         self.SL, self.SA, self.SGI, self.SGT, self.SL_entries, self.SA_entries, self.C,
-         self.nii, self.nti, self.virtual, self._path_source) = \
-            part(plan, "geometry", lambda: self._index(model, els, read))
+        self.M = M = int(model.char.nco)
+        self.nel = nel = len(els)
+        self.nl = nl = len(model.loops)
+        self.element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
+        self.joint_numbers = [int(j.jn) for j in model.joints]
         self.nj = len(self.joint_numbers)
-        self._P = None
-        self._last_joints = None   # (state, joint_kinematics) of the last state asked
-
-    def _index(self, model, els, read) -> tuple:
-        """The topology's index arrays, as a tuple in the order :meth:`__init__` unpacks."""
-        M, nel, nl = self.M, self.nel, self.nl
-        element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
-        joint_numbers = [int(j.jn) for j in model.joints]
-        e_index = {ne: i for i, ne in enumerate(element_numbers)}
-        j_index = {jn: i for i, jn in enumerate(joint_numbers)}
+        self.element_index = e_index = {ne: i for i, ne in enumerate(self.element_numbers)}
+        self.joint_index = j_index = {jn: i for i, jn in enumerate(self.joint_numbers)}
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
@@ -255,9 +260,8 @@ class Geometry:
                 if four == (0, 0, 0, 0):
                     continue   # (most often: a fixed element)
                 for S, (rows, cols, vals), number in zip(out, entries, four):
-                    n = int(number)   # _signed_index inline: 32 calls cost more than the rest
-                    if n and abs(n) <= M:
-                        k, sign = abs(n) - 1, (1.0 if n > 0 else -1.0)
+                    k, sign = _signed_index(number)
+                    if 0 <= k < M:
                         S[r, k] = sign
                         rows.append(r); cols.append(k); vals.append(sign)
         elif n is None:
@@ -269,61 +273,78 @@ class Geometry:
             rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
             entries = [(r, ki[r], np.sign(ni[r]).astype(float)) for r, ki, ni in zip(rows, k, n)]
             out = [_matrix(*e, (nel, M), dense, False) for e in entries]
+        self.SL, self.SA, self.SGI, self.SGT = out
         #: (rows, cols, signs) of SL and SA: lists or int/float arrays, one entry a row at most
-        SL_entries, SA_entries = (tuple(e) for e in entries[:2])
+        self.SL_entries, self.SA_entries = (tuple(e) for e in entries[:2])
 
-        C = self._incidence([lp.elements for lp in model.loops], e_index, nl, nel)
-        # P is built on first use (validate() never needs it: nj^2 / 2 entries in a
-        # chain); the paths are copied now, so P is that of the model as it was: as
-        # arrays when long (a list per joint of 1e5 sets off the garbage collector)
+        self.C = _incidence([lp.elements for lp in model.loops], e_index, nl, nel)
+        # the paths are copied now (P is built on first use: validate() never needs it,
+        # and a chain's holds nj^2 / 2 entries); as arrays when long
         paths = [j.path for j in model.joints]
         table = signed_lists(paths) if sum(map(len, paths)) >= NUMPY_FROM else None
-        path_source = (table, None if table is not None else [list(p) for p in paths])
+        self._paths = (table, None if table is not None else [list(p) for p in paths])
         # joints at the ends of every element (-1 when the joint number is unknown)
         if read:
-            nii = _lookup(read["nii"], j_index).astype(int)
-            nti = _lookup(read["nti"], j_index).astype(int)
-            virtual = read["virtual"]
+            self.nii = _lookup(read["nii"], j_index).astype(int)
+            self.nti = _lookup(read["nti"], j_index).astype(int)
+            self.virtual = read["virtual"]
         else:
-            nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
-            nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
-            virtual = np.array([e.is_virtual for e in els], dtype=bool)
-        return (element_numbers, joint_numbers, e_index, j_index, *out, SL_entries,
-                SA_entries, C, nii, nti, virtual, path_source)
+            self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
+            self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
+            self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+        read_only(self.SL, self.SA, self.SGI, self.SGT, self.C, self.nii, self.nti,
+                  self.virtual, *self.SL_entries, *self.SA_entries)
+
+    @functools.cached_property
+    def P(self):
+        """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
+        table, paths = self._paths
+        return read_only(_incidence(paths, self.element_index, self.nj, self.nel, table))
+
+
+def read_only(*values):
+    """Make the numpy arrays in ``values`` (dense or sparse, also inside tuples)
+    read-only: a topology's parts are shared, no run may change them.  Returns the
+    first value."""
+    for x in values:
+        if isinstance(x, np.ndarray):
+            x.setflags(write=False)
+        elif isinstance(x, tuple):
+            read_only(*x)
+        elif sp.issparse(x):
+            read_only(*(getattr(x, name, None) for name in ("data", "indices", "indptr")))
+    return values[0] if values else None
+
+
+class Geometry:
+    """The model's vectorised geometric terms: its values (cl, alc, gic, gtc) over the
+    topology's :class:`GeometryIndex`."""
+
+    def __init__(self, model, columns: Columns | None = None,
+                 index: GeometryIndex | None = None):
+        cols = columns if columns is not None else element_columns(model)
+        read = _read_columns(cols) if cols is not None else None
+        if read:
+            self.cl = read["cl"].copy()
+            self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
+        else:   # one conversion of the four fields of every element
+            self.cl, self.alc, self.gic, self.gtc = \
+                value_rows(model.elements, _VALUES, 4) * _SCALE
+        read_only(self.cl, self.alc, self.gic, self.gtc)
+        #: the topology's index arrays (shared by every geometry of that topology)
+        self.index = ix = index if index is not None else GeometryIndex(model, read)
+        self.M, self.nel, self.nl, self.nj = ix.M, ix.nel, ix.nl, ix.nj
+        self.element_numbers, self.joint_numbers = ix.element_numbers, ix.joint_numbers
+        self.element_index, self.joint_index = ix.element_index, ix.joint_index
+        self.SL, self.SA, self.SGI, self.SGT = ix.SL, ix.SA, ix.SGI, ix.SGT
+        self.SL_entries, self.SA_entries = ix.SL_entries, ix.SA_entries
+        self.C, self.nii, self.nti, self.virtual = ix.C, ix.nii, ix.nti, ix.virtual
+        self._last_joints = None   # (state, joint_kinematics) of the last state asked
 
     @property
     def P(self):
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
-        if self._P is None:
-            self._P = part(self.plan, "P", self._path_incidence)
-            if self.plan is None:
-                self._path_source = None   # (a large model's paths: no longer needed)
-        return self._P
-
-    def _path_incidence(self):
-        table, paths = self._path_source
-        return self._incidence(paths, self.element_index, self.nj, self.nel, table)
-
-    @staticmethod
-    def _incidence(lists, e_index, nrows, nel, table=None):
-        """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
-        ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
-        if table is None:
-            lists = list(lists)
-            table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
-        if table is not None:
-            rows, signed = table
-            cols = _lookup(np.abs(signed), e_index)
-            keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
-            rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)
-        else:
-            rows, cols, vals = [], [], []
-            for r, signed in enumerate(lists):
-                for s in map(int, signed):
-                    i = e_index.get(abs(s)) if s else None
-                    if i is not None:
-                        rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
-        return _matrix(rows, cols, vals, (nrows, nel), nrows * nel <= _DENSE_LIMIT)
+        return self.index.P
 
     # -- element terms -----------------------------------------------------------------
     def lengths_angles(self, q):
@@ -434,8 +455,9 @@ class Geometry:
         if type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray \
                 and q.ndim == 1:
             key = (q.tobytes(), qd.tobytes(), qdd.tobytes(), q.dtype, qd.dtype, qdd.dtype)
-            if self._last_joints is not None and self._last_joints[0] == key:
-                return self._last_joints[1]
+            last = self._last_joints   # (read once: another thread may replace it)
+            if last is not None and last[0] == key:
+                return last[1]
         # (nj, 6): one product
         x = np.asarray(self.P @ self.element_terms(q, qd, qdd)) if joints is None else joints
         if key is not None:

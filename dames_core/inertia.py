@@ -16,8 +16,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from .geometry import Geometry, value_rows
-from .plan import part
+from .geometry import Geometry, read_only, value_rows
 
 _MASSES = attrgetter("xma", "xmoi")
 
@@ -25,13 +24,16 @@ _MASSES = attrgetter("xma", "xmoi")
 class MassModel:
     """Masses and inertias at the joints, and the rotation each inertia follows."""
 
-    def __init__(self, model, geom: Geometry):
+    def __init__(self, model, geom: Geometry, index=None):
+        """``index``: the :attr:`index` of a mass model of the same topology, shared."""
         self.geom = geom
         self.m0, self.I0 = value_rows(model.joints, _MASSES, 2)
         vm = list(model.variable_masses)
         self.vm_den = np.array([float(v.den) for v in vm]) if vm else np.zeros(0)
+        #: the topology's: the joints and elements the masses attach to (read-only)
+        self.index = index if index is not None else read_only(self._index(model, geom))
         (self.rot_element, self._turning, self._turned_by, self.vm_joint, self.vm_e1,
-         self.vm_e2) = part(geom.plan, "masses", lambda: self._index(model, geom))
+         self.vm_e2) = self.index
         self.gravity = float(model.char.gr)
 
     @staticmethod

@@ -52,6 +52,15 @@ def _nans(shape) -> np.ndarray:
 
 
 @dataclass
+class Progress:
+    """What an analysis reports as it goes (one per output step or iteration)."""
+
+    step: int            # output steps done (or iteration number for kd = 3)
+    total: int | None    # expected number of steps, None when unknown
+    time: float | None   # the current time (None for kd = 3)
+
+
+@dataclass
 class Results:
     kind: str                      # 'kinematic', 'inverse', 'forward', 'static', 'equilibrium'
     t: np.ndarray

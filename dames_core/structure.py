@@ -35,9 +35,8 @@ import scipy.sparse.linalg as spla
 
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
-from .geometry import Geometry, value_rows
+from .geometry import Geometry, read_only, value_rows
 from .ordering import nested_dissection
-from .plan import part
 
 _SECTION = attrgetter("ar", "ami")   # an element's cross-section values
 
@@ -102,14 +101,18 @@ class Solution:
 class Structure:
     """The elastic model of a mechanism: index arrays once, K and Pe per configuration."""
 
-    def __init__(self, model, geom: Geometry | None = None, roles=None):
-        self.geom = g = geom or Geometry(model)
+    def __init__(self, model, geom: Geometry | None = None, roles=None, index=None):
+        """``index``: the :attr:`index` of a structure of the same topology (an
+        Assembly's), shared; else built."""
+        self.geom = geom or Geometry(model)
         self.roles = roles or freedom_roles(model)
         self.E = float(model.char.el)
         self.n_active = self.roles.n_active
+        #: the topology's index arrays and reaction groups (read-only, shareable)
+        self.index = index if index is not None else read_only(self._index(model))
         (self.elastic, self.N, self.rows, self.end_joint, self.reaction_keys,
          self.reaction_labels, self.driving_labels, self.slot_group, self.n_reactions,
-         self._held, self.driving_groups) = part(g.plan, "structure", lambda: self._index(model))
+         self._held, self.driving_groups) = self.index
         els = [model.elements[i] for i in self.elastic.tolist()]
         self.area, self.inertia = value_rows(els, _SECTION, 2)
         self.sparse = self.n_active > SPARSE_FROM

@@ -27,26 +27,28 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import AnalysisFailure
-from .geometry import DEG
+from .geometry import DEG, read_only
 from .inertia import MassModel
-from .plan import part
 from .structure import Structure
 
 
 class LoadVector:
     """Assembles P (active freedoms) and P_held (reactions) at one configuration."""
 
-    def __init__(self, model, structure: Structure, masses: MassModel | None = None):
+    def __init__(self, model, structure: Structure, masses: MassModel | None = None,
+                 index=None):
+        """``index``: the :attr:`index` of a load vector of the same topology, shared."""
         self.st = st = structure
-        g = st.geom
-        self.masses = masses or MassModel(model, g)
-        self.trans_slot, self.homeless, self.rot_slot, self.usl_target = \
-            part(g.plan, "loads", self._index)
-        self._landing = None   # where the joints' loads land, at the first assembly
+        self.masses = masses or MassModel(model, st.geom)
+        #: the topology's: the slots the loads land on (read-only)
+        self.index = index if index is not None else read_only(self._index())
+        self.trans_slot, self.homeless, self.rot_slot, self.usl_target, self._landing = \
+            self.index
         self.warnings: list = []
 
     def _index(self) -> tuple:
-        """(trans_slot, homeless, rot_slot, usl_target): the topology's."""
+        """(trans_slot, homeless, rot_slot, usl_target, where the joints' loads land):
+        the topology's."""
         st = self.st
         # first elastic end at each joint: (elastic element k, slot offset 0 | 3)
         trans_slot = np.full((st.geom.nj, 2), -1, dtype=int)
@@ -58,7 +60,9 @@ class LoadVector:
             trans_slot[joints, 1] = 3 * (known[first] % 2)
         #: joints where no elastic element ends: a load there has nowhere to go
         homeless = (trans_slot[:, 0] < 0).nonzero()[0]
-        return trans_slot, homeless, self._rotation_slots(trans_slot), self._usl_targets()
+        rot_slot = self._rotation_slots(trans_slot)
+        return (trans_slot, homeless, rot_slot, self._usl_targets(),
+                self._landing_slots(trans_slot, rot_slot))
 
     def _rotation_slots(self, trans_slot):
         """(nj, 2): the element end whose rotation takes the joint's -I theta_ddot: the
@@ -123,8 +127,6 @@ class LoadVector:
         moment = -I * self.masses.rotation_rate(qdd)
         if self.homeless.size:
             self._check_homeless(force, moment, t)
-        if self._landing is None:
-            self._landing = part(st.geom.plan, "landing", self._landing_slots)
         j, e, initial, x_slots, y_slots, rj, r_slots = self._landing
         # the global force's components on the x' (gamma) and y' (gamma + 90 deg) axes
         gi, gt = st.geom.freedom_angles(q)
@@ -135,15 +137,14 @@ class LoadVector:
         self._put(P, P_held, r_slots, moment[rj])
         return P, P_held
 
-    def _landing_slots(self):
+    def _landing_slots(self, trans_slot, rot_slot):
         """(joints with a translational end, its element, whether at its initial end (the
         axes gamma_i), its x' and y' slots, joints with a rotation end, its slots)."""
-        j = (self.trans_slot[:, 0] >= 0).nonzero()[0]
-        k, off = self.trans_slot[j, 0], self.trans_slot[j, 1]
-        rj = (self.rot_slot[:, 0] >= 0).nonzero()[0]
+        j = (trans_slot[:, 0] >= 0).nonzero()[0]
+        k, off = trans_slot[j, 0], trans_slot[j, 1]
+        rj = (rot_slot[:, 0] >= 0).nonzero()[0]
         return (j, self.st.elastic[k], off == 0, self._slots(k, off + 1),
-                self._slots(k, off + 2), rj, self._slots(self.rot_slot[rj, 0],
-                                                         self.rot_slot[rj, 1]))
+                self._slots(k, off + 2), rj, self._slots(rot_slot[rj, 0], rot_slot[rj, 1]))
 
     def _slots(self, k, s):
         """Where loads at the elastic slots (k, s) go: (which of them are active, their K

@@ -13,20 +13,19 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
-import functools
 import numbers
-from dataclasses import fields
+from dataclasses import dataclass, fields, replace
 from itertools import chain, repeat
 from operator import attrgetter, eq, not_
 
 import numpy as np
 
 from .errors import LanguageError, Problem
-from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
+from .freedoms import SLOT_NAMES, SLOTS, FreedomRoles, freedom_roles
 from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
     signed_lists
 from .io.deck import MAX_COUNT
-from .plan import register, registered, topology_key
+from .lang.usercode import UserCode, compile_model_code
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -49,6 +48,13 @@ class _Report:
         """The numbers of the records with an error on any of ``fields``."""
         return set().union(*(self.broken_numbers.get((record, f), ()) for f in fields))
 
+    def code_error(self, exc: LanguageError):
+        """An error of a code section, at its section, line and column."""
+        section = exc.section.lstrip("#") if exc.section else None
+        self.problems.append(Problem("code", None, None, exc.message, "error", section,
+                                     exc.line, exc.column))
+        self.broken.update({("code", None), ("code", None, None)})
+
     def warn(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "warning"))
 
@@ -59,51 +65,87 @@ class _Report:
         return (record, number) not in self.broken
 
 
-def validate(model, keep: dict | None = None) -> list[Problem]:
-    """Every problem of ``model``: errors and warnings, grouped by check.
+@dataclass
+class Checked:
+    """What :func:`check` found, and what it built on the way for a run to start from
+    (:func:`dames_core.assembly.prepare` makes an Assembly of it)."""
 
-    ``keep``, a dict, receives the ``roles``, ``geometry`` and ``usercode`` (without
-    derivatives: :meth:`~dames_core.lang.usercode.UserCode.for_run`) built on the way, for
-    a run of the same, unchanged model to start from (:func:`dames_core.api.iterate`).
-    """
+    problems: list
+    roles: FreedomRoles | None = None
+    #: the use table grouped by freedom number (:func:`_grouped_uses`), for the checks
+    grouped: tuple | None = None
+    #: the topology checks' warnings (they read the topology alone)
+    topology_warnings: tuple = ()
+    geometry: Geometry | None = None
+    sections: dict | None = None          #: the compiled code sections
+    counts: tuple | None = None           #: (ntc, nsc) from #uscons at the initial state
+
+    @property
+    def errors(self) -> bool:
+        return any(p.severity == "error" for p in self.problems)
+
+
+def validate(model) -> list[Problem]:
+    """Every problem of ``model``: errors and warnings, grouped by check (the problems
+    of :func:`dames_core.assembly.prepare`)."""
+    return check(model).problems
+
+
+def check(model, topology=None) -> Checked:
+    """Every problem of ``model``, and the parts built on the way.  A problem of a
+    record of a deck has the deck's line and column of that field (or of its record).
+
+    ``topology``: the :class:`~dames_core.assembly.Topology` of an Assembly whose
+    topology ``model`` has (:meth:`~dames_core.assembly.Assembly.with_values`): the
+    checks that read the topology alone are not run again; their warnings, the freedom
+    roles, the code sections and the index arrays are the topology's."""
+    found = _check(model, topology)
+    _locate(found.problems, model.locations)
+    return found
+
+
+def _locate(problems: list, locations: dict):
+    """Give each record problem the deck line and column of its field (or record)."""
+    if not locations:
+        return
+    for p in problems:
+        if p.section is None and p.line is None:
+            at = locations.get((p.record, p.number, p.field)) or \
+                locations.get((p.record, p.number, None))
+            if at is not None:
+                p.line, p.column = at
+
+
+def _check(model, topology) -> Checked:
     r = _Report()
+    out = Checked(r.problems)
     columns = element_columns(model)   # each element field read once, for every check
     joint_columns = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
     if not _number_types(model, columns, joint_columns, r):
-        return r.problems   # every later check counts and computes with these
+        return out   # every later check counts and computes with these
     elastic = [e for e in model.elements if not e.is_virtual]
     _characteristic(model, elastic, r)
-    # the topology checks read the key's fields only: a topology they found no error
-    # in finds none again, and its plan has their warnings and the roles
-    # (dames_core.plan); a new one gets them
-    key = topology_key(model) if columns is None and joint_columns is None and \
-        not r.problems else None   # (after a problem, the checks' state is not the same)
-    plan = registered(key)
-    if plan is not None:   # its warnings again, new objects (a caller may edit its list)
-        roles, grouped = plan["roles"], plan["grouped"]
-        r.problems.extend(Problem(*p) for p in plan["warnings"])
+    if topology is not None:   # its warnings again, new objects (a caller may edit its list)
+        out.roles, out.grouped = topology.roles, topology.grouped
+        out.topology_warnings = topology.warnings
+        r.problems.extend(replace(p, line=None, column=None) for p in topology.warnings)
     else:
-        roles, grouped = _topology(model, columns, joint_columns, elastic, r)
-        if key is not None and all(p.severity == "warning" for p in r.problems):
-            warnings = tuple((p.record, p.number, p.field, p.message, p.severity)
-                             for p in r.problems)
-            plan = dict(roles=roles, grouped=grouped, warnings=warnings)
-            register(key, plan)
-    if keep is not None:
-        keep["roles"] = roles
+        before = len(r.problems)
+        out.roles, out.grouped = _topology(model, columns, joint_columns, elastic, r)
+        out.topology_warnings = tuple(r.problems[before:])
     if not 0 <= model.char.nco <= MAX_COUNT:
-        return r.problems   # reported; there is no geometry to look at
+        return out   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
-    geometry = Geometry(model, columns, plan)
-    if keep is not None:
-        keep["geometry"] = geometry
+    out.geometry = geometry = Geometry(
+        model, columns, topology.geometry_index if topology is not None else None)
     if elastic:   # (virtual elements may have any length)
         _element_lengths(model, geometry, q0, r)
-    _freedom_axes(model, roles, grouped, geometry, q0, r)
-    sections = _code(model, r, plan)
-    _constraint_count(model, r, sections, keep, plan)
+    _freedom_axes(model, out.roles, out.grouped, geometry, q0, r)
+    out.sections = topology.sections if topology is not None else _code(model, r)
+    out.counts = _constraint_count(model, r, out.sections,
+                                   topology.fixed_counts if topology is not None else None)
     _loop_independence(model, geometry, q0, r)
-    return r.problems
+    return out
 
 
 def _topology(model, columns, joint_columns, elastic, r):
@@ -810,51 +852,28 @@ def _primaries(model, elements, roles, r):
 
 
 # -- code and counts -------------------------------------------------------------------------
-@functools.cache
-def _usercode():
-    """The user-code module, imported on the first check that needs it (and kept: an
-    import statement costs ~10 us of a short run, cold)."""
-    from .lang import usercode
-    return usercode
-
-
-def _code(model, r, plan=None):
+def _code(model, r):
     """Every compile error of the three sections, at its line and column (any kd: a
-    static analysis runs #usload too).  Returns the compiled sections when all compile
-    (kept in the topology ``plan``: its key holds their text)."""
-    if plan is not None and "sections" in plan:
-        return plan["sections"]
-    sections, errors = _usercode().compile_model_code(model)
+    static analysis runs #usload too).  Returns the compiled sections when all compile."""
+    sections, errors = compile_model_code(model)
     for exc in errors:
-        r.error("code", None, _code_place(exc), exc.message)
-    if errors:
-        return None
-    if plan is not None:
-        plan["sections"] = sections
-    return sections
+        r.code_error(exc)
+    return None if errors else sections
 
 
-def _constraint_count(model, r, sections=None, keep=None, plan=None):
-    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons (``sections``:
-    :func:`_code`'s; the UserCode goes to ``keep``: the run's Setup builds on it instead
-    of compiling and running #uscons again).  A #uscons that reads no state gives the
-    same counts to every model of the topology ``plan``: they are kept there."""
+def _constraint_count(model, r, sections, counts=None):
+    """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons at the initial
+    state (``sections``: :func:`_code`'s); returns (ntc, nsc), or None when #uscons was
+    not run.  ``counts``: (ntc, nsc) when they are known whatever the values (a #uscons
+    that reads no state: :func:`~dames_core.lang.usercode.counts_are_fixed`)."""
     c = model.char
-    if c.kd not in (0, 1, 3) or not r.ok("code", None):
-        return   # static analysis (kd = 2) solves no position; or the code is reported
-    UserCode = _usercode().UserCode
-    counts = plan.get("uscons counts") if plan is not None and sections is not None else None
+    if c.kd not in (0, 1, 3) or sections is None:
+        return None   # static analysis (kd = 2) solves no position; or the code is reported
     try:   # runs #uscons once at the initial state; derivatives are the run's business
-        uc = UserCode(model, sections, derive=False, check=False, counts=counts) \
-            if sections is not None else UserCode.from_model(model, derive=False, check=False)
+        uc = UserCode(model, sections, derive=False, check=False, counts=counts)
     except LanguageError as exc:
-        r.error("code", None, _code_place(exc), exc.message)
-        return
-    if counts is None and plan is not None and sections is not None and \
-            uc.fixed_counts is not None:
-        plan["uscons counts"] = uc.fixed_counts
-    if keep is not None:
-        keep["usercode"] = uc
+        r.code_error(exc)
+        return None
     h, w = int(uc.ntc), int(uc.nsc)
     free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium") else 0)
     q = len(model.loops)   # the loop records, should nl disagree (reported above)
@@ -864,15 +883,7 @@ def _constraint_count(model, r, sections=None, keep=None, plan=None):
                 f"the equations do not match the unknowns: {lhs} = {free} but "
                 f"2 nl + ntc + nsc = 2*{q} + {h} + {w} = {2 * q + h + w} "
                 f"(nl loops, ntc and nsc from #uscons)")
-
-
-def _code_place(exc: LanguageError) -> str | None:
-    if not exc.section:
-        return None
-    place = f"#{exc.section.lstrip('#')}"
-    if exc.line is not None:
-        place += f" line {exc.line}" + (f", col {exc.column}" if exc.column is not None else "")
-    return place
+    return h, w
 
 
 def _loop_independence(model, geometry, q0, r):

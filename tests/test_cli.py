@@ -24,7 +24,8 @@ DECKS = sorted(THESIS_DECKS.glob("*.dat"))
 
 def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None, error=None):
     """Stand in for the analyses (written elsewhere): phi = sin(t) on a fixed grid."""
-    def solve(model, opts):
+    def solve(assembly, opts):
+        model = assembly.model
         if seen is not None:
             seen.update(opts)
         b = ResultsBuilder(model.kind, steps, model.M, model.char.nj, 0, model.char.nel)
@@ -43,7 +44,8 @@ def fake_analysis(monkeypatch, steps=5, fail_at=None, pause=0.0, seen=None, erro
         except Cancelled:
             raise Cancelled(partial=b.build(partial=True)) from None
         return b.build()
-    monkeypatch.setattr(analyses, "solver_for", lambda kind: solve)
+    for kind in list(analyses.SOLVERS):
+        monkeypatch.setitem(analyses.SOLVERS, kind, solve)
 
 
 @pytest.fixture
@@ -90,7 +92,7 @@ def test_check_reports_code_errors(tmp_path, deck, capsys):
     bad.write_text(format_deck(model))
     assert main(["check", str(bad)]) == 1
     out = capsys.readouterr().out.splitlines()
-    # validate() reports every compile error as a Problem ("code, field #drive line 1, col 11")
+    # validate() reports every compile error as a Problem ("#drive line 1, col 11")
     assert [ln for ln in out if "#usload" in ln] and "#drive" in out[1] and \
         "line 1, col 11: " in out[1]
     assert len([ln for ln in out if "#drive" in ln or "#usload" in ln]) == 2   # once each
@@ -153,7 +155,7 @@ def test_newer_project_exits_1(tmp_path, capsys):
 # -- run --------------------------------------------------------------------------------------
 
 def test_unknown_analysis_kind_exits_3(ex2, monkeypatch, capsys):
-    monkeypatch.delitem(analyses.MODULES, "forward")
+    monkeypatch.delitem(analyses.SOLVERS, "forward")
     assert main(["run", str(ex2), "--quiet"]) == 3
     assert "there is no analysis of kind 'forward'" in capsys.readouterr().err
 

@@ -9,6 +9,7 @@ from dames_core.dynamics import EquationsOfMotion
 from dames_core.geometry import Geometry
 from dames_core.inertia import MassModel
 from dames_core.model import Characteristic, Element, Joint, Model, PrimaryCoordinate
+from assemblies import assembly_of
 
 RNG = np.random.default_rng(7)
 
@@ -44,7 +45,7 @@ def test_chain_mass_matrix_is_the_closed_form():
 @pytest.fixture(scope="module")
 def car():
     model = api.load("examples/ex3-car-rough-road.dames")
-    setup = Setup(model, api.options_for(model, {}), kind="forward")
+    setup = Setup(assembly_of(model), api.options_for(model, {}), kind="forward")
     return Forward(setup)
 
 
@@ -72,7 +73,7 @@ def test_rotation_inertia_is_r_transpose_i_r(car, links):
     equals the dense product it replaces."""
     from bench import chain
     fwd = car if links is None else Forward(
-        Setup(chain.chain_model(links), {}, kind="forward"))
+        Setup(assembly_of(chain.chain_model(links)), {}, kind="forward"))
     mm = fwd.masses
     R = mm.rotation_jacobian()
     I = RNG.uniform(0.5, 2.0, R.shape[0])

@@ -12,6 +12,7 @@ from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError
 from dames_core.geometry import Geometry
 from dames_core.io.deck import parse_deck
 from conftest import THESIS_DECKS
+from assemblies import assembly_of
 
 DECKS = THESIS_DECKS
 
@@ -26,7 +27,7 @@ def deck(name):
 
 
 def equilibrium_of(model, **opts):
-    return Equilibrium(Setup(model, api.options_for(model, opts), kind="equilibrium"))
+    return Equilibrium(Setup(assembly_of(model), api.options_for(model, opts), kind="equilibrium"))
 
 
 # -- Example 6: the slider crank of chapter V ---------------------------------------------

@@ -8,6 +8,7 @@ from dames_core.analyses.forward import Forward
 from dames_core.lang import UserCode
 from dames_core.model import (Characteristic, CodeSections, Element, Joint, Model,
                               PrimaryCoordinate)
+from assemblies import assembly_of
 
 RNG = np.random.default_rng(11)
 
@@ -42,7 +43,7 @@ def chain(n, drive=None):
 
 
 def forward(model):
-    return Forward(Setup(model, api.options_for(model, {}), kind="forward"))
+    return Forward(Setup(assembly_of(model), api.options_for(model, {}), kind="forward"))
 
 
 def _compare_paths(fwd, states=5):
@@ -141,7 +142,7 @@ def test_constant_sections_are_detected_and_their_values_kept():
 
 def test_geometry_loop_terms_is_residual_and_its_derivative():
     model = api.load("examples/fourbar.dames")
-    setup = Setup(model, api.options_for(model, {}), kind="kinematic")
+    setup = Setup(assembly_of(model), api.options_for(model, {}), kind="kinematic")
     g = setup.geom
     q = np.array(model.initial_coordinates(), float) + RNG.normal(0, 0.1, g.M)
     F, J = g.loop_terms(q)

@@ -18,6 +18,7 @@ from dames_core.api import load, options_for, run
 from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError, ModelError
 
 from conftest import EXAMPLES
+from assemblies import assembly_of, unchecked
 
 T = sp.Symbol("t")
 W, PHI10 = 2 * sp.pi, sp.Rational(1, 2)     # the examples' crank: phi1 = 2 pi t + 0.5
@@ -372,7 +373,7 @@ def test_estimates_on_one_line_give_a_singular_jacobian_in_newton():
     with pytest.raises(ModelError, match="loop 1 is not independent"):
         run(m)                      # validation sees it at the estimates ...
     with pytest.raises(AnalysisFailure) as info:
-        next(kinematic.solve(m, options_for(m, {})))   # ... and so does the analysis
+        next(kinematic.solve(unchecked(m), options_for(m, {})))   # ... and so does the analysis
     text = str(info.value)
     assert "t = 0: the Jacobian is singular during the position solve" in text
     assert info.value.details["equations"] == ["loop 1 x"]
@@ -399,7 +400,7 @@ def test_newton_limits_are_the_users_and_failures_name_the_worst_equation():
 def test_constraint_counts_must_match_the_coordinates(code, what, counts):
     m = example("fourbar")
     m.code.uscons = code + "return\n"
-    gen = kinematic.solve(m, options_for(m, {}))
+    gen = kinematic.solve(unchecked(m), options_for(m, {}))
     with pytest.raises(AnalysisFailure) as info:
         next(gen)
     assert what in str(info.value) and counts in str(info.value)
@@ -414,7 +415,7 @@ def test_user_code_errors_and_cancel_keep_the_rows_computed():
     with pytest.raises(EvaluationError) as info:
         run(m)
     assert "tm = 0.31" in str(info.value) and info.value.partial.n == 31
-    gen = kinematic.solve(example("fourbar"), options_for(m, {}))
+    gen = kinematic.solve(assembly_of(example("fourbar")), options_for(m, {}))
     for _ in range(5):
         p = next(gen)
     assert p.step == 5 and p.total == 101 and p.time == pytest.approx(0.04)
@@ -428,7 +429,7 @@ def test_solve_configuration_returns_the_jacobian_at_the_solved_position():
     re-evaluation): equal to a fresh evaluation there, with F = 0 to the tolerance."""
     from dames_core.analyses.common import Setup
     m = example("slider-crank")
-    setup = Setup(m, options_for(m, {}), kind="kinematic")
+    setup = Setup(assembly_of(m), options_for(m, {}), kind="kinematic")
     kin = setup.kinematics()
     q, J, Ft = kin.solve_configuration(0.3, np.array(m.initial_coordinates(), float))
     F, J_fresh, Ft_fresh = setup.system.evaluate(0.3, q.copy(), np.zeros_like(q))

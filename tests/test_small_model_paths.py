@@ -18,6 +18,7 @@ from dames_core.io import read_model
 from bench.chain import chain_model
 
 from test_dynamics import chain as elastic_chain
+from assemblies import assembly_of
 
 RNG = np.random.default_rng(11)
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -71,7 +72,7 @@ def test_joint_kinematics_in_one_product_are_the_element_formulas(model):
 
 
 def _fresh_forward(model, **opts):
-    return Forward(Setup(model, _opts(model, **opts), kind="forward"))
+    return Forward(Setup(assembly_of(model), _opts(model, **opts), kind="forward"))
 
 
 def test_energy_from_the_rows_joint_terms_is_the_same():
@@ -120,7 +121,7 @@ def test_load_vector_lands_where_the_slot_angles_put_it(name):
             j.xmoi = moi
     else:
         model = read_model(EXAMPLES / name)
-    setup = Setup(model, _opts(model), kind="inverse")
+    setup = Setup(assembly_of(model), _opts(model), kind="inverse")
     lv = StructureStep(setup).loads
     for _ in range(3):
         q, qd, qdd = RNG.standard_normal((3, setup.geom.M))

@@ -411,8 +411,9 @@ def test_every_compile_error_is_a_located_problem():
     m.code.uscons = "ntc=0\nnsc=0\nx=1\ntc(1)=sqrt(\nreturn"
     problems = validate(m)
     code = [p for p in problems if p.record == "code"]
-    assert where(problems) == [("code", None, p.field) for p in code]
-    assert [p.field.split(",")[0] for p in code] == ["#uscons line 3", "#uscons line 4"]
+    assert where(problems) == [("code", None, None) for p in code]
+    assert [(p.section, p.line) for p in code] == [("uscons", 3), ("uscons", 4)]
+    assert code[0].where() == f"#uscons line 3, col {code[0].column}"
     assert "'x'" in code[0].message
 
 
@@ -421,15 +422,17 @@ def test_a_static_model_reports_its_compile_errors_too():
     m = load(EXAMPLES / "portal-frame.dat")
     assert m.char.kd == 2 and not validate(m)
     m.code.usload = "usl(4)=*2\nreturn\n"
-    msg = only_error(m, "code", None, "#usload line 1, col 8")
+    msg = only_error(m, "code", None, None)
     assert "*" in msg
+    assert [(p.section, p.line, p.column) for p in validate(m)] == [("usload", 1, 8)]
 
 
 def test_evaluation_error_at_the_initial_state_is_a_problem():
     m = deck("ex1a")                           # phi1 starts at -1.4
     m.code.uscons = "ntc=1/(ti(1)+1.4)\nnsc=0\nreturn"
-    msg = only_error(m, "code", None, "#uscons line 1, col 6")
+    msg = only_error(m, "code", None, None)
     assert "division by zero" in msg
+    assert [(p.section, p.line, p.column) for p in validate(m)] == [("uscons", 1, 6)]
 
 
 @pytest.mark.parametrize("field, value", [("nco", 2.0), ("nco", float("nan")),

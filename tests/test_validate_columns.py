@@ -11,8 +11,7 @@ import pytest
 
 import dames_core.geometry as geometry
 import dames_core.validate as validate_module
-from dames_core import api, freedoms
-from dames_core.analyses import common
+from dames_core import freedoms
 from dames_core.validate import validate
 
 from bench import frames
@@ -78,21 +77,3 @@ def test_roles_read_with_numpy_are_the_value_by_value_roles(monkeypatch, m):
     assert fast.table is not None and slow.table is None
     assert fast == slow
     assert list(fast.uses.items()) == list(slow.uses.items())
-
-
-def test_a_run_starts_from_the_geometry_and_roles_validate_built(monkeypatch):
-    seen = {}
-    built = common.Setup.__init__
-
-    def spy(self, model, opts, kind, n_free=None):
-        built(self, model, opts, kind, n_free)
-        seen.setdefault("kept", opts.get(common.VALIDATED))
-        seen.setdefault("geom", self.geom)
-        seen.setdefault("roles", self.roles)
-    monkeypatch.setattr(common.Setup, "__init__", spy)
-    r = api.run(BASE)
-    assert seen["geom"] is seen["kept"]["geometry"]
-    assert seen["roles"] is seen["kept"]["roles"]
-    alone = common.Setup(BASE, api.options_for(BASE, {}), kind="static")  # no hand-over
-    assert alone.geom is not seen["geom"]
-    assert np.isfinite(r.X).all()

@@ -6,20 +6,12 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from ..api import Progress
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
-from ..freedoms import freedom_roles
-from ..geometry import Geometry
 from ..kinematics import Kinematics
-from ..lang import UserCode   # the language compiles the three sections once a text
-from ..results import ResultsBuilder
+from ..results import Progress, ResultsBuilder
 
-
-#: the run-options key under which api.iterate hands validate()'s geometry and roles to
-#: Setup (no user option: options_for refuses unknown names)
-VALIDATED = "_validated"
 #: longest time history (steps) and largest results (bytes) a run may allocate
 MAX_STEPS = 10**7
 MAX_RESULTS_BYTES = 2 * 1024**3
@@ -40,32 +32,18 @@ def time_grid(model) -> np.ndarray:
 
 
 class Setup:
-    """The pieces built once per run from a model snapshot."""
+    """The pieces of one run, built from an :class:`~dames_core.assembly.Assembly`."""
 
-    def __init__(self, model, opts, kind, n_free=None):
-        self.model = model
+    def __init__(self, assembly, opts, kind, n_free=None):
+        self.assembly = assembly
+        self.model = assembly.model
         self.opts = opts
         self.kind = kind
-        kept = opts.get(VALIDATED) or {}
-        if kept.get("model") is not model:   # built by validate() from this very model only
-            kept = {}
-        derive, check = opts.get("derive", True), opts.get("check_derivatives", True)
-        # validate()'s code has run #uscons once already; taken once (pop): it keeps the
-        # warnings and checks of one run
-        uc = kept.pop("usercode", None)
-        self.uc = uc.for_run(derive, check) if uc is not None else \
-            UserCode.from_model(model, derive=derive, check=check)
-        self.geom = kept["geometry"] if "geometry" in kept else Geometry(model)
-        self._roles = kept.get("roles")
-        self.system = ConstraintSystem(model, self.uc, self.geom)
+        self.uc = assembly.usercode(opts.get("derive", True), opts.get("check_derivatives", True))
+        self.geom = assembly.geometry
+        self.roles = assembly.roles
+        self.system = ConstraintSystem(self.model, self.uc, self.geom)
         self.n_free = n_free   # number of elastic freedoms in X (0 for kinematics)
-
-    @property
-    def roles(self):
-        """The freedom roles (:func:`dames_core.freedoms.freedom_roles`), built once."""
-        if self._roles is None:
-            self._roles = freedom_roles(self.model)
-        return self._roles
 
     def kinematics(self, unknown=None) -> Kinematics:
         return Kinematics(self.system, unknown, tolerance=self.opts.get("tolerance", 1e-10),
@@ -93,7 +71,8 @@ class Setup:
         pos, vel, acc = self.geom.joint_kinematics(q, qd, qdd)
         b.add(t, q=q, qd=qd, qdd=qdd, joint_pos=pos, joint_vel=vel, joint_acc=acc, **more)
 
-    def progress(self, step, total, t):
+    @staticmethod
+    def progress(step, total, t):
         return Progress(step=step, total=total, time=t)
 
     def finish(self, b, message=""):

@@ -26,8 +26,6 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import AnalysisFailure, EvaluationError, UsageError
-from ..freedoms import freedom_roles
-from ..inertia import MassModel
 from ..virtual_work import GeneralizedForces, element_hessian
 from .common import Setup, keeping_partial
 
@@ -61,7 +59,7 @@ class Equilibrium:
         self.geom = setup.geom
         self.system = setup.system
         self.forces = GeneralizedForces(model, setup.geom, setup.uc,
-                                        MassModel(model, setup.geom), freedom_roles(model))
+                                        setup.assembly.masses(), setup.roles)
         M = setup.geom.M
         self.independent = np.array(sorted({int(p.k) - 1 for p in model.primaries}), int)
         mask = np.ones(M, bool)
@@ -164,12 +162,13 @@ def _try(eq: Equilibrium, pt: Point, dq):
         return None, str(exc)
 
 
-def solve(model, opts):
+def solve(assembly, opts):
+    model = assembly.model
     mode = opts.get("equilibrium_derivatives", "exact")
     if mode not in ("exact", "thesis"):
         raise UsageError(f"equilibrium_derivatives must be 'exact' or 'thesis', not '{mode}'")
     search = bool(opts.get("equilibrium_line_search", True))
-    setup = Setup(model, opts, kind="equilibrium")
+    setup = Setup(assembly, opts, kind="equilibrium")
     eq = Equilibrium(setup)
     tol = float(opts.get("tolerance", 1e-10))
     max_iter = int(opts.get("max_iterations", 50))

@@ -28,9 +28,7 @@ import numpy as np
 from .. import compiled as kernels   # light: numba is imported only when a kernel is built
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
-from ..inertia import MassModel
 from ..integrators import IntegrationError, check_choice, integrate
-from ..plan import part
 from ..virtual_work import GeneralizedForces
 from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
@@ -59,12 +57,12 @@ class Forward:
                              f"{', '.join(FORMULATIONS)}")
         check_choice(opts.get("integrator", "adaptive"), opts.get("method", "DOP853"))
         g = setup.geom
-        self.primary, self.ordinary = part(g.plan, "partition", lambda: _partition(model))
+        self.primary, self.ordinary = _partition(model)
         self._kin = None
         if self.ordinary.size or setup.system.m:   # else nothing to solve, nothing to count
             self.kin.check_counts()
         self.roles = setup.roles
-        self.masses = MassModel(model, g)
+        self.masses = setup.assembly.masses()
         self.forces = GeneralizedForces(model, g, setup.uc, self.masses, self.roles)
         self.eom = EquationsOfMotion(g, self.masses, self.forces,
                                      self.kin if self.ordinary.size else None, self.primary)
@@ -75,7 +73,7 @@ class Forward:
         self._slots = self._primary_slots(model) if self.formulation == "thesis" else None
         # elements whose length is a primary coordinate k: by virtual work their axial
         # force is -fpc(k) * sign (a spring strut; tension positive, as natural loads)
-        self._axial = part(setup.geom.plan, "axial", lambda: self._axial_struts(model))
+        self._axial = self._axial_struts(model)
         self.n = self.primary.size
         self.evaluations = 0
         self._memo = None
@@ -264,8 +262,7 @@ class Forward:
 
     def label(self, b, model):
         self.structure_step.label(b)
-        for name, labels in part(self.setup.geom.plan, "forward labels",
-                                 lambda: self._labels(model)):
+        for name, labels in self._labels(model):
             b.extra_labels[name] = list(labels)
 
     def _labels(self, model) -> tuple:
@@ -283,8 +280,9 @@ class Forward:
                     for _, npf, listed in prims)))
 
 
-def solve(model, opts):
-    setup = Setup(model, opts, kind="forward")
+def solve(assembly, opts):
+    setup = Setup(assembly, opts, kind="forward")
+    model = setup.model
     fwd = Forward(setup)
     times = time_grid(model)
     b = setup.builder(len(times))

@@ -14,8 +14,9 @@ from .common import Setup, keeping_partial, prescribed_states, time_grid
 from .static import StructureStep
 
 
-def solve(model, opts):
-    setup = Setup(model, opts, kind="inverse")
+def solve(assembly, opts):
+    setup = Setup(assembly, opts, kind="inverse")
+    model = setup.model
     step = StructureStep(setup)
     kin = setup.kinematics()
     times = time_grid(model)

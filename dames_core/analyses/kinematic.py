@@ -13,8 +13,9 @@ from . import batch
 from .common import Setup, keeping_partial, prescribed_states, time_grid
 
 
-def solve(model, opts):
-    setup = Setup(model, opts, kind="kinematic")
+def solve(assembly, opts):
+    setup = Setup(assembly, opts, kind="kinematic")
+    model = setup.model
     kin = setup.kinematics()
     times = time_grid(model)
     b = setup.builder(len(times))

@@ -10,9 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import AnalysisFailure
-from ..plan import part
-from ..structure import Structure
-from ..structure_loads import LoadVector
 from .common import Setup, keeping_partial
 
 
@@ -27,14 +24,15 @@ class StructureStep:
 
     def __init__(self, setup: Setup, masses=None):
         self.setup = setup
-        self.structure = Structure(setup.model, setup.geom, roles=setup.roles)
-        self.loads = LoadVector(setup.model, self.structure, masses)
+        asm = setup.assembly
+        self.structure = asm.structure()
+        self.loads = asm.loads(self.structure, masses if masses is not None else asm.masses())
         st = self.structure
         setup.n_free = st.n_active
 
     def label(self, builder):
         """Column names of X and of the extras this step adds."""
-        for name, labels in part(self.setup.geom.plan, "structure labels", self.labels):
+        for name, labels in self.labels():
             builder.extra_labels[name] = list(labels)
 
     def labels(self) -> tuple:
@@ -66,8 +64,9 @@ class StructureStep:
         return self.setup.finish(builder, message)
 
 
-def solve(model, opts):
-    setup = Setup(model, opts, kind="static")
+def solve(assembly, opts):
+    setup = Setup(assembly, opts, kind="static")
+    model = setup.model
     step = StructureStep(setup)
     b = setup.builder(1)
     step.label(b)

@@ -24,7 +24,6 @@ from numba import njit
 
 from ..errors import AnalysisFailure
 from ..integrators import IntegrationError, MIN_STEP_FRACTION, crawling, not_finite
-from ..plan import part
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0          # DOP853: error estimator of order 7
@@ -617,8 +616,7 @@ class TreeIntegrator:
         p = eom.primary
         n, nel = p.size, g.nel
         # writable (numba compiles anew for read-only arrays); the kernels only read them
-        (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, turning, turned_by) = part(
-            g.plan, "tree index", lambda: _index(eom), read_only=False)
+        (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, turning, turned_by) = _index(eom)
         ms = eom.masses
         W, wy, rot = np.empty((nel, nel)), np.empty(nel), np.empty((n, n))
         mass_terms(P, ms.m0, ms.I0, turning, turned_by, eA, float(eom.gravity), W, wy, rot)
@@ -628,8 +626,8 @@ class TreeIntegrator:
         self._P, self._terms = P, np.empty((nel, 6))
         self.ip = (eL, eA, lr, lp, ar, ap)
         self.fail = np.zeros(2 * n + 3)
-        # (Geometry's cl and alc: contiguous float arrays of this run's values)
-        self.fp = (g.cl, g.alc, sL, sA, ls, as_, W, np.zeros(nel), wy, rot, applied,
+        # (copies of Geometry's cl and alc, which are read-only)
+        self.fp = (np.array(g.cl), np.array(g.alc), sL, sA, ls, as_, W, np.zeros(nel), wy, rot, applied,
                    self.fail, *workspace(n, nel))
         self.coef = coefficients()
         self.evaluations = 0

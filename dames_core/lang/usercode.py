@@ -89,6 +89,13 @@ def compile_model_code(model) -> tuple:
     return compiled, errors
 
 
+def counts_are_fixed(sections) -> bool:
+    """Whether #uscons gives the same ntc and nsc to every model with these sections: it
+    reads and writes no state (so its counts need not be run for again)."""
+    cons = sections["uscons"]
+    return not _reads_state(cons) and not cons.writes_state
+
+
 def check_model_code(model) -> list:
     """Every compile error of the model's three sections (an empty list when all is well)."""
     return compile_model_code(model)[1]
@@ -98,9 +105,8 @@ class UserCode:
     """The three sections of a model, ready to evaluate (see the module docstring)."""
 
     def __init__(self, model, sections, derive=True, check=True, counts=None):
-        """``counts``: (ntc, nsc) of these sections when known (:attr:`fixed_counts`
-        of an earlier UserCode of the same text, M and npc), else #uscons runs once at
-        the initial state to give them."""
+        """``counts``: (ntc, nsc) of these sections at this model's initial state when
+        known (an Assembly's), else #uscons runs once at the initial state to give them."""
         self.M, self.npc = int(model.char.nco), int(model.char.npc)
         self.sections = sections
         self.check = check
@@ -121,23 +127,6 @@ class UserCode:
         self.derivatives, self.derivation_note = None, "derivation is off"
         if derive:
             self._derive()
-
-    @property
-    def fixed_counts(self) -> tuple | None:
-        """(ntc, nsc) when #uscons gives them whatever the model's values (it reads and
-        writes no state), else None."""
-        if self._constant["uscons"] and not self._cons.writes_state:
-            return self.ntc, self.nsc
-        return None
-
-    def for_run(self, derive=True, check=True) -> "UserCode":
-        """This code, built with derive and check off (validate()'s, from the same model),
-        made what ``from_model(model, derive, check)`` builds: the sections and the initial
-        run of #uscons are the same, only the derivatives and the checks are added."""
-        self.check = check
-        if derive:
-            self._derive()
-        return self
 
     def _derive(self):
         """The derivatives of #uscons from sympy, or the warning why there are none."""
