@@ -149,9 +149,6 @@ class Document(QObject):
         self.problems = problems
         self.problems_changed.emit()
 
-    def validate_soon(self) -> None:
-        self._validate_timer.start()
-
     # -- recovery ----------------------------------------------------------------
     @property
     def recovery_path(self) -> Path:

@@ -6,7 +6,6 @@ each have their own module; this one lays them out and wires them together.
 """
 from __future__ import annotations
 
-import importlib
 import re
 from pathlib import Path
 
@@ -35,14 +34,6 @@ CODE_PLACE = re.compile(r"#(?P<section>\w+) line (?P<line>\d+)(?:, col (?P<col>\
 
 def icon(name: str) -> QIcon:
     return QIcon(str(ICONS / f"{name}.svg"))
-
-
-def _optional_window(module: str, cls: str):
-    """Part 2's windows, if they are installed (None otherwise)."""
-    try:
-        return getattr(importlib.import_module(module), cls)
-    except (ImportError, AttributeError):
-        return None
 
 
 class MainWindow(QMainWindow):
@@ -238,20 +229,11 @@ class MainWindow(QMainWindow):
         running = self.worker is not None
         self.act_run.setEnabled(not running)
         self.act_cancel.setEnabled(running)
-        for act, module, cls, what in (
-                (self.act_results, "dames_gui.views.results_window", "ResultsWindow",
-                 "results"),
-                (self.act_simulation, "dames_gui.views.simulation_window",
-                 "SimulationWindow", "simulation")):
-            available = _optional_window(module, cls) is not None
-            has = self.doc.results is not None and self.doc.results.n > 0
-            act.setEnabled(available and has and not running)
-            if not available:
-                act.setToolTip(f"the {what} window is coming in a later version")
-            elif not has:
-                act.setToolTip("not available yet: run an analysis first")
-            else:
-                act.setToolTip(act.statusTip())
+        has = self.doc.results is not None and self.doc.results.n > 0
+        for act in (self.act_results, self.act_simulation):
+            act.setEnabled(has and not running)
+            act.setToolTip(act.statusTip() if has
+                           else "not available yet: run an analysis first")
 
     # -- run -------------------------------------------------------------------------
     def start_run(self):
@@ -295,21 +277,23 @@ class MainWindow(QMainWindow):
                                       f"{n} output steps")
         self.run_finished.emit(results, error)
 
+    # the views are imported on first use: pyqtgraph would slow the start-up
     def show_results(self):
-        self._open_child("dames_gui.views.results_window", "ResultsWindow")
+        from .views.results_window import ResultsWindow
+        return self._open_child(ResultsWindow)
 
     def show_simulation(self):
-        self._open_child("dames_gui.views.simulation_window", "SimulationWindow")
+        from .views.simulation_window import SimulationWindow
+        return self._open_child(SimulationWindow)
 
-    def _open_child(self, module, cls):
-        window_cls = _optional_window(module, cls)
-        if window_cls is None or self.doc.results is None or self.doc.results.n == 0:
+    def _open_child(self, window_cls):
+        if self.doc.results is None or self.doc.results.n == 0:
             self.update_actions()
             return None
         try:
             w = window_cls(self.doc.results, self.doc.model, document=self.doc)
         except Exception as exc:  # noqa: BLE001 - a failing view must not take the editor down
-            messages.show_error(self, f"Cannot open the {cls}", exc)
+            messages.show_error(self, f"Cannot open the {window_cls.__name__}", exc)
             return None
         self.child_windows.append(w)
         w.show()

@@ -44,6 +44,3 @@ class ProblemsPanel(QListWidget):
         obj = item.data(Qt.UserRole)
         if obj is not None:
             self.chosen.emit(obj)
-
-    def problem_count(self) -> int:
-        return len(self.doc.problems) + len(self.doc.code_errors)

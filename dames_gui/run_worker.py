@@ -42,10 +42,6 @@ class RunWorker(QThread):
     def cancel(self) -> None:
         self._cancel.set()
 
-    @property
-    def cancelling(self) -> bool:
-        return self._cancel.is_set()
-
     def run(self) -> None:
         try:
             results = api.run(self.model, progress=self.progressed.emit,

@@ -48,9 +48,7 @@ def save_screenshots(window, folder, *, expression_section: str | None = None) -
             child = window.child_windows[-1]
             child.resize(1100, 750)
             shots.append(grab(child, folder / f"{name}.png"))
-            more = getattr(child, "save_screenshots", None)   # part 2: every presentation
-            if more is not None:
-                shots.extend(more(folder))
+            shots.extend(child.save_screenshots(folder))   # every presentation
     return shots
 
 

@@ -136,8 +136,7 @@ def test_toolbar_has_the_thesis_seven_actions(main_window):
         "Results", "Simulation"]
     assert all(not a.icon().isNull() and a.toolTip() for a in acts)
     for a in acts[-2:]:                          # nothing to show before a run
-        assert not a.isEnabled() and ("run an analysis" in a.toolTip()
-                                      or "later version" in a.toolTip())
+        assert not a.isEnabled() and "run an analysis" in a.toolTip()
     menus = [m.title().replace("&", "") for m in
              (a.menu() for a in main_window.menuBar().actions()) if m]
     assert menus[:3] == ["File", "Edit", "View"] and menus[-1] == "Help"
