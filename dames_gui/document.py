@@ -143,7 +143,7 @@ class Document(QObject):
                               lambda msg: Problem("model", None, None, msg))
         self.code_errors = _run_check(check_model_code, self.model,
                                       lambda msg: LanguageError(msg))
-        if self.code_errors:   # validate repeats them, without their line and column
+        if self.code_errors:   # validate repeats them as Problems: listed once
             problems = [p for p in problems
                         if not (p.record == "code" and p.severity == "error")]
         self.problems = problems

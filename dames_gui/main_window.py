@@ -6,7 +6,6 @@ each have their own module; this one lays them out and wires them together.
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, Signal
@@ -28,8 +27,6 @@ from .run_worker import RunPanel, RunWorker
 
 ICONS = Path(__file__).resolve().parents[1] / "resources" / "icons"
 DATA_PAGE, CODE_PAGE = 0, 1
-#: how validation places a code problem: '#uscons line 20, col 37'
-CODE_PLACE = re.compile(r"#(?P<section>\w+) line (?P<line>\d+)(?:, col (?P<col>\d+))?")
 
 
 def icon(name: str) -> QIcon:
@@ -187,17 +184,18 @@ class MainWindow(QMainWindow):
             self.data_editor.tabs.setCurrentWidget(self.data_editor.pages[key])
 
     def show_problem(self, problem):
-        """Select the cell, or the code line, a problem is about."""
-        if isinstance(problem, LanguageError):
+        """Select the code line, or the cell, a Problem or a LanguageError is about.
+
+        Its place is its fields: a ``section`` (with ``line`` and ``column`` in it) is
+        code; a record problem's ``line`` and ``column`` are the deck's, not the editor's.
+        """
+        if isinstance(problem, LanguageError) or problem.section is not None:
             self.show_code_editor()
             self.code_editor.show_section(problem.section or "uscons", problem.line,
                                           problem.column)
             return
-        place = CODE_PLACE.match(problem.field or "") if problem.record == "code" else None
-        if place:
+        if problem.record == "code":   # about the code, no section named
             self.show_code_editor()
-            self.code_editor.show_section(place["section"], int(place["line"]),
-                                          int(place["col"] or 0) or None)
             return
         cell = rk.cell_of_problem(self.doc.model, problem)
         if cell:

@@ -137,3 +137,28 @@ def test_line_numbers_fit_the_longest_number(qtbot):
     w_small = ed.line_number_width()
     ed.setPlainText("\n" * 12000)
     assert ed.line_number_width() > w_small
+
+
+def test_a_problem_goes_where_its_fields_say(main_window, deck):
+    """The place is the Problem's fields (section, line, column), never parsed text."""
+    from dames_core.errors import Problem
+    _open_ex5(main_window, deck)
+    main_window.show_data_editor()
+    main_window.show_problem(Problem("code", None, None, "a mistake", section="usload",
+                                     line=2, column=7))
+    assert main_window.pages.currentWidget() is main_window.code_editor
+    assert main_window.code_editor.tabs.currentIndex() == 1
+    cur = main_window.code_editor.editors["usload"].textCursor()
+    assert (cur.blockNumber(), cur.positionInBlock()) == (1, 6)
+    # a record problem's line and column are the deck's: it goes to its cell
+    main_window.show_problem(Problem("element", 3, "nti", "a mistake", line=40, column=9))
+    assert main_window.pages.currentWidget() is main_window.data_editor
+    page = main_window.data_editor.pages["elements"]
+    cur = page.view.currentIndex()
+    assert (cur.row(), page.kind.columns[cur.column()].name) == (2, "nti")
+    # the panel lists it at its where()
+    problem = Problem("code", None, None, "a mistake", section="drive", line=4)
+    main_window.doc.problems = [problem]
+    main_window.doc.problems_changed.emit()
+    texts = [main_window.problems.item(i).text() for i in range(main_window.problems.count())]
+    assert f"error: {problem.where()}: a mistake" in texts
