@@ -101,16 +101,33 @@ def _check(args) -> int:
         # hand-written derivatives against the sympy-derived ones, at the initial state
         q = np.array(model.initial_coordinates(), float)
         qd = np.array(model.initial_velocities(), float)
-        problems += [Problem("code", None, "#uscons", text, severity="warning")
+        problems += [Problem("code", None, None, text.removeprefix("#uscons: "),
+                             severity="warning", section="uscons")
                      for text in derivative_report(model, 0.0, q, qd)
                      if not text.startswith("#uscons: nothing was derived")]
     for p in problems:
-        print(p)
+        print(problem_line(p, args.model))
     c = model.char
     print(f"{args.model}: {model.kind} analysis, {c.nel} elements, {c.nl} loops, {c.nco} "
           f"coordinates, {c.nj} joints: {len(errors)} error(s), "
           f"{len(problems) - len(errors)} warning(s)")
     return EXIT_BAD_MODEL if errors else EXIT_OK
+
+
+def problem_line(p: Problem, path) -> str:
+    """How ``dames check`` prints a problem of the model read from ``path``
+    (docs/errors.md): placed by the problem's fields, never by parsing its text.
+
+    ``FILE:#SECTION:LINE:COL: error: what`` for a code problem at a line of its section,
+    ``FILE:LINE:COL: error: record, field F: what`` for one at a line of the file (a deck's
+    record), ``error: record, field F: what`` (or ``error: #SECTION: what``) without a line.
+    """
+    if p.line is None:
+        return str(p)
+    place = f"{p.line}" + (f":{p.column}" if p.column is not None else "")
+    if p.section is not None:
+        return f"{path}:#{p.section}:{place}: {p.severity}: {p.message}"
+    return f"{path}:{place}: {p.severity}: {p.where()}: {p.message}"
 
 
 # -- run --------------------------------------------------------------------------------------
