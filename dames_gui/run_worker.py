@@ -4,6 +4,11 @@
 progress callback (one Qt signal per yield) and a cancel flag checked between
 yields, which throws ``Cancelled`` into the generator so the partial results
 come back.  Every outcome ends in exactly one ``done(results, error)`` signal.
+
+A QThread, not superqt's GeneratorWorker: that one drops the generator on quit
+instead of throwing into it (no partial results), would repeat ``api.run``'s
+loop, ends a RuntimeError from the analysis with no signal at all, and has no
+``wait()`` for closing the window.
 """
 from __future__ import annotations
 
