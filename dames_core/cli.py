@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import numpy as np
+import os
 import signal
 import sys
 import threading
@@ -23,7 +24,23 @@ from .io.results_files import FORMATS, write_results
 EXIT_OK, EXIT_BAD_MODEL, EXIT_USAGE, EXIT_FAILED = 0, 1, 2, 3
 
 
+_blas_limit = None   # threadpoolctl's limit of one_blas_thread, kept for the process
+
+
+def one_blas_thread() -> None:
+    """One BLAS thread for the rest of the process (``dames`` and ``dames-gui`` call it
+    first): the systems of a time step are small, and OpenBLAS's default thread pool on
+    a shared machine slows them by orders of magnitude.  The environment variable holds
+    a BLAS loaded later to it too (scipy's own OpenBLAS comes with scipy.linalg)."""
+    global _blas_limit
+    if _blas_limit is None:
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        from threadpoolctl import threadpool_limits
+        _blas_limit = threadpool_limits(1, user_api="blas")
+
+
 def main(argv=None) -> int:
+    one_blas_thread()   # a time step's systems are small: BLAS threads slow them
     parser = _parser()
     try:
         args = parser.parse_args(argv)

@@ -86,6 +86,8 @@ def run_to_end(window) -> None:
 
 
 def main(argv=None) -> int:
+    from dames_core.cli import one_blas_thread
+    one_blas_thread()   # a time step's systems are small: BLAS threads slow them
     args = build_parser().parse_args(argv)
     if args.screenshots is not None and QApplication.instance() is None:
         use_private_settings()

@@ -153,6 +153,14 @@ def test_check_compares_hand_derivatives_with_the_derived_ones(tmp_path, deck, c
     assert out.splitlines()[-1].endswith(": 0 error(s), 1 warning(s)")
 
 
+def test_dames_holds_blas_to_one_thread():
+    from threadpoolctl import threadpool_info
+    assert main(["check", str(DECKS[0])]) == 0
+    import scipy.linalg  # noqa: F401 - a BLAS loaded after the start has one thread too
+    assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
+    assert cli._blas_limit is not None                 # kept: the limit lasts the process
+
+
 # -- convert ----------------------------------------------------------------------------------
 
 def test_convert_round_trip(tmp_path, deck, capsys):

@@ -170,6 +170,8 @@ def test_headless_run_then_screenshots_of_every_page(qapp, fresh_settings, deck,
     api.save(model, project)
     out = tmp_path / "shots"
     assert app.main([str(project), "--run", "--screenshots", str(out)]) == 0
+    from threadpoolctl import threadpool_info          # the program runs with one BLAS thread
+    assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
     names = {p.name for p in out.glob("*.png")}
     assert {"main-window.png", "expression-editor.png", "data-elements.png",
             "data-estimates.png"} <= names and len(names) >= 9
