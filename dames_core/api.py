@@ -1,12 +1,13 @@
 """The one door into the core: ``load`` a model, ``run`` its analysis."""
 from __future__ import annotations
 
+import os
 import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
-from threadpoolctl import ThreadpoolController
+from threadpoolctl import ThreadpoolController, threadpool_limits
 
 from .analyses import solver_for
 from .assembly import Assembly, prepare
@@ -65,6 +66,19 @@ def _prepared(model: Model) -> Assembly:
 def _one_blas_thread_for(gen):
     with one_blas_thread():
         return (yield from gen)
+
+
+_process_blas_limit = None   # limit_blas_threads's threadpoolctl limit, kept for the process
+
+
+def limit_blas_threads() -> None:
+    """One BLAS thread for the rest of the process (``dames`` and ``dames-gui`` call it
+    first; see :func:`one_blas_thread` for why).  The environment variable holds a BLAS
+    loaded later to it too (scipy's own OpenBLAS comes with scipy.linalg)."""
+    global _process_blas_limit
+    if _process_blas_limit is None:
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        _process_blas_limit = threadpool_limits(1, user_api="blas")
 
 
 _blas_lock = threading.Lock()

@@ -136,8 +136,7 @@ def test_toolbar_has_the_thesis_seven_actions(main_window):
         "Results", "Simulation"]
     assert all(not a.icon().isNull() and a.toolTip() for a in acts)
     for a in acts[-2:]:                          # nothing to show before a run
-        assert not a.isEnabled() and ("run an analysis" in a.toolTip()
-                                      or "later version" in a.toolTip())
+        assert not a.isEnabled() and "run an analysis" in a.toolTip()
     menus = [m.title().replace("&", "") for m in
              (a.menu() for a in main_window.menuBar().actions()) if m]
     assert menus[:3] == ["File", "Edit", "View"] and menus[-1] == "Help"
@@ -171,6 +170,8 @@ def test_headless_run_then_screenshots_of_every_page(qapp, fresh_settings, deck,
     api.save(model, project)
     out = tmp_path / "shots"
     assert app.main([str(project), "--run", "--screenshots", str(out)]) == 0
+    from threadpoolctl import threadpool_info          # the program runs with one BLAS thread
+    assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
     names = {p.name for p in out.glob("*.png")}
     assert {"main-window.png", "expression-editor.png", "data-elements.png",
             "data-estimates.png"} <= names and len(names) >= 9
