@@ -1,11 +1,18 @@
 """The thesis's input records (chapter IV, section 4.1) as typed classes.
 
-Field names are the thesis's own (``nel``, ``cl``, ``ivl`` ...); each docstring
-says what the thesis calls it.  Numbers of elements, joints, coordinates and
-freedoms are 1-based, as in the thesis.  A signed coordinate number (``ivl``,
-``ialv``, ``igiv``, ``igtv``) means ``constant + sign * phi[|n|]``; 0 means no
-varying part.  Angles ``alc``, ``gic``, ``gtc`` are in degrees, coordinates that
-are angles in radians.
+Field names are the thesis's own (``nel``, ``cl``, ``ivl`` ...).  Numbers of
+elements, joints, coordinates and freedoms are 1-based, as in the thesis.  A signed
+coordinate number (``ivl``, ``ialv``, ``igiv``, ``igtv``) means ``constant + sign *
+phi[|n|]``; 0 means no varying part.  Angles ``alc``, ``gic``, ``gtc`` are in
+degrees, coordinates that are angles in radians.
+
+The record schema is declared here once: each field of a record is made by
+:func:`number` (a setting by :func:`option`), which keeps its kind, unit and meaning
+as a :class:`Number` in the field's metadata.  The :func:`record` decorator derives
+from them the class's ``SCHEMA`` (its deck fields, in deck order), ``ATTRIBUTES``
+(one per dataclass attribute), ``FIELDS`` and ``INTEGER_FIELDS``; the deck and
+project readers and writers, the GUI's columns and validate's type checks all read
+them.
 
 The model is plain data: no derived state is cached here, so an editor may
 change any field at any time.  Derived structures (index arrays, freedom roles)
@@ -15,7 +22,7 @@ from __future__ import annotations
 
 import copy
 import functools
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from operator import attrgetter
 
 ANALYSIS_NAMES = {
@@ -25,51 +32,187 @@ ANALYSIS_NAMES = {
     3: "static equilibrium position analysis",
 }
 
+# -- the schema ----------------------------------------------------------------------------
 
-@dataclass
+#: kinds of a record field: an integer; a count (an integer 0.. that sizes the model);
+#: a real number; a list of signed integers (the deck writes its count first)
+INT, COUNT, REAL, INTS = "int", "count", "real", "ints"
+#: the further kinds of a setting
+BOOL, TEXT, OBJECT = "bool", "text", "object"
+INTEGRAL_KINDS = (INT, COUNT, INTS)
+
+UNIT_SYSTEMS = ("SI", "IPS")
+#: unit name -> its unit in each of UNIT_SYSTEMS (labels only: DAMES never converts
+#: values, as in the thesis: the user keeps them consistent)
+UNITS = {
+    "length": ("m", "in"),
+    "time": ("s", "s"),
+    "angle_deg": ("degrees", "degrees"),
+    "coordinate": ("rad or m", "rad or in"),         # a coordinate: an angle or a length
+    "velocity": ("rad/s or m/s", "rad/s or in/s"),   # a coordinate's rate
+    "acceleration": ("m/s²", "in/s²"),
+    "mass": ("kg", "lbf·s²/in"),
+    "inertia": ("kg·m²", "lbf·s²·in"),
+    "modulus": ("N/m²", "psi"),
+    "area": ("m²", "in²"),
+    "second_moment": ("m⁴", "in⁴"),
+    "density": ("kg/m", "lbf·s²/in²"),
+}
+
+
+def unit_text(unit: str | None, system: str = "SI") -> str:
+    """The unit of a unit name in a unit system ('' for a pure number; SI for a system
+    DAMES does not know)."""
+    if not unit:
+        return ""
+    return UNITS[unit][UNIT_SYSTEMS.index(system) if system in UNIT_SYSTEMS else 0]
+
+
+_SPEC = "dames"   # the key of a field's Number in its metadata
+
+
+@dataclass(frozen=True)
+class Number:
+    """One field of a record as the thesis declares it (or one setting).
+
+    ``name`` is the thesis's: the deck's, the GUI column's and a
+    :class:`~dames_core.errors.Problem`'s field; ``attr`` the record attribute that
+    holds it, ``index`` its place when that attribute is a tuple (``Element.N`` holds
+    N1..N6).  A list (kind INTS) is one field; the deck writes its count, named
+    ``count``, before it.
+    """
+
+    kind: str                  # INT, COUNT, REAL or INTS; a setting also BOOL, TEXT, OBJECT
+    meaning: str               # what the thesis says it is
+    unit: str | None = None    # a key of UNITS; None: a pure number
+    name: str = ""
+    attr: str = ""
+    index: int | None = None
+    count: str | None = None   # INTS: the thesis's name of its count ('nle')
+    parts: tuple = ()          # a tuple attribute: the Numbers of its places, in order
+
+    @property
+    def integral(self) -> bool:
+        return self.kind in INTEGRAL_KINDS
+
+    def get(self, rec):
+        value = getattr(rec, self.attr)
+        return value if self.index is None else value[self.index]
+
+    def set(self, rec, value) -> None:
+        if self.index is None:
+            setattr(rec, self.attr, value)
+        else:
+            places = list(getattr(rec, self.attr))
+            places[self.index] = value
+            setattr(rec, self.attr, tuple(places))
+
+
+def number(kind: str, meaning: str, unit: str | None = None, *, name: str | None = None,
+           count: str | None = None, parts: tuple = ()):
+    """A record field of the schema (default 0, 0.0 or an empty list).  ``name``: the
+    thesis's, when the attribute's differs; ``count``: the name of a list's count;
+    ``parts``: a tuple field's places, (name, meaning) each, all of ``kind``."""
+    spec = Number(kind, meaning, unit, name or "", count=count,
+                  parts=tuple(Number(kind, m, unit, n) for n, m in parts))
+    if kind == INTS:
+        return field(default_factory=list, metadata={_SPEC: spec})
+    default = 0.0 if kind == REAL else 0
+    return field(default=(default,) * len(parts) if parts else default, metadata={_SPEC: spec})
+
+
+def option(kind: str, default, meaning: str):
+    """A setting of the schema; ``default`` of an OBJECT is its factory."""
+    spec = Number(kind, meaning)
+    if kind == OBJECT:
+        return field(default_factory=default, metadata={_SPEC: spec})
+    return field(default=default, metadata={_SPEC: spec})
+
+
+def record(name: str | None = None, number_attr: str | None = None):
+    """Make a class of :func:`number` (or :func:`option`) fields a dataclass and derive
+    its schema: ``RECORD`` (the record's name in a Problem), ``NUMBER`` (the attribute
+    that numbers its records; None: they are numbered by position), ``ATTRIBUTES``,
+    ``SCHEMA``, ``FIELDS`` (the SCHEMA's names) and ``INTEGER_FIELDS``."""
+    def make(cls):
+        cls = dataclass(cls)
+        attributes = []
+        for f in fields(cls):
+            if _SPEC not in f.metadata:
+                raise TypeError(f"{cls.__name__}.{f.name} is not declared with number()")
+            spec = f.metadata[_SPEC]
+            parts = tuple(replace(p, attr=f.name, index=i) for i, p in enumerate(spec.parts))
+            attributes.append(replace(spec, name=spec.name or f.name, attr=f.name, parts=parts))
+        cls.RECORD, cls.NUMBER = name, number_attr
+        cls.ATTRIBUTES = tuple(attributes)
+        cls.SCHEMA = tuple(p for a in attributes for p in (a.parts or (a,)))
+        cls.FIELDS = tuple(n.name for n in cls.SCHEMA)
+        cls.INTEGER_FIELDS = tuple(n.name for n in cls.SCHEMA if n.integral)
+        return cls
+    return make
+
+
+def from_fields(cls, values):
+    """A record of ``cls`` from the values of its SCHEMA, in order (a list's as a list)."""
+    kwargs = {}
+    for n, v in zip(cls.SCHEMA, values):
+        if n.index is None:
+            kwargs[n.attr] = v
+        else:
+            kwargs[n.attr] = kwargs.get(n.attr, ()) + (v,)
+    return cls(**kwargs)
+
+
+# -- the records ---------------------------------------------------------------------------
+
+_SIGNED = "signed coordinate number of the varying part (0: none; -k: minus phi k)"
+
+
+@record("characteristic")
 class Characteristic:
     """The characteristic data (thesis 4.1.1), 12 numbers."""
 
-    nel: int = 0       #: number of elements
-    nl: int = 0        #: number of independent closed loops
-    nco: int = 0       #: number of varying coordinates (M)
-    nj: int = 0        #: number of joints
-    dt: float = 0.0    #: time increment
-    tt: float = 0.0    #: total time of the analysis
-    kd: int = 0        #: analysis: 0 kinematic, 1 dynamic, 2 static, 3 static equilibrium
-    ntf: int = 0       #: number of elastic freedoms (Np) - informative, see thesis-notes
-    gr: float = 0.0    #: local acceleration of gravity (acts in -y)
-    el: float = 0.0    #: modulus of elasticity E
-    nvm: int = 0       #: number of variable masses
-    npc: int = 0       #: number of primary coordinates
-
-    FIELDS = ("nel", "nl", "nco", "nj", "dt", "tt", "kd", "ntf", "gr", "el", "nvm", "npc")
-    INTEGER_FIELDS = ("nel", "nl", "nco", "nj", "kd", "ntf", "nvm", "npc")
+    nel: int = number(COUNT, "number of elements")
+    nl: int = number(COUNT, "number of independent closed loops")
+    nco: int = number(COUNT, "number of varying coordinates (M)")
+    nj: int = number(COUNT, "number of joints")
+    dt: float = number(REAL, "time increment", "time")
+    tt: float = number(REAL, "total time of the analysis", "time")
+    kd: int = number(INT, "analysis: 0 kinematic, 1 dynamic, 2 static, 3 static equilibrium")
+    # informative only: DAMES never reads it (docs/theory.md)
+    ntf: int = number(COUNT, "number of elastic freedoms (Np)")
+    gr: float = number(REAL, "local acceleration of gravity (acts in -y)", "acceleration")
+    el: float = number(REAL, "modulus of elasticity E", "modulus")
+    nvm: int = number(COUNT, "number of variable masses")
+    npc: int = number(COUNT, "number of primary coordinates")
 
 
-@dataclass
+def _freedom(i: int) -> tuple:
+    end = "initial" if i <= 3 else "terminal"
+    return f"N{i}", f"global freedom number N{i} (rotation, x', y' at the {end} end)"
+
+
+@record("element", "ne")
 class Element:
     """One line element (thesis 4.1.2), 19 numbers."""
 
-    ne: int = 0                #: element number
-    cl: float = 0.0            #: constant component of length
-    ivl: int = 0               #: signed coordinate number of the varying length
-    alc: float = 0.0           #: constant component of orientation, degrees
-    ialv: int = 0              #: signed coordinate number of the varying orientation
-    nii: int = 0               #: initial joint
-    nti: int = 0               #: terminal joint
-    N: tuple = (0, 0, 0, 0, 0, 0)  #: global freedom numbers N1..N6 (rot, x', y' at each end)
-    gic: float = 0.0           #: constant orientation of the initial end's freedom axes, deg
-    igiv: int = 0              #: signed coordinate number of its varying part
-    gtc: float = 0.0           #: constant orientation of the terminal end's freedom axes, deg
-    igtv: int = 0              #: signed coordinate number of its varying part
-    ar: float = 0.0            #: cross-section area A
-    ami: float = 0.0           #: area moment of inertia I
-
-    FIELDS = ("ne", "cl", "ivl", "alc", "ialv", "nii", "nti", "N1", "N2", "N3", "N4", "N5",
-              "N6", "gic", "igiv", "gtc", "igtv", "ar", "ami")
-    INTEGER_FIELDS = ("ne", "ivl", "ialv", "nii", "nti", "N1", "N2", "N3", "N4", "N5", "N6",
-                      "igiv", "igtv")
+    ne: int = number(INT, "element number")
+    cl: float = number(REAL, "constant component of length", "length")
+    ivl: int = number(INT, "length: " + _SIGNED)
+    alc: float = number(REAL, "constant component of orientation", "angle_deg")
+    ialv: int = number(INT, "orientation: " + _SIGNED)
+    nii: int = number(INT, "number of the initial joint")
+    nti: int = number(INT, "number of the terminal joint")
+    N: tuple = number(INT, "global freedom numbers N1..N6 (rotation, x', y' at each end)",
+                      parts=tuple(_freedom(i) for i in range(1, 7)))
+    gic: float = number(REAL, "constant orientation of the initial joint's freedom axes",
+                        "angle_deg")
+    igiv: int = number(INT, "initial freedom axes: " + _SIGNED)
+    gtc: float = number(REAL, "constant orientation of the terminal joint's freedom axes",
+                        "angle_deg")
+    igtv: int = number(INT, "terminal freedom axes: " + _SIGNED)
+    ar: float = number(REAL, "cross-section area (0 with ami = 0: a virtual element)", "area")
+    ami: float = number(REAL, "cross-section area moment of inertia", "second_moment")
 
     @property
     def is_virtual(self) -> bool:
@@ -78,22 +221,21 @@ class Element:
 
     def values(self) -> list:
         """The 19 numbers in deck order."""
-        return [self.ne, self.cl, self.ivl, self.alc, self.ialv, self.nii, self.nti,
-                *self.N, self.gic, self.igiv, self.gtc, self.igtv, self.ar, self.ami]
+        return [n.get(self) for n in self.SCHEMA]
 
     @classmethod
     def from_values(cls, v) -> "Element":
-        return cls(ne=v[0], cl=v[1], ivl=v[2], alc=v[3], ialv=v[4], nii=v[5], nti=v[6],
-                   N=tuple(v[7:13]), gic=v[13], igiv=v[14], gtc=v[15], igtv=v[16],
-                   ar=v[17], ami=v[18])
+        return from_fields(cls, v)
 
 
-@dataclass
+@record("loop", "ln")
 class Loop:
     """A closed loop (thesis 4.1.3): ``ln`` and the signed elements traced clockwise."""
 
-    ln: int = 0                                   #: loop number
-    elements: list = field(default_factory=list)  #: lpe(ln, j); negative = against direction
+    ln: int = number(INT, "loop number")
+    elements: list = number(INTS, "elements of the loop traced clockwise, e.g. '1 2 -7' "
+                                  "(negative: traced against the element's direction)",
+                            name="lpe", count="nle")
 
     @property
     def nle(self) -> int:
@@ -101,14 +243,16 @@ class Loop:
         return len(self.elements)
 
 
-@dataclass
+@record("joint", "jn")
 class Joint:
     """A joint (thesis 4.1.4): lumped inertia and the element path from the origin."""
 
-    jn: int = 0                                # joint number
-    xma: float = 0.0                           # lumped mass
-    xmoi: float = 0.0                          # lumped mass moment of inertia
-    path: list = field(default_factory=list)   # mpe(jn, i): signed elements origin -> joint
+    jn: int = number(INT, "joint number")
+    xma: float = number(REAL, "mass lumped at the joint", "mass")
+    xmoi: float = number(REAL, "mass moment of inertia lumped at the joint", "inertia")
+    path: list = number(INTS, "elements of the path from the origin to the joint, e.g. '1 2' "
+                              "(negative: against the element's direction; empty: at the "
+                              "origin)", name="mpe", count="npe")
 
     @property
     def npe(self) -> int:
@@ -116,31 +260,44 @@ class Joint:
         return len(self.path)
 
 
-@dataclass
+@record("variable mass")
 class VariableMass:
-    """A variable mass (thesis 4.1.5, chapter II step 8)."""
+    """A variable mass (thesis 4.1.5, chapter II step 8); numbered by its position."""
 
-    mnv: int = 0       #: joint at which the variable mass is lumped
-    im1: int = 0       #: element on one side
-    im2: int = 0       #: element on the other side
-    den: float = 0.0   #: linear density of the moving path
+    mnv: int = number(INT, "joint at which the variable mass is lumped")
+    im1: int = number(INT, "element on one side of the variable mass")
+    im2: int = number(INT, "element on the other side of the variable mass")
+    den: float = number(REAL, "linear density of the moving slider path", "density")
 
 
-@dataclass
+@record("primary", "k")
 class PrimaryCoordinate:
     """A primary coordinate (thesis 4.1.6)."""
 
-    k: int = 0                                    #: coordinate number
-    ti: float = 0.0                               #: initial position
-    tiv: float = 0.0                              #: initial velocity
-    npf: int = 0                                  #: global freedom of the driving load
-    elements: list = field(default_factory=list)  #: nedec: elements joined at that freedom
+    k: int = number(INT, "number of the primary coordinate")
+    ti: float = number(REAL, "its initial position", "coordinate")
+    tiv: float = number(REAL, "its initial velocity", "velocity")
+    npf: int = number(INT, "global freedom of its driving force or torque")
+    elements: list = number(INTS, "elements joined at that freedom, e.g. '1 4'",
+                            name="nedec", count="nedc")
 
     @property
     def nedc(self) -> int:
         """number of elements associated with the primary coordinate"""
         return len(self.elements)
 
+
+#: an initial estimate (Model.estimates, thesis 4.1.7): one number each, no record class;
+#: a Problem names the i-th ``estimate(i)``
+ESTIMATE = Number(REAL, "initial estimate of an ordinary coordinate (the coordinates not "
+                        "named by a primary record, in order)", "coordinate", "phi",
+                  "estimates")
+
+#: the Model's record lists, in deck order: attribute -> (record class, the
+#: characteristic field that counts its records)
+RECORD_LISTS = {"elements": (Element, "nel"), "loops": (Loop, "nl"), "joints": (Joint, "nj"),
+                "variable_masses": (VariableMass, "nvm"),
+                "primaries": (PrimaryCoordinate, "npc")}
 
 SECTION_NAMES = ("uscons", "usload", "drive")
 
@@ -157,26 +314,29 @@ class CodeSections:
         return getattr(self, name.lstrip("#"))
 
 
-@dataclass
+@record()
 class Settings:
     """Project settings that are not thesis data (kept in the project file)."""
 
-    units: str = "SI"               #: 'SI' or 'IPS' (labels only; values are not converted)
-    derive: bool = True             #: derive missing ptc/pttc/dptc/dpttc/psc/dpsc with sympy
-    check_derivatives: bool = True  #: compare hand-written derivatives with derived ones
-    tolerance: float = 1e-10        #: Newton tolerance on the correction (and residual)
-    max_iterations: int = 50        #: Newton iteration limit per step
-    integrator: str = "adaptive"    #: forward dynamics: 'adaptive', 'rk4', 'thesis'
-    method: str = "DOP853"          #: solve_ivp method for 'adaptive'
-    rtol: float = 1e-10
-    atol: float = 1e-10
-    formulation: str = "reduced"    #: forward dynamics: 'reduced' or 'thesis'
-    #: equilibrium (kd = 3): 'exact' Jacobian of D, or 'thesis' (sixth-order differences)
-    equilibrium_derivatives: str = "exact"
-    equilibrium_line_search: bool = True   #: backtrack on |D| so sketched guesses converge
-    #: keep every N-th output step (and the last) in the results: long runs in little memory
-    output_every: int = 1
-    gui: dict = field(default_factory=dict)  #: window layout, chosen curves ...
+    units: str = option(TEXT, "SI", "'SI' or 'IPS' (labels only; values are not converted)")
+    derive: bool = option(BOOL, True, "derive missing ptc/pttc/dptc/dpttc/psc/dpsc with sympy")
+    check_derivatives: bool = option(BOOL, True, "compare hand-written derivatives with "
+                                                 "derived ones")
+    tolerance: float = option(REAL, 1e-10, "Newton tolerance on the correction (and residual)")
+    max_iterations: int = option(INT, 50, "Newton iteration limit per step")
+    integrator: str = option(TEXT, "adaptive", "forward dynamics: 'adaptive', 'rk4', 'thesis'")
+    method: str = option(TEXT, "DOP853", "solve_ivp method for 'adaptive'")
+    rtol: float = option(REAL, 1e-10, "relative tolerance of the 'adaptive' integrator")
+    atol: float = option(REAL, 1e-10, "absolute tolerance of the 'adaptive' integrator")
+    formulation: str = option(TEXT, "reduced", "forward dynamics: 'reduced' or 'thesis'")
+    equilibrium_derivatives: str = option(
+        TEXT, "exact", "equilibrium (kd = 3): 'exact' Jacobian of D, or 'thesis' (sixth-order "
+                       "differences)")
+    equilibrium_line_search: bool = option(BOOL, True, "backtrack on |D| so sketched guesses "
+                                                       "converge")
+    output_every: int = option(INT, 1, "keep every N-th output step (and the last) in the "
+                                       "results: long runs in little memory")
+    gui: dict = option(OBJECT, dict, "window layout, chosen curves ...")
 
 
 @functools.lru_cache(maxsize=8)
