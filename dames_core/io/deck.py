@@ -9,6 +9,9 @@ Beyond the format, two comment conventions keep a round trip lossless: the
 comment lines before the first number become ``Model.comments`` (the writer's
 own ``; --- characteristic record`` header excepted), and a first comment line
 ``; title: ...`` carries ``Model.title``.
+
+Every record is read and written field by field from its class's ``SCHEMA``
+(:mod:`dames_core.model`).
 """
 from __future__ import annotations
 
@@ -20,14 +23,14 @@ from pathlib import Path
 from typing import Iterator
 
 from ..errors import FileFormatError, ModelError, Problem
-from ..model import (SECTION_NAMES, Characteristic, CodeSections, Element, Joint, Loop, Model,
-                     PrimaryCoordinate, VariableMass)
+from ..model import (COUNT, ESTIMATE, INT, INTS, RECORD_LISTS, SECTION_NAMES, Characteristic,
+                     CodeSections, Model, from_fields)
 from .atomic import atomic_open
 
 #: larger counts are refused before anything is allocated
 MAX_COUNT = 10**6
 #: characteristic fields that size the model (must be 0 <= n <= MAX_COUNT)
-COUNT_FIELDS = ("nel", "nl", "nco", "nj", "ntf", "nvm", "npc")
+COUNT_FIELDS = tuple(n.name for n in Characteristic.SCHEMA if n.kind == COUNT)
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
@@ -46,6 +49,12 @@ HEADERS = {
     "primaries": "; --- primary-coordinate records: k ti tiv npf nedc elements",
     "estimates": "; --- initial estimates of the ordinary coordinates",
 }
+#: a record of each list in the reader's messages ('joint 2': the second joint record)
+_LABELS = {"elements": "element", "loops": "loop", "joints": "joint",
+           "variable_masses": "variable mass", "primaries": "primary coordinate"}
+#: a list's entry in the reader's and writer's messages ('p2': a joint path's second
+#: element; a Problem from validate says 'mpe(2)')
+_ENTRY = {"lpe": "e", "mpe": "p", "nedec": "e"}
 
 
 @dataclass
@@ -69,7 +78,8 @@ class _Numbers:
                                record=record, field=field)
 
     def take(self, record: str, field: str, kind: str = "real"):
-        """The next number as ``kind``: 'real', 'int' (integral) or 'count' (0..MAX_COUNT)."""
+        """The next number as ``kind`` (a schema kind): 'real', 'int' (integral) or 'count'
+        (0..MAX_COUNT)."""
         if self.pos >= len(self.tokens):
             raise self.error(f"unexpected end of the numeric data ({self.end_what}): "
                              f"expected {record}, field {field}", None, record, field)
@@ -134,47 +144,34 @@ def parse_deck(text: str, path: str | None = None) -> Model:
 
 
 def _read_records(nums: _Numbers) -> Model:
-    char = Characteristic()
+    model = Model()
     rec = "characteristic record"
-    for name in Characteristic.FIELDS:
-        kind = ("count" if name in COUNT_FIELDS else
-                "int" if name in Characteristic.INTEGER_FIELDS else "real")
-        setattr(char, name, nums.take(rec, name, kind))
-        if name == "npc" and char.npc > char.nco:
-            raise nums.error(f"npc = {char.npc} is more than nco = {char.nco} (the primary "
-                             f"coordinates are among the nco coordinates)",
-                             nums.tokens[nums.pos - 1], rec, "npc")
-    model = Model(char=char)
-    for i in range(1, char.nel + 1):
-        model.elements.append(Element.from_values(
-            [nums.take(f"element {i}", f, "int" if f in Element.INTEGER_FIELDS else "real")
-             for f in Element.FIELDS]))
-    for i in range(1, char.nl + 1):
-        rec = f"loop {i}"
-        ln, nle = nums.take(rec, "ln", "int"), nums.take(rec, "nle", "count")
-        model.loops.append(Loop(ln, [nums.take(rec, f"e{j}", "int") for j in range(1, nle + 1)]))
-    for i in range(1, char.nj + 1):
-        rec = f"joint {i}"
-        jn, xma, xmoi = nums.take(rec, "jn", "int"), nums.take(rec, "xma"), nums.take(rec, "xmoi")
-        npe = nums.take(rec, "npe", "count")
-        model.joints.append(Joint(jn, xma, xmoi,
-                                  [nums.take(rec, f"p{j}", "int") for j in range(1, npe + 1)]))
-    for i in range(1, char.nvm + 1):
-        rec = f"variable mass {i}"
-        model.variable_masses.append(VariableMass(
-            nums.take(rec, "mnv", "int"), nums.take(rec, "im1", "int"),
-            nums.take(rec, "im2", "int"), nums.take(rec, "den")))
-    for i in range(1, char.npc + 1):
-        rec = f"primary coordinate {i}"
-        k, ti, tiv = nums.take(rec, "k", "int"), nums.take(rec, "ti"), nums.take(rec, "tiv")
-        npf, nedc = nums.take(rec, "npf", "int"), nums.take(rec, "nedc", "count")
-        model.primaries.append(PrimaryCoordinate(
-            k, ti, tiv, npf, [nums.take(rec, f"e{j}", "int") for j in range(1, nedc + 1)]))
-    model.estimates = [nums.take("initial estimates", f"phi{j}")
+    char = model.char = _read_record(nums, Characteristic, rec)
+    if char.npc > char.nco:   # (npc is the record's last number: nothing read after it)
+        raise nums.error(f"npc = {char.npc} is more than nco = {char.nco} (the primary "
+                         f"coordinates are among the nco coordinates)",
+                         nums.tokens[nums.pos - 1], rec, "npc")
+    for key, (cls, count) in RECORD_LISTS.items():
+        records = getattr(model, key)
+        for i in range(1, getattr(char, count) + 1):
+            records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}"))
+    model.estimates = [nums.take("initial estimates", f"{ESTIMATE.name}{j}")
                        for j in range(1, char.nco - char.npc + 1)]
     nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
                     f"npc={char.npc} nco-npc={char.nco - char.npc}")
     return model
+
+
+def _read_record(nums: _Numbers, cls, label: str):
+    """The next record of ``cls``, its SCHEMA's fields in order (a list after its count)."""
+    values = []
+    for n in cls.SCHEMA:
+        if n.kind != INTS:
+            values.append(nums.take(label, n.name, n.kind))
+            continue
+        size = nums.take(label, n.count, COUNT)
+        values.append([nums.take(label, f"{_ENTRY[n.name]}{j}", INT) for j in range(1, size + 1)])
+    return from_fields(cls, values)
 
 
 def _leading_comments(block: list) -> tuple:
@@ -260,25 +257,12 @@ def deck_lines(model: Model) -> Iterator[str]:
         for text in model.comments.split("\n"):
             yield f"; {text}".rstrip()
     yield HEADERS["characteristic"]
-    yield _numbers([getattr(c, f) for f in Characteristic.FIELDS],
-                   [f in Characteristic.INTEGER_FIELDS for f in Characteristic.FIELDS])
-    yield HEADERS["elements"] + ("" if model.elements else " -- none")
-    ints = [f in Element.INTEGER_FIELDS for f in Element.FIELDS]
-    for e in model.elements:
-        yield _numbers(e.values(), ints)
-    yield HEADERS["loops"] + ("" if model.loops else " -- none")
-    for lp in model.loops:
-        yield _ints([lp.ln, lp.nle, *lp.elements])
-    yield HEADERS["joints"]
-    for j in model.joints:
-        yield _numbers([j.jn, j.xma, j.xmoi, j.npe, *j.path], [1, 0, 0] + [1] * (j.npe + 1))
-    yield HEADERS["variable_masses"] + ("" if model.variable_masses else " -- none")
-    for v in model.variable_masses:
-        yield _numbers([v.mnv, v.im1, v.im2, v.den], [1, 1, 1, 0])
-    yield HEADERS["primaries"] + ("" if model.primaries else " -- none")
-    for p in model.primaries:
-        yield _numbers([p.k, p.ti, p.tiv, p.npf, p.nedc, *p.elements],
-                       [1, 0, 0] + [1] * (p.nedc + 2))
+    yield _record_line(c)
+    for key in RECORD_LISTS:
+        records = getattr(model, key)
+        # (the joints' header never says none: a mechanism has joints)
+        yield HEADERS[key] + ("" if records or key == "joints" else " -- none")
+        yield from map(_record_line, records)
     yield HEADERS["estimates"] + ("" if model.estimates else " -- none")
     if model.estimates:
         yield " ".join(repr(float(x)) for x in model.estimates)
@@ -290,12 +274,16 @@ def deck_lines(model: Model) -> Iterator[str]:
         yield "#end"
 
 
-def _numbers(values, integral) -> str:
-    return " ".join(_as_int(v) if i else repr(float(v)) for v, i in zip(values, integral))
-
-
-def _ints(values) -> str:
-    return " ".join(_as_int(v) for v in values)
+def _record_line(rec) -> str:
+    """A record's numbers in SCHEMA order, a list after its count."""
+    out = []
+    for n in rec.SCHEMA:
+        v = n.get(rec)
+        if n.kind == INTS:
+            out += [_as_int(len(v)), *map(_as_int, v)]
+        else:
+            out.append(_as_int(v) if n.integral else repr(float(v)))
+    return " ".join(out)
 
 
 def _as_int(v) -> str:
@@ -313,8 +301,7 @@ def _is_integral(v) -> bool:
 def _check_writable(model: Model) -> None:
     """A deck is read by count, so counts and records must agree or it will not read back."""
     c = model.char
-    have = {"nel": len(model.elements), "nl": len(model.loops), "nj": len(model.joints),
-            "nvm": len(model.variable_masses), "npc": len(model.primaries)}
+    have = {count: len(getattr(model, key)) for key, (_, count) in RECORD_LISTS.items()}
     problems = [Problem("characteristic", None, name,
                         f"{name} = {getattr(c, name)} but the model has {n} such record(s); "
                         f"a deck is read by count, so it would not read back")
@@ -333,26 +320,18 @@ def _check_writable(model: Model) -> None:
 
 
 def _fields(model: Model):
-    """(record, number, field, value, integral?) for every number a deck would hold."""
+    """(record, number, field, value, integral?) for every number a deck would hold; the
+    number is the record's position."""
     c = model.char
-    for f in Characteristic.FIELDS:
-        yield "characteristic", None, f, getattr(c, f), f in Characteristic.INTEGER_FIELDS
-    for i, e in enumerate(model.elements, 1):
-        for f, v in zip(Element.FIELDS, e.values()):
-            yield "element", i, f, v, f in Element.INTEGER_FIELDS
-    for i, lp in enumerate(model.loops, 1):
-        for j, v in enumerate([lp.ln, *lp.elements]):
-            yield "loop", i, f"e{j}" if j else "ln", v, True
-    for i, jt in enumerate(model.joints, 1):
-        yield from (("joint", i, f, v, False) for f, v in (("xma", jt.xma), ("xmoi", jt.xmoi)))
-        for j, v in enumerate([jt.jn, *jt.path]):
-            yield "joint", i, f"p{j}" if j else "jn", v, True
-    for i, vm in enumerate(model.variable_masses, 1):
-        for f in ("mnv", "im1", "im2", "den"):
-            yield "variable mass", i, f, getattr(vm, f), f != "den"
-    for i, p in enumerate(model.primaries, 1):
-        for f, v in [("k", p.k), ("ti", p.ti), ("tiv", p.tiv), ("npf", p.npf)] + \
-                [(f"e{j}", e) for j, e in enumerate(p.elements, 1)]:
-            yield "primary", i, f, v, f not in ("ti", "tiv")
+    for n in Characteristic.SCHEMA:
+        yield Characteristic.RECORD, None, n.name, n.get(c), n.integral
+    for key, (cls, _) in RECORD_LISTS.items():
+        for i, rec in enumerate(getattr(model, key), 1):
+            for n in cls.SCHEMA:
+                if n.kind == INTS:
+                    for j, v in enumerate(n.get(rec), 1):
+                        yield cls.RECORD, i, f"{_ENTRY[n.name]}{j}", v, True
+                else:
+                    yield cls.RECORD, i, n.name, n.get(rec), n.integral
     for j, v in enumerate(model.estimates, 1):
-        yield "estimates", None, f"phi{j}", v, False
+        yield "estimates", None, f"{ESTIMATE.name}{j}", v, False
