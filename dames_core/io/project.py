@@ -16,7 +16,8 @@ Layout (``format_version`` 1)::
 Texts with several lines are written as lists of lines (readable, diffable);
 either form is read.  Records must have every field; top-level sections and
 settings that are missing take their defaults.  Unknown keys, wrong types and a
-newer ``format_version`` are errors naming the JSON path.
+newer ``format_version`` are errors naming the JSON path.  A record's keys are its
+class's attributes (``ATTRIBUTES`` in :mod:`dames_core.model`), in order.
 """
 from __future__ import annotations
 
@@ -26,24 +27,24 @@ import math
 from pathlib import Path
 
 from ..errors import FileFormatError, ModelError, Problem
-from ..model import (SECTION_NAMES, Characteristic, CodeSections, Element, Joint, Loop, Model,
-                     PrimaryCoordinate, Settings, VariableMass)
+from ..model import (BOOL, INT, INTS, OBJECT, REAL, RECORD_LISTS, SECTION_NAMES, TEXT,
+                     Characteristic, CodeSections, Model, Settings)
 from .atomic import atomic_write_text
 
 FORMAT_VERSION = 1
 
-# Record layouts: JSON key -> kind ('int', 'real', 'ints' a list, 'ints6' six of them).
-_CHAR = {f: "int" if f in Characteristic.INTEGER_FIELDS else "real" for f in Characteristic.FIELDS}
-_ELEMENT = {"ne": "int", "cl": "real", "ivl": "int", "alc": "real", "ialv": "int",
-            "nii": "int", "nti": "int", "N": "ints6", "gic": "real", "igiv": "int",
-            "gtc": "real", "igtv": "int", "ar": "real", "ami": "real"}
-_LOOP = {"ln": "int", "elements": "ints"}
-_JOINT = {"jn": "int", "xma": "real", "xmoi": "real", "path": "ints"}
-_VMASS = {"mnv": "int", "im1": "int", "im2": "int", "den": "real"}
-_PRIMARY = {"k": "int", "ti": "real", "tiv": "real", "npf": "int", "elements": "ints"}
+
+def _layout(cls) -> dict:
+    """A record's layout: JSON key -> (kind, size); kind INT (a count too), REAL or INTS,
+    size the length of a tuple attribute's list (Element.N: 6), else None."""
+    return {a.attr: (INTS, len(a.parts)) if a.parts else
+            (INTS if a.kind == INTS else REAL if a.kind == REAL else INT, None)
+            for a in cls.ATTRIBUTES}
+
+
+_CHAR = _layout(Characteristic)
 #: top-level list sections: JSON key -> (record class, layout)
-_LISTS = {"elements": (Element, _ELEMENT), "loops": (Loop, _LOOP), "joints": (Joint, _JOINT),
-          "variable_masses": (VariableMass, _VMASS), "primaries": (PrimaryCoordinate, _PRIMARY)}
+_LISTS = {key: (cls, _layout(cls)) for key, (cls, _) in RECORD_LISTS.items()}
 _TOP = ("format_version", "title", "comments", "characteristic", *_LISTS, "estimates", "code",
         "settings")
 
@@ -90,10 +91,10 @@ def write_project(model: Model, path) -> None:
 
 def _record_out(rec, layout: dict) -> dict:
     out = {}
-    for key, kind in layout.items():
+    for key, (kind, _) in layout.items():
         v = getattr(rec, key)
-        out[key] = ([int(x) for x in v] if kind in ("ints", "ints6") else
-                    int(v) if kind == "int" else float(v))
+        out[key] = ([int(x) for x in v] if kind == INTS else
+                    int(v) if kind == INT else float(v))
     return out
 
 
@@ -161,7 +162,7 @@ class _Reader:
             setattr(m, key, [self.build(cls, self.record(r, f"{key}[{i}]", layout))
                              for i, r in enumerate(items)])
         est = self.array(data.get("estimates", []), "estimates")
-        m.estimates = [self.value(x, f"estimates[{i}]", "real") for i, x in enumerate(est)]
+        m.estimates = [self.value(x, f"estimates[{i}]", (REAL, None)) for i, x in enumerate(est)]
         code = data.get("code", {})
         self.keys(code, "code", SECTION_NAMES, required=())
         m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
@@ -185,8 +186,9 @@ class _Reader:
 
     @staticmethod
     def build(cls, values: dict):
-        if cls is Element:
-            values["N"] = tuple(values["N"])
+        for a in cls.ATTRIBUTES:
+            if a.parts:
+                values[a.attr] = tuple(values[a.attr])
         return cls(**values)
 
     def array(self, obj, where: str) -> list:
@@ -194,14 +196,16 @@ class _Reader:
             raise self.fail(where, f"expected a list, got {_show(obj)}")
         return obj
 
-    def value(self, v, where: str, kind: str):
-        if kind in ("ints", "ints6"):
-            if not isinstance(v, list) or (kind == "ints6" and len(v) != 6) or \
+    def value(self, v, where: str, layout: tuple):
+        """``v`` as the ``layout``'s (kind, size) says."""
+        kind, size = layout
+        if kind == INTS:
+            if not isinstance(v, list) or (size is not None and len(v) != size) or \
                     not all(_integral(x) for x in v):
-                want = "6 integers" if kind == "ints6" else "a list of integers"
+                want = f"{size} integers" if size is not None else "a list of integers"
                 raise self.fail(where, f"expected {want}, got {_show(v)}")
             return [int(x) for x in v]
-        if kind == "int":
+        if kind == INT:
             if not _integral(v):
                 raise self.fail(where, f"expected an integer, got {_show(v)}")
             return int(v)
@@ -217,24 +221,24 @@ class _Reader:
         raise self.fail(where, f"expected a text or a list of lines, got {_show(v)}")
 
     def settings(self, obj) -> Settings:
-        defaults = Settings()
-        names = [f.name for f in dataclasses.fields(Settings)]
-        self.keys(obj, "settings", names, required=())
+        kinds = {a.attr: a.kind for a in Settings.ATTRIBUTES}
+        self.keys(obj, "settings", list(kinds), required=())
         out = {}
         for k, v in obj.items():
-            want = type(getattr(defaults, k))
-            ok = (isinstance(v, bool) if want is bool else
-                  _integral(v) if want is int else
+            kind = kinds[k]
+            ok = (isinstance(v, bool) if kind == BOOL else
+                  _integral(v) if kind == INT else
                   isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                  if want is float else isinstance(v, want))
+                  if kind == REAL else isinstance(v, _KIND_TYPES[kind]))
             if not ok:
-                raise self.fail(f"settings.{k}", f"expected {_KIND_NAMES[want]}, got {_show(v)}")
-            out[k] = int(v) if want is int else float(v) if want is float else v
+                raise self.fail(f"settings.{k}", f"expected {_KIND_NAMES[kind]}, got {_show(v)}")
+            out[k] = int(v) if kind == INT else float(v) if kind == REAL else v
         return Settings(**out)
 
 
-_KIND_NAMES = {bool: "true or false", int: "an integer", float: "a finite number",
-               str: "a text", dict: "an object"}
+_KIND_NAMES = {BOOL: "true or false", INT: "an integer", REAL: "a finite number",
+               TEXT: "a text", OBJECT: "an object"}
+_KIND_TYPES = {TEXT: str, OBJECT: dict}
 
 
 def _integral(v) -> bool:
