@@ -32,7 +32,7 @@ from operator import attrgetter, not_
 import numpy as np
 import scipy.sparse as sp
 
-from .model import run_option_fields
+from .model import Characteristic, run_option_fields
 
 MAX_PLANS = 32        # topologies kept (the most recently used)
 _NUMPY_FROM = 64      # geometry.NUMPY_FROM (not imported: geometry imports this module)
@@ -46,7 +46,7 @@ _JOINT = attrgetter("jn", "path", "xma", "xmoi")
 _VM = attrgetter("mnv", "im1", "im2", "den")
 _PRIMARY = attrgetter("k", "npf", "elements")
 _LOOP = attrgetter("ln", "elements")
-_CHAR_INTS = attrgetter("nel", "nl", "nco", "nj", "kd", "ntf", "nvm", "npc")
+_CHAR_INTS = attrgetter(*Characteristic.INTEGER_FIELDS)
 _CODE = attrgetter("uscons", "usload", "drive")
 
 

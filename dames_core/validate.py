@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import numbers
-from dataclasses import fields
 from itertools import chain, repeat
 from operator import attrgetter, eq, not_
 
@@ -26,6 +25,7 @@ from .freedoms import SLOT_NAMES, SLOTS, freedom_roles
 from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
     signed_lists
 from .io.deck import MAX_COUNT
+from .model import REAL
 from .plan import register, registered, topology_key
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
@@ -240,7 +240,7 @@ def _float_fields(cls) -> tuple:
     """(the float fields of ``cls``, a function giving a record's values of them as a
     tuple): one call a record instead of one getattr a field."""
     if cls not in _FLOAT_FIELDS:
-        names = tuple(f.name for f in fields(cls) if f.type in (float, "float"))
+        names = tuple(a.attr for a in cls.ATTRIBUTES if a.kind == REAL)
         read = attrgetter(*names) if len(names) > 1 else \
             (lambda rec: (getattr(rec, names[0]),)) if names else (lambda rec: ())
         _FLOAT_FIELDS[cls] = names, read
