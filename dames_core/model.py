@@ -367,7 +367,8 @@ class Model:
     comments: str = ""          # free text / the deck's header comments (kept on round trip)
     #: where each record field stood in the deck it was read from, (record, number,
     #: field) -> (line, column), 1-based (field None: the record's first number); the
-    #: names are those of :class:`~dames_core.errors.Problem`.  Not saved.
+    #: names are those of :class:`~dames_core.errors.Problem` (number: the record's
+    #: NUMBER as read, the position of a variable mass; 'lpe(2)', 'nle' ...).  Not saved.
     locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     # -- convenient views -------------------------------------------------------------

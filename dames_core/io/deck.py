@@ -11,7 +11,7 @@ own ``; --- characteristic record`` header excepted), and a first comment line
 ``; title: ...`` carries ``Model.title``.
 
 Every record is read and written field by field from its class's ``SCHEMA``
-(:mod:`dames_core.model`).
+(:mod:`dames_core.model`); where each field stood goes to ``Model.locations``.
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ HEADERS = {
 _LABELS = {"elements": "element", "loops": "loop", "joints": "joint",
            "variable_masses": "variable mass", "primaries": "primary coordinate"}
 #: a list's entry in the reader's and writer's messages ('p2': a joint path's second
-#: element; a Problem from validate says 'mpe(2)')
+#: element; a Problem from validate and Model.locations say 'mpe(2)')
 _ENTRY = {"lpe": "e", "mpe": "p", "nedec": "e"}
 
 
@@ -71,6 +71,7 @@ class _Numbers:
         self.tokens, self.path = tokens, path
         self.pos = 0
         self.end_line, self.end_what = end_line, end_what
+        self.last: _Token | None = None   # the token of the number taken last
 
     def error(self, message: str, tok: _Token | None, record: str, field: str | None):
         line, col = (tok.line, tok.col) if tok else (self.end_line, 1)
@@ -83,7 +84,7 @@ class _Numbers:
         if self.pos >= len(self.tokens):
             raise self.error(f"unexpected end of the numeric data ({self.end_what}): "
                              f"expected {record}, field {field}", None, record, field)
-        tok = self.tokens[self.pos]
+        tok = self.last = self.tokens[self.pos]
         self.pos += 1
         want = "a number" if kind == "real" else "an integer"
         text = tok.text
@@ -145,33 +146,59 @@ def parse_deck(text: str, path: str | None = None) -> Model:
 
 def _read_records(nums: _Numbers) -> Model:
     model = Model()
+    places = []
     rec = "characteristic record"
-    char = model.char = _read_record(nums, Characteristic, rec)
+    char = model.char = _read_record(nums, Characteristic, rec, places)
     if char.npc > char.nco:   # (npc is the record's last number: nothing read after it)
         raise nums.error(f"npc = {char.npc} is more than nco = {char.nco} (the primary "
                          f"coordinates are among the nco coordinates)",
-                         nums.tokens[nums.pos - 1], rec, "npc")
+                         nums.last, rec, "npc")
+    _locate(model.locations, Characteristic.RECORD, None, places)
     for key, (cls, count) in RECORD_LISTS.items():
         records = getattr(model, key)
         for i in range(1, getattr(char, count) + 1):
-            records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}"))
-    model.estimates = [nums.take("initial estimates", f"{ESTIMATE.name}{j}")
-                       for j in range(1, char.nco - char.npc + 1)]
+            places = []
+            records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}", places))
+            number = getattr(records[-1], cls.NUMBER) if cls.NUMBER else i
+            _locate(model.locations, cls.RECORD, number, places)
+    places = []
+    for j in range(1, char.nco - char.npc + 1):
+        model.estimates.append(nums.take("initial estimates", f"{ESTIMATE.name}{j}"))
+        places.append((f"estimate({j})", nums.last))
+    _locate(model.locations, "estimates", None, places)
     nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
                     f"npc={char.npc} nco-npc={char.nco - char.npc}")
     return model
 
 
-def _read_record(nums: _Numbers, cls, label: str):
-    """The next record of ``cls``, its SCHEMA's fields in order (a list after its count)."""
+def _read_record(nums: _Numbers, cls, label: str, places: list):
+    """The next record of ``cls``, its SCHEMA's fields in order (a list after its count);
+    ``places`` gets (field, token) for each of its numbers, named as validate's
+    Problems name them ('nle', 'lpe(2)')."""
     values = []
     for n in cls.SCHEMA:
         if n.kind != INTS:
             values.append(nums.take(label, n.name, n.kind))
+            places.append((n.name, nums.last))
             continue
         size = nums.take(label, n.count, COUNT)
-        values.append([nums.take(label, f"{_ENTRY[n.name]}{j}", INT) for j in range(1, size + 1)])
+        places.append((n.count, nums.last))
+        entries = []
+        for j in range(1, size + 1):
+            entries.append(nums.take(label, f"{_ENTRY[n.name]}{j}", INT))
+            places.append((f"{n.name}({j})", nums.last))
+        values.append(entries)
     return from_fields(cls, values)
+
+
+def _locate(locations: dict, record: str, number, places: list) -> None:
+    """Model.locations of one record's ``places`` (field None: its first number).  Of
+    records sharing a number (validate reports them), the first keeps its places."""
+    if not places or (record, number, None) in locations:
+        return
+    locations[(record, number, None)] = (places[0][1].line, places[0][1].col)
+    for name, tok in places:
+        locations[(record, number, name)] = (tok.line, tok.col)
 
 
 def _leading_comments(block: list) -> tuple:
