@@ -14,7 +14,7 @@ already found broken, so one mistake is reported once, where it is.
 from __future__ import annotations
 
 import numbers
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from itertools import chain, repeat
 from operator import attrgetter, eq, not_
 
@@ -26,6 +26,7 @@ from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, elemen
     signed_lists
 from .io.deck import MAX_COUNT
 from .lang.usercode import UserCode, compile_model_code
+from .model import REAL
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -282,7 +283,7 @@ def _float_fields(cls) -> tuple:
     """(the float fields of ``cls``, a function giving a record's values of them as a
     tuple): one call a record instead of one getattr a field."""
     if cls not in _FLOAT_FIELDS:
-        names = tuple(f.name for f in fields(cls) if f.type in (float, "float"))
+        names = tuple(a.attr for a in cls.ATTRIBUTES if a.kind == REAL)
         read = attrgetter(*names) if len(names) > 1 else \
             (lambda rec: (getattr(rec, names[0]),)) if names else (lambda rec: ())
         _FLOAT_FIELDS[cls] = names, read
