@@ -13,7 +13,8 @@ re-run changes values (a length, a mass, a stiffness, a time step) and keeps the
 topology, so only the values are checked and only the value arrays built again.
 
 Two models have the same topology when :func:`topology_of` gives equal values: every
-field of every record except those declared values in :data:`VALUE_FIELDS`.  A new
+field of every record except those the schema declares values (``number(...,
+value=True)`` in :mod:`dames_core.model`, collected in :data:`VALUE_FIELDS`).  A new
 field is topology until it is declared a value, so a forgotten declaration costs a
 full prepare, never a stale part.
 """
@@ -28,21 +29,19 @@ from .freedoms import FreedomRoles
 from .geometry import Geometry, GeometryIndex
 from .inertia import MassModel
 from .lang.usercode import UserCode, counts_are_fixed
-from .model import (Characteristic, Element, Joint, Model, PrimaryCoordinate, VariableMass)
+from .model import (Characteristic, Element, Joint, Loop, Model, PrimaryCoordinate,
+                    VariableMass)
 from .structure import Structure
 from .structure_loads import LoadVector
 from .validate import check
 
-#: the record fields a value sweep may change (the rest of a record is its topology).
-#: ar and ami are values, but whether each is zero (a virtual element) is topology.
-#: The estimates, the settings, the title and the comments are values too.
-VALUE_FIELDS = {
-    Characteristic: frozenset({"dt", "tt", "gr", "el"}),
-    Element: frozenset({"cl", "alc", "ar", "ami"}),
-    Joint: frozenset({"xma", "xmoi"}),
-    VariableMass: frozenset({"den"}),
-    PrimaryCoordinate: frozenset({"ti", "tiv"}),
-}
+#: the record fields a value sweep may change, declared in the schema (Number.value); the
+#: rest of a record is its topology.  ar and ami are values, but whether each is zero (a
+#: virtual element) is topology.  The estimates, the settings, the title and the
+#: comments are values too.
+VALUE_FIELDS = {cls: frozenset(a.attr for a in cls.ATTRIBUTES if a.value)
+                for cls in (Characteristic, Element, Loop, Joint, VariableMass,
+                            PrimaryCoordinate)}
 
 
 @functools.lru_cache(maxsize=None)

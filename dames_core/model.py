@@ -90,6 +90,9 @@ class Number:
     index: int | None = None
     count: str | None = None   # INTS: the thesis's name of its count ('nle')
     parts: tuple = ()          # a tuple attribute: the Numbers of its places, in order
+    #: a value a design sweep may change on the same topology (a length, a mass); every
+    #: other field is topology (dames_core.assembly.topology_of)
+    value: bool = False
 
     @property
     def integral(self) -> bool:
@@ -109,12 +112,13 @@ class Number:
 
 
 def number(kind: str, meaning: str, unit: str | None = None, *, name: str | None = None,
-           count: str | None = None, parts: tuple = ()):
+           count: str | None = None, parts: tuple = (), value: bool = False):
     """A record field of the schema (default 0, 0.0 or an empty list).  ``name``: the
     thesis's, when the attribute's differs; ``count``: the name of a list's count;
-    ``parts``: a tuple field's places, (name, meaning) each, all of ``kind``."""
+    ``parts``: a tuple field's places, (name, meaning) each, all of ``kind``;
+    ``value``: a value, not topology (:attr:`Number.value`)."""
     spec = Number(kind, meaning, unit, name or "", count=count,
-                  parts=tuple(Number(kind, m, unit, n) for n, m in parts))
+                  parts=tuple(Number(kind, m, unit, n) for n, m in parts), value=value)
     if kind == INTS:
         return field(default_factory=list, metadata={_SPEC: spec})
     default = 0.0 if kind == REAL else 0
@@ -176,13 +180,13 @@ class Characteristic:
     nl: int = number(COUNT, "number of independent closed loops")
     nco: int = number(COUNT, "number of varying coordinates (M)")
     nj: int = number(COUNT, "number of joints")
-    dt: float = number(REAL, "time increment", "time")
-    tt: float = number(REAL, "total time of the analysis", "time")
+    dt: float = number(REAL, "time increment", "time", value=True)
+    tt: float = number(REAL, "total time of the analysis", "time", value=True)
     kd: int = number(INT, "analysis: 0 kinematic, 1 dynamic, 2 static, 3 static equilibrium")
     # informative only: DAMES never reads it (docs/theory.md)
     ntf: int = number(COUNT, "number of elastic freedoms (Np)")
-    gr: float = number(REAL, "local acceleration of gravity (acts in -y)", "acceleration")
-    el: float = number(REAL, "modulus of elasticity E", "modulus")
+    gr: float = number(REAL, "local acceleration of gravity (acts in -y)", "acceleration", value=True)
+    el: float = number(REAL, "modulus of elasticity E", "modulus", value=True)
     nvm: int = number(COUNT, "number of variable masses")
     npc: int = number(COUNT, "number of primary coordinates")
 
@@ -197,9 +201,9 @@ class Element:
     """One line element (thesis 4.1.2), 19 numbers."""
 
     ne: int = number(INT, "element number")
-    cl: float = number(REAL, "constant component of length", "length")
+    cl: float = number(REAL, "constant component of length", "length", value=True)
     ivl: int = number(INT, "length: " + _SIGNED)
-    alc: float = number(REAL, "constant component of orientation", "angle_deg")
+    alc: float = number(REAL, "constant component of orientation", "angle_deg", value=True)
     ialv: int = number(INT, "orientation: " + _SIGNED)
     nii: int = number(INT, "number of the initial joint")
     nti: int = number(INT, "number of the terminal joint")
@@ -211,8 +215,8 @@ class Element:
     gtc: float = number(REAL, "constant orientation of the terminal joint's freedom axes",
                         "angle_deg")
     igtv: int = number(INT, "terminal freedom axes: " + _SIGNED)
-    ar: float = number(REAL, "cross-section area (0 with ami = 0: a virtual element)", "area")
-    ami: float = number(REAL, "cross-section area moment of inertia", "second_moment")
+    ar: float = number(REAL, "cross-section area (0 with ami = 0: a virtual element)", "area", value=True)
+    ami: float = number(REAL, "cross-section area moment of inertia", "second_moment", value=True)
 
     @property
     def is_virtual(self) -> bool:
@@ -248,8 +252,8 @@ class Joint:
     """A joint (thesis 4.1.4): lumped inertia and the element path from the origin."""
 
     jn: int = number(INT, "joint number")
-    xma: float = number(REAL, "mass lumped at the joint", "mass")
-    xmoi: float = number(REAL, "mass moment of inertia lumped at the joint", "inertia")
+    xma: float = number(REAL, "mass lumped at the joint", "mass", value=True)
+    xmoi: float = number(REAL, "mass moment of inertia lumped at the joint", "inertia", value=True)
     path: list = number(INTS, "elements of the path from the origin to the joint, e.g. '1 2' "
                               "(negative: against the element's direction; empty: at the "
                               "origin)", name="mpe", count="npe")
@@ -267,7 +271,7 @@ class VariableMass:
     mnv: int = number(INT, "joint at which the variable mass is lumped")
     im1: int = number(INT, "element on one side of the variable mass")
     im2: int = number(INT, "element on the other side of the variable mass")
-    den: float = number(REAL, "linear density of the moving slider path", "density")
+    den: float = number(REAL, "linear density of the moving slider path", "density", value=True)
 
 
 @record("primary", "k")
@@ -275,8 +279,8 @@ class PrimaryCoordinate:
     """A primary coordinate (thesis 4.1.6)."""
 
     k: int = number(INT, "number of the primary coordinate")
-    ti: float = number(REAL, "its initial position", "coordinate")
-    tiv: float = number(REAL, "its initial velocity", "velocity")
+    ti: float = number(REAL, "its initial position", "coordinate", value=True)
+    tiv: float = number(REAL, "its initial velocity", "velocity", value=True)
     npf: int = number(INT, "global freedom of its driving force or torque")
     elements: list = number(INTS, "elements joined at that freedom, e.g. '1 4'",
                             name="nedec", count="nedc")

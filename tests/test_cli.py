@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, THESIS_DECKS
-from dames_core import analyses, cli
+from dames_core import analyses, api, cli
 from dames_core.api import Progress
 from dames_core.cli import main
 from dames_core.errors import AnalysisFailure, Cancelled, EvaluationError, Problem
@@ -98,7 +98,6 @@ def test_check_reports_code_errors(tmp_path, deck, capsys):
     assert out[-1].endswith(": 2 error(s), 0 warning(s)")
 
 
-@pytest.mark.xfail(strict=False, reason="needs validate's locations")
 def test_check_places_a_code_error_at_its_section_line_and_column(tmp_path, deck, capsys):
     model = read_model(deck("ex1a"))
     model.code.drive = "fpc(1)=(1+\nreturn\n"
@@ -109,7 +108,6 @@ def test_check_places_a_code_error_at_its_section_line_and_column(tmp_path, deck
     assert out[0].startswith(f"{bad}:#drive:1:11: error: ")
 
 
-@pytest.mark.xfail(strict=False, reason="needs validate's locations")
 def test_check_places_a_record_problem_at_its_line_and_column_in_the_deck(tmp_path, deck,
                                                                           capsys):
     model = read_model(deck("ex2"))
@@ -160,7 +158,7 @@ def test_dames_holds_blas_to_one_thread():
     assert main(["check", str(DECKS[0])]) == 0
     import scipy.linalg  # noqa: F401 - a BLAS loaded after the start has one thread too
     assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
-    assert cli._blas_limit is not None                 # kept: the limit lasts the process
+    assert api._process_blas_limit is not None         # kept: the limit lasts the process
 
 
 # -- convert ----------------------------------------------------------------------------------
