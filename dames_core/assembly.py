@@ -24,10 +24,14 @@ import copy
 import functools
 from dataclasses import dataclass, fields
 
+import numpy as np
+
+from .constraints import ConstraintSystem
 from .errors import Problem
 from .freedoms import FreedomRoles
 from .geometry import Geometry, GeometryIndex
 from .inertia import MassModel
+from .kinematics import Kinematics
 from .lang.usercode import UserCode, counts_are_fixed
 from .model import (Characteristic, Element, Joint, Loop, Model, PrimaryCoordinate,
                     VariableMass)
@@ -183,6 +187,22 @@ class Assembly:
         lv = LoadVector(self.model, structure, masses, index=top.load_index)
         top.load_index = lv.index
         return lv
+
+    def start_position(self) -> np.ndarray:
+        """phi at t = 0 as a run starts: the ordinary coordinates solved from the
+        estimates, the primary ones held at their ti (AnalysisFailure or
+        EvaluationError when the mechanism cannot be assembled there)."""
+        s = self.model.settings
+        uc = self.usercode(derive=s.derive, check=False)
+        system = ConstraintSystem(self.model, uc, self.geometry)
+        q0 = np.array(self.model.initial_coordinates(), dtype=float)
+        if not system.m:
+            return q0
+        primary = {int(p.k) - 1 for p in self.model.primaries}
+        kin = Kinematics(system, [k for k in range(self.geometry.M) if k not in primary],
+                         tolerance=s.tolerance, max_iterations=s.max_iterations)
+        kin.check_counts()
+        return kin.solve_position(0.0, q0)[0]
 
     def with_values(self, model: Model) -> tuple[list[Problem], Assembly | None]:
         """:func:`prepare` of ``model``, sharing this Assembly's topology when ``model``
