@@ -8,6 +8,10 @@ import pytest
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
+#: the helper modules the tests import (models, assertions, GUI support: not test modules)
+#: get pytest's assertion messages too, as when they lived in test modules
+pytest.register_assert_rewrite("checks", "gui_support", "models")
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 

@@ -8,7 +8,7 @@ import pytest
 
 from dames_core import api, compiled
 from dames_core.errors import AnalysisFailure, Cancelled
-from test_fast_paths import chain, telescope
+from models import rigid_chain as chain, telescope
 
 pytestmark = pytest.mark.skipif(not compiled.enabled(), reason="numba is not importable")
 
@@ -169,7 +169,7 @@ def test_a_state_beyond_floating_point_stops_every_integrator(monkeypatch, integ
 def _rigid_l(order=(1, 2, 3)):
     """Two elements turning with phi1 (a rigid L) and a strut sliding with phi3: the
     selectors share a coordinate and move lengths; primaries listed in ``order``."""
-    from test_fast_paths import _model
+    from models import forward_model as _model
     from dames_core.model import Element, Joint, PrimaryCoordinate
     els = [Element(ne=1, cl=1.0, ialv=1, nii=1, nti=2),
            Element(ne=2, cl=0.5, alc=90.0, ialv=1, nii=2, nti=3),
@@ -189,7 +189,7 @@ def test_kernel_derivative_and_energy_match_the_numpy_path(build):
     """The compiled rhs (Mq's lower triangle in the primaries' order), the energy from
     its Cholesky factor and the joints' kinematics of a row against free_accelerations,
     eom.energy and Geometry's, to 1e-12."""
-    from test_fast_paths import forward
+    from models import forward
     fwd = forward(build())
     y0, q0 = fwd.initial_state(fwd.setup.model)
     comp = fwd.compiled_integrator("adaptive", "DOP853", 1e-8, 1e-8, 0.0, q0)

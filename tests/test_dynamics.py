@@ -8,23 +8,10 @@ from dames_core.analyses.forward import Forward
 from dames_core.dynamics import EquationsOfMotion
 from dames_core.geometry import Geometry
 from dames_core.inertia import MassModel
-from dames_core.model import Characteristic, Element, Joint, Model, PrimaryCoordinate
+
+from models import elastic_chain as chain
 
 RNG = np.random.default_rng(7)
-
-
-def chain(n, masses):
-    """An n-link pendulum chain: element k turns with phi_k, point masses at the link ends."""
-    fixed = 4 * n + 1          # the restrained number; primaries 3n+1 .. 4n
-    els = [Element(ne=k, cl=1.0 + 0.1 * k, ialv=k, nii=k, nti=k + 1,
-                   N=(3 * n + k, 3 * k - 4 if k > 1 else fixed, 3 * k - 3 if k > 1 else fixed,
-                      3 * k - 2, 3 * k - 1, 3 * k), ar=1.0, ami=1.0)
-           for k in range(1, n + 1)]
-    joints = [Joint(jn=1)] + [Joint(jn=k + 1, xma=masses[k - 1], path=list(range(1, k + 1)))
-                              for k in range(1, n + 1)]
-    prim = [PrimaryCoordinate(k=k, ti=-1.2, npf=3 * n + k, elements=[k]) for k in range(1, n + 1)]
-    return Model(char=Characteristic(nel=n, nco=n, nj=n + 1, dt=0.01, tt=0.1, kd=1, gr=9.81,
-                                     el=1.0, npc=n), elements=els, joints=joints, primaries=prim)
 
 
 def test_chain_mass_matrix_is_the_closed_form():

@@ -85,9 +85,9 @@ def failing_run(make):
 
 
 def _partial_cases():
-    """The failing models of tests/test_partial_results.py (one home for them)."""
-    import test_partial_results as pr
-    return pr
+    """The failing models that tests/test_partial_results.py runs (one home: tests/models.py)."""
+    import models
+    return models
 
 
 def _set(path, value):

@@ -4,45 +4,12 @@ import pytest
 
 from dames_core import api
 from dames_core.analyses.common import Setup
-from dames_core.analyses.forward import Forward
 from dames_core.lang import UserCode
-from dames_core.model import (Characteristic, CodeSections, Element, Joint, Model,
-                              PrimaryCoordinate)
+from dames_core.model import CodeSections, Element, Joint, PrimaryCoordinate
+
+from models import forward, forward_model as _model, rigid_chain as chain, telescope
 
 RNG = np.random.default_rng(11)
-
-
-def _model(elements, joints, primaries, drive="return\n", usload="return\n", M=None):
-    n = len(primaries)
-    char = Characteristic(nel=len(elements), nl=0, nco=M or n, nj=len(joints), dt=0.1,
-                          tt=0.2, kd=1, gr=9.81, el=1.0, npc=n)
-    code = CodeSections(uscons="ntc=0\nnsc=0\nreturn\n", usload=usload, drive=drive)
-    return Model(char=char, elements=elements, joints=joints, primaries=primaries, code=code)
-
-
-def telescope(drive):
-    """Arm 1 turns with phi1 and slides out with phi2, arm 2 turns with phi3; masses
-    and moments of inertia at both ends; primaries listed out of order (3, 1, 2)."""
-    els = [Element(ne=1, cl=0.8, ivl=2, ialv=1, nii=1, nti=2),
-           Element(ne=2, cl=0.6, alc=30.0, ialv=-3, nii=2, nti=3)]
-    joints = [Joint(jn=1), Joint(jn=2, xma=1.5, xmoi=0.2, path=[1]),
-              Joint(jn=3, xma=0.7, xmoi=0.05, path=[1, 2])]
-    prim = [PrimaryCoordinate(k=k, ti=v, elements=[1]) for k, v in ((3, 0.4), (1, -0.3),
-                                                                       (2, 0.1))]
-    return _model(els, joints, prim, drive=drive)
-
-
-def chain(n, drive=None):
-    els = [Element(ne=i, cl=1.0, ialv=i, nii=i, nti=i + 1) for i in range(1, n + 1)]
-    joints = [Joint(jn=1)] + [Joint(jn=i + 1, xma=1.0 + 0.1 * i, path=list(range(1, i + 1)))
-                              for i in range(1, n + 1)]
-    prim = [PrimaryCoordinate(k=i, ti=-1.2, elements=[i]) for i in range(1, n + 1)]
-    drive = drive or "\n".join(f"fpc({i})=0" for i in range(1, n + 1)) + "\nreturn\n"
-    return _model(els, joints, prim, drive=drive)
-
-
-def forward(model):
-    return Forward(Setup(model, api.options_for(model, {}), kind="forward"))
 
 
 def _compare_paths(fwd, states=5):
@@ -68,7 +35,7 @@ def test_free_path_matches_the_general_path_with_lengths_inertia_and_drives(driv
 
 
 def test_free_path_matches_the_general_path_for_a_chain_with_a_moment_load():
-    from test_dynamics import chain as elastic_chain    # elements with freedoms
+    from models import elastic_chain    # elements with freedoms
     model = elastic_chain(4, [1.0, 2.0, 0.5, 1.5])
     model.code = CodeSections(uscons="ntc=0\nnsc=0\nreturn\n", drive="return\n",
                               usload="usl(13) = -3*ti(1) + tiv(2)\nreturn\n")  # a moment

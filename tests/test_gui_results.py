@@ -3,7 +3,6 @@ kinematic, an inverse, a forward and an equilibrium example; curves can be chose
 the read-out, copy, print to PDF and the exports give those same numbers."""
 import csv
 import datetime
-import functools
 import shutil
 import subprocess
 import time
@@ -15,7 +14,6 @@ from PySide6.QtCore import QItemSelectionModel, QPointF, Qt
 from PySide6.QtGui import QImage
 from PySide6.QtWidgets import QApplication
 
-from dames_core import api
 from dames_core.geometry import Geometry
 from dames_gui.app import run_to_end
 from dames_gui.document import Document
@@ -25,26 +23,10 @@ from dames_gui.views.plots import CurvePlot
 from dames_gui.views.results_window import ResultsWindow
 
 from conftest import EXAMPLES
+from gui_support import KINDS, example, ink as _ink, run_example as _run
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints")]
-
-#: one example of each kind of analysis
-KINDS = {"kinematic": "fourbar.dames", "inverse": "ex5-3r-robot.dames",
-         "forward": "ex1b-pendulum-half-critical.dames",
-         "equilibrium": "ex6-slider-crank-equilibrium.dames"}
-
-
-@functools.lru_cache(maxsize=None)
-def _run(name):
-    model = api.load(EXAMPLES / name)
-    return model, api.run(model)
-
-
-def example(kind):
-    model, results = _run(KINDS[kind])
-    assert results.kind == kind and not results.partial
-    return model.copy(), results
 
 
 @pytest.fixture
@@ -317,13 +299,6 @@ def _first_page_png(pdf, tmp_path):
     page = QImage(str(next(tmp_path.glob("page*.png"))))
     assert not page.isNull() and page.width() > page.height()   # landscape A4
     return page
-
-
-def _ink(img: QImage) -> float:
-    """Share of pixels that are not white."""
-    img = img.convertToFormat(QImage.Format.Format_Grayscale8)
-    a = np.frombuffer(img.constBits(), np.uint8).reshape(img.height(), img.bytesPerLine())
-    return float((a[:, :img.width()] < 200).mean())
 
 
 @pytest.mark.parametrize("what", ["chart", "table"])

@@ -9,7 +9,7 @@ from dames_core.geometry import Geometry
 from dames_gui.views import result_series as rs
 from dames_gui.views.simulation_window import SPEEDS, SimulationWindow
 
-from test_gui_results import KINDS, _ink, example
+from gui_support import KINDS, example, ink as _ink
 
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints")]

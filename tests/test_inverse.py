@@ -8,7 +8,7 @@ import sympy as sp
 from dames_core import api
 from dames_core.model import Characteristic, CodeSections, Element, Joint, Loop, Model
 
-from test_structure_cases import assert_results_equilibrium
+from checks import assert_results_equilibrium
 
 G = 9.81
 

@@ -11,7 +11,7 @@ from dames_core.geometry import Geometry
 from dames_core.inertia import MassModel
 
 from conftest import EXAMPLES
-from test_structure_cases import assert_results_equilibrium
+from checks import assert_results_equilibrium
 
 G, R_CRANK, O4, LINK, RHO, M_BLOCK = 9.81, 0.1, (0.3, 0.0), 0.6, 2.0, 0.5
 

@@ -9,9 +9,8 @@ from dames_core.analyses import batch
 from dames_core.api import load, run
 from dames_core.errors import AnalysisFailure
 
+from checks import assert_same
 from conftest import EXAMPLES
-
-ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc")
 
 
 def example(name):
@@ -26,15 +25,6 @@ def both(make, monkeypatch):
     monkeypatch.setattr(batch, "MIN_STEPS", 10**9)
     seq = run(make())
     return fast, seq, stats
-
-
-def assert_same(a, b, tol=1e-10):
-    assert a.n == b.n
-    for name in ARRAYS:
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.shape == y.shape
-        assert np.abs(x - y).max() <= tol, name
-    assert a.warnings == b.warnings
 
 
 @pytest.mark.parametrize("name", ["fourbar", "slider-crank"])

@@ -13,8 +13,8 @@ from dames_core.analyses import batch
 from dames_core.api import load, run
 from dames_core.errors import AnalysisFailure
 
+from checks import assert_same
 from conftest import EXAMPLES
-from test_kinematics_batch import assert_same
 
 #: steps of the bench-setting comparison; DAMES_BATCH_STEPS=100000 is the bench's own
 #: size (the sequential reference then takes ~30 s)

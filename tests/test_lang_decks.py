@@ -12,23 +12,7 @@ from dames_core.errors import EvaluationError, LanguageError
 from dames_core.lang import UserCode, check_model_code, compile_section, derivative_report
 from dames_core.model import Characteristic, CodeSections, Model, PrimaryCoordinate
 
-HEADERS = ("#uscons", "#usload", "#drive")
-
-
-def deck_sections(stem) -> dict:
-    """The code part of a deck, split by hand (independent of the deck reader)."""
-    lines = thesis_deck(stem).read_text().splitlines()
-    start = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["#uscons"])
-    out, name = {}, None
-    for ln in lines[start:]:
-        word = (ln.split() or [""])[0].lower()
-        if word in HEADERS:
-            name, out[word[1:]] = word[1:], []
-        elif word == "#end":
-            name = None
-        elif name:
-            out[name].append(ln)
-    return {k: "\n".join(v) for k, v in out.items()}
+from models import deck_sections
 
 
 def deck_counts(stem) -> tuple:

@@ -80,7 +80,7 @@ def test_the_fast_and_the_checked_code_agree():
 
 
 def test_an_evaluation_of_example_4s_uscons_takes_microseconds():
-    from test_lang_decks import deck_sections
+    from models import deck_sections
     sec = section(deck_sections("ex4")["uscons"], M=2, npc=0)
     ti, tiv, tia = [0.03, 0.1], [0.0, 0.0], [0.0, 0.0]
     for nst in (1.0, 2.0):

@@ -17,48 +17,10 @@ from dames_core.cli import main as dames
 from dames_core.errors import EvaluationError
 from dames_core.io.results_files import read_npz
 
+from models import (DEAD_CENTRE, cam_follower_shrinking, fourbar_with, pendulum_driven_by,
+                    robot_loaded_by, slider_driven_to)
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-FOURBAR_TC = "tc(1)=2*pi*tm+0.5-ti(1)"
-
-
-def fourbar_with(term: str, **settings):
-    m = api.load(EXAMPLES / "fourbar.dames")
-    m.code.uscons = m.code.uscons.replace(FOURBAR_TC, FOURBAR_TC + term)
-    for k, v in settings.items():
-        setattr(m.settings, k, v)
-    return m
-
-
-def slider_driven_to(x_end: float, tt: float = 1.0):
-    """The slider-crank with the slider driven from x = 0.39 to x_end at t = tt."""
-    m = api.load(EXAMPLES / "slider-crank.dames")
-    m.char.tt = tt
-    m.code.uscons = f"ntc=1\nnsc=0\ntc(1)=0.39+({x_end}-0.39)*tm/{tt}-ti(3)\nreturn\n"
-    return m
-
-
-def pendulum_driven_by(drive: str):
-    m = api.load(EXAMPLES / "ex1a-pendulum-free.dames")
-    m.code.drive = f"fpc(1)={drive}\nreturn\n"
-    return m
-
-
-def robot_loaded_by(usload: str):
-    m = api.load(EXAMPLES / "ex5-3r-robot.dames")
-    m.code.usload = usload
-    return m
-
-
-def cam_follower_shrinking():
-    """Example 4 with element 2's length 0.108 - 0.5 t - (rise): zero just after t = 0.2."""
-    m = api.load(EXAMPLES / "ex4-disk-cam.dames")
-    m.code.uscons = m.code.uscons.replace("tc(2)=.140-ti(1)-ti(2)",
-                                          "tc(2)=.140-ti(1)-ti(2)-0.5*tm") \
-                                 .replace("pttc(2)=0", "pttc(2)=-0.5")
-    return m
-
-
-DEAD_CENTRE = float(np.sqrt(0.4**2 - 0.02**2))
 
 # name: (model factory, failure time, rows kept, message fragments: what and where)
 CASES = {

@@ -22,7 +22,9 @@ from dames_core.validate import validate
 
 from bench import chain
 from conftest import EXAMPLES
-from test_validate_small import MODELS as SMALL_MODELS, _broken
+from models import broken as _broken, small_models
+
+SMALL_MODELS = small_models()
 
 
 @pytest.fixture(autouse=True)

@@ -17,7 +17,7 @@ from dames_core.geometry import Geometry
 from dames_core.io import read_model
 from bench.chain import chain_model
 
-from test_dynamics import chain as elastic_chain
+from models import elastic_chain
 
 RNG = np.random.default_rng(11)
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

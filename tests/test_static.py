@@ -10,7 +10,8 @@ from dames_core.errors import AnalysisFailure
 from dames_core.model import CodeSections
 
 from conftest import EXAMPLES
-from test_structure_cases import assert_results_equilibrium, beam_model
+from checks import assert_results_equilibrium
+from models import beam_model
 
 E, A, I, L, G = 2e11, 1e-3, 1e-6, 2.0, 9.81
 

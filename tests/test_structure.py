@@ -7,24 +7,9 @@ import pytest
 from dames_core.errors import AnalysisFailure
 from dames_core.model import Characteristic, Element, Joint, Model
 from dames_core.structure import Structure, element_stiffness
-from dames_core.structure_loads import LoadVector
 
-from test_structure_cases import DEG, assert_equilibrium, beam_model
-
-E, A, I, L = 2e11, 1e-3, 1e-6, 2.0
-NO = np.zeros(0)
-
-
-def solve_static(model, usl, q=NO):
-    st = Structure(model)
-    lv = LoadVector(model, st)
-    zero = np.zeros_like(q)
-    P, P_held = lv.assemble(0.0, q, zero, zero, usl)
-    sol = st.solve(q, P, P_held)
-    pos = st.geom.joint_positions(q)
-    nj = len(model.joints)
-    assert_equilibrium(model, q, pos, np.zeros((nj, 2)), np.zeros(nj), sol.reactions, usl)
-    return st, sol
+from checks import DEG, NO, solve_static
+from models import A, E, I, L, beam_model
 
 
 def tip(st, sol, n):

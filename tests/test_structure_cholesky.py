@@ -17,8 +17,8 @@ from dames_core.compiled import sparse_cholesky
 from dames_core.errors import AnalysisFailure
 from dames_core.structure import Structure
 
-from test_structure import E, I, L, NO, A, solve_static
-from test_structure_cases import beam_model
+from checks import NO, solve_static
+from models import A, E, I, L, beam_model
 
 
 @pytest.fixture

@@ -4,66 +4,17 @@ looks at each record only where a test fails: the same problems, in the same ord
 looking at every record."""
 from __future__ import annotations
 
-import copy
 import random
 
-import numpy as np
 import pytest
 
 import dames_core.validate as validate_module
-from dames_core import api
 from dames_core.validate import validate
 
 from bench import chain
-from conftest import EXAMPLES, THESIS_DECKS
+from models import broken as _broken, small_models
 
-
-def _models():
-    paths = sorted(THESIS_DECKS.glob("*.dat")) + sorted(EXAMPLES.glob("*.dames"))
-    return [api.load(p) for p in paths] + [chain.chain_model(n) for n in (1, 3, 8)]
-
-
-MODELS = _models()
-
-_SLIPS = {   # field -> values a slip may give it
-    "element": {"ne": [0, 1, 2.0, 1000], "nii": [0, 1, 2, 2.0, 2.5, 50, True],
-                "nti": [0, 1, 3, 3.0, 50], "ivl": [0, -1, 2, 50, 2.0, 1.5],
-                "ialv": [0, 1, -50, np.int64(2)], "igiv": [0, 50], "igtv": [-50, 0],
-                "ar": [0.0, -1.0, 1.0, 0, 2, np.float64(1.0)], "ami": [0.0, -1.0, 1.0, 3],
-                "cl": [float("nan"), 1, True, 0.0], "gic": [float("inf"), 30.0]},
-    "joint": {"jn": [0, 1, 2.0, 99], "xma": [-1.0, float("nan"), 1, False], "xmoi": [-1.0]},
-    "primary": {"k": [0, 1, 2, 99], "npf": [0, -1, 1, 2], "ti": [float("nan"), 1]},
-    "char": {"nel": [0, 2.0, True], "nco": [-1, 0, 1], "kd": [0, 1, 2, 3, 5],
-             "dt": [float("nan"), 0.0], "gr": [1, np.float64(9.81)], "npc": [0, 1]},
-}
-
-
-def _broken(model, rng):
-    """A copy with one to three slips: numbers, ends, freedoms, reals and lists."""
-    m = copy.deepcopy(model)
-    for _ in range(rng.randint(1, 3)):
-        kind = rng.choice(["element", "element", "N", "joint", "path", "loop", "primary",
-                           "char"])
-        if kind == "N" and m.elements:
-            e = rng.choice(m.elements)
-            N = list(e.N)
-            N[rng.randrange(len(N))] = rng.choice([0, -1, 0.5, 2.0, np.int64(3), max(N) + 1])
-            e.N = tuple(N) if rng.random() < 0.8 else tuple(N[:5])
-        elif kind in ("path", "loop"):
-            lists = [j.path for j in m.joints] if kind == "path" else \
-                [lp.elements for lp in m.loops]
-            lists = [x for x in lists if x]
-            if lists:
-                x = rng.choice(lists)
-                i = rng.randrange(len(x))
-                x[i] = rng.choice([0, -x[i], x[i] + 1, 99, float(x[i]), True, 2.5])
-        else:
-            records = {"element": m.elements, "joint": m.joints, "primary": m.primaries,
-                       "char": [m.char]}[kind]
-            if records:
-                name, values = rng.choice(list(_SLIPS[kind].items()))
-                setattr(rng.choice(records), name, rng.choice(values))
-    return m
+MODELS = small_models()
 
 
 def _cases():

@@ -1,37 +1,20 @@
-"""No tests here: shared by the structure, static and inverse tests: model builders and the
-independent equilibrium check (global force and moment sums of every load on the
-structure, computed from the model records, not from the structure module).
+"""No tests here: assertions that several test modules make (tests/test_*.py never import
+one another; tests/test_architecture.py keeps it so).
+
+- the independent equilibrium check: global force and moment sums of every load on the
+  structure, computed from the model records, not from the structure module;
+- a static solution of a structure that passes that check;
+- two kinematic Results with the same rows.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from dames_core.model import Characteristic, Element, Joint, Model
+from dames_core.model import Element
 from dames_core.structure import Structure
+from dames_core.structure_loads import LoadVector
 
 DEG = np.pi / 180
-
-
-def beam_model(n=1, L=2.0, E=2e11, A=1e-3, I=1e-6, alc=0.0, gamma=0.0, base="clamped",
-               tip=None):
-    """A straight beam of n elements from joint 1 (at the origin) to joint n+1.
-
-    Joint j >= 2 has freedoms 3(j-2)+1..+3 (rotation, x', y'); the restrained number
-    is 3n+1.  ``base`` 'clamped' holds all of joint 1, 'pinned' leaves its rotation
-    free (freedom 3n+1 then, restrained 3n+2).  ``tip`` 'roller' holds the tip's y'.
-    """
-    R = 3 * n + (2 if base == "pinned" else 1)
-    base_N = (3 * n + 1, R, R) if base == "pinned" else (R, R, R)
-    els = []
-    for e in range(1, n + 1):
-        ni = base_N if e == 1 else (3 * e - 5, 3 * e - 4, 3 * e - 3)
-        nt = (3 * e - 2, 3 * e - 1, 3 * e)
-        if e == n and tip == "roller":
-            nt = (nt[0], nt[1], R)
-        els.append(Element(ne=e, cl=L / n, alc=alc, nii=e, nti=e + 1, N=ni + nt,
-                           gic=gamma, gtc=gamma, ar=A, ami=I))
-    joints = [Joint(jn=j, path=list(range(1, j))) for j in range(1, n + 2)]
-    return Model(char=Characteristic(nel=n, nj=n + 1, el=E), elements=els, joints=joints)
 
 
 def axis_angle(e: Element, end: str, kind: str, q) -> float:
@@ -101,6 +84,8 @@ def equilibrium_residual(model, q, pos, acc, thdd, reactions, usl=None, gravity=
 
 
 def assert_equilibrium(model, q, pos, acc, thdd, reactions, usl=None, rel=1e-9):
+    """The loads on the structure (see equilibrium_residual) sum to zero force and moment,
+    to ``rel`` of their scale."""
     f, mz, scale = equilibrium_residual(model, q, pos, acc, thdd, reactions, usl)
     assert scale > 0
     assert f <= rel * scale and mz <= rel * scale, (f, mz, scale)
@@ -117,3 +102,35 @@ def assert_results_equilibrium(model, res, usl_of=None, rel=1e-9):
                 thdd[k] = np.sign(e.ialv) * res.qdd[i][abs(e.ialv) - 1] if e.ialv else 0.0
         assert_equilibrium(model, q, res.joint_pos[i], res.joint_acc[i], thdd,
                            res.extras["reactions"][i], usl_of(i) if usl_of else None, rel)
+
+
+#: no coordinates (a structure without a mechanism's motion)
+NO = np.zeros(0)
+
+
+def solve_static(model, usl, q=NO):
+    """(Structure, solution) of ``model`` at rest at coordinates q under the loads usl
+    (freedom -> value), after checking the solution's global equilibrium."""
+    st = Structure(model)
+    lv = LoadVector(model, st)
+    zero = np.zeros_like(q)
+    P, P_held = lv.assemble(0.0, q, zero, zero, usl)
+    sol = st.solve(q, P, P_held)
+    pos = st.geom.joint_positions(q)
+    nj = len(model.joints)
+    assert_equilibrium(model, q, pos, np.zeros((nj, 2)), np.zeros(nj), sol.reactions, usl)
+    return st, sol
+
+
+#: the arrays of a kinematic Results, row by row
+RESULT_ARRAYS = ("t", "q", "qd", "qdd", "joint_pos", "joint_vel", "joint_acc")
+
+
+def assert_same(a, b, tol=1e-10):
+    """Results a and b have the same rows (to ``tol``) and the same warnings."""
+    assert a.n == b.n
+    for name in RESULT_ARRAYS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape
+        assert np.abs(x - y).max() <= tol, name
+    assert a.warnings == b.warnings
