@@ -346,8 +346,7 @@ class Settings:
 @functools.lru_cache(maxsize=8)
 def run_option_fields(cls) -> tuple:
     """The run options a settings class holds, its fields but the GUI layout, and a
-    getter of their values as a tuple (read once: dataclasses.fields costs more than
-    the rest of api.options_for)."""
+    getter of their values as a tuple (one reading of the class's fields)."""
     names = tuple(f.name for f in fields(cls) if f.name != "gui")
     get = attrgetter(*names)
     return names, get if len(names) > 1 else lambda settings: (get(settings),)

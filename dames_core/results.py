@@ -45,7 +45,7 @@ def _rows(source, n, partial, message, copy=False, handover=False) -> "Results":
 
 
 def _nans(shape) -> np.ndarray:
-    """np.full(shape, nan) in two C calls (np.full costs ~1 us in Python a call)."""
+    """An array of NaN (what a row not computed holds)."""
     a = np.empty(shape)
     a.fill(np.nan)
     return a

@@ -93,7 +93,7 @@ class LoadVector:
 
     def _usl_target(self, n):
         """What a usl(n) acts on, None when n is no freedom of the structure (the active
-        rows are looked up when asked: a tuple per freedom of 1e5 costs 0.1 s)."""
+        rows are looked up when asked, not tabled for every freedom)."""
         target = self.usl_target.get(n)
         if target is None and n in self.st.roles.index:
             return ("active", self.st.roles.index[n])
