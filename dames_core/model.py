@@ -57,6 +57,10 @@ UNITS = {
     "area": ("m²", "in²"),
     "second_moment": ("m⁴", "in⁴"),
     "density": ("kg/m", "lbf·s²/in²"),
+    "angle": ("rad", "rad"),
+    "force": ("N", "lbf"),
+    "moment": ("N·m", "lbf·in"),
+    "energy": ("J", "lbf·in"),
 }
 
 

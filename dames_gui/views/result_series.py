@@ -21,13 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-UNIT_SYSTEMS = ("SI", "IPS")
-_BASE = {
-    "SI": {"length": "m", "angle": "rad", "time": "s", "force": "N", "moment": "N·m",
-           "energy": "J", "": ""},
-    "IPS": {"length": "in", "angle": "rad", "time": "s", "force": "lbf", "moment": "lbf·in",
-            "energy": "lbf·in", "": ""},
-}
+from dames_core.model import UNIT_SYSTEMS, unit_text
+
 _RATE = {0: "", 1: "/s", 2: "/s²"}
 
 #: element force components: key -> (name, dimension)
@@ -50,8 +45,9 @@ _LOAD_EXTRAS = {"loads", "reactions", "driving_loads", "natural_loads", "primary
 
 
 def unit(units: str, dimension: str, rate: int = 0) -> str:
-    """'m/s²' for ('SI', 'length', 2); '' for a pure number."""
-    base = _BASE.get(units, _BASE["SI"])[dimension]
+    """'m/s²' for ('SI', 'length', 2); '' for a pure number (the units of
+    :data:`dames_core.model.UNITS`)."""
+    base = unit_text(dimension, units)
     if not base:
         return "1/s" if rate == 1 else ("1/s²" if rate == 2 else "")
     return base + _RATE[rate]
