@@ -93,25 +93,31 @@ def _values_need_topology_checks(model: Model) -> bool:
 def snapshot(model: Model) -> Model:
     """A copy of ``model`` that later edits of it cannot reach: each record copied
     (their fields are numbers, strings and tuples, or lists that are copied too)."""
-    def records(recs):
-        out = []
-        for rec in recs:
-            new = copy.copy(rec)
-            for name, value in vars(rec).items():
-                if isinstance(value, list):
-                    setattr(new, name, list(value))
-            out.append(new)
-        return out
     m = copy.copy(model)
-    m.char = copy.copy(model.char)
-    m.elements, m.loops, m.joints = (records(model.elements), records(model.loops),
-                                     records(model.joints))
-    m.variable_masses, m.primaries = records(model.variable_masses), records(model.primaries)
+    m.char, m.code = _copied(model.char), _copied(model.code)
+    m.elements, m.loops, m.joints = (_records(model.elements), _records(model.loops),
+                                     _records(model.joints))
+    m.variable_masses, m.primaries = _records(model.variable_masses), _records(model.primaries)
     m.estimates = list(model.estimates)
-    m.code = copy.copy(model.code)
     m.settings = copy.deepcopy(model.settings)
-    m.locations = dict(model.locations)
+    m.locations = copy.copy(model.locations)
     return m
+
+
+def _copied(rec):
+    """A record with its own attributes (a list attribute copied): the records' fields
+    are data only, so no constructor or __reduce__ is needed (a frame's 1e5 records)."""
+    new = object.__new__(type(rec))
+    attrs = rec.__dict__.copy()
+    for name, value in attrs.items():
+        if type(value) is list:
+            attrs[name] = value.copy()
+    new.__dict__ = attrs
+    return new
+
+
+def _records(records) -> list:
+    return [_copied(rec) for rec in records]
 
 
 class Topology:

@@ -165,7 +165,7 @@ def test_the_topologys_parts_are_read_only():
     g = assembly.geometry
     for a in (g.cl, g.alc, g.nii, g.virtual, g.C, g.P):
         assert not np.asarray(a).flags.writeable
-    structure = dataclasses.replace(assembly).structure()
+    structure = assembly.structure()
     assert not structure.rows.flags.writeable
 
 
