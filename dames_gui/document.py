@@ -1,8 +1,12 @@
 """The open project: the model, its undo stack, its problems, its file and its
 last results.  Windows mirror it; they change it only through ``push(command)``.
 
-Validation runs debounced after each change (live, as the user types), using the
-core's ``validate(model)`` and ``check_model_code(model)``; a recovery copy is
+The check runs debounced after each change (live, as the user types): the core's
+``prepare(model)`` for the first check of a model (and after one that found an
+error), ``assembly.with_values(model)`` for the next ones, so a value edit checks only
+the values and keeps the topology's parts (``Document.assembly``: the last check's
+Assembly, None while the model has errors); ``check_model_code(model)`` gives the
+code's compile errors for the expression editor's marks.  A recovery copy is
 written on a timer while there are unsaved changes, and removed on a clean save
 or close, so one left behind means the program did not end normally.
 """
@@ -16,10 +20,10 @@ from PySide6.QtCore import QObject, QSettings, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
 from dames_core import api
+from dames_core.assembly import Assembly, prepare
 from dames_core.errors import DamesError, LanguageError, Problem
 from dames_core.lang import check_model_code
 from dames_core.model import Model
-from dames_core.validate import validate
 
 VALIDATE_DELAY_MS = 250
 AUTOSAVE_INTERVAL_MS = 60_000
@@ -64,6 +68,10 @@ class Document(QObject):
         self.results = None
         self.problems: list[Problem] = []
         self.code_errors: list[LanguageError] = []
+        #: the last check's Assembly (the one a run of the model starts from); None
+        #: while the model has errors, or before its first check
+        self.assembly: Assembly | None = None
+        self._unchecked = True      # a change the last check has not seen
         self.undo_stack = QUndoStack(self)
         self.undo_stack.cleanChanged.connect(self.state_changed)
         self._validate_timer = QTimer(self, singleShot=True, interval=VALIDATE_DELAY_MS)
@@ -90,6 +98,7 @@ class Document(QObject):
 
     def touched(self, key: str, row: int = -1) -> None:
         """Called by the commands after they change the model."""
+        self._unchecked = True
         self.changed.emit(key, row)
         self._validate_timer.start()
         if not self._autosave_timer.isActive():
@@ -97,6 +106,8 @@ class Document(QObject):
 
     def set_model(self, model: Model, path: Path | None) -> None:
         self.model = model
+        self.assembly = None        # another model: its first check prepares it
+        self._unchecked = True
         self.path = Path(path) if path else None
         self.results = None
         self.undo_stack.clear()
@@ -139,15 +150,33 @@ class Document(QObject):
     def validate(self) -> None:
         """Every problem of the model and its code, at once (see the module doc)."""
         self._validate_timer.stop()
-        problems = _run_check(validate, self.model,
-                              lambda msg: Problem("model", None, None, msg))
-        self.code_errors = _run_check(check_model_code, self.model,
-                                      lambda msg: LanguageError(msg))
-        if self.code_errors:   # validate repeats them as Problems: listed once
+        self._unchecked = False
+        base = self.assembly
+        check = prepare if base is None else base.with_values
+        problems, self.assembly = _run_check(
+            check, self.model, lambda msg: ([Problem("model", None, None, msg)], None))
+        problems = list(problems)
+        self.code_errors = list(_run_check(check_model_code, self.model,
+                                           lambda msg: [LanguageError(msg)]))
+        # the compile errors are listed (and marked in the expression editor) as the
+        # code check's LanguageErrors; prepare repeats them as Problems: listed once
+        if self.code_errors:
             problems = [p for p in problems
                         if not (p.record == "code" and p.severity == "error")]
         self.problems = problems
         self.problems_changed.emit()
+
+    def current_assembly(self) -> Assembly | None:
+        """The Assembly of the model as it is now: None while it has errors, or when a
+        change is waiting for its check (nothing is checked here)."""
+        return None if self._unchecked else self.assembly
+
+    def checked(self) -> tuple[list, Assembly | None]:
+        """The check of the model as it is now (one waiting runs first): (its errors and
+        warnings, code errors last; its Assembly, or None when there is an error)."""
+        if self._unchecked:
+            self.validate()
+        return self.problems + self.code_errors, self.assembly
 
     # -- recovery ----------------------------------------------------------------
     @property
@@ -183,11 +212,12 @@ class Document(QObject):
         self._autosave_timer.stop()
 
 
-def _run_check(check, model: Model, wrap) -> list:
-    """Call a core checker; its failure is a problem too, never a crash of the editor."""
+def _run_check(check, model: Model, wrap):
+    """Call a core checker: what it returns, or ``wrap(message)`` when it fails (its
+    failure is a problem too, never a crash of the editor)."""
     try:
-        return list(check(model))
+        return check(model)
     except DamesError as exc:
-        return [wrap(str(exc))]
+        return wrap(str(exc))
     except Exception as exc:  # noqa: BLE001 - a checker bug must not kill the editor
-        return [wrap(f"the checker failed ({type(exc).__name__}: {exc})")]
+        return wrap(f"the checker failed ({type(exc).__name__}: {exc})")

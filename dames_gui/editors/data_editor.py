@@ -1,18 +1,17 @@
 """The numerical data editor: one table page per record kind, and the live
-picture of the mechanism beside them (redrawn after each edit; the element or
-joint selected in a table is highlighted)."""
+picture of the mechanism beside them (redrawn after each check of an edit, from the
+document's Assembly: the configuration a run starts from; the element or joint
+selected in a table is highlighted)."""
 from __future__ import annotations
 
-from PySide6.QtCore import QItemSelectionModel, Qt, QTimer
+from PySide6.QtCore import QItemSelectionModel, Qt
 from PySide6.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QSplitter, QTableView, QTabWidget, QVBoxLayout,
                                QWidget)
 
 from .. import records as rk
-from ..views.mechanism_view import MechanismView
+from ..views.mechanism_view import Configuration, MechanismView, solve_configuration
 from .table_models import RecordDelegate, RecordTableModel
-
-REDRAW_DELAY_MS = 150
 
 
 class RecordPage(QWidget):
@@ -102,15 +101,18 @@ class DataEditor(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(split)
-        self._redraw_timer = QTimer(self, singleShot=True, interval=REDRAW_DELAY_MS)
-        self._redraw_timer.timeout.connect(self.redraw)
-        doc.changed.connect(lambda *_: self._redraw_timer.start())
-        doc.reset.connect(self.redraw)
+        # the picture follows the document's check (debounced after each edit, and run
+        # for a new model): it draws from the check's Assembly
+        doc.problems_changed.connect(self.redraw)
         self.redraw()
 
     def redraw(self):
-        self._redraw_timer.stop()
-        self.picture.set_model(self.doc.model)
+        model = self.doc.model
+        try:
+            self.picture.set_model(model, solve_configuration(model, check=self.doc.checked))
+        except Exception as exc:  # noqa: BLE001 - the preview must not take the editor down
+            self.picture.set_model(model, Configuration(
+                None, f"cannot draw the mechanism ({type(exc).__name__}: {exc})"))
         note = self.picture.note
         self.caption.setText(
             note or "The configuration at t = 0, solved from the initial estimates. "
@@ -141,4 +143,4 @@ class DataEditor(QWidget):
             self.picture.highlight()
 
     def shutdown(self):
-        self._redraw_timer.stop()
+        """Nothing runs on a timer here (the document's check redraws the picture)."""

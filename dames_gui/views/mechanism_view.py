@@ -13,6 +13,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
 
+from dames_core.assembly import prepare
 from dames_core.errors import DamesError
 
 ELEMENT_PEN = pg.mkPen((30, 60, 140), width=3)
@@ -31,50 +32,88 @@ class Configuration:
     fixed: np.ndarray | None = None  # per joint: True when no coordinate moves it (ground)
 
 
-def solve_configuration(model) -> Configuration:
-    """The configuration at t = 0, solved from the initial estimates by the core.
+def solve_configuration(model, check=None) -> Configuration:
+    """The configuration at t = 0 that a run starts from: its Assembly's
+    ``start_position()`` (the ordinary coordinates solved from the initial estimates,
+    the primary ones held at ti), drawn with its geometry.
 
-    The ordinary coordinates are solved for (primary ones held at ti).  When the
-    core cannot solve (missing parts, bad counts, no convergence) the joints are
-    drawn at the raw estimates and ``note`` says why.
+    ``check``: ``() -> (problems, Assembly or None)``, the model's check when the caller
+    keeps one (the document's :meth:`~dames_gui.document.Document.checked`); without
+    it the model is prepared here.  A model with errors, or one the core cannot
+    assemble, is drawn at the raw estimates and ``note`` says why.  Never raises.
     """
     if not model.joints:
         return Configuration(None, "no joints yet: add joint records to see the mechanism")
     try:
-        from dames_core.geometry import Geometry
-        geom = Geometry(model)
-        q0 = np.array(model.initial_coordinates(), dtype=float)
-    except (DamesError, ImportError, ValueError, KeyError, IndexError) as exc:
-        return Configuration(None, f"cannot draw the mechanism: {exc}")
-    try:
-        q = _solve_positions(model, geom, q0) if geom.M else q0
-        note = ""
-    except (DamesError, ImportError, ValueError, np.linalg.LinAlgError) as exc:
-        q, note = q0, f"drawn at the initial estimates, not solved: {exc}"
+        problems, assembly = check() if check is not None else prepare(model)
     except Exception as exc:  # noqa: BLE001 - a preview must survive a core bug
-        q, note = q0, (f"drawn at the initial estimates; the position solve failed "
-                       f"({type(exc).__name__}: {exc})")
-    pos = np.asarray(geom.joint_positions(q), dtype=float)
-    if not np.all(np.isfinite(pos)):
-        return Configuration(None, "cannot draw the mechanism: joint positions are not finite")
-    dx, dy = geom.joint_jacobians(q)
-    fixed = (np.abs(dx).sum(axis=1) + np.abs(dy).sum(axis=1)) == 0
+        problems, assembly = [f"the check failed ({type(exc).__name__}: {exc})"], None
+    if assembly is None:
+        return _at_estimates(model, _errors_note(problems))
+    geom = assembly.geometry
+    try:
+        q = np.asarray(assembly.start_position(), dtype=float)
+        note = ""
+    except (DamesError, ValueError, np.linalg.LinAlgError) as exc:
+        q, note = None, f"drawn at the initial estimates, not solved: {exc}"
+    except Exception as exc:  # noqa: BLE001 - a preview must survive a core bug
+        q, note = None, (f"drawn at the initial estimates; the position solve failed "
+                         f"({type(exc).__name__}: {exc})")
+    if q is None:
+        return _at_estimates(assembly.model, note, geom)
+    return _drawn(geom, q, note)
+
+
+def _at_estimates(model, note: str, geom=None) -> Configuration:
+    """The joints at the raw estimates (the model's geometry, if it can be built)."""
+    try:
+        if geom is None:
+            from dames_core.geometry import Geometry
+            geom = Geometry(model)
+        q0 = np.array(model.initial_coordinates(), dtype=float)
+    except Exception as exc:  # noqa: BLE001 - a model with errors may break anything
+        return Configuration(None, f"cannot draw the mechanism: {exc}")
+    return _drawn(geom, q0, note)
+
+
+def _drawn(geom, q, note: str) -> Configuration:
+    try:   # (a model with errors may hold an inf or a nan: the test below says so)
+        with np.errstate(all="ignore"):
+            pos = np.asarray(geom.joint_positions(q), dtype=float)
+        if not np.all(np.isfinite(pos)):
+            return Configuration(None, "cannot draw the mechanism: joint positions are "
+                                       "not finite")
+        dx, dy = geom.joint_jacobians(q)
+        fixed = (np.abs(dx).sum(axis=1) + np.abs(dy).sum(axis=1)) == 0
+    except Exception as exc:  # noqa: BLE001 - a model with errors may break anything
+        return Configuration(None, f"cannot draw the mechanism: {exc}")
     return Configuration(pos, note, q, np.asarray(fixed).ravel())
 
 
-def _solve_positions(model, geom, q0):
-    from dames_core.constraints import ConstraintSystem
-    from dames_core.kinematics import Kinematics
-    from dames_core.lang import UserCode
-    uc = UserCode.from_model(model, derive=model.settings.derive, check=False)
-    system = ConstraintSystem(model, uc, geom)
-    primary = {p.k - 1 for p in model.primaries}
-    unknown = [k for k in range(geom.M) if k not in primary]
-    kin = Kinematics(system, unknown, tolerance=model.settings.tolerance,
-                     max_iterations=model.settings.max_iterations)
-    kin.check_counts()
-    q, _iterations = kin.solve_position(0.0, q0)
-    return q
+def _errors_note(problems) -> str:
+    """Why a model is drawn unsolved: its errors (Problems, LanguageErrors or text)."""
+    errors = [p for p in problems if getattr(p, "severity", "error") == "error"]
+    if not errors:   # (a check that gave no Assembly lists an error; to be safe)
+        return "drawn at the initial estimates, not solved: the model was not checked"
+    first = errors[0]
+    if hasattr(first, "where"):
+        text = f"{first.where()}: {first.message}"
+    elif isinstance(first, DamesError):
+        text = str(first) if first.location else f"code: {first}"
+    else:
+        text = str(first)
+    more = (f" (and {len(errors) - 1} more error{'s' if len(errors) > 2 else ''})"
+            if len(errors) > 1 else "")
+    return f"drawn at the initial estimates, not solved: the model has an error: {text}{more}"
+
+
+def _mass(xma) -> float:
+    """A lumped mass to draw: finite and positive, else 0 (a wrong one is a problem)."""
+    try:
+        m = float(xma)
+    except (TypeError, ValueError):
+        return 0.0
+    return m if 0 < m < np.inf else 0.0
 
 
 class MechanismView(pg.PlotWidget):
@@ -110,7 +149,8 @@ class MechanismView(pg.PlotWidget):
 
     # -- building ------------------------------------------------------------------
     def set_model(self, model, config: Configuration | None = None) -> None:
-        """Draw a model; its configuration is solved unless one is given."""
+        """Draw a model; its configuration is solved (:func:`solve_configuration`)
+        unless one is given."""
         config = config or solve_configuration(model)
         self.model = model
         for item in self.labels + self.element_labels:
@@ -154,7 +194,7 @@ class MechanismView(pg.PlotWidget):
         self._lines(self.real, real)
         self._lines(self.virtual, virtual)
         self.joints.setData(pos=pos)
-        masses = [(p, j.xma) for p, j in zip(pos, model.joints) if j.xma > 0]
+        masses = [(p, m) for p, m in zip(pos, (_mass(j.xma) for j in model.joints)) if m]
         if masses:
             mmax = max(m for _, m in masses)
             self.masses.setData(pos=np.array([p for p, _ in masses]),
@@ -170,7 +210,7 @@ class MechanismView(pg.PlotWidget):
     @staticmethod
     def _ends(e, index, pos):
         a, b = index.get(e.nii), index.get(e.nti)
-        if a is None or b is None:
+        if a is None or b is None or max(a, b) >= len(pos):   # (an edit not drawn yet)
             return None
         return [pos[a], pos[b]]
 
@@ -212,7 +252,7 @@ class MechanismView(pg.PlotWidget):
             if e.ne in wanted:
                 segs += self._ends(e, index, self.positions) or []
         self._lines(self.hilite, segs)
-        if joint is not None and joint in index:
+        if joint is not None and index.get(joint, len(self.positions)) < len(self.positions):
             self.joint_hilite.setData(pos=self.positions[[index[joint]]])
         else:
             self.joint_hilite.setData([], [])

@@ -14,6 +14,10 @@ the element at its freedoms N1..N6, in the end axes at gamma_i / gamma_t):
 the axial force is the terminal end force along the element direction e, the shear
 the terminal end force along n = e turned +90 deg (both derived in
 docs/theory.md, "Presenting the results").
+
+The element angles and the freedom roles are those of the model's Assembly when the
+caller has one at hand (``assembly``: the document's, of the model as it is now),
+else they are built from the model: the same numbers, built once.
 """
 from __future__ import annotations
 
@@ -123,7 +127,7 @@ def time_axis(results, units: str):
 
 
 # -- the curves one can choose, per presentation --------------------------------------
-def choices(results, model, key: str) -> list[str]:
+def choices(results, model, key: str, assembly=None) -> list[str]:
     """Names of the curves of a presentation (what the chooser lists)."""
     if key in ("positions", "velocities", "accelerations"):
         return [f"phi{k + 1}" for k in range(results.q.shape[1])]
@@ -131,7 +135,8 @@ def choices(results, model, key: str) -> list[str]:
         return [f"element {ne}" for ne, e in zip(results.element_numbers, model.elements)
                 if not e.is_virtual]
     if key == "deflections":
-        return [_freedom_name(model, n) for n in _x_freedoms(results, model)]
+        roles = _roles(model, assembly)
+        return [_freedom_name(roles, n) for n in _x_freedoms(results, model, assembly)]
     if key == "joints":
         return [f"joint {jn} {c}" for jn in results.joint_numbers for c in ("x", "y")]
     if key == "paths":
@@ -143,9 +148,9 @@ def choices(results, model, key: str) -> list[str]:
     raise KeyError(key)
 
 
-def default_choice(results, model, key: str) -> list[int]:
+def default_choice(results, model, key: str, assembly=None) -> list[int]:
     """The curves shown first: a few, so a large model still gives a readable chart."""
-    n = len(choices(results, model, key))
+    n = len(choices(results, model, key, assembly))
     if key == "configurations":
         return list(range(n))
     if key in ("joints", "paths"):   # the joints that move farthest, not the ground ones
@@ -157,12 +162,12 @@ def default_choice(results, model, key: str) -> list[int]:
 
 
 def series(results, model, key: str, chosen, component: str = "axial",
-           cache: dict | None = None) -> list[Series]:
+           cache: dict | None = None, assembly=None) -> list[Series]:
     """The Series of the chosen curves (indices into ``choices``); ``cache`` as in
-    ``element_forces``."""
+    ``element_forces``; ``assembly`` as in the module docstring."""
     units = model.settings.units
     chosen = list(chosen)
-    names = choices(results, model, key)
+    names = choices(results, model, key, assembly)
     tl = time_axis(results, units)
     t = results.t
     if key in ("positions", "velocities", "accelerations"):
@@ -176,12 +181,12 @@ def series(results, model, key: str, chosen, component: str = "axial",
     if key == "forces":
         name, dim = FORCE_COMPONENTS[component]
         elastic = [i for i, e in enumerate(model.elements) if not e.is_virtual]
-        values = element_forces(results, model, component, cache)
+        values = element_forces(results, model, component, cache, assembly)
         return [Series(names[i], t, values[:, elastic[i]], tl,
                        labelled(name, unit(units, dim))) for i in chosen]
     if key == "deflections":
-        freedoms = _x_freedoms(results, model)
-        roles = _roles(model)
+        freedoms = _x_freedoms(results, model, assembly)
+        roles = _roles(model, assembly)
         out = []
         for i in chosen:
             dim = "angle" if roles.kinds_of(freedoms[i]) == ["rotation"] else "length"
@@ -242,7 +247,8 @@ def table(series_list: list[Series]):
 
 
 # -- derived quantities ----------------------------------------------------------------
-def element_forces(results, model, component: str, cache: dict | None = None) -> np.ndarray:
+def element_forces(results, model, component: str, cache: dict | None = None,
+                   assembly=None) -> np.ndarray:
     """(n, nel): one component of every element's internal load (module docstring).
 
     ``cache`` (a dict the caller keeps per Results) spares recomputing the angles."""
@@ -253,7 +259,7 @@ def element_forces(results, model, component: str, cache: dict | None = None) ->
         return Pe[:, :, 0]
     if component == "Mt":
         return Pe[:, :, 3]
-    alpha, _gi, gamma_t = angles_over_time(results, model, cache)
+    alpha, _gi, gamma_t = angles_over_time(results, model, cache, assembly)
     rel = alpha - gamma_t
     fx, fy = Pe[:, :, 4], Pe[:, :, 5]
     c, s = np.cos(rel), np.sin(rel)
@@ -264,13 +270,17 @@ def element_forces(results, model, component: str, cache: dict | None = None) ->
     raise KeyError(component)
 
 
-def angles_over_time(results, model, cache: dict | None = None):
+def angles_over_time(results, model, cache: dict | None = None, assembly=None):
     """Element orientations alpha and end freedom-axis angles gamma_i, gamma_t, each
-    (n, nel), at every output step (the geometry takes one configuration a call)."""
+    (n, nel), at every output step (the geometry takes one configuration a call):
+    ``assembly``'s geometry when one is given, else the model's."""
     if cache is not None and "angles" in cache:
         return cache["angles"]
-    from dames_core.geometry import Geometry
-    geom = Geometry(model)
+    if assembly is not None:
+        geom = assembly.geometry
+    else:
+        from dames_core.geometry import Geometry
+        geom = Geometry(model)
     n, nel = results.n, len(model.elements)
     alpha, gi, gt = (np.empty((n, nel)) for _ in range(3))
     for i, q in enumerate(results.q):
@@ -281,19 +291,19 @@ def angles_over_time(results, model, cache: dict | None = None):
     return alpha, gi, gt
 
 
-def joint_deflections(results, model) -> np.ndarray | None:
+def joint_deflections(results, model, assembly=None) -> np.ndarray | None:
     """(n, nj, 2): the elastic translation of every joint in global x, y, from X.
 
     Each elastic element end gives u = X_x' c(gamma) + X_y' c(gamma + 90 deg) with
     its freedoms' values (0 when held or primary); a joint takes the mean over the
     element ends that meet there (their shared translations agree).  None when the
-    analysis computed no deflections.
+    analysis computed no deflections.  ``assembly`` as in the module docstring.
     """
     X = results.X
     if X.size == 0 or not np.isfinite(X).any():
         return None
-    _alpha, gi, gt = angles_over_time(results, model)
-    col = {n: i for i, n in enumerate(_x_freedoms(results, model))}
+    _alpha, gi, gt = angles_over_time(results, model, assembly=assembly)
+    col = {n: i for i, n in enumerate(_x_freedoms(results, model, assembly))}
     jindex = {jn: i for i, jn in enumerate(results.joint_numbers)}
     Xz = np.where(np.isfinite(X), X, 0.0)
     zero = np.zeros(results.n)
@@ -315,21 +325,32 @@ def joint_deflections(results, model) -> np.ndarray | None:
     return out / np.maximum(count, 1)[None, :, None]
 
 
-def _roles(model):
+def document_assembly(document, model):
+    """The document's Assembly when it is of ``model`` as it is now (the document's own
+    model, checked since its last change), else None: then the model's pieces are built."""
+    if document is None or getattr(document, "model", None) is not model:
+        return None
+    current = getattr(document, "current_assembly", None)
+    return current() if current is not None else None
+
+
+def _roles(model, assembly=None):
+    """The freedom roles: ``assembly``'s when one is given, else the model's."""
+    if assembly is not None:
+        return assembly.roles
     from dames_core.freedoms import freedom_roles
     return freedom_roles(model)
 
 
-def _x_freedoms(results, model) -> list[int]:
+def _x_freedoms(results, model, assembly=None) -> list[int]:
     """Freedom number of each column of X (the analysis labels them; else the roles)."""
     labels = results.extra_labels.get("X")
     if labels is not None and len(labels) == results.X.shape[1]:
         return [int(n) for n in labels]
-    return list(_roles(model).active)[:results.X.shape[1]]
+    return list(_roles(model, assembly).active)[:results.X.shape[1]]
 
 
-def _freedom_name(model, n: int) -> str:
-    roles = _roles(model)
+def _freedom_name(roles, n: int) -> str:
     kinds = roles.kinds_of(n)
     what = {"rotation": "rotation", "x": "x'", "y": "y'"}
     joints = roles.joints_of(n)

@@ -220,8 +220,10 @@ class ResultsWindow(QMainWindow):
         if self.presentation_box.currentIndex() != i:
             self.presentation_box.setCurrentIndex(i)   # comes back here
             return
-        names = rs.choices(self.results, self.model, key)
-        chosen = self.chosen.setdefault(key, rs.default_choice(self.results, self.model, key))
+        assembly = self.assembly()
+        names = rs.choices(self.results, self.model, key, assembly)
+        chosen = self.chosen.setdefault(key, rs.default_choice(self.results, self.model, key,
+                                                               assembly))
         self.curve_list.blockSignals(True)
         self.curve_list.clear()
         for j, name in enumerate(names):
@@ -261,7 +263,12 @@ class ResultsWindow(QMainWindow):
     def current_series(self) -> list[rs.Series]:
         p = self.presentation
         return rs.series(self.results, self.model, p.key, self.chosen.get(p.key, []),
-                         self.component, self._cache)
+                         self.component, self._cache, self.assembly())
+
+    def assembly(self):
+        """The document's Assembly of the model, when it is current (its geometry and
+        freedom roles spare building them again; None: they are built from the model)."""
+        return rs.document_assembly(self.document, self.model)
 
     def refresh(self):
         p = self.presentation

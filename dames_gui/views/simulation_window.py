@@ -25,7 +25,7 @@ from dames_core.errors import DamesError
 from .. import exporting, messages
 from .mechanism_view import Configuration, MechanismView
 from .plots import colour
-from .result_series import joint_deflections
+from .result_series import document_assembly, joint_deflections
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
 FRAME_MS = 33                      # about 30 frames a second on screen
@@ -67,7 +67,7 @@ class SimulationWindow(QMainWindow):
         # results rows -> model.joints order (the drawing's order)
         self.order = [results.joint_numbers.index(j.jn) for j in model.joints]
         self.pos = results.joint_pos[:, self.order]
-        defl = joint_deflections(results, model)
+        defl = joint_deflections(results, model, document_assembly(document, model))
         self.defl = None if defl is None else defl[:, self.order]
         self.t = np.asarray(results.t, dtype=float)
         self.frame = 0
