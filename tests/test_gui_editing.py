@@ -234,3 +234,158 @@ def test_a_model_built_from_nothing(main_window, qtbot):
     while doc.undo_stack.canUndo():
         main_window.act_undo.trigger()
     assert doc.model.to_dict() == type(doc.model)().to_dict() and not doc.dirty
+
+
+# -- the live check keeps one Assembly (issue 16) -------------------------------------------
+def _edit(win, qtbot, key, row, name, text):
+    """Type ``text`` into a cell and wait for the debounced check."""
+    with qtbot.waitSignal(win.doc.problems_changed, timeout=3000):
+        assert _page(win, key).table_model.setData(_cell(win, key, row, name), text)
+
+
+def _count_prepares(monkeypatch):
+    """The full prepares the document runs (a with_values of the same topology is none)."""
+    import dames_gui.document as document
+    calls = []
+
+    def counted(model):
+        calls.append(model)
+        return real(model)
+    real = document.prepare
+    monkeypatch.setattr(document, "prepare", counted)
+    return calls
+
+
+def test_a_value_edit_keeps_the_topology_of_the_documents_assembly(main_window, deck, qtbot,
+                                                                   monkeypatch):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    old = doc.assembly
+    assert old is not None and doc.current_assembly() is old
+    prepares = _count_prepares(monkeypatch)
+    _edit(main_window, qtbot, "elements", 0, "cl", "20")
+    new = doc.assembly
+    assert new is not None and new is not old and new.topology is old.topology
+    assert not prepares                                   # only the values were checked
+    assert new.model.elements[0].cl == 20 and new.geometry.cl[0] == 20
+    assert old.model.elements[0].cl != 20                 # a snapshot: edits do not reach it
+    # an edit waiting for its check has no current Assembly; checked() runs the check
+    assert _page(main_window, "elements").table_model.setData(
+        _cell(main_window, "elements", 0, "cl"), "21")
+    assert doc.current_assembly() is None
+    problems, assembly = doc.checked()
+    assert assembly is doc.assembly is doc.current_assembly()
+    assert assembly.model.elements[0].cl == 21 and assembly.topology is old.topology
+    assert not [p for p in problems if p.severity == "error"] and not prepares
+
+
+def test_a_topology_edit_makes_a_new_topology(main_window, deck, qtbot):
+    from dames_gui import commands
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    old = doc.assembly
+    text = doc.model.code.get("usload")
+    with qtbot.waitSignal(doc.problems_changed, timeout=3000):   # the code's text is topology
+        doc.push(commands.SetCode(doc, "usload", text + "\n; a comment changes no value\n"))
+    assert doc.assembly is not None and doc.assembly.topology is not old.topology
+    # a new element row is another topology too (and its zero fields are errors)
+    _page(main_window, "elements").select(0, 0)
+    with qtbot.waitSignal(doc.problems_changed, timeout=3000):
+        _page(main_window, "elements").add_row()
+    assert doc.assembly is None and any(p.severity == "error" for p in doc.problems)
+
+
+def test_an_error_drops_the_assembly_and_the_next_valid_edit_prepares_again(
+        main_window, deck, qtbot, monkeypatch):
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    old = doc.assembly
+    prepares = _count_prepares(monkeypatch)
+    _edit(main_window, qtbot, "elements", 2, "nti", "99")
+    assert doc.assembly is None and doc.current_assembly() is None
+    assert any(p.record == "element" and p.number == 3 and p.field == "nti"
+               for p in doc.problems)
+    assert len(prepares) == 0            # from an Assembly: with_values, which found it
+    with qtbot.waitSignal(doc.problems_changed, timeout=3000):
+        main_window.act_undo.trigger()
+    assert len(prepares) == 1            # no Assembly to start from: a full prepare
+    assert doc.assembly is not None and doc.assembly.topology is not old.topology
+    assert doc.assembly.model.elements[2].nti == old.model.elements[2].nti
+    # the next value edit starts from the new Assembly
+    _edit(main_window, qtbot, "elements", 0, "cl", "20")
+    assert len(prepares) == 1 and doc.assembly.topology is not old.topology
+    # a new model is prepared, whatever the last one was
+    main_window.project.open_path(deck("ex5"), ask=False)
+    assert len(prepares) == 2 and doc.assembly is not None
+
+
+def test_a_failing_check_is_a_problem_and_the_next_check_prepares_again(
+        main_window, deck, qtbot, monkeypatch):
+    from dames_core.assembly import Assembly
+
+    def broken(self, model):
+        raise RuntimeError("a core bug")
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    monkeypatch.setattr(Assembly, "with_values", broken)
+    _edit(main_window, qtbot, "elements", 0, "cl", "20")
+    assert doc.assembly is None
+    assert [p.message for p in doc.problems] == [
+        "the checker failed (RuntimeError: a core bug)"]
+    view = main_window.data_editor.picture
+    assert view.positions is not None and "the checker failed" in view.note
+    assert main_window.isVisible()
+    monkeypatch.undo()
+    prepares = _count_prepares(monkeypatch)
+    _edit(main_window, qtbot, "elements", 0, "cl", "21")
+    assert len(prepares) == 1 and doc.assembly is not None and view.note == ""
+
+
+def test_the_preview_is_the_start_position_of_the_documents_assembly(main_window, deck,
+                                                                     qtbot, monkeypatch):
+    from dames_core.assembly import Assembly
+    from dames_gui.views.mechanism_view import solve_configuration
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc, view = main_window.doc, main_window.data_editor.picture
+    asked = []
+    real = Assembly.start_position
+
+    def spied(self):
+        asked.append(self)
+        return real(self)
+    monkeypatch.setattr(Assembly, "start_position", spied)
+    row = next(i for i, e in enumerate(doc.model.elements) if e.ne == 1)
+    _edit(main_window, qtbot, "elements", row, "cl", "20")
+    assembly = doc.assembly
+    assert asked == [assembly]          # the redraw followed the check, from its Assembly
+    q = real(assembly)
+    np.testing.assert_array_equal(view.positions, assembly.geometry.joint_positions(q))
+    config = solve_configuration(doc.model, check=doc.checked)
+    np.testing.assert_array_equal(config.q, q)
+    assert asked == [assembly, assembly]   # the check was current: not run again
+    # without a check at hand the model is prepared: the same configuration
+    np.testing.assert_array_equal(solve_configuration(doc.model).q, q)
+    assert "solved from the initial estimates" in main_window.data_editor.caption.text()
+
+
+def test_the_preview_of_a_model_with_errors_is_at_the_estimates_with_the_reason(
+        main_window, deck, qtbot):
+    from dames_core.geometry import Geometry
+    from dames_gui.views.mechanism_view import solve_configuration
+    main_window.project.open_path(deck("ex5"), ask=False)
+    doc, view = main_window.doc, main_window.data_editor.picture
+    _edit(main_window, qtbot, "elements", 2, "nti", "99")
+    assert doc.assembly is None
+    assert view.note.startswith("drawn at the initial estimates, not solved: ")
+    assert "element 3, field nti" in view.note and "joint 99" in view.note
+    assert main_window.data_editor.caption.text() == view.note
+    q0 = np.array(doc.model.initial_coordinates())
+    np.testing.assert_allclose(view.positions, Geometry(doc.model).joint_positions(q0))
+    assert solve_configuration(doc.model).note == view.note    # prepared here: the same
+    # a code error: named as the problems panel names it
+    from dames_gui import commands
+    main_window.act_undo.trigger()
+    doc.push(commands.SetCode(doc, "uscons", doc.model.code.get("uscons") + "\ntc(1)=(\n"))
+    doc.validate()
+    assert doc.code_errors and not [p for p in doc.problems if p.record == "code"]
+    assert "#uscons, line" in view.note and view.positions is not None

@@ -474,3 +474,61 @@ def test_each_kind_prints_to_pdf_and_round_trips_csv(window, tmp_path, kind):
     data = np.array(rows[1:], dtype=float)
     np.testing.assert_array_equal(data[:, 0], results.t)
     np.testing.assert_array_equal(data[:, 1:], results.joint_pos.reshape(results.n, -1))
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_the_series_from_an_assembly_are_those_from_the_model(kind):
+    """An Assembly's geometry and freedom roles give every presentation's numbers and
+    names exactly as the model's own (built again) do."""
+    from dames_core.assembly import prepare
+    model, results = example(kind)
+    _problems, assembly = prepare(model)
+    assert assembly is not None
+    for p in rs.presentations(results, model):
+        names = rs.choices(results, model, p.key)
+        assert rs.choices(results, model, p.key, assembly) == names
+        assert rs.default_choice(results, model, p.key, assembly) == \
+            rs.default_choice(results, model, p.key)
+        for component in (rs.FORCE_COMPONENTS if p.key == "forces" else ["axial"]):
+            every = range(len(names))
+            mine = rs.series(results, model, p.key, every, component, {}, assembly)
+            theirs = rs.series(results, model, p.key, every, component, {})
+            assert [(s.name, s.x_label, s.y_label) for s in mine] == \
+                [(s.name, s.x_label, s.y_label) for s in theirs]
+            for a, b in zip(mine, theirs):
+                np.testing.assert_array_equal(a.x, b.x)
+                np.testing.assert_array_equal(a.y, b.y)
+    defl = rs.joint_deflections(results, model)
+    if defl is None:
+        assert rs.joint_deflections(results, model, assembly) is None
+    else:
+        np.testing.assert_array_equal(rs.joint_deflections(results, model, assembly), defl)
+
+
+def test_the_window_takes_the_documents_assembly_while_it_is_current(qtbot, fresh_settings,
+                                                                     monkeypatch):
+    import dames_core.freedoms
+    import dames_core.geometry
+    model, results = example("inverse")
+    doc = Document(model)
+    doc.validate()
+    assert doc.assembly is not None
+
+    def not_built(*_args, **_kw):
+        raise AssertionError("built again: the document's Assembly has it")
+    monkeypatch.setattr(dames_core.geometry, "Geometry", not_built)
+    monkeypatch.setattr(dames_core.freedoms, "freedom_roles", not_built)
+    w = ResultsWindow(results, doc.model, document=doc)
+    qtbot.addWidget(w)
+    assert w.assembly() is doc.assembly
+    for key in ("forces", "deflections"):
+        w.set_presentation(key)
+        assert w.plot.curves
+    monkeypatch.undo()
+    other = "SI" if doc.model.settings.units == "IPS" else "IPS"
+    w.set_units(other)          # a change the document has not checked yet: built again
+    assert w.assembly() is None and w.plot.curves
+    assert f"({rs.unit(other, 'length')})" in w.plot.getAxis("left").labelText
+    doc.validate()
+    assert w.assembly() is doc.assembly and doc.assembly.model.settings.units == other
+    doc.shutdown()
