@@ -389,3 +389,30 @@ def test_the_preview_of_a_model_with_errors_is_at_the_estimates_with_the_reason(
     doc.validate()
     assert doc.code_errors and not [p for p in doc.problems if p.record == "code"]
     assert "#uscons, line" in view.note and view.positions is not None
+
+
+def test_the_problems_listed_are_those_of_the_checks_after_a_value_edit(main_window, deck,
+                                                                        qtbot):
+    """The panel shows what validate and the code check find, whichever way the document
+    checked (a full prepare or with_values): the deck's topology warning keeps its line."""
+    from dames_core.lang import check_model_code
+    from dames_core.validate import validate
+    main_window.project.open_path(deck("ex7"), ask=False)
+    doc = main_window.doc
+    first = list(doc.problems)
+    assert first == validate(doc.model) and first[0].severity == "warning"
+    assert first[0].line is not None                       # at its place in the deck
+    old = doc.assembly
+    _edit(main_window, qtbot, "joints", 0, "xma", "2.5")
+    assert doc.assembly.topology is old.topology
+    assert doc.problems == validate(doc.model) == first
+    texts = [main_window.problems.item(i).text() for i in range(main_window.problems.count())]
+    assert texts == [f"{p.severity}: {p.where()}: {p.message}" for p in first]
+    # a compile error: listed once, as the code check's (which the expression editor marks)
+    from dames_gui import commands
+    doc.push(commands.SetCode(doc, "usload", doc.model.code.get("usload") + "\nfpc(1)=(\n"))
+    doc.validate()
+    assert [e.message for e in doc.code_errors] == \
+        [e.message for e in check_model_code(doc.model)] != []
+    assert doc.problems == [p for p in validate(doc.model) if p.record != "code"]
+    assert doc.assembly is None
