@@ -7,18 +7,21 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import numpy as np
 import signal
 import sys
 import threading
-import warnings
 import time
+import warnings
 from pathlib import Path
+
+import numpy as np
 
 from . import api
 from .errors import AnalysisFailure, Cancelled, DamesError, Problem, UsageError
 from .io import model_format
 from .io.results_files import FORMATS, write_results
+from .lang import derivative_report
+from .validate import validate
 
 EXIT_OK, EXIT_BAD_MODEL, EXIT_USAGE, EXIT_FAILED = 0, 1, 2, 3
 
@@ -93,8 +96,6 @@ def _formats(text: str) -> tuple:
 # -- check ------------------------------------------------------------------------------------
 
 def _check(args) -> int:
-    from .lang import derivative_report
-    from .validate import validate
     model = api.load(args.model)
     problems = validate(model)     # the code's compile errors included
     errors = [p for p in problems if p.severity == "error"]
