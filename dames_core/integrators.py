@@ -18,15 +18,14 @@ velocities (so f gives ``(v, a, p)``) and any number of quadrature states ``w``
 from __future__ import annotations
 
 import numpy as np
-from scipy import integrate as sint
 
 from .errors import UsageError
 
 INTEGRATORS = ("adaptive", "rk4", "thesis")
 #: an adaptive step below this fraction of the output interval is a failure
 MIN_STEP_FRACTION = 1e-10
-ADAPTIVE_METHODS = {"DOP853": sint.DOP853, "RK45": sint.RK45, "RK23": sint.RK23,
-                    "Radau": sint.Radau, "BDF": sint.BDF, "LSODA": sint.LSODA}
+#: solve_ivp's methods, by their scipy.integrate class names
+ADAPTIVE_METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
 
 class IntegrationError(RuntimeError):
@@ -107,7 +106,10 @@ def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rt
 
 
 def _adaptive(f, grid, y0, method, rtol, atol, max_step):
-    solver = ADAPTIVE_METHODS[method](f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
+    # scipy.integrate is heavy (scipy.optimize comes with it) and only a forward run on
+    # the numpy path uses it: imported here, not when dames_core is
+    from scipy import integrate
+    solver = getattr(integrate, method)(f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
                                       max_step=max_step)
     if not (np.all(np.isfinite(solver.f)) and np.isfinite(solver.h_abs)):
         # a NaN first step would make solve_ivp's step loop spin for ever
