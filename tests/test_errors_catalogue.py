@@ -168,7 +168,7 @@ TRIGGERS = {
     "RUN-INTEGRATOR": failing_run(lambda: _partial_cases().pendulum_driven_by("1/(0.1-tm)")),
     "RUN-MECHANISM": lambda t: ["run", "--quiet", "--out", str(t), str(model_file(
         t, lambda m: [setattr(e, "ami", 0.0) for e in m.elements], "portal-frame.dat"))],
-    "RUN-NOT-FINITE": failing_run(lambda: _runaway_pendulum()),
+    "RUN-STATE-NOT-FINITE": failing_run(lambda: _runaway_pendulum()),
     "RUN-PRIMARY-MASS": failing_run(lambda: _massless_pendulum()),
     # usage
     "USAGE-FORMAT": lambda t: ["run", str(EXAMPLES / "fourbar.dames"), "--format", "xls"],
