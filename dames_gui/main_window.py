@@ -239,7 +239,11 @@ class MainWindow(QMainWindow):
             return
         self.code_editor.commit_all()
         self.last_run_error = None
-        self.worker = RunWorker(self.doc.model, self)
+        # the live check's Assembly when it is of the model as it is now (equal, field by
+        # field: an edit that bypassed the undo stack must not run a stale snapshot)
+        assembly = self.doc.current_assembly()
+        fresh = assembly is not None and assembly.model == self.doc.model
+        self.worker = RunWorker(assembly if fresh else self.doc.model, self)
         self.worker.done.connect(self._run_done)
         self.run_panel.attach(self.worker)
         self.status_label.setText(f"running the {self.doc.model.kind} analysis...")

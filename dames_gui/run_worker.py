@@ -22,6 +22,7 @@ from PySide6.QtCore import QElapsedTimer, QThread, QTimer, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 
 from dames_core import api
+from dames_core.assembly import Assembly, snapshot
 from dames_core.errors import DamesError
 
 _LIVE: "weakref.WeakSet[RunWorker]" = weakref.WeakSet()
@@ -37,8 +38,10 @@ class RunWorker(QThread):
     done = Signal(object, object)   # (Results or None, DamesError or None)
 
     def __init__(self, model, parent=None, **options):
+        """``model``: a Model or an Assembly (dames_core.prepare's).  A Model is copied
+        here, on the GUI thread: the user may go on editing while the run goes."""
         super().__init__(parent)
-        self.model = model.copy()   # a snapshot: the user may go on editing
+        self.model = model if isinstance(model, Assembly) else snapshot(model)
         self.options = options
         self._cancel = threading.Event()
         self.started_at = time.monotonic()

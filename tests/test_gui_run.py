@@ -115,3 +115,24 @@ def test_equilibrium_progress_counts_iterations(main_window, qtbot):
     assert formats and all(f.startswith("iteration") for f in formats if "%v" in f)
     # thesis Example 6: phi1 = 0.510528 at the stable equilibrium (thesis-notes)
     assert results.q[-1, 0] == pytest.approx(0.510528, abs=1e-5)
+
+
+def test_a_run_starts_from_the_live_checks_assembly_only_when_it_is_the_models(
+        main_window, deck, qtbot, monkeypatch):
+    from dames_core import api
+    from dames_core.assembly import Assembly
+    seen = []
+    real_run = api.run
+    monkeypatch.setattr(api, "run", lambda m, **kw: seen.append(m) or real_run(m, **kw))
+    assert main_window.project.open_path(deck("ex5"), ask=False)
+    doc = main_window.doc
+    doc.checked()                                   # the live check has run
+    for edit in (lambda: None, lambda: setattr(doc.model.char, "kd", 0)):
+        edit()                                      # kd = 0 bypasses the undo stack
+        with qtbot.waitSignal(main_window.run_finished, timeout=60000) as blocker:
+            main_window.start_run()
+        results, error = blocker.args
+        assert error is None and results.kind == doc.model.kind
+    assert isinstance(seen[0], Assembly) and seen[0] is doc.assembly
+    assert not isinstance(seen[1], Assembly)        # not the stale one: the model, copied
+    assert seen[1] is not doc.model and seen[1] == doc.model
