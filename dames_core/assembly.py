@@ -27,7 +27,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .constraints import ConstraintSystem
-from .errors import Problem
+from .errors import ModelError, Problem
 from .freedoms import FreedomRoles
 from .geometry import Geometry, GeometryIndex
 from .inertia import MassModel
@@ -164,6 +164,11 @@ class Assembly:
     def roles(self) -> FreedomRoles:
         return self.topology.roles
 
+    def __reduce__(self):
+        # pickled as its model (another process, a Dask worker, prepares it again: the
+        # compiled sections are code of this process)
+        return _prepared_again, (self.model,)
+
     @property
     def kind(self) -> str:
         return self.model.kind
@@ -217,6 +222,13 @@ class Assembly:
         if _values_need_topology_checks(model) or topology_of(model) != self.topology.key:
             return prepare(model)
         return _assemble(snapshot(model), self.topology)
+
+
+def _prepared_again(model: Model) -> Assembly:
+    problems, assembly = prepare(model)
+    if assembly is None:   # (a model that was prepared without error once)
+        raise ModelError([p for p in problems if p.severity == "error"])
+    return assembly
 
 
 def prepare(model: Model) -> tuple[list[Problem], Assembly | None]:

@@ -234,3 +234,12 @@ def test_solvers_are_a_plain_mapping_of_kinds_and_refuse_unknown_kinds():
 
 def test_the_public_api_names_prepare_and_assembly():
     assert dames_core.prepare is prepare and dames_core.Assembly is Assembly
+
+
+def test_an_assembly_pickles_as_its_model_and_runs_the_same_on_the_other_side():
+    """(A study hands Assemblies to other processes: each prepares the snapshot again.)"""
+    import pickle
+    _, assembly = prepare(api.load(EXAMPLES / "slider-crank.dames"))
+    again = pickle.loads(pickle.dumps(assembly))
+    assert isinstance(again, Assembly) and again.model == assembly.model
+    _same_results(api.run(again), api.run(assembly))
