@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .geometry import Columns, lookup
+
 #: (end, kind) of N1..N6, in the order of the rows of thesis eq. 22
 SLOTS = (("i", "rotation"), ("i", "x"), ("i", "y"),
          ("t", "rotation"), ("t", "x"), ("t", "y"))
@@ -31,18 +33,17 @@ _KIND_TEXT = {"rotation": "rotation", "x": "translation along x'", "y": "transla
 class FreedomRoles:
     """Who is who among the freedom numbers of a model (see the module docstring)."""
 
-    def __init__(self, restrained, primary, active, index, uses=None, primary_coordinates=None,
-                 element_joints=None, table=None):
+    def __init__(self, restrained, primary, active, index, table, primary_coordinates=None):
         self.restrained: int | None = restrained   #: largest number of a non-virtual element
         self.primary: dict = primary   #: freedom number -> primary k (the first record naming it)
         self.active: list = active     #: sorted active freedom numbers
         self.index: dict = index       #: active freedom number -> 0-based stiffness-matrix row
         #: freedom number -> every primary coordinate naming it (Example 7: 4 -> [4, 5])
         self.primary_coordinates: dict = primary_coordinates or {}
-        #: the uses as arrays (:class:`UseTable`) when read with numpy, else None
+        #: the uses as arrays (:class:`UseTable`)
         self.table = table
-        self._uses = uses
-        self._element_joints = element_joints
+        self._uses = None
+        self._element_joints = None
 
     _FIELDS = ("restrained", "primary", "active", "index", "uses", "primary_coordinates",
                "element_joints")
@@ -60,7 +61,7 @@ class FreedomRoles:
     @property
     def uses(self) -> dict:
         """freedom number -> [(ne, 'i'|'t', 'rotation'|'x'|'y'), ...] in element order."""
-        if self._uses is None:   # from the table, on first use (400k tuples at 1e5 freedoms)
+        if self._uses is None:   # from the table, on first use (a tuple a use)
             t, uses = self.table, {}
             for n, ne, s in zip(t.number.tolist(), t.ne.tolist(), t.slot.tolist()):
                 uses.setdefault(n, []).append((ne, *SLOTS[s]))
@@ -77,10 +78,8 @@ class FreedomRoles:
         return self._element_joints
 
     def numbers(self) -> list:
-        """The freedom numbers used by non-virtual elements (the keys of ``uses``)."""
-        if self._uses is None:
-            return np.unique(self.table.number).tolist()
-        return list(self._uses)
+        """The freedom numbers used by non-virtual elements (sorted: the keys of ``uses``)."""
+        return np.unique(self.table.number).tolist()
 
     @property
     def n_active(self) -> int:
@@ -132,7 +131,7 @@ class FreedomRoles:
 @dataclass
 class UseTable:
     """The uses of freedom numbers by non-virtual elements as arrays, in element then slot
-    order (the order of ``uses``): a large model's checks run on these with numpy."""
+    order (the order of ``uses``): the freedom checks run on these."""
 
     number: np.ndarray       #: freedom number of each use
     ne: np.ndarray           #: element number of each use
@@ -143,41 +142,25 @@ class UseTable:
     element_nti: np.ndarray
 
 
-def _use_table(cols):
-    """The :class:`UseTable` from the element columns, or None when a field is no plain
-    int (ar, ami a float or int)."""
-    ne, nii, nti = (cols.array(name) for name in ("ne", "nii", "nti"))
-    N, virtual = cols.slots(), cols.virtual()
-    if ne is None or nii is None or nti is None or N is None or virtual is None:
-        return None
-    elastic = ~virtual
-    ne, nii, nti, N = ne[elastic], nii[elastic], nti[elastic], N[elastic]
+def _use_table(cols) -> UseTable:
+    """The :class:`UseTable` of the element :class:`~dames_core.geometry.Columns`.  A
+    use's joint is that of the last element with its number (as ``element_joints``
+    says, should element numbers repeat)."""
+    elastic = ~cols.virtual()
+    ne, nii, nti = (cols.ints(name)[elastic] for name in ("ne", "nii", "nti"))
+    N = cols.slots()[elastic]
     k, slot = np.nonzero(N > 0)   # row-major: element order, then slot order
-    joint = np.where(slot < 3, nii[k], nti[k])
+    last = lookup(ne[k], ne)      # the row of the last element so numbered
+    joint = np.where(slot < 3, nii[last], nti[last])
     return UseTable(N[k, slot], ne[k], slot, joint, ne, nii, nti)
 
 
-def freedom_roles(model, columns=None, elastic=None) -> FreedomRoles:
+def freedom_roles(model, columns=None) -> FreedomRoles:
     """Read the roles of the freedom numbers from the model's element and primary records
-    (``columns``: the :class:`~dames_core.geometry.Columns` of the elements, when read;
-    ``elastic``: the non-virtual elements in order, when known)."""
-    from .geometry import element_columns
-    cols = columns if columns is not None else element_columns(model)
-    table = _use_table(cols) if cols is not None else None
-    uses = element_joints = None
-    if table is not None:
-        used = np.unique(table.number)
-        restrained = int(used[-1]) if used.size else None
-    else:
-        uses, element_joints = {}, {}
-        for e in model.elements if elastic is None else elastic:
-            if e.is_virtual:
-                continue
-            element_joints[int(e.ne)] = (int(e.nii), int(e.nti))
-            for n, (end, kind) in zip(e.N, SLOTS):
-                if int(n) > 0:
-                    uses.setdefault(int(n), []).append((int(e.ne), end, kind))
-        restrained = max(uses) if uses else None
+    (``columns``: the :class:`~dames_core.geometry.Columns` of the elements, when read)."""
+    table = _use_table(columns if columns is not None else Columns(model.elements))
+    used = np.unique(table.number)
+    restrained = int(used[-1]) if used.size else None
 
     primary_coordinates: dict = {}
     for p in model.primaries:
@@ -185,11 +168,7 @@ def freedom_roles(model, columns=None, elastic=None) -> FreedomRoles:
             primary_coordinates.setdefault(int(p.npf), []).append(int(p.k))
     primary = {n: ks[0] for n, ks in primary_coordinates.items()}
 
-    if table is not None:
-        active = [n for n in used.tolist() if n != restrained and n not in primary]
-    else:
-        active = sorted(n for n in uses if n != restrained and n not in primary)
+    active = [n for n in used.tolist() if n != restrained and n not in primary]
     index = dict(zip(active, range(len(active))))
     return FreedomRoles(restrained=restrained, primary=primary, active=active, index=index,
-                        uses=uses, primary_coordinates=primary_coordinates,
-                        element_joints=element_joints, table=table)
+                        primary_coordinates=primary_coordinates, table=table)

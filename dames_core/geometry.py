@@ -31,19 +31,6 @@ import scipy.sparse as sp
 
 DEG = np.pi / 180.0
 _DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
-#: index lists from this many entries are converted with numpy; shorter ones one value
-#: at a time, which costs less than numpy's ~1 us a call for a few values
-NUMPY_FROM = 64
-
-
-def _signed_index(n: int) -> tuple[int, float]:
-    """A signed 1-based coordinate number -> (0-based index or -1, sign)."""
-    n = int(n)
-    if n == 0:
-        return -1, 0.0
-    return abs(n) - 1, (1.0 if n > 0 else -1.0)
-
-
 _NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
 
 
@@ -53,30 +40,6 @@ def _pairs(x, y):
     out[:, 0] = x
     out[:, 1] = y
     return out
-
-
-def _coordinate_matrix(signed_numbers, M: int):
-    """(nel, M) matrix with sign at column |n|-1 of each row, from signed numbers."""
-    rows, cols, vals = [], [], []
-    for r, n in enumerate(signed_numbers):
-        k, s = _signed_index(n)
-        if 0 <= k < M:
-            rows.append(r); cols.append(k); vals.append(s)
-    return rows, cols, vals
-
-
-def _int_array(values):
-    """``values`` as an int64 array when they are all integers numpy can hold, else None
-    (the callers then take the slower path that converts each value with int())."""
-    try:
-        a = np.asarray(values)
-    except (OverflowError, ValueError, TypeError):
-        return None
-    if a.ndim == 1 and a.size == 0:
-        return np.zeros(0, np.int64)
-    if a.ndim != 1 or a.dtype.kind not in "iub" or a.dtype == np.uint64:
-        return None
-    return a.astype(np.int64, copy=False)
 
 
 def _matrix(rows, cols, vals, shape, dense, repeats=True):
@@ -95,134 +58,139 @@ def _matrix(rows, cols, vals, shape, dense, repeats=True):
     return flat.astype(float, copy=False).reshape(shape)   # (int when there is no entry)
 
 
-def signed_lists(lists):
-    """Lists of signed numbers as (row of each entry, the entries flat), int arrays; None
-    when an entry is no integer numpy holds (then loop over the lists instead)."""
-    lists = [s if isinstance(s, list) else list(s) for s in lists]
-    lengths = np.fromiter(map(len, lists), np.int64, len(lists))
-    flat = _int_array(list(chain.from_iterable(lists)))
-    if flat is None:
-        return None
-    return np.repeat(np.arange(len(lists)), lengths), flat
+class Lookup:
+    """Where numbers stand in an int array of keys (record numbers): ``Lookup(keys)(n)``
+    gives for each of the int array ``n`` the position of the key equal to it, -1 where
+    none is; of repeated keys the last position (``first=True``: the first one)."""
+
+    def __init__(self, keys, first: bool = False):
+        self.keys = keys = np.asarray(keys, np.int64)
+        self.table = None
+        if not keys.size:
+            return
+        lo, hi = int(keys.min()), int(keys.max())
+        if hi - lo <= 4 * keys.size + 64:   # numbered about 1..n, as usual: a table
+            table = np.full(hi - lo + 3, -1, np.int64)   # (-1 at both ends: not a key)
+            table[keys - (lo - 1)] = np.arange(keys.size)
+            if np.count_nonzero(table >= 0) == keys.size:   # no key repeats
+                self.table, self.lo, self.end = table, lo - 1, hi - lo + 2
+                return
+        self.order = np.argsort(keys, kind="stable")
+        self.ordered = keys[self.order]
+        self.side = "left" if first else "right"
+
+    def __call__(self, numbers) -> np.ndarray:
+        numbers = np.asarray(numbers, np.int64)
+        if self.table is not None:
+            return self.table[np.clip(numbers - self.lo, 0, self.end)]
+        if not self.keys.size:
+            return np.full(numbers.shape, -1, np.int64)
+        pos = np.searchsorted(self.ordered, numbers, side=self.side)
+        if self.side == "right":
+            pos -= 1
+        pos = np.clip(pos, 0, self.keys.size - 1)
+        return np.where(self.ordered[pos] == numbers, self.order[pos], -1)
 
 
-def _lookup(numbers, index: dict):
-    """index[n] for an int array of numbers (-1 where n is not a key)."""
-    keys = _int_array(list(index))
-    if keys is None or not keys.size:
-        return np.full(numbers.shape, -1, np.int64)
-    vals = np.fromiter(index.values(), np.int64, len(index))
-    lo, hi = int(keys.min()), int(keys.max())
-    if hi - lo <= 4 * keys.size + 64:   # numbered about 1..n, as usual: a table
-        table = np.full(hi - lo + 1, -1, np.int64)
-        table[keys - lo] = vals
-        inside = (numbers >= lo) & (numbers <= hi)
-        return np.where(inside, table[np.where(inside, numbers - lo, 0)], -1)
-    order = np.argsort(keys)
-    keys, vals = keys[order], vals[order]
-    pos = np.minimum(np.searchsorted(keys, numbers), keys.size - 1)
-    return np.where(keys[pos] == numbers, vals[pos], -1)
+def lookup(numbers, keys, first: bool = False) -> np.ndarray:
+    """:class:`Lookup` of ``keys`` asked once."""
+    return Lookup(keys, first)(numbers)
 
 
 class Columns:
-    """Fields of many records of one list as arrays, each field read once: validate(), the
-    freedom roles and the geometry of a run share one reading (fetching one field of
-    1e5 elements costs ~5 ms).  Field by field rather than a tuple per record: 1e5 new
-    tuples set off the garbage collector over the whole model."""
+    """The fields of the records of one list as arrays, each field read once: validate(),
+    the freedom roles and the geometry share one reading.  Read field by field, not a
+    tuple per record (1e5 new tuples set off the garbage collector).
+
+    The arrays hold what int() and float() make of the values.  validate()'s number
+    check has made sure of what that needs (it reports every other value): each
+    integral value a whole number DAMES can hold, each tuple field (``Element.N``) of
+    its full width, each list a list of such numbers."""
 
     def __init__(self, records):
         self.records = records
-        self._values, self._types, self._arrays = {}, {}, {}
+        self._values, self._arrays = {}, {}
 
     def __len__(self):
         return len(self.records)
 
     def values(self, name) -> list:
+        """The field's values as they are."""
         if name not in self._values:
-            self._values[name] = vals = list(map(attrgetter(name), self.records))
-            self._types[name] = set(map(type, vals))
+            self._values[name] = list(map(attrgetter(name), self.records))
         return self._values[name]
 
-    def array(self, name, types=(int,), dtype=np.int64):
-        """The field as an array; None when a value's type is not one of ``types``
-        (the callers then read value by value, keeping int()'s and float()'s meaning)."""
-        vals = self.values(name)
-        if not self._types[name] <= set(types):
-            return None
-        key = (name, np.dtype(dtype).char)
+    def _array(self, key, make):
         if key not in self._arrays:
-            try:
-                self._arrays[key] = np.fromiter(vals, dtype, len(vals))
-            except OverflowError:
-                self._arrays[key] = None
+            self._arrays[key] = read_only(make())
         return self._arrays[key]
 
-    def slots(self, name="N", width=6):
-        """A tuple field of ``width`` plain ints per record as an (n, width) array, or None."""
-        key = (name, "slots")
-        if key not in self._arrays:
-            vals, out = self.values(name), None
-            if self._types[name] == {tuple} and set(map(len, vals)) == {width} and \
-                    set(map(type, chain.from_iterable(vals))) == {int}:
-                try:
-                    out = np.fromiter(chain.from_iterable(vals), np.int64,
-                                      width * len(vals)).reshape(-1, width)
-                except OverflowError:
-                    pass
-            self._arrays[key] = out
-        return self._arrays[key]
+    def keep(self, name, kind, array) -> None:
+        """Keep a reading of the field made elsewhere (validate()'s number check reads
+        every field at once): ``kind`` 'ints', 'reals', 'slots' or 'lists', the form of
+        that method's answer."""
+        self._arrays[(name, kind)] = read_only(array)
 
-    def virtual(self):
-        """Which elements are virtual (ar = ami = 0), or None (then ask each record)."""
-        ar, ami = (self.array(n, (int, float), float) for n in ("ar", "ami"))
-        return None if ar is None or ami is None else (ar == 0) & (ami == 0)
+    def ints(self, name) -> np.ndarray:
+        """An integral field as an int64 array."""
+        return self._array((name, "ints"), lambda: np.fromiter(
+            self.values(name), np.int64, len(self.records)))
+
+    def reals(self, name) -> np.ndarray:
+        """A real field as a float array."""
+        return self._array((name, "reals"), lambda: np.fromiter(
+            self.values(name), float, len(self.records)))
+
+    def slots(self, name="N", width=6) -> np.ndarray:
+        """A tuple field of ``width`` integers per record as an (n, width) int64 array."""
+        return self._array((name, "slots"), lambda: np.fromiter(
+            chain.from_iterable(self.values(name)), np.int64,
+            width * len(self.records)).reshape(-1, width))
+
+    def lists(self, name):
+        """A list field as (the row of each entry, the entries flat, each list's length),
+        int64 arrays; the rows ascend."""
+        def make():
+            vals = self.values(name)
+            lengths = np.fromiter(map(len, vals), np.int64, len(vals))
+            flat = np.fromiter(chain.from_iterable(vals), np.int64, int(lengths.sum()))
+            return np.repeat(np.arange(len(vals)), lengths), flat, lengths
+        return self._array((name, "lists"), make)
+
+    def virtual(self) -> np.ndarray:
+        """Which elements are virtual (ar = ami = 0)."""
+        return self._array(("virtual", "b"),
+                           lambda: (self.reals("ar") == 0) & (self.reals("ami") == 0))
+
+
+class ModelColumns:
+    """The :class:`Columns` of each record list of a model."""
+
+    def __init__(self, model):
+        self.elements = Columns(model.elements)
+        self.loops = Columns(model.loops)
+        self.joints = Columns(model.joints)
+        self.variable_masses = Columns(model.variable_masses)
+        self.primaries = Columns(model.primaries)
 
 
 def value_rows(records, fields, width: int) -> np.ndarray:
     """(width, n): ``width`` real fields of every record (``fields``: their attrgetter) as
-    C-contiguous float rows, in one conversion (a numpy call a field costs more for a
-    few records)."""
+    C-contiguous float rows, in one conversion."""
     return np.array(list(map(fields, records)), float).reshape(-1, width).T.copy()
 
 
-def element_columns(model) -> Columns | None:
-    """The :class:`Columns` of the model's elements when there are enough to pay for
-    numpy (else None: one value at a time is cheaper)."""
-    return Columns(model.elements) if len(model.elements) >= NUMPY_FROM else None
-
-
 _SIGNED = ("ivl", "ialv", "igiv", "igtv")
-_VALUES = attrgetter("cl", "alc", "gic", "gtc")
-_SCALE = np.array([[1.0], [DEG], [DEG], [DEG]])   # cl as it is, the angles to radians
 
 
-def _read_columns(cols: Columns) -> dict | None:
-    """The element fields the geometry reads, as arrays; None when one is no plain
-    number (then every value goes through int() or float(), as it always did)."""
-    out = {n: cols.array(n) for n in ("ne", "nii", "nti") + _SIGNED}
-    out.update({n: cols.array(n, (int, float), float) for n in ("cl", "alc", "gic", "gtc")})
-    out["virtual"] = cols.virtual()
-    return None if any(v is None for v in out.values()) else out
-
-
-def _incidence(lists, e_index, nrows, nel, table=None):
+def _incidence(table, element_rows, nrows, nel):
     """(nrows, nel): +-1 where row r's signed list names an element (sums repeats);
-    ``table``: the lists' :func:`signed_lists` when already made (lists unused)."""
-    if table is None:
-        lists = list(lists)
-        table = signed_lists(lists) if sum(map(len, lists)) >= NUMPY_FROM else None
-    if table is not None:
-        rows, signed = table
-        cols = _lookup(np.abs(signed), e_index)
-        keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
-        rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)
-    else:
-        rows, cols, vals = [], [], []
-        for r, signed in enumerate(lists):
-            for s in map(int, signed):
-                i = e_index.get(abs(s)) if s else None
-                if i is not None:
-                    rows.append(r); cols.append(i); vals.append(1.0 if s > 0 else -1.0)
+    ``table``: the lists as :meth:`Columns.lists` gives them, ``element_rows`` the
+    :class:`Lookup` of the element numbers."""
+    rows, signed, _ = table
+    cols = element_rows(np.abs(signed))
+    keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
+    rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)
     return _matrix(rows, cols, vals, (nrows, nel), nrows * nel <= _DENSE_LIMIT)
 
 
@@ -233,73 +201,50 @@ class GeometryIndex:
     by every :class:`Geometry` of it (an :class:`~dames_core.assembly.Assembly` and
     those of :meth:`~dames_core.assembly.Assembly.with_values`)."""
 
-    def __init__(self, model, read: dict | None = None):
-        els = list(model.elements)
+    def __init__(self, model, columns: ModelColumns | None = None):
+        cols = columns if columns is not None else ModelColumns(model)
+        els, joints = cols.elements, cols.joints
         self.M = M = int(model.char.nco)
         self.nel = nel = len(els)
-        self.nl = nl = len(model.loops)
-        self.element_numbers = read["ne"].tolist() if read else [int(e.ne) for e in els]
-        self.joint_numbers = [int(j.jn) for j in model.joints]
+        self.nl = nl = len(cols.loops)
+        ne, jn = els.ints("ne"), joints.ints("jn")
+        self.element_numbers, self.joint_numbers = ne.tolist(), jn.tolist()
         self.nj = len(self.joint_numbers)
-        self.element_index = e_index = {ne: i for i, ne in enumerate(self.element_numbers)}
-        self.joint_index = j_index = {jn: i for i, jn in enumerate(self.joint_numbers)}
+        self.element_index = {n: i for i, n in enumerate(self.element_numbers)}
+        #: the row of each element number (the last element so numbered), as arrays
+        self.element_rows = Lookup(ne)
+        self.joint_index = {n: i for i, n in enumerate(self.joint_numbers)}
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
-        # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv: one pass over the four together
-        if read:
-            n = np.stack([read[k] for k in _SIGNED]).T.ravel()
-        else:
-            signed = [(e.ivl, e.ialv, e.igiv, e.igtv) for e in els]
-            n = _int_array([x for four in signed for x in four]) if 4 * nel >= NUMPY_FROM \
-                else None
-        # their entries (rows ascending, cols, signs) are kept: dynamics selects with them
-        if n is None and dense:   # few, or not all numpy integers: one value at a time
-            out = [np.zeros((nel, M)) for _ in range(4)]
-            entries = [([], [], []) for _ in range(4)]
-            for r, four in enumerate(signed):
-                if four == (0, 0, 0, 0):
-                    continue   # (most often: a fixed element)
-                for S, (rows, cols, vals), number in zip(out, entries, four):
-                    k, sign = _signed_index(number)
-                    if 0 <= k < M:
-                        S[r, k] = sign
-                        rows.append(r); cols.append(k); vals.append(sign)
-        elif n is None:
-            entries = [_coordinate_matrix([four[i] for four in signed], M) for i in range(4)]
-            out = [_matrix(*e, (nel, M), dense, False) for e in entries]
-        else:   # the same entries as _coordinate_matrix, without a Python loop
-            n = n.reshape(nel, 4).T
+        # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv; their entries (rows ascending,
+        # cols, signs) are kept: dynamics selects with them
+        entries = []
+        for name in _SIGNED:
+            n = els.ints(name)
             k = np.abs(n) - 1
-            rows = [np.flatnonzero((ki >= 0) & (ki < M)) for ki in k]
-            entries = [(r, ki[r], np.sign(ni[r]).astype(float)) for r, ki, ni in zip(rows, k, n)]
-            out = [_matrix(*e, (nel, M), dense, False) for e in entries]
-        self.SL, self.SA, self.SGI, self.SGT = out
-        #: (rows, cols, signs) of SL and SA: lists or int/float arrays, one entry a row at most
-        self.SL_entries, self.SA_entries = (tuple(e) for e in entries[:2])
+            rows = np.flatnonzero((k >= 0) & (k < M))
+            entries.append((rows, k[rows], np.sign(n[rows]).astype(float)))
+        self.SL, self.SA, self.SGI, self.SGT = (_matrix(*e, (nel, M), dense, False)
+                                                for e in entries)
+        #: (rows, cols, signs) of SL and SA, int/float arrays, one entry a row at most
+        self.SL_entries, self.SA_entries = entries[:2]
 
-        self.C = _incidence([lp.elements for lp in model.loops], e_index, nl, nel)
-        # the paths are copied now (P is built on first use: validate() never needs it,
-        # and a chain's holds nj^2 / 2 entries); as arrays when long
-        paths = [j.path for j in model.joints]
-        table = signed_lists(paths) if sum(map(len, paths)) >= NUMPY_FROM else None
-        self._paths = (table, None if table is not None else [list(p) for p in paths])
+        self.C = _incidence(cols.loops.lists("elements"), self.element_rows, nl, nel)
+        # the paths are kept (P is built on first use: validate() never needs it, and a
+        # chain's holds nj^2 / 2 entries)
+        self._paths = joints.lists("path")
         # joints at the ends of every element (-1 when the joint number is unknown)
-        if read:
-            self.nii = _lookup(read["nii"], j_index).astype(int)
-            self.nti = _lookup(read["nti"], j_index).astype(int)
-            self.virtual = read["virtual"]
-        else:
-            self.nii = np.array([j_index.get(int(e.nii), -1) for e in els], dtype=int)
-            self.nti = np.array([j_index.get(int(e.nti), -1) for e in els], dtype=int)
-            self.virtual = np.array([e.is_virtual for e in els], dtype=bool)
+        joint_rows = Lookup(jn)
+        self.nii = joint_rows(els.ints("nii")).astype(int)
+        self.nti = joint_rows(els.ints("nti")).astype(int)
+        self.virtual = els.virtual()
         read_only(self.SL, self.SA, self.SGI, self.SGT, self.C, self.nii, self.nti,
                   self.virtual, *self.SL_entries, *self.SA_entries)
 
     @functools.cached_property
     def P(self):
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
-        table, paths = self._paths
-        return read_only(_incidence(paths, self.element_index, self.nj, self.nel, table))
+        return read_only(_incidence(self._paths, self.element_rows, self.nj, self.nel))
 
 
 def read_only(*values):
@@ -320,19 +265,15 @@ class Geometry:
     """The model's vectorised geometric terms: its values (cl, alc, gic, gtc) over the
     topology's :class:`GeometryIndex`."""
 
-    def __init__(self, model, columns: Columns | None = None,
+    def __init__(self, model, columns: ModelColumns | None = None,
                  index: GeometryIndex | None = None):
-        cols = columns if columns is not None else element_columns(model)
-        read = _read_columns(cols) if cols is not None else None
-        if read:
-            self.cl = read["cl"].copy()
-            self.alc, self.gic, self.gtc = (read[n] * DEG for n in ("alc", "gic", "gtc"))
-        else:   # one conversion of the four fields of every element
-            self.cl, self.alc, self.gic, self.gtc = \
-                value_rows(model.elements, _VALUES, 4) * _SCALE
+        cols = columns if columns is not None else ModelColumns(model)
+        els = cols.elements
+        self.cl = els.reals("cl").copy()
+        self.alc, self.gic, self.gtc = (els.reals(n) * DEG for n in ("alc", "gic", "gtc"))
         read_only(self.cl, self.alc, self.gic, self.gtc)
         #: the topology's index arrays (shared by every geometry of that topology)
-        self.index = ix = index if index is not None else GeometryIndex(model, read)
+        self.index = ix = index if index is not None else GeometryIndex(model, cols)
         self.M, self.nel, self.nl, self.nj = ix.M, ix.nel, ix.nl, ix.nj
         self.element_numbers, self.joint_numbers = ix.element_numbers, ix.joint_numbers
         self.element_index, self.joint_index = ix.element_index, ix.joint_index

@@ -13,20 +13,20 @@ already found broken, so one mistake is reported once, where it is.
 """
 from __future__ import annotations
 
+import functools
+import math
 import numbers
 from dataclasses import dataclass, replace
-from itertools import chain, repeat
-from operator import attrgetter, eq, not_
+from itertools import chain, compress
 
 import numpy as np
 
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, FreedomRoles, freedom_roles
-from .geometry import NUMPY_FROM, Columns, Geometry, _int_array, _lookup, element_columns, \
-    signed_lists
+from .geometry import Columns, Geometry, Lookup, ModelColumns
 from .io.deck import MAX_COUNT
 from .lang.usercode import UserCode, compile_model_code
-from .model import REAL
+from .model import INTS, REAL, RECORD_LISTS, Characteristic, PrimaryCoordinate
 
 _RANK_RTOL = 1e-9         # singular values below this fraction of the largest count as 0
 _AXIS_ERROR_DEG = 1.0     # shared translation axes further apart than this are an error
@@ -39,11 +39,13 @@ class _Report:
         self.problems: list[Problem] = []
         self.broken: set = set()   # (record, number) and (record, number, field) with an error
         self.broken_numbers: dict = {}   # (record, field) -> numbers with an error there
+        self.broken_records: set = set()   # the records with an error (their kinds)
 
     def error(self, record, number, field, message):
         self.problems.append(Problem(record, number, field, message, "error"))
         self.broken.update({(record, number), (record, number, field)})
         self.broken_numbers.setdefault((record, field), set()).add(number)
+        self.broken_records.add(record)
 
     def numbers_broken(self, record, *fields) -> set:
         """The numbers of the records with an error on any of ``fields``."""
@@ -120,26 +122,25 @@ def _locate(problems: list, locations: dict):
 def _check(model, topology) -> Checked:
     r = _Report()
     out = Checked(r.problems)
-    columns = element_columns(model)   # each element field read once, for every check
-    joint_columns = Columns(model.joints) if len(model.joints) >= NUMPY_FROM else None
-    if not _number_types(model, columns, joint_columns, r):
+    columns = ModelColumns(model)   # each record field read once, for every check
+    if not _number_types(model, columns, r):
         return out   # every later check counts and computes with these
-    elastic = [e for e in model.elements if not e.is_virtual]
-    _characteristic(model, elastic, r)
+    virtual = columns.elements.virtual()
+    _characteristic(model, virtual, r)
     if topology is not None:   # its warnings again, new objects (a caller may edit its list)
         out.roles, out.grouped = topology.roles, topology.grouped
         out.topology_warnings = topology.warnings
         r.problems.extend(replace(p, line=None, column=None) for p in topology.warnings)
     else:
         before = len(r.problems)
-        out.roles, out.grouped = _topology(model, columns, joint_columns, elastic, r)
+        out.roles, out.grouped = _topology(model, columns, r)
         out.topology_warnings = tuple(r.problems[before:])
     if not 0 <= model.char.nco <= MAX_COUNT:
         return out   # reported; there is no geometry to look at
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
     out.geometry = geometry = Geometry(
         model, columns, topology.geometry_index if topology is not None else None)
-    if elastic:   # (virtual elements may have any length)
+    if not virtual.all():   # (virtual elements may have any length)
         _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, out.roles, out.grouped, geometry, q0, r)
     out.sections = topology.sections if topology is not None else _code(model, r)
@@ -149,17 +150,18 @@ def _check(model, topology) -> Checked:
     return out
 
 
-def _topology(model, columns, joint_columns, elastic, r):
+def _topology(model, columns, r):
     """The checks of the numbers, records, loops, paths and freedoms, which read the
     topology alone; returns the freedom roles and their grouped uses."""
-    elements = _numbered(model.elements, "ne", model.char.nel, "element", "nel", r, columns)
-    joints = _numbered(model.joints, "jn", model.char.nj, "joint", "nj", r, joint_columns)
-    _numbered(model.loops, "ln", model.char.nl, "loop", "nl", r)
-    _element_records(model, columns, joints, r)
-    _loops(model, elements, r)
-    _joint_paths(model, elements, r)
-    _variable_masses(model, elements, joints, r)
-    roles = freedom_roles(model, columns, elastic)
+    c = model.char
+    elements = _numbered(columns.elements, "ne", c.nel, "element", "nel", r)
+    joints = _numbered(columns.joints, "jn", c.nj, "joint", "nj", r)
+    _numbered(columns.loops, "ln", c.nl, "loop", "nl", r)
+    _element_records(model, columns.elements, joints, r)
+    _loops(model, columns, elements, r)
+    _joint_paths(model, columns, elements, r)
+    _variable_masses(model, columns, elements, joints, r)
+    roles = freedom_roles(model, columns.elements)
     grouped = _grouped_uses(roles)   # read by both freedom checks
     _freedom_places(roles, grouped, r)
     _primaries(model, elements, roles, r)
@@ -183,111 +185,235 @@ def _listing(numbers) -> str:
     return numbers[0] if len(numbers) == 1 else ", ".join(numbers[:-1]) + " and " + numbers[-1]
 
 
-def _numbered(records, attr, count, record, count_field, r, columns=None) -> dict:
-    """Numbers unique and in 1..count; returns number -> (first) record of that number.
+class _Numbered:
+    """The records of one list by their numbers: the first record of each number (a
+    repeated number is reported at the later records)."""
 
-    Misnumbered records stay in the map, so references to them are not reported again.
-    ``columns`` (:class:`~dames_core.geometry.Columns` of ``records``): many plain-int
-    numbers are checked with numpy first.
-    """
-    numbers = columns.array(attr) if columns is not None else None
-    if numbers is not None and numbers.size and numbers.min() >= 1 and \
-            numbers.max() <= count and _distinct(numbers):
-        return dict(zip(numbers.tolist(), records))   # all unique and in range
-    out = {}
-    for x in records:
-        n = int(getattr(x, attr))
-        if n in out:
+    def __init__(self, records, numbers, first):
+        self.records, self.numbers, self.first = records, numbers, first
+        #: the row of the first record of each of an int array of numbers (-1: none)
+        self.rows = Lookup(numbers, first=True)
+
+    @functools.cached_property
+    def _by_number(self) -> dict:
+        return dict(zip(self.numbers[self.first].tolist(), compress(self.records, self.first)))
+
+    def __contains__(self, number) -> bool:
+        return number in self._by_number
+
+    def __getitem__(self, number):
+        return self._by_number[number]
+
+    def __bool__(self) -> bool:
+        return bool(self.records)
+
+
+def _numbered(cols: Columns, attr, count, record, count_field, r) -> _Numbered:
+    """Numbers unique and in 1..count.  Misnumbered records stay in the result, so
+    references to them are not reported again."""
+    numbers = cols.ints(attr)
+    first = _first_of_each(numbers)
+    failing = ~first | (numbers < 1) | (numbers > count)
+    for i in np.flatnonzero(failing).tolist():
+        n = int(numbers[i])
+        if not first[i]:
             r.error(record, n, attr, f"two {record} records have the number {n}")
-            continue
-        if not 1 <= n <= count:
+        else:
             r.error(record, n, attr, f"{record} number {n} is outside 1..{count_field} "
                                      f"(= {count})")
-        out[n] = x
-    return out
+    return _Numbered(cols.records, numbers, first)
 
 
-# -- the characteristic record -----------------------------------------------------------
-def _number_types(model, columns, joints, r) -> bool:
-    """Counts are integers, real fields finite numbers.  The readers make sure of it; a
-    model built in Python may not (a NaN gravity would surface as a LAPACK error)."""
+def _first_of_each(a) -> np.ndarray:
+    """Which entries of the int array ``a`` are the first of their value."""
+    if _distinct(a):
+        return np.ones(a.size, bool)
+    first = np.zeros(a.size, bool)
+    first[np.unique(a, return_index=True)[1]] = True
+    return first
+
+
+# -- the numbers' types ----------------------------------------------------------------------
+#: whole numbers beyond this size are no numbers of a model (and int64 holds them)
+MAX_WHOLE = 2**53
+
+
+def _number_types(model, columns, r) -> bool:
+    """Counts are integers; the other integral fields whole numbers DAMES can hold (a
+    float 2.0 is 2), ``Element.N`` six of them, a list field a list of them; real
+    fields finite numbers.  The readers make sure of it; a model built in Python may
+    not (a NaN gravity would surface as a LAPACK error).  Once they are, every later
+    check reads the fields as int() and float() make them: the arrays of ``columns``
+    are filled from this check's reading."""
     before = len(r.problems)
     c = model.char
-    if set(map(type, map(getattr, repeat(c), c.INTEGER_FIELDS))) != {int}:
-        for name in c.INTEGER_FIELDS:
-            value = getattr(c, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                r.error("characteristic", None, name,
-                        f"{name} = {value!r} must be a whole number")
-    groups = (("characteristic", [c], None, lambda i, x: None),
-              ("element", model.elements, columns, lambda i, x: x.ne),
-              ("joint", model.joints, joints, lambda i, x: x.jn),
-              ("variable mass", model.variable_masses, None, lambda i, x: i),
-              ("primary", model.primaries, None, lambda i, x: x.k))
-    # the usual case: nothing to report, no look at each value (the groups of a few
-    # records all at once)
-    few_finite = _all_finite_by_value([recs for _, recs, cols, _ in groups if cols is None])
-    for record, recs, cols, number in groups:
-        if cols is None and few_finite or _all_finite(recs, cols):
-            continue
-        for i, rec in enumerate(recs, 1):
-            for name in _float_fields(type(rec))[0]:
-                value = getattr(rec, name)
-                if not (type(value) is float and value - value == 0.0) and not _finite(value):
-                    r.error(record, number(i, rec), name,
-                            f"{name} = {getattr(rec, name)!r} must be a finite number")
+    for name in c.INTEGER_FIELDS:
+        value = getattr(c, name)
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            r.error("characteristic", None, name,
+                    f"{name} = {value!r} must be a whole number")
+    groups = [(Characteristic, Columns([c]), False)] + \
+        [(cls, getattr(columns, attr), True) for attr, (cls, _) in RECORD_LISTS.items()]
+    wholes, reals, found = _Reading(), _Reading(), []
+    for g, (cls, cols, integral) in enumerate(groups):
+        for place, a in enumerate(cls.ATTRIBUTES):
+            if a.kind == REAL:
+                reals.add(g, place, cols, a, "reals", cols.values(a.attr))
+            elif integral:
+                found += [(g, i, place, *rest) for i, *rest in _read_integral(
+                    g, place, cols, a, wholes)]
+    found += wholes.failing(_bad_wholes, _whole_problem)
+    found += reals.failing(_not_finite, lambda v: None if _finite(v) else _NOT_FINITE)
+    for g, i, _, _, field, value, why in sorted(found, key=lambda x: x[:4]):
+        cls, cols, _ = groups[g]
+        number = _record_number(cls, cols, i)
+        owner = f" of primary coordinate phi{number}" if cls is PrimaryCoordinate and \
+            why != _NOT_FINITE else ""
+        r.error(cls.RECORD, number, field, f"{field} = {value!r}{owner} {why}")
     for i, value in enumerate(model.estimates, 1):
         if not _finite(value):
             r.error("estimates", None, f"estimate({i})",
                     f"the initial estimate {value!r} must be a finite number")
-    return len(r.problems) == before
-
-
-_FLOAT_FIELDS: dict = {}   # record class -> its float fields (fields() is slow per record)
-
-
-def _all_finite(records, columns) -> bool:
-    """Every float field of ``records`` (of one class) is a finite float: many with numpy
-    (``columns``), a few by one sum.  False says: check them record by record."""
-    records = list(records)
-    if not records:
-        return True
-    if columns is not None:
-        if len(set(map(type, records))) != 1:
-            return False
-        names = _float_fields(type(records[0]))[0]
-        for name in names:
-            col = columns.array(name, (float,), float)
-            if col is None or not np.isfinite(col).all():
-                return False
-        return True
-    return _all_finite_by_value([records])
-
-
-def _all_finite_by_value(record_lists) -> bool:
-    """:func:`_all_finite` of a few lists of records (each of one class), by one sum."""
-    values = []
-    for records in record_lists:
-        if records:
-            cls = type(records[0])
-            if set(map(type, records)) != {cls}:
-                return False
-            values += chain.from_iterable(map(_float_fields(cls)[1], records))
-    if not set(map(type, values)) <= {float}:
+    if len(r.problems) != before:
         return False
-    total = sum(values)   # nan or inf when any value is (or the sum overflows: then look)
-    return total - total == 0.0
+    wholes.keep(np.int64, int)
+    reals.keep(float, float)
+    return True
 
 
-def _float_fields(cls) -> tuple:
-    """(the float fields of ``cls``, a function giving a record's values of them as a
-    tuple): one call a record instead of one getattr a field."""
-    if cls not in _FLOAT_FIELDS:
-        names = tuple(a.attr for a in cls.ATTRIBUTES if a.kind == REAL)
-        read = attrgetter(*names) if len(names) > 1 else \
-            (lambda rec: (getattr(rec, names[0]),)) if names else (lambda rec: ())
-        _FLOAT_FIELDS[cls] = names, read
-    return _FLOAT_FIELDS[cls]
+class _Reading:
+    """The values of many fields of many records, read by numpy at once: one array of
+    all of them, and where each field's values lie in it."""
+
+    def __init__(self):
+        self.values: list = []
+        self.fields: list = []   # (group, place, cols, attribute, kind, start, lengths)
+
+    def add(self, group, place, cols, a, kind, values, lengths=None):
+        self.fields.append((group, place, cols, a, kind, len(self.values), lengths))
+        self.values += values
+
+    def failing(self, bad_of, problem) -> list:
+        """(group, row, place, entry, field, value, what is wrong) of every value that
+        ``bad_of`` (array -> where wrong, or None: look at each value) finds wrong;
+        ``problem(value)`` says what is wrong (None: nothing)."""
+        if not self.values:
+            return []
+        self.array = a = _read(lambda: np.asarray(self.values))
+        bad = bad_of(a, self.values) if a is not None and a.ndim == 1 else None
+        at = range(len(self.values)) if bad is None else np.flatnonzero(bad).tolist()
+        out = []
+        for k in at:
+            why = problem(self.values[k])
+            if why is not None:
+                out.append(self._place(k) + (self.values[k], why))
+        if bad is None and not out:
+            self.array = None   # (converted value by value when kept)
+        return out
+
+    def _place(self, k) -> tuple:
+        """(group, row, place, entry, field) of the ``k``-th value."""
+        starts = [f[5] for f in self.fields]
+        group, place, cols, a, kind, start, lengths = \
+            self.fields[int(np.searchsorted(starts, k, side="right")) - 1]
+        k -= start
+        if kind == "slots":
+            row, j = divmod(k, len(a.parts))
+            return group, row, place, j, a.parts[j].name
+        if kind == "lists":
+            ends = np.cumsum(lengths)
+            row = int(np.searchsorted(ends, k, side="right"))
+            j = k - (int(ends[row - 1]) if row else 0) + 1
+            return group, row, place, j, f"{a.name}({j})"
+        return group, k, place, 0, a.name
+
+    def keep(self, dtype, convert) -> None:
+        """Give each field's Columns its array (the values found fine)."""
+        if not self.values:
+            return
+        a = getattr(self, "array", None)
+        a = a.astype(dtype) if a is not None else \
+            np.fromiter(map(convert, self.values), dtype, len(self.values))
+        ends = [f[5] for f in self.fields[1:]] + [len(self.values)]
+        for (_, _, cols, attr, kind, start, lengths), end in zip(self.fields, ends):
+            part = a[start:end]
+            if kind == "slots":
+                part = part.reshape(-1, len(attr.parts))
+            elif kind == "lists":
+                part = (np.repeat(np.arange(lengths.size), lengths), part, lengths)
+            cols.keep(attr.attr, kind, part)
+
+
+def _read_integral(group, place, cols, a, wholes) -> list:
+    """Add an integral field's values to ``wholes``; (row, entry, field, value, what is
+    wrong) of the records whose field has the wrong shape (a tuple field of another
+    width, a list field that is no list)."""
+    vals = cols.values(a.attr)
+    if a.parts:
+        width = len(a.parts)
+        if set(map(type, vals)) <= {tuple, list} and set(map(len, vals)) <= {width}:
+            wholes.add(group, place, cols, a, "slots", list(chain.from_iterable(vals)))
+            return []
+        names = f"{a.parts[0].name}..{a.parts[-1].name}"
+        out = []
+        for i, v in enumerate(vals):
+            if not isinstance(v, (tuple, list)) or len(v) != width:
+                out.append((i, 0, a.name, v, f"must hold the {width} numbers {names}"))
+            else:
+                out += [(i, j, p.name, x, why) for j, (p, x) in enumerate(zip(a.parts, v))
+                        if (why := _whole_problem(x)) is not None]
+        return out
+    if a.kind == INTS:
+        if set(map(type, vals)) <= {list, tuple}:
+            lengths = np.fromiter(map(len, vals), np.int64, len(vals))
+            wholes.add(group, place, cols, a, "lists", list(chain.from_iterable(vals)),
+                       lengths)
+            return []
+        out = []
+        for i, v in enumerate(vals):
+            if not isinstance(v, (list, tuple)):
+                out.append((i, 0, a.name, v, "must be a list of whole numbers"))
+            else:
+                out += [(i, j, f"{a.name}({j})", x, why) for j, x in enumerate(v, 1)
+                        if (why := _whole_problem(x)) is not None]
+        return out
+    wholes.add(group, place, cols, a, "ints", vals)
+    return []
+
+
+_NOT_FINITE = "must be a finite number"
+
+
+def _record_number(cls, cols, i):
+    """The number a problem of the ``i``-th record gives (its position when it has no
+    number field, or that field is no number)."""
+    if cls.NUMBER is None:
+        return None if cls is Characteristic else i + 1
+    raw = cols.values(cls.NUMBER)[i]
+    if isinstance(raw, numbers.Integral) or isinstance(raw, numbers.Real) and \
+            math.isfinite(raw):
+        return int(raw)
+    return i + 1
+
+
+def _read(read):
+    """``read()``, or None when numpy cannot read the values (a list where a number
+    belongs, numbers beyond its integers)."""
+    try:
+        return read()
+    except (ValueError, TypeError, OverflowError):
+        return None
+
+
+def _not_finite(a, values):
+    """Where the array ``a`` of real ``values`` holds no finite number; None when
+    numpy's reading cannot tell (a bool or a string reads as a number too)."""
+    if a.dtype.kind not in "fi" or not set(map(type, values)) <= _REAL_TYPES:
+        return None
+    return ~np.isfinite(a)
+
+
+_REAL_TYPES = {float, int, np.float64}
 
 
 def _finite(value) -> bool:
@@ -297,7 +423,31 @@ def _finite(value) -> bool:
         bool(np.isfinite(value))
 
 
-def _characteristic(model, elastic, r):
+def _whole_problem(value) -> str | None:
+    """What is wrong with ``value`` as a whole number (None: nothing)."""
+    if isinstance(value, numbers.Integral):
+        return None if abs(int(value)) <= MAX_WHOLE else _TOO_LARGE
+    if isinstance(value, numbers.Real) and math.isfinite(value) and \
+            float(value).is_integer():
+        return None if abs(value) <= MAX_WHOLE else _TOO_LARGE
+    return "must be a whole number"
+
+
+_TOO_LARGE = f"is more than DAMES can hold (2**{MAX_WHOLE.bit_length() - 1})"
+
+
+def _bad_wholes(a, values):
+    """Where the array ``a`` (numpy's reading of integral values) holds no whole number
+    DAMES can hold; None when numpy's reading cannot tell (then look at each value)."""
+    if a.dtype.kind in "iub":
+        return (a > MAX_WHOLE) | (a < -MAX_WHOLE)
+    if a.dtype.kind == "f":
+        with np.errstate(invalid="ignore"):
+            return ~(np.isfinite(a) & (a == np.round(a)) & (np.abs(a) <= MAX_WHOLE))
+    return None
+
+
+def _characteristic(model, virtual, r):
     c = model.char
     counts = (("nel", model.elements, "element records"), ("nl", model.loops, "loop records"),
               ("nj", model.joints, "joint records"),
@@ -330,16 +480,18 @@ def _characteristic(model, elastic, r):
         elif not c.tt >= c.dt:
             r.error("characteristic", None, "tt",
                     f"the total time tt = {c.tt} is shorter than one increment dt = {c.dt}")
-    if elastic and c.kd in (1, 2) and not c.el > 0:
+    if not virtual.all() and c.kd in (1, 2) and not c.el > 0:
+        elastic = np.flatnonzero(~virtual)[:5].tolist()
         r.error("characteristic", None, "el",
                 f"the modulus of elasticity el = {c.el} must be positive: elements "
-                f"{_listing(e.ne for e in elastic[:5])} are elastic")
+                f"{_listing(model.elements[i].ne for i in elastic)} are elastic")
 
 
 # -- element records -----------------------------------------------------------------------
-def _element_records(model, columns, joints, r):
+def _element_records(model, cols, joints, r):
     nco = model.char.nco
-    for e in _elements_to_check(model, columns, joints):
+    for i in np.flatnonzero(_failing_elements(cols, joints, nco)).tolist():
+        e = model.elements[i]
         ne = int(e.ne)
         for name, what in (("nii", "initial"), ("nti", "terminal")):
             j = int(getattr(e, name))
@@ -376,59 +528,18 @@ def _element_records(model, columns, joints, r):
                         "may use 0")
 
 
-def _elements_to_check(model, columns, joints) -> list:
-    """The elements :func:`_element_records` may find a problem with: with numpy, the
-    ones failing a check (in order); all of them when a field is no plain number; of a
-    few elements, none or all (:func:`_elements_to_check_by_value`).
-    """
-    els, nco = model.elements, model.char.nco
-    if columns is None:
-        return _elements_to_check_by_value(els, nco, joints)
-    cols = {name: columns.array(name) for name in
-            ("ne", "nii", "nti", "ivl", "ialv", "igiv", "igtv")}
-    ar, ami = (columns.array(name, (int, float), float) for name in ("ar", "ami"))
-    N = columns.slots()
-    if any(c is None for c in cols.values()) or ar is None or ami is None or N is None:
-        return els
-    nii, nti = cols["nii"], cols["nti"]
-    bad = nii == nti
-    if not joints.keys() >= {*columns.values("nii"), *columns.values("nti")}:
-        try:   # (isin costs more than the set, which tells when every joint is known)
-            known = np.fromiter(joints, np.int64, len(joints))
-        except OverflowError:
-            return els
-        bad |= ~np.isin(nii, known) | ~np.isin(nti, known)
+def _failing_elements(cols, joints, nco) -> np.ndarray:
+    """Which elements :func:`_element_records` finds a problem with (or a warning)."""
+    nii, nti = cols.ints("nii"), cols.ints("nti")
+    bad = (nii == nti) | (joints.rows(nii) < 0) | (joints.rows(nti) < 0)
     if nco >= 0:
         for name in ("ivl", "ialv", "igiv", "igtv"):
-            bad |= np.abs(cols[name]) > nco
+            bad |= np.abs(cols.ints(name)) > nco
+    ar, ami = cols.reals("ar"), cols.reals("ami")
     bad |= (ar < 0) | (ami < 0) | ((ar == 0) != (ami == 0))
-    virtual = (ar == 0) & (ami == 0)
-    bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~virtual)
-    return [els[i] for i in np.flatnonzero(bad)]
-
-
-_ELEMENT_CHECKED = attrgetter("nii", "nti", "ivl", "ialv", "igiv", "igtv", "ar", "ami", "N")
-
-
-def _elements_to_check_by_value(els, nco, joints) -> list:
-    """:func:`_elements_to_check` for a few elements: none when every check passes for
-    all of them, tested field by field over the whole list (loops in C, no Python per
-    element); else all of them.  The raw values are compared, not int() of them: a value
-    that passes here passes the checks after int() too (a float joint number in
-    ``joints`` equals its int; abs(int(k)) <= abs(k); an elastic N >= 1 has int(N) >= 1)."""
-    if not els:
-        return els
-    nii, nti, ivl, ialv, igiv, igtv, ar, ami, N = zip(*map(_ELEMENT_CHECKED, els))
-    try:
-        slots = list(chain.from_iterable(N))
-        fine = joints.keys() >= {*nii, *nti} and not any(map(eq, nii, nti)) and \
-            (nco < 0 or max(map(abs, ivl + ialv + igiv + igtv)) <= nco) and \
-            min(ar) >= 0 and min(ami) >= 0 and all(map(eq, map(not_, ar), map(not_, ami))) \
-            and (min(slots) >= 1 or min(slots) >= 0 and all(min(n) >= 1 for n, a in zip(N, ar)
-                                                             if a))   # only virtual 0s
-    except (TypeError, ValueError):   # a value that is no number (or an empty N): look
-        return els
-    return [] if fine else els
+    N = cols.slots()
+    bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~cols.virtual())
+    return bad
 
 
 def _element_lengths(model, geometry, q0, r):
@@ -471,103 +582,38 @@ def _ends_known(signed, r) -> bool:
     return not bad or bad.isdisjoint(abs(s) for s in signed)
 
 
-def _clean_walks(lists, elements, r):
-    """Which signed element lists surely pass the per-entry checks of _loops and
-    _joint_paths: every entry an element with valid joints, each one starting where the
-    previous one ends.  The lists not found clean take the per-entry checks, which
-    report in order.
+def _walks(table, elements, cols, r):
+    """Which signed element lists (``table``: :meth:`Columns.lists`) surely pass the
+    per-entry checks of _loops and _joint_paths: every entry an element with valid
+    joints, each one starting where the previous one ends.  The lists not found clean
+    take the per-entry checks, which report in order.
 
-    Returns lists (clean, empty, first start joint, last end joint), one entry per
-    list (no tuple per list: 1e5 new tuples set off the garbage collector), or None
-    when an entry is no integer numpy holds; an empty list counts as clean.  Many lists
-    at once with numpy (a frame's 1e5 joint paths), a few one by one (cheaper than
-    numpy's ~1 us a call).
-    """
-    if not elements or not lists:
-        return None
-    if len(lists) < 2 * NUMPY_FROM:   # (one by one costs ~1 us a list: 2x numpy's calls)
-        return _clean_walks_by_value(lists, elements, r)
-    table = signed_lists(lists)
+    Returns arrays (clean, empty, first start joint, last end joint), one entry a list;
+    an empty list counts as clean."""
+    rows, signed, lengths = table
+    n = lengths.size
+    idx = elements.rows(np.abs(signed))
+    wrong = (idx < 0) | (signed == 0)
     bad = r.numbers_broken("element", "nii", "nti")
-    known = {n: i for i, n in enumerate(elements) if n not in bad}
-    ends = _int_array([int(x) for e in elements.values() for x in (e.nii, e.nti)])
-    if table is None or ends is None:
-        return None
-    rows, signed = table
-    n = len(lists)
-    if not rows.size:
-        return [True] * n, [True] * n, [-1] * n, [-1] * n
-    idx = _lookup(np.abs(signed), known)
-    wrong = np.zeros(n, bool)
-    wrong[rows[(idx < 0) | (signed == 0)]] = True
+    if bad:
+        wrong |= Lookup(list(bad))(np.abs(signed)) >= 0
     idx = np.maximum(idx, 0)
-    nii, nti = ends[0::2][idx], ends[1::2][idx]   # (2-D fancy indexing is 10x slower)
+    nii, nti = (cols.ints(name)[idx] if len(cols) else idx for name in ("nii", "nti"))
     forward = signed > 0
     start = np.where(forward, nii, nti)
     end = np.where(forward, nti, nii)
     new_row = np.ones(rows.size, bool)   # rows ascend: each list is one run
     new_row[1:] = rows[1:] != rows[:-1]
-    wrong[rows[1:][~new_row[1:] & (end[:-1] != start[1:])]] = True
-    heads = np.flatnonzero(new_row)
-    tails = np.append(heads[1:], rows.size) - 1
+    wrong[1:] |= ~new_row[1:] & (end[:-1] != start[1:])
+    clean = np.ones(n, bool)
+    clean[rows[wrong]] = False
     first, last = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
-    first[rows[heads]] = start[heads]
-    last[rows[heads]] = end[tails]
-    empty = np.ones(n, bool)
-    empty[rows] = False
-    return (~wrong).tolist(), empty.tolist(), first.tolist(), last.tolist()
-
-
-def _clean_walks_by_value(lists, elements, r):
-    """:func:`_clean_walks` for a few lists, one by one.  Joint paths mostly extend
-    another joint's path (a chain's hold nj^2 / 2 entries): a path whose head (all but
-    its last entry) is a clean walk seen before is checked by its last link alone."""
-    bad = r.numbers_broken("element", "nii", "nti")
-    oriented = {}   # signed element number -> (start, end) joints traversed that way
-    for n, e in elements.items():
-        if n > 0 and n not in bad:
-            oriented[n], oriented[-n] = (e.nii, e.nti), (e.nti, e.nii)
-    if not set(map(type, chain.from_iterable(oriented.values()))) <= {int}:
-        return None   # the per-entry checks convert them
-    get = oriented.get   # a float 2.0 finds element 2, as int(2.0) does; 2.5 finds none
-    walks = {(): ()}   # entries -> (start, end) of their walk, None: not clean; () empty
-    out = []
-    try:
-        for signed in lists:
-            key = tuple(signed)
-            walk = walks.get(key, False)
-            if walk is False:
-                head, pair = walks.get(key[:-1], False), get(key[-1])
-                if head is False:   # not seen: walk every entry
-                    walk = _walk(key, get)
-                elif head is None or pair is None:
-                    walk = None
-                elif head == ():
-                    walk = pair
-                else:
-                    walk = (head[0], pair[1]) if pair[0] == head[1] else None
-                walks[key] = walk
-            out.append(walk)
-    except TypeError:   # an entry no number can be (a list): the per-entry checks say so
-        return None
-    return ([w is not None for w in out], [w == () for w in out],
-            [w[0] if w else -1 for w in out], [w[1] if w else -1 for w in out])
-
-
-def _walk(signed, get):
-    """The (start, end) joints of a walk along the signed elements; None when one is
-    unknown or does not start where the previous one ends."""
-    start = prev = None
-    for s in signed:
-        pair = get(s)
-        if pair is None:
-            return None
-        if prev is None:
-            start = pair[0]
-        elif pair[0] != prev:
-            return None
-        prev = pair[1]
-    return start, prev
+    if rows.size:
+        heads = np.flatnonzero(new_row)
+        tails = np.append(heads[1:], rows.size) - 1
+        first[rows[heads]] = start[heads]
+        last[rows[heads]] = end[tails]
+    return clean, lengths == 0, first, last
 
 
 def _chain(signed, elements, r, record, number, field, failure) -> list:
@@ -584,12 +630,12 @@ def _chain(signed, elements, r, record, number, field, failure) -> list:
     return ends
 
 
-def _loops(model, elements, r):
-    walks = _clean_walks([lp.elements for lp in model.loops], elements, r) or \
-        (repeat(False),) * 4   # (then none is clean)
-    for lp, clean, empty, first, last in zip(model.loops, *walks):
-        if clean and not empty and last == first:
-            continue   # closes with known elements: nothing to report
+def _loops(model, columns, elements, r):
+    clean, empty, first, last = _walks(columns.loops.lists("elements"), elements,
+                                       columns.elements, r)
+    closed = clean & ~empty & (last == first)   # with known elements: nothing to report
+    for i in np.flatnonzero(~closed).tolist():
+        lp = model.loops[i]
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
             r.error("loop", ln, "nle", f"loop {ln} has no elements")
@@ -605,49 +651,63 @@ def _loops(model, elements, r):
                     f"joint {ends[0][0]}")
 
 
-def _joint_paths(model, elements, r):
+def _joint_paths(model, columns, elements, r):
     """Every path runs from the base joint (the one with an empty path) to its joint."""
-    bases = [int(j.jn) for j in model.joints if not j.path]
+    cols = columns.joints
+    jn = cols.ints("jn")
+    clean, empty, first, last = _walks(cols.lists("path"), elements, columns.elements, r)
+    bases = jn[empty].tolist()
     if not bases and model.joints:
         r.error("joint", None, "npe", "no joint has an empty path, so there is no base "
                                       "joint at the origin")
     elif len(bases) > 1:
-        for jn in bases[1:]:
-            r.error("joint", jn, "npe",
-                    f"joint {jn} has an empty path, like joint {bases[0]}: only the base "
+        for n in bases[1:]:
+            r.error("joint", n, "npe",
+                    f"joint {n} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
-    walks = _clean_walks([j.path for j in model.joints], elements, r) or \
-        (repeat(False),) * 4   # (then none is clean)
-    base = set(bases)
-    for j, clean, empty, first, last in zip(model.joints, *walks):
-        clean = empty or clean and (not base or first in base) and last == int(j.jn)
-        if clean and j.xma >= 0 and j.xmoi >= 0:
-            continue   # and no negative mass: nothing to report
-        jn = int(j.jn)
+    if bases:
+        clean &= Lookup(bases)(first) >= 0
+    walks = empty | clean & (last == jn)   # runs from the base to its joint
+    fine = walks & (cols.reals("xma") >= 0) & (cols.reals("xmoi") >= 0)
+    for i in np.flatnonzero(~fine).tolist():
+        j = model.joints[i]
+        n = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
             name = "xma" if j.xma < 0 else "xmoi"
-            r.error("joint", jn, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
-                                       f"{name} = {getattr(j, name)} cannot be negative")
-        if clean:
-            continue   # runs from the base to its joint: nothing to report
+            r.error("joint", n, name, f"the lumped {'mass' if name == 'xma' else 'inertia'} "
+                                      f"{name} = {getattr(j, name)} cannot be negative")
+        if walks[i]:
+            continue
         signed = [int(s) for s in j.path]
-        if not signed or not _known_elements(j, signed, "mpe", elements, r, "joint", jn) or \
+        if not _known_elements(j, signed, "mpe", elements, r, "joint", n) or \
                 not _ends_known(signed, r):
             continue
         start = _signed_ends(elements[abs(signed[0])], signed[0])[0]
         if bases and start not in bases:
-            r.error("joint", jn, "mpe(1)",
-                    f"the path of joint {jn} must start at the base joint {bases[0]}, but "
+            r.error("joint", n, "mpe(1)",
+                    f"the path of joint {n} must start at the base joint {bases[0]}, but "
                     f"{_signed_name(signed[0])} starts at joint {start}")
-        ends = _chain(signed, elements, r, "joint", jn, "mpe",
-                      f"the path of joint {jn} is broken")
-        if ends[-1][1] != jn:
-            r.error("joint", jn, f"mpe({len(signed)})",
-                    f"the path of joint {jn} ends at joint {ends[-1][1]}, not at joint {jn}")
+        ends = _chain(signed, elements, r, "joint", n, "mpe",
+                      f"the path of joint {n} is broken")
+        if ends[-1][1] != n:
+            r.error("joint", n, f"mpe({len(signed)})",
+                    f"the path of joint {n} ends at joint {ends[-1][1]}, not at joint {n}")
 
 
-def _variable_masses(model, elements, joints, r):
-    for pos, vm in enumerate(model.variable_masses, 1):
+def _variable_masses(model, columns, elements, joints, r):
+    cols, els = columns.variable_masses, columns.elements
+    mnv = cols.ints("mnv")
+    at_joint = joints.rows(mnv) >= 0
+    fine = at_joint & (cols.reals("den") >= 0)
+    for name in ("im1", "im2"):
+        row = elements.rows(cols.ints(name))
+        known = row >= 0
+        row = np.maximum(row, 0)
+        meets = (els.ints("nii")[row] == mnv) | (els.ints("nti")[row] == mnv) \
+            if len(els) else np.zeros(mnv.size, bool)
+        fine &= known & meets
+    for i in np.flatnonzero(~fine).tolist():
+        pos, vm = i + 1, model.variable_masses[i]
         mnv = int(vm.mnv)
         if mnv not in joints:
             r.error("variable mass", pos, "mnv",
@@ -689,7 +749,7 @@ def _freedom_places(roles, grouped, r):
                     f"({_uses_text(uses)})")
     # counted, not listed: a mistyped restrained number (1e9) must not build a huge list
     top = roles.restrained or 0
-    numbers = grouped[1][grouped[2]].tolist() if grouped is not None else roles.numbers()
+    numbers = grouped[1][grouped[2]].tolist()
     used = {n for n in set(numbers) | set(roles.primary) if 0 < n < top}
     n_unused = max(top - 1, 0) - len(used)
     if n_unused:
@@ -714,12 +774,8 @@ def _distinct(a) -> bool:
 
 def _grouped_uses(roles):
     """The use table sorted by freedom number (element order kept within one number) and
-    the start of each number's run; None when the roles were read value by value or
-    element numbers repeat (a use's joint is then that of the last element so numbered).
-    """
+    the start of each number's run: (order, sorted numbers, heads)."""
     t = roles.table
-    if t is None or not _distinct(t.element_ne):
-        return None
     order = np.argsort(t.number, kind="stable")
     number = t.number[order]
     heads = np.flatnonzero(np.r_[True, number[1:] != number[:-1]]) if number.size else \
@@ -729,9 +785,7 @@ def _grouped_uses(roles):
 
 def _mixed_freedoms(roles, grouped) -> list:
     """Sorted freedom numbers used at more than one joint or both as a rotation and a
-    translation: all of them when numpy cannot tell."""
-    if grouped is None:
-        return sorted(roles.uses)
+    translation."""
     order, number, heads = grouped
     if not number.size:
         return []
@@ -743,11 +797,9 @@ def _mixed_freedoms(roles, grouped) -> list:
 
 
 def _shared_translations(roles, grouped, geometry, q0, r) -> list:
-    """Sorted freedom numbers that :func:`_freedom_axes` must look at: shared, first used
-    as a translation, and with a use off the first one's axis or an element reported
-    at one of its slots (all of them when numpy cannot tell)."""
-    if grouped is None:
-        return sorted(roles.uses)
+    """Sorted freedom numbers whose shared translation axes are not parallel at ``q0``:
+    first used as a translation, not restrained, with no element reported at one of
+    their slots, and a use off the first one's axis."""
     order, number, heads = grouped
     if not number.size:
         return []
@@ -757,14 +809,14 @@ def _shared_translations(roles, grouped, geometry, q0, r) -> list:
     first = np.repeat(heads, sizes)   # the first use of each use's number
     look = (sizes >= 2) & (slot[heads] % 3 != 0) & (number[heads] != roles.restrained)
     reported = np.zeros(number.size, bool)
-    for s, name in enumerate(SLOT_NAMES):   # the loop skips a number with a reported slot
+    for s, name in enumerate(SLOT_NAMES):
         broken = r.broken_numbers.get(("element", name))
         if broken:
-            reported |= (slot == s) & np.isin(ne, np.fromiter(broken, np.int64, len(broken)))
+            reported |= (slot == s) & (Lookup(list(broken))(ne) >= 0)
     look &= ~np.logical_or.reduceat(reported, heads)
     if not look.any():
         return []
-    row = _lookup(ne, geometry.element_index)
+    row = geometry.index.element_rows(ne)
     angles = geometry.slot_angles(q0)[row, slot]
     off = np.degrees(np.angle(np.exp(1j * (angles - angles[first]))))
     odd = np.logical_or.reduceat(np.abs(off) > 1e-6, heads)
@@ -773,17 +825,16 @@ def _shared_translations(roles, grouped, geometry, q0, r) -> list:
 
 def _freedom_axes(model, roles, grouped, geometry, q0, r):
     """Shared translations point the same way (Example 8's joint 27 is 0.12 deg off)."""
-    slot_angles = row = None   # built when a translation is shared
-    for n in _shared_translations(roles, grouped, geometry, q0, r):
+    numbers = _shared_translations(roles, grouped, geometry, q0, r)
+    if not numbers:
+        return
+    slot_angles = geometry.slot_angles(q0)
+    for n in numbers:
         uses = roles.uses[n]
-        if n == roles.restrained or uses[0][2] == "rotation" or len(uses) < 2 or \
-                any(not r.ok("element", ne, _slot(end, kind)) for ne, end, kind in uses):
-            continue   # restrained, a rotation, used once, or already reported
-        if slot_angles is None:
-            slot_angles = geometry.slot_angles(q0)
-            row = {int(e.ne): i for i, e in enumerate(model.elements)}
         first = f"element {uses[0][0]} {_slot(uses[0][1], uses[0][2])}"
-        angles = [slot_angles[row[ne], SLOTS.index((end, kind))] for ne, end, kind in uses]
+        rows = geometry.index.element_rows([ne for ne, _, _ in uses])
+        angles = [slot_angles[i, SLOTS.index((end, kind))]
+                  for i, (_, end, kind) in zip(rows.tolist(), uses)]
         for (ne, end, kind), a in zip(uses[1:], angles[1:]):
             off = np.degrees(np.angle(np.exp(1j * (a - angles[0]))))
             if abs(off) > 1e-6:
@@ -808,11 +859,6 @@ def _primaries(model, elements, roles, r):
     ks, seen = [int(p.k) for p in model.primaries], set()
     for p, k in zip(model.primaries, ks):
         npf = int(p.npf)
-        if k != p.k or npf != p.npf:   # (a float 2.0 is 2; int() would make 2.5 a 2)
-            name, value = ("k", p.k) if k != p.k else ("npf", p.npf)
-            r.error("primary", k, name, f"{name} = {value!r} of primary coordinate phi{k} "
-                                        "must be a whole number")
-            continue
         if not 1 <= k <= nco:
             r.error("primary", k, "k", f"primary coordinate phi{k} is outside 1..nco (= {nco})")
         elif k in seen:
@@ -891,9 +937,8 @@ def _loop_independence(model, geometry, q0, r):
     """The loop Jacobian at the initial estimates has rank 2 nl; else name the loop."""
     if not model.loops or model.M == 0:
         return
-    coordinates_ok = all(r.ok("element", int(e.ne), "ivl", "ialv") for e in model.elements)
-    loops_ok = all(r.ok("loop", int(lp.ln)) for lp in model.loops)
-    if not (coordinates_ok and loops_ok) or len(q0) != model.M:
+    coordinates_ok = not r.numbers_broken("element", "ivl", "ialv")
+    if not coordinates_ok or "loop" in r.broken_records or len(q0) != model.M:
         return
     J = geometry.loop_jacobian(q0)
     scale = np.linalg.norm(J, 2) if J.size else 0.0
