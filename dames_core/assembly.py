@@ -110,7 +110,7 @@ def snapshot(model: Model) -> Model:
     m.estimates = list(model.estimates)
     m.code = copy.copy(model.code)
     m.settings = copy.deepcopy(model.settings)
-    m.locations = dict(model.locations)
+    m.locations = copy.copy(model.locations)   # (a deck's are immutable: shared)
     return m
 
 

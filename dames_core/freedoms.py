@@ -150,8 +150,9 @@ def _use_table(cols) -> UseTable:
     ne, nii, nti = (cols.ints(name)[elastic] for name in ("ne", "nii", "nti"))
     N = cols.slots()[elastic]
     k, slot = np.nonzero(N > 0)   # row-major: element order, then slot order
-    last = lookup(ne[k], ne)      # the row of the last element so numbered
-    joint = np.where(slot < 3, nii[last], nti[last])
+    # the row of the last element so numbered
+    at = k if cols.lookup("ne").distinct else lookup(ne[k], ne)
+    joint = np.where(slot < 3, nii[at], nti[at])
     return UseTable(N[k, slot], ne[k], slot, joint, ne, nii, nti)
 
 

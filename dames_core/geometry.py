@@ -66,23 +66,28 @@ class Lookup:
     def __init__(self, keys, first: bool = False):
         self.keys = keys = np.asarray(keys, np.int64)
         self.table = None
+        #: no key repeats (then first and last are the same)
+        self.distinct = True
         if not keys.size:
             return
-        lo, hi = int(keys.min()), int(keys.max())
+        #: the smallest and the largest key
+        self.lo, self.hi = lo, hi = int(keys.min()), int(keys.max())
         if hi - lo <= 4 * keys.size + 64:   # numbered about 1..n, as usual: a table
             table = np.full(hi - lo + 3, -1, np.int64)   # (-1 at both ends: not a key)
             table[keys - (lo - 1)] = np.arange(keys.size)
-            if np.count_nonzero(table >= 0) == keys.size:   # no key repeats
-                self.table, self.lo, self.end = table, lo - 1, hi - lo + 2
+            if np.count_nonzero(table >= 0) == keys.size:
+                self.table, self._offset = table, lo - 1
                 return
+        self.distinct = False
         self.order = np.argsort(keys, kind="stable")
         self.ordered = keys[self.order]
         self.side = "left" if first else "right"
 
     def __call__(self, numbers) -> np.ndarray:
+        if self.table is not None:   # (take clips to the ends, which say "not a key")
+            return self.table.take(np.subtract(numbers, self._offset, dtype=np.int64),
+                                   mode="clip")
         numbers = np.asarray(numbers, np.int64)
-        if self.table is not None:
-            return self.table[np.clip(numbers - self.lo, 0, self.end)]
         if not self.keys.size:
             return np.full(numbers.shape, -1, np.int64)
         pos = np.searchsorted(self.ordered, numbers, side=self.side)
@@ -128,8 +133,8 @@ class Columns:
     def keep(self, name, kind, array) -> None:
         """Keep a reading of the field made elsewhere (validate()'s number check reads
         every field at once): ``kind`` 'ints', 'reals', 'slots' or 'lists', the form of
-        that method's answer."""
-        self._arrays[(name, kind)] = read_only(array)
+        that method's answer; 'flat' and 'lengths': the parts of a list field's)."""
+        self._arrays[(name, kind)] = array
 
     def ints(self, name) -> np.ndarray:
         """An integral field as an int64 array."""
@@ -152,10 +157,23 @@ class Columns:
         int64 arrays; the rows ascend."""
         def make():
             vals = self.values(name)
-            lengths = np.fromiter(map(len, vals), np.int64, len(vals))
-            flat = np.fromiter(chain.from_iterable(vals), np.int64, int(lengths.sum()))
+            lengths = self._arrays.get((name, "lengths"))
+            if lengths is None:
+                lengths = np.fromiter(map(len, vals), np.int64, len(vals))
+            flat = self._arrays.get((name, "flat"))
+            if flat is None:
+                flat = np.fromiter(chain.from_iterable(vals), np.int64, int(lengths.sum()))
             return np.repeat(np.arange(len(vals)), lengths), flat, lengths
         return self._array((name, "lists"), make)
+
+    def lookup(self, name, first: bool = False) -> Lookup:
+        """The :class:`Lookup` of an integral field (the records' numbers)."""
+        key = (name, "lookup", first)
+        if key not in self._arrays:
+            rows = self._arrays.get((name, "lookup", not first))
+            self._arrays[key] = rows if rows is not None and rows.distinct else \
+                Lookup(self.ints(name), first)
+        return self._arrays[key]
 
     def virtual(self) -> np.ndarray:
         """Which elements are virtual (ar = ami = 0)."""
@@ -212,20 +230,25 @@ class GeometryIndex:
         self.nj = len(self.joint_numbers)
         self.element_index = {n: i for i, n in enumerate(self.element_numbers)}
         #: the row of each element number (the last element so numbered), as arrays
-        self.element_rows = Lookup(ne)
+        self.element_rows = els.lookup("ne")
         self.joint_index = {n: i for i, n in enumerate(self.joint_numbers)}
         dense = nel * max(M, 1) <= _DENSE_LIMIT
 
-        # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv; their entries (rows ascending,
-        # cols, signs) are kept: dynamics selects with them
-        entries = []
-        for name in _SIGNED:
-            n = els.ints(name)
-            k = np.abs(n) - 1
-            rows = np.flatnonzero((k >= 0) & (k < M))
-            entries.append((rows, k[rows], np.sign(n[rows]).astype(float)))
-        self.SL, self.SA, self.SGI, self.SGT = (_matrix(*e, (nel, M), dense, False)
-                                                for e in entries)
+        # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv, all four at once; their entries
+        # (rows ascending, cols, signs) are kept: dynamics selects with them
+        signed = np.stack([els.ints(name) for name in _SIGNED])   # (4, nel)
+        k = np.abs(signed) - 1
+        which, rows = np.nonzero((k >= 0) & (k < M))   # which matrix, then rows ascending
+        cols_, signs = k[which, rows], np.sign(signed[which, rows]).astype(float)
+        ends = np.searchsorted(which, np.arange(5))
+        entries = [(rows[a:b], cols_[a:b], signs[a:b]) for a, b in zip(ends[:-1], ends[1:])]
+        if dense:
+            out = np.zeros((4, nel, M))
+            out[which, rows, cols_] = signs
+            self.SL, self.SA, self.SGI, self.SGT = out
+        else:
+            self.SL, self.SA, self.SGI, self.SGT = (_matrix(*e, (nel, M), False)
+                                                    for e in entries)
         #: (rows, cols, signs) of SL and SA, int/float arrays, one entry a row at most
         self.SL_entries, self.SA_entries = entries[:2]
 
@@ -234,7 +257,7 @@ class GeometryIndex:
         # chain's holds nj^2 / 2 entries)
         self._paths = joints.lists("path")
         # joints at the ends of every element (-1 when the joint number is unknown)
-        joint_rows = Lookup(jn)
+        joint_rows = joints.lookup("jn")
         self.nii = joint_rows(els.ints("nii")).astype(int)
         self.nti = joint_rows(els.ints("nti")).astype(int)
         self.virtual = els.virtual()

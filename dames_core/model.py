@@ -373,6 +373,7 @@ class Model:
     #: field) -> (line, column), 1-based (field None: the record's first number); the
     #: names are those of :class:`~dames_core.errors.Problem` (number: the record's
     #: NUMBER as read, the position of a variable mass; 'lpe(2)', 'nle' ...).  Not saved.
+    #: A mapping: a deck's is an immutable :class:`~dames_core.io.deck.DeckLocations`.
     locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     # -- convenient views -------------------------------------------------------------

@@ -189,10 +189,10 @@ class _Numbered:
     """The records of one list by their numbers: the first record of each number (a
     repeated number is reported at the later records)."""
 
-    def __init__(self, records, numbers, first):
-        self.records, self.numbers, self.first = records, numbers, first
+    def __init__(self, cols, numbers, first, attr):
+        self.records, self.numbers, self.first = cols.records, numbers, first
         #: the row of the first record of each of an int array of numbers (-1: none)
-        self.rows = Lookup(numbers, first=True)
+        self.rows = cols.lookup(attr, first=True)
 
     @functools.cached_property
     def _by_number(self) -> dict:
@@ -211,26 +211,22 @@ class _Numbered:
 def _numbered(cols: Columns, attr, count, record, count_field, r) -> _Numbered:
     """Numbers unique and in 1..count.  Misnumbered records stay in the result, so
     references to them are not reported again."""
-    numbers = cols.ints(attr)
-    first = _first_of_each(numbers)
-    failing = ~first | (numbers < 1) | (numbers > count)
-    for i in np.flatnonzero(failing).tolist():
+    numbers, rows = cols.ints(attr), cols.lookup(attr)
+    distinct = rows.distinct
+    if distinct and (not numbers.size or rows.lo >= 1 and rows.hi <= count):
+        return _Numbered(cols, numbers, np.ones(numbers.size, bool), attr)
+    first = np.ones(numbers.size, bool)
+    if not distinct:
+        first[:] = False
+        first[np.unique(numbers, return_index=True)[1]] = True
+    for i in np.flatnonzero(~first | (numbers < 1) | (numbers > count)).tolist():
         n = int(numbers[i])
         if not first[i]:
             r.error(record, n, attr, f"two {record} records have the number {n}")
         else:
             r.error(record, n, attr, f"{record} number {n} is outside 1..{count_field} "
                                      f"(= {count})")
-    return _Numbered(cols.records, numbers, first)
-
-
-def _first_of_each(a) -> np.ndarray:
-    """Which entries of the int array ``a`` are the first of their value."""
-    if _distinct(a):
-        return np.ones(a.size, bool)
-    first = np.zeros(a.size, bool)
-    first[np.unique(a, return_index=True)[1]] = True
-    return first
+    return _Numbered(cols, numbers, first, attr)
 
 
 # -- the numbers' types ----------------------------------------------------------------------
@@ -249,13 +245,16 @@ def _number_types(model, columns, r) -> bool:
     c = model.char
     for name in c.INTEGER_FIELDS:
         value = getattr(c, name)
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if type(value) is not int and (isinstance(value, bool) or
+                                       not isinstance(value, numbers.Integral)):
             r.error("characteristic", None, name,
                     f"{name} = {value!r} must be a whole number")
     groups = [(Characteristic, Columns([c]), False)] + \
         [(cls, getattr(columns, attr), True) for attr, (cls, _) in RECORD_LISTS.items()]
     wholes, reals, found = _Reading(), _Reading(), []
     for g, (cls, cols, integral) in enumerate(groups):
+        if not len(cols):
+            continue
         for place, a in enumerate(cls.ATTRIBUTES):
             if a.kind == REAL:
                 reals.add(g, place, cols, a, "reals", cols.values(a.attr))
@@ -301,6 +300,8 @@ class _Reading:
             return []
         self.array = a = _read(lambda: np.asarray(self.values))
         bad = bad_of(a, self.values) if a is not None and a.ndim == 1 else None
+        if bad is False:
+            return []
         at = range(len(self.values)) if bad is None else np.flatnonzero(bad).tolist()
         out = []
         for k in at:
@@ -334,14 +335,18 @@ class _Reading:
         a = getattr(self, "array", None)
         a = a.astype(dtype) if a is not None else \
             np.fromiter(map(convert, self.values), dtype, len(self.values))
+        a.setflags(write=False)   # (and so each field's view of it)
         ends = [f[5] for f in self.fields[1:]] + [len(self.values)]
         for (_, _, cols, attr, kind, start, lengths), end in zip(self.fields, ends):
             part = a[start:end]
             if kind == "slots":
-                part = part.reshape(-1, len(attr.parts))
+                cols.keep(attr.attr, kind, part.reshape(-1, len(attr.parts)))
             elif kind == "lists":
-                part = (np.repeat(np.arange(lengths.size), lengths), part, lengths)
-            cols.keep(attr.attr, kind, part)
+                lengths.setflags(write=False)
+                cols.keep(attr.attr, "flat", part)
+                cols.keep(attr.attr, "lengths", lengths)
+            else:
+                cols.keep(attr.attr, kind, part)
 
 
 def _read_integral(group, place, cols, a, wholes) -> list:
@@ -406,10 +411,12 @@ def _read(read):
 
 
 def _not_finite(a, values):
-    """Where the array ``a`` of real ``values`` holds no finite number; None when
-    numpy's reading cannot tell (a bool or a string reads as a number too)."""
+    """Where the array ``a`` of real ``values`` holds no finite number (False: nowhere);
+    None when numpy's reading cannot tell (a bool or a string reads as a number too)."""
     if a.dtype.kind not in "fi" or not set(map(type, values)) <= _REAL_TYPES:
         return None
+    if a.dtype.kind == "i" or np.isfinite(a.sum()):   # (a sum is finite when each value is)
+        return False
     return ~np.isfinite(a)
 
 
@@ -440,6 +447,8 @@ def _bad_wholes(a, values):
     """Where the array ``a`` (numpy's reading of integral values) holds no whole number
     DAMES can hold; None when numpy's reading cannot tell (then look at each value)."""
     if a.dtype.kind in "iub":
+        if a.dtype.kind == "b" or -MAX_WHOLE <= a.min() and a.max() <= MAX_WHOLE:
+            return False
         return (a > MAX_WHOLE) | (a < -MAX_WHOLE)
     if a.dtype.kind == "f":
         with np.errstate(invalid="ignore"):
@@ -592,6 +601,8 @@ def _walks(table, elements, cols, r):
     an empty list counts as clean."""
     rows, signed, lengths = table
     n = lengths.size
+    if not rows.size:   # (no list has an entry)
+        return np.ones(n, bool), np.ones(n, bool), np.full(n, -1), np.full(n, -1)
     idx = elements.rows(np.abs(signed))
     wrong = (idx < 0) | (signed == 0)
     bad = r.numbers_broken("element", "nii", "nti")
@@ -696,6 +707,8 @@ def _joint_paths(model, columns, elements, r):
 
 def _variable_masses(model, columns, elements, joints, r):
     cols, els = columns.variable_masses, columns.elements
+    if not len(cols):
+        return
     mnv = cols.ints("mnv")
     at_joint = joints.rows(mnv) >= 0
     fine = at_joint & (cols.reals("den") >= 0)
@@ -760,16 +773,6 @@ def _freedom_places(roles, grouped, r):
                f"freedom number{'s' if n_unused > 1 else ''} {text} below the "
                f"restrained number {roles.restrained} {'are' if n_unused > 1 else 'is'} "
                "used by no elastic element")
-
-
-def _distinct(a) -> bool:
-    """No value of the int array ``a`` comes twice (a count when they are about 1..n)."""
-    if not a.size:
-        return True
-    lo, hi = int(a.min()), int(a.max())
-    if lo >= 0 and hi <= 4 * a.size + 64:
-        return int(np.bincount(a).max()) <= 1
-    return np.unique(a).size == a.size
 
 
 def _grouped_uses(roles):

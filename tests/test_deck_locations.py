@@ -121,3 +121,28 @@ def test_a_project_has_no_locations(deck):
     assert m.locations
     assert parse_project(format_project(m)).locations == {}
     assert m.copy().locations == m.locations
+
+
+def test_the_locations_of_a_large_deck_take_less_memory_than_its_model():
+    """A deck's locations are a token's line and column each, not a dict entry a field
+    (which held six times the model's own size)."""
+    import gc
+    import tracemalloc
+
+    from bench import frames
+    from dames_core.io.deck import format_deck
+    text = format_deck(frames.frame_model(*frames.frame_size(5000)))   # ~5,000 elements
+    gc.collect()
+    tracemalloc.start()
+    try:
+        m = parse_deck(text)
+        gc.collect()
+        with_locations = tracemalloc.get_traced_memory()[0]
+        locations, m.locations = m.locations, {}
+        gc.collect()
+        own = tracemalloc.get_traced_memory()[0]
+    finally:
+        tracemalloc.stop()
+    assert len(m.elements) > 4000 and locations
+    assert with_locations - own < own, (with_locations, own)
+    assert locations[("element", m.elements[-1].ne, "ami")][0] > 4000

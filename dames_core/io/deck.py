@@ -11,16 +11,20 @@ own ``; --- characteristic record`` header excepted), and a first comment line
 ``; title: ...`` carries ``Model.title``.
 
 Every record is read and written field by field from its class's ``SCHEMA``
-(:mod:`dames_core.model`); where each field stood goes to ``Model.locations``.
+(:mod:`dames_core.model`); where each field stood goes to ``Model.locations``
+(a :class:`DeckLocations`).
 """
 from __future__ import annotations
 
 import math
 import numbers
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
+
+import numpy as np
 
 from ..errors import FileFormatError, ModelError, Problem
 from ..model import (COUNT, ESTIMATE, INT, INTS, RECORD_LISTS, SECTION_NAMES, Characteristic,
@@ -146,59 +150,215 @@ def parse_deck(text: str, path: str | None = None) -> Model:
 
 def _read_records(nums: _Numbers) -> Model:
     model = Model()
-    places = []
     rec = "characteristic record"
-    char = model.char = _read_record(nums, Characteristic, rec, places)
+    char = model.char = _read_record(nums, Characteristic, rec)
     if char.npc > char.nco:   # (npc is the record's last number: nothing read after it)
         raise nums.error(f"npc = {char.npc} is more than nco = {char.nco} (the primary "
                          f"coordinates are among the nco coordinates)",
                          nums.last, rec, "npc")
-    _locate(model.locations, Characteristic.RECORD, None, places)
+    kinds = [_Kind(Characteristic.RECORD, Characteristic, [0], nums.pos, None)]
     for key, (cls, count) in RECORD_LISTS.items():
-        records = getattr(model, key)
+        records, starts = getattr(model, key), []
         for i in range(1, getattr(char, count) + 1):
-            places = []
-            records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}", places))
-            number = getattr(records[-1], cls.NUMBER) if cls.NUMBER else i
-            _locate(model.locations, cls.RECORD, number, places)
-    places = []
+            starts.append(nums.pos)
+            records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}"))
+        numbers = [getattr(r, cls.NUMBER) for r in records] if cls.NUMBER else None
+        kinds.append(_Kind(cls.RECORD, cls, starts, nums.pos, numbers))
+    start = nums.pos
     for j in range(1, char.nco - char.npc + 1):
         model.estimates.append(nums.take("initial estimates", f"{ESTIMATE.name}{j}"))
-        places.append((f"estimate({j})", nums.last))
-    _locate(model.locations, "estimates", None, places)
+    kinds.append(_Kind("estimates", None, [start] if model.estimates else [], nums.pos, None))
     nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
                     f"npc={char.npc} nco-npc={char.nco - char.npc}")
+    model.locations = DeckLocations(nums.tokens[:nums.pos], kinds)
     return model
 
 
-def _read_record(nums: _Numbers, cls, label: str, places: list):
-    """The next record of ``cls``, its SCHEMA's fields in order (a list after its count);
-    ``places`` gets (field, token) for each of its numbers, named as validate's
-    Problems name them ('nle', 'lpe(2)')."""
+def _read_record(nums: _Numbers, cls, label: str):
+    """The next record of ``cls``, its SCHEMA's fields in order (a list after its count)."""
     values = []
     for n in cls.SCHEMA:
         if n.kind != INTS:
             values.append(nums.take(label, n.name, n.kind))
-            places.append((n.name, nums.last))
             continue
         size = nums.take(label, n.count, COUNT)
-        places.append((n.count, nums.last))
-        entries = []
-        for j in range(1, size + 1):
-            entries.append(nums.take(label, f"{_ENTRY[n.name]}{j}", INT))
-            places.append((f"{n.name}({j})", nums.last))
-        values.append(entries)
+        values.append([nums.take(label, f"{_ENTRY[n.name]}{j}", INT)
+                       for j in range(1, size + 1)])
     return from_fields(cls, values)
 
 
-def _locate(locations: dict, record: str, number, places: list) -> None:
-    """Model.locations of one record's ``places`` (field None: its first number).  Of
-    records sharing a number (validate reports them), the first keeps its places."""
-    if not places or (record, number, None) in locations:
-        return
-    locations[(record, number, None)] = (places[0][1].line, places[0][1].col)
-    for name, tok in places:
-        locations[(record, number, name)] = (tok.line, tok.col)
+_ESTIMATE_ENTRY = re.compile(r"estimate\((\d+)\)$")
+_LIST_ENTRY = re.compile(r"(\w+)\((\d+)\)$")   # 'lpe(2)'
+
+
+class _Kind:
+    """Where the records of one kind stood: the token each record starts at (and the
+    token after the last), their numbers as read, and the layout of their fields."""
+
+    def __init__(self, record, cls, starts, end, numbers):
+        self.record = record
+        self.starts = np.array(list(starts) + [end], np.int32)
+        self.rows = _first_rows(numbers) if numbers is not None else None
+        #: field -> its token's offset in the record; a list's entries follow its count
+        #: (the fields after a list are offset by its length: ``after``)
+        self.offsets, self.after, self.entries, self.names = {}, set(), {}, []
+        if cls is None:   # the estimates: one run of numbers
+            return
+        offset, past_list = 0, False
+        for n in cls.SCHEMA:
+            name = n.count if n.kind == INTS else n.name
+            self.offsets[name] = offset
+            self.names.append(name)
+            if past_list:
+                self.after.add(name)
+            offset += 1
+            if n.kind == INTS:
+                self.entries[n.name] = offset
+                self.names.append(n.name + "()")
+                past_list = True
+        self.fixed = offset   # tokens a record holds besides its list's entries
+
+    def row(self, number):
+        """The row of the (first) record of ``number``, or None."""
+        n = len(self.starts) - 1
+        if self.rows is None:   # numbered by position (or a single record: None)
+            if number is None:
+                return 0 if n == 1 and self.record != "variable mass" else None
+            if self.record != "variable mass" or not _integral(number):
+                return None
+            return int(number) - 1 if 1 <= number <= n else None
+        if not _integral(number):
+            return None
+        return self.rows.get(int(number))
+
+    def offset(self, field, span) -> int | None:
+        """The token offset of ``field`` in a record of ``span`` tokens, or None."""
+        if field is None:
+            return 0
+        if not self.offsets:   # the estimates
+            m = _ESTIMATE_ENTRY.match(field)
+            return int(m.group(1)) - 1 if m and 1 <= int(m.group(1)) <= span else None
+        if field in self.offsets:
+            return self.offsets[field] + (span - self.fixed if field in self.after else 0)
+        m = _LIST_ENTRY.match(field)
+        if m and m.group(1) in self.entries and 1 <= int(m.group(2)) <= span - self.fixed:
+            return self.entries[m.group(1)] + int(m.group(2)) - 1
+        return None
+
+    def fields(self, span) -> Iterator[str]:
+        """The fields of a record of ``span`` tokens, in deck order."""
+        if not self.offsets:
+            yield from (f"estimate({j})" for j in range(1, span + 1))
+            return
+        for name in self.names:
+            if name.endswith("()"):
+                yield from (f"{name[:-2]}({j})" for j in range(1, span - self.fixed + 1))
+            else:
+                yield name
+
+
+def _integral(number) -> bool:
+    return isinstance(number, numbers.Integral) or \
+        isinstance(number, float) and number.is_integer()
+
+
+class _FirstRows:
+    """number -> the row of the first record of that number, from an int array of the
+    numbers in order."""
+
+    def __init__(self, numbers):
+        self.numbers = numbers
+        self.order = np.argsort(numbers, kind="stable").astype(np.int32)
+        self.sorted = numbers[self.order]
+
+    def get(self, number):
+        pos = int(np.searchsorted(self.sorted, number))
+        if pos < self.sorted.size and self.sorted[pos] == number:
+            return int(self.order[pos])
+        return None
+
+    def firsts(self):
+        """The rows that are the first of their number, ascending."""
+        keep = np.ones(self.sorted.size, bool)
+        keep[1:] = self.sorted[1:] != self.sorted[:-1]
+        return np.sort(self.order[keep])
+
+
+def _first_rows(numbers):
+    """:class:`_FirstRows` of the records' numbers (a dict when one is beyond int64)."""
+    try:
+        return _FirstRows(np.array(numbers, np.int64))
+    except OverflowError:
+        rows = {}
+        for i, n in enumerate(numbers):
+            rows.setdefault(n, i)
+        return rows
+
+
+class DeckLocations(Mapping):
+    """``Model.locations`` of a deck: (record, number, field) -> (line, column), 1-based,
+    as :class:`~dames_core.model.Model` documents it, held compactly: the line and
+    column of each token, and per record kind the token each record starts at; a
+    field is found by its offset in the schema's order (a list's entries by their
+    count).  Immutable, so a copy of a model shares it."""
+
+    def __init__(self, tokens, kinds):
+        self._line = np.fromiter((t.line for t in tokens), np.int32, len(tokens))
+        self._col = np.fromiter((t.col for t in tokens), np.int32, len(tokens))
+        self._kinds = {k.record: k for k in kinds}
+
+    def __getitem__(self, key):
+        record, number, field = key
+        kind = self._kinds.get(record)
+        row = kind.row(number) if kind is not None else None
+        if row is None:
+            raise KeyError(key)
+        start, end = int(kind.starts[row]), int(kind.starts[row + 1])
+        offset = kind.offset(field, end - start)
+        if offset is None:
+            raise KeyError(key)
+        return int(self._line[start + offset]), int(self._col[start + offset])
+
+    def _records(self):
+        """(kind, number, start, end) of each record that has its places (of records
+        sharing a number, the first)."""
+        for kind in self._kinds.values():
+            n = len(kind.starts) - 1
+            if isinstance(kind.rows, _FirstRows):
+                rows = kind.rows.firsts().tolist()
+            elif isinstance(kind.rows, dict):
+                rows = sorted(kind.rows.values())
+            else:
+                rows = range(n)
+            for row in rows:
+                yield kind, row, int(kind.starts[row]), int(kind.starts[row + 1])
+
+    def __iter__(self):
+        for kind, row, start, end in self._records():
+            number = self._number(kind, row)
+            yield kind.record, number, None
+            for field in kind.fields(end - start):
+                yield kind.record, number, field
+
+    def _number(self, kind, row):
+        if isinstance(kind.rows, _FirstRows):
+            return int(kind.rows.numbers[row])
+        if isinstance(kind.rows, dict):
+            return next(n for n, r in kind.rows.items() if r == row)
+        return row + 1 if kind.record == "variable mass" else None
+
+    def __len__(self):
+        return sum(1 + sum(1 for _ in kind.fields(end - start))
+                   for kind, _, start, end in self._records())
+
+    def __bool__(self):
+        return bool(self._line.size)
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 def _leading_comments(block: list) -> tuple:
