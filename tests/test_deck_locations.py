@@ -138,11 +138,11 @@ def test_the_locations_of_a_large_deck_take_less_memory_than_its_model():
         m = parse_deck(text)
         gc.collect()
         with_locations = tracemalloc.get_traced_memory()[0]
-        locations, m.locations = m.locations, {}
+        last = m.locations[("element", m.elements[-1].ne, "ami")]
+        m.locations = {}
         gc.collect()
         own = tracemalloc.get_traced_memory()[0]
     finally:
         tracemalloc.stop()
-    assert len(m.elements) > 4000 and locations
+    assert len(m.elements) > 4000 and last[0] > 4000
     assert with_locations - own < own, (with_locations, own)
-    assert locations[("element", m.elements[-1].ne, "ami")][0] > 4000
