@@ -6,7 +6,8 @@ one another; tests/test_architecture.py keeps it so).
 - the telescoping two-arm mechanism of the fast paths;
 - the straight steel beam of the structure tests, and its reference section;
 - shipped examples with one change that makes a run fail at a known time;
-- the small models of validate() and the plans, and copies of them with slips;
+- the small models of validate() and the plans, and copies of them with slips (and of
+  a grid frame);
 - the user code of a thesis deck, split by hand.
 """
 from __future__ import annotations
@@ -188,6 +189,63 @@ SLIPS = {   # field -> values a slip may give it
     "char": {"nel": [0, 2.0, True], "nco": [-1, 0, 1], "kd": [0, 1, 2, 3, 5],
              "dt": [float("nan"), 0.0], "gr": [1, np.float64(9.81)], "npc": [0, 1]},
 }
+
+
+def frame_slips() -> list:
+    """A 364-element grid frame (bench/frames.py) and copies of it with one slip each:
+    the element, joint and path checks of a model too large to read value by value."""
+    import random as _random
+
+    from bench import frames
+    base = frames.frame_model(*frames.frame_size(600))   # 13 x 14 bays, 364 elements
+    E = lambda m, i: m.elements[i]   # noqa: E731
+    slips = [
+        lambda m: setattr(E(m, 3), "nii", 99999),
+        lambda m: setattr(E(m, 5), "nti", E(m, 5).nii),
+        lambda m: setattr(E(m, 7), "ivl", 5),
+        lambda m: setattr(E(m, 9), "ar", -1.0),
+        lambda m: setattr(E(m, 11), "ami", 0.0),
+        lambda m: setattr(E(m, 13), "N", (1, 2, 3, -4, 5, 6)),
+        lambda m: setattr(E(m, 15), "N", (0, 2, 3, 4, 5, 6)),
+        lambda m: setattr(E(m, 17), "cl", float("nan")),
+        lambda m: setattr(E(m, 61), "gic", 30.0),          # shared translation off axis
+        lambda m: setattr(E(m, 61), "gic", 0.5),           # ... by less than 1 deg
+        lambda m: setattr(E(m, 21), "N", E(m, 40).N),      # freedoms at two joints
+        lambda m: setattr(E(m, 63), "N", (E(m, 63).N[1],) + E(m, 63).N[1:]),  # rot = x
+        lambda m: setattr(E(m, 25), "ne", 3),              # a repeated element number
+        lambda m: setattr(E(m, 27), "nii", 2.0),           # a float that is a whole number
+        lambda m: setattr(E(m, 29), "cl", 3.5),            # (a valid slip)
+        lambda m: setattr(E(m, 31), "N", (1, 2, 3, 4, 5, np.int64(6))),
+        lambda m: setattr(m.joints[4], "xma", float("inf")),
+        lambda m: setattr(m.joints[4], "xma", -1.0),
+        lambda m: setattr(m.joints[5], "jn", 5),
+        lambda m: setattr(m.joints[6], "path", [1, 2]),
+        lambda m: setattr(m.joints[6], "path", []),
+    ]
+    out = [base]
+    for slip in slips:
+        m = copy.deepcopy(base)
+        slip(m)
+        out.append(m)
+    rng = _random.Random(5)
+    return out + [broken(base, rng) for _ in range(30)]
+
+
+def slip_cases() -> list:
+    """The small models, copies of them with slips (:func:`broken`) and
+    :func:`frame_slips`, in a fixed order (tests/validate_golden.json holds their
+    problems)."""
+    import random as _random
+    rng = _random.Random(13)
+    models = small_models()
+    return list(models) + [broken(rng.choice(models), rng) for _ in range(300)] + \
+        frame_slips()
+
+
+def problem_rows(problems) -> list:
+    """Problems as JSON rows: record, number, field, message, severity, line, column."""
+    return [[p.record, p.number, p.field, p.message, p.severity, p.line, p.column]
+            for p in problems]
 
 
 def broken(model, rng):

@@ -1,5 +1,5 @@
-"""The numpy paths of a run's fixed cost (geometry's index matrices, validate's loop and
-path walks, one BLAS controller per process) give what the value-by-value paths give."""
+"""A run's fixed cost: geometry's index matrices are what the records define (also of
+broken models), and one BLAS controller per process."""
 from __future__ import annotations
 
 import copy
@@ -9,11 +9,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-import dames_core.geometry as geometry
-import dames_core.validate as validate_module
 from dames_core import api
 from dames_core.geometry import Geometry
-from dames_core.validate import validate
 
 from bench import chain
 from conftest import EXAMPLES, THESIS_DECKS
@@ -62,23 +59,41 @@ def _cases():
     return MODELS + [_broken(rng.choice(MODELS), rng) for _ in range(150)]
 
 
-def _with_threshold(monkeypatch, value, build):
-    monkeypatch.setattr(geometry, "NUMPY_FROM", value)
-    monkeypatch.setattr(validate_module, "NUMPY_FROM", value)
-    return build()
-
-
 def _dense(m):
     return m.toarray() if sp.issparse(m) else m
 
 
-def test_geometry_numpy_and_value_by_value_agree(monkeypatch):
+def _reference(m):
+    """SL, SA, SGI, SGT, C, P, nii, nti of ``m`` straight from the records' definitions
+    (thesis 3.1.1), one value at a time."""
+    nel, M = len(m.elements), m.char.nco
+    e_index = {int(e.ne): i for i, e in enumerate(m.elements)}
+    j_index = {int(j.jn): i for i, j in enumerate(m.joints)}
+    S = [np.zeros((nel, M)) for _ in range(4)]
+    for r, e in enumerate(m.elements):
+        for out, n in zip(S, (e.ivl, e.ialv, e.igiv, e.igtv)):
+            if 0 < abs(int(n)) <= M:
+                out[r, abs(int(n)) - 1] = np.sign(n)
+
+    def incidence(lists):
+        out = np.zeros((len(lists), nel))
+        for r, signed in enumerate(lists):
+            for s in map(int, signed):
+                if s and abs(s) in e_index:
+                    out[r, e_index[abs(s)]] += np.sign(s)
+        return out
+    ends = [np.array([j_index.get(int(getattr(e, name)), -1) for e in m.elements], int)
+            for name in ("nii", "nti")]
+    return (*S, incidence([lp.elements for lp in m.loops]),
+            incidence([j.path for j in m.joints]), *ends)
+
+
+def test_the_geometry_index_is_the_records_definition():
     for m in _cases():
-        fast = _with_threshold(monkeypatch, 0, lambda: Geometry(m))
-        slow = _with_threshold(monkeypatch, 10**9, lambda: Geometry(m))
-        for name in MATRICES + ("nii", "nti"):
-            a, b = getattr(fast, name), getattr(slow, name)
-            assert a.dtype == b.dtype and np.array_equal(_dense(a), _dense(b)), (m.title, name)
+        g = Geometry(m)
+        for name, want in zip(MATRICES + ("nii", "nti"), _reference(m)):
+            got = getattr(g, name)
+            assert np.array_equal(_dense(got), want), (m.title, name)
 
 
 def test_geometry_of_a_large_chain_is_sparse_and_exact():
@@ -92,22 +107,7 @@ def test_geometry_of_a_large_chain_is_sparse_and_exact():
 def test_repeated_path_entries_add_up():
     m = chain.chain_model(2)
     m.joints[2].path = [1, 2, 2, -1]
-    for value in (0, 10**9):
-        monkey = pytest.MonkeyPatch()
-        try:
-            g = _with_threshold(monkey, value, lambda: Geometry(m))
-        finally:
-            monkey.undo()
-        assert np.array_equal(g.P[2], [0.0, 2.0])
-
-
-def test_validate_numpy_walks_report_what_the_entry_checks_report(monkeypatch):
-    def key(problems):
-        return [(p.record, p.number, p.field, p.message, p.severity) for p in problems]
-    for m in _cases():
-        fast = _with_threshold(monkeypatch, 0, lambda: key(validate(m)))
-        slow = _with_threshold(monkeypatch, 10**9, lambda: key(validate(m)))
-        assert fast == slow, m.title
+    assert np.array_equal(Geometry(m).P[2], [0.0, 2.0])
 
 
 def test_a_run_has_one_blas_thread_and_restores_the_count():

@@ -113,3 +113,32 @@ def test_a_virtual_element_with_the_largest_number_does_not_set_the_restrained_n
     virtual.ar = virtual.ami = 1.0
     r = freedom_roles(m2)
     assert r.restrained == 50 and r.role(5) == "active"
+
+
+def _reference_uses(model):
+    """freedom number -> uses, and element number -> (nii, nti), from the records one by
+    one (the last element of a repeated number places its uses)."""
+    from dames_core.freedoms import SLOTS
+    uses, joints = {}, {}
+    for e in model.elements:
+        if e.is_virtual:
+            continue
+        joints[int(e.ne)] = (int(e.nii), int(e.nti))
+        for n, (end, kind) in zip(e.N, SLOTS):
+            if int(n) > 0:
+                uses.setdefault(int(n), []).append((int(e.ne), end, kind))
+    return uses, joints
+
+
+def test_the_roles_are_read_from_each_element_record():
+    from models import frame_slips, small_models
+    for m in list(small_models()) + frame_slips()[:12]:
+        r = freedom_roles(m)
+        uses, joints = _reference_uses(m)
+        assert sorted(r.uses.items()) == sorted(uses.items())
+        assert r.element_joints == joints
+        assert r.restrained == (max(uses) if uses else None)
+        assert r.numbers() == sorted(uses)
+        assert r.active == sorted(n for n in uses if n != r.restrained and n not in r.primary)
+        for n in uses:
+            assert r.joints_of(n) == sorted({joints[ne][end == "t"] for ne, end, _ in uses[n]})

@@ -2,7 +2,9 @@
 thesis deck, is reported exactly once, where it is."""
 from __future__ import annotations
 
+import json
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from dames_core.model import Loop, VariableMass
 from dames_core.validate import validate
 
 from conftest import EXAMPLES, THESIS_DECKS, thesis_deck
+from models import problem_rows, slip_cases
 
 DECKS = sorted(p.stem for p in THESIS_DECKS.glob("*.dat"))
 
@@ -476,3 +479,52 @@ def test_a_primary_numbered_by_a_float_runs_as_its_whole_number_or_is_reported()
         setattr(b.primaries[1], name, value)
         errors = [(p.record, p.number, p.field) for p in validate(b) if p.severity == "error"]
         assert errors == [("primary", 2, name)]
+
+
+# -- the problems a user sees of slips in many models ------------------------------------
+GOLDEN = Path(__file__).resolve().parent / "validate_golden.json"
+
+
+def test_the_slips_give_the_problems_of_the_golden_file():
+    """validate() of the small models, of copies of them with slips (tests/models.py
+    broken()) and of a grid frame with slips, against tests/validate_golden.json: every
+    problem, its message, order and deck location.  After a deliberate change of a
+    message, write the file again:
+    ``python3 -c "import sys, json; sys.path[:0] = ['.', 'tests']; from models import *;
+    from dames_core.validate import validate; print(json.dumps([problem_rows(validate(m))
+    for m in slip_cases()], separators=(',', ':')))" > tests/validate_golden.json``"""
+    expected = json.loads(GOLDEN.read_text())
+    cases = slip_cases()
+    assert len(cases) == len(expected)
+    for i, (m, want) in enumerate(zip(cases, expected)):
+        assert problem_rows(validate(m)) == want, (i, m.title)
+
+
+def test_a_value_that_is_no_whole_number_is_reported_where_it_is():
+    m = deck("ex2-double-pendulum")
+    m.elements[0].nii = 2.5
+    m.elements[1].N = m.elements[1].N[:5]
+    m.joints[1].path = [1, [2]]
+    problems = [(p.record, p.number, p.field, p.message) for p in validate(m)]
+    assert problems[:2] == [
+        ("element", 1, "nii", "nii = 2.5 must be a whole number"),
+        ("element", 2, "N", f"N = {m.elements[1].N!r} must hold the 6 numbers N1..N6")]
+    assert ("joint", 2, "mpe(2)", "mpe(2) = [2] must be a whole number") in problems
+    m = deck("ex2-double-pendulum")
+    m.elements[0].ivl = 2**60
+    assert "is more than DAMES can hold (2**53)" in only_error(m, "element", 1, "ivl")
+    m = deck("ex2-double-pendulum")
+    m.elements[0].nii = float(m.elements[0].nii)
+    m.elements[0].N = tuple(float(n) for n in m.elements[0].N[:5]) + (np.int64(m.elements[0].N[5]),)
+    assert not errors(m)   # whole floats and numpy integers are their whole numbers
+
+
+def test_a_path_that_extends_a_broken_walk_reports_each_link():
+    from bench import chain
+    m = chain.chain_model(4)   # joint k's path: elements 1 .. k-1
+    m.joints[4].path = [1, 2, 3, 3]   # joint 4's clean walk, then a broken link
+    m.joints[2].path = [1, -2]        # a broken walk ...
+    m.joints[3].path = [1, -2, 3]     # ... that joint 4's path extends
+    assert [(p.record, p.number, p.field) for p in validate(m) if p.record == "joint"] == \
+        [("joint", 3, "mpe(2)"), ("joint", 3, "mpe(2)"), ("joint", 4, "mpe(2)"),
+         ("joint", 4, "mpe(3)"), ("joint", 5, "mpe(4)"), ("joint", 5, "mpe(4)")]
