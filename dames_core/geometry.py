@@ -166,6 +166,11 @@ class Columns:
             return np.repeat(np.arange(len(vals)), lengths), flat, lengths
         return self._array((name, "lists"), make)
 
+    def stack(self, names) -> np.ndarray:
+        """Integral fields as the rows of one (len(names), n) int64 array."""
+        return self._array((tuple(names), "stack"),
+                           lambda: np.stack([self.ints(name) for name in names]))
+
     def lookup(self, name, first: bool = False) -> Lookup:
         """The :class:`Lookup` of an integral field (the records' numbers)."""
         key = (name, "lookup", first)
@@ -236,7 +241,7 @@ class GeometryIndex:
 
         # SL, SA, SGI, SGT from ivl, ialv, igiv, igtv, all four at once; their entries
         # (rows ascending, cols, signs) are kept: dynamics selects with them
-        signed = np.stack([els.ints(name) for name in _SIGNED])   # (4, nel)
+        signed = els.stack(_SIGNED)   # (4, nel)
         k = np.abs(signed) - 1
         which, rows = np.nonzero((k >= 0) & (k < M))   # which matrix, then rows ascending
         cols_, signs = k[which, rows], np.sign(signed[which, rows]).astype(float)

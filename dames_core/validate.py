@@ -539,16 +539,18 @@ def _element_records(model, cols, joints, r):
 
 def _failing_elements(cols, joints, nco) -> np.ndarray:
     """Which elements :func:`_element_records` finds a problem with (or a warning)."""
-    nii, nti = cols.ints("nii"), cols.ints("nti")
-    bad = (nii == nti) | (joints.rows(nii) < 0) | (joints.rows(nti) < 0)
+    ends = cols.stack(("nii", "nti"))
+    bad = (ends[0] == ends[1]) | (joints.rows(ends).min(axis=0) < 0)
     if nco >= 0:
-        for name in ("ivl", "ialv", "igiv", "igtv"):
-            bad |= np.abs(cols.ints(name)) > nco
+        bad |= np.abs(cols.stack(_SIGNED)).max(axis=0) > nco
     ar, ami = cols.reals("ar"), cols.reals("ami")
-    bad |= (ar < 0) | (ami < 0) | ((ar == 0) != (ami == 0))
-    N = cols.slots()
-    bad |= (N < 0).any(axis=1) | ((N == 0).any(axis=1) & ~cols.virtual())
+    bad |= (np.minimum(ar, ami) < 0) | ((ar == 0) != (ami == 0))
+    least = cols.slots().min(axis=1) if len(cols) else np.zeros(0, np.int64)
+    bad |= (least < 0) | ((least == 0) & ~cols.virtual())
     return bad
+
+
+_SIGNED = ("ivl", "ialv", "igiv", "igtv")
 
 
 def _element_lengths(model, geometry, q0, r):
@@ -676,8 +678,8 @@ def _joint_paths(model, columns, elements, r):
             r.error("joint", n, "npe",
                     f"joint {n} has an empty path, like joint {bases[0]}: only the base "
                     "joint at the origin may have one")
-    if bases:
-        clean &= Lookup(bases)(first) >= 0
+    if bases:   # (one, unless reported above)
+        clean &= first == bases[0] if len(bases) == 1 else Lookup(bases)(first) >= 0
     walks = empty | clean & (last == jn)   # runs from the base to its joint
     fine = walks & (cols.reals("xma") >= 0) & (cols.reals("xmoi") >= 0)
     for i in np.flatnonzero(~fine).tolist():
