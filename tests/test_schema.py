@@ -144,7 +144,31 @@ def test_gui_columns_are_the_schema_fields_in_order():
     assert rk.FIELD_ALIASES == {"nle": "lpe", "npe": "mpe", "nedc": "nedec"}
 
 
-def test_validate_checks_the_real_fields_of_the_schema():
+def test_validate_checks_each_field_by_its_schema_kind():
+    """A NaN in each real field, a 2.5 in each integral one (the first entry of a list):
+    an error at that record and field, and no other."""
+    from models import small_models
+    from dames_core.model import VariableMass
+    plain = small_models()[0].copy()
+    plain.variable_masses = [VariableMass(1, 1, 1, 0.0)]   # (a model to plant it in)
+    plain.char.nvm = 1
     for cls in RECORDS:
-        assert validate._float_fields(cls)[0] == tuple(a.attr for a in cls.ATTRIBUTES
-                                                       if a.kind == dm.REAL)
+        key = next((k for k, (c, _) in dm.RECORD_LISTS.items() if c is cls), None)
+        for n in cls.SCHEMA:
+            if cls is Characteristic and n.integral:
+                continue   # the counts: "must be a whole number" (test_validate)
+            base = next(m for m in small_models() + [plain] if key is None or any(
+                n.kind != dm.INTS or n.get(rec) for rec in getattr(m, key)))
+            m = base.copy()
+            rec = m.char if key is None else next(
+                r for r in getattr(m, key) if n.kind != dm.INTS or n.get(r))
+            bad = float("nan") if n.kind == dm.REAL else 2.5
+            if n.kind == dm.INTS:
+                n.get(rec)[0], field = bad, f"{n.name}(1)"
+            else:
+                n.set(rec, bad)
+                field = n.name
+            found = [(p.record, p.field) for p in validate.validate(m) if p.severity == "error"]
+            assert found == [(cls.RECORD, field)], (cls.__name__, n.name, found)
+
+
