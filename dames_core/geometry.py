@@ -102,6 +102,9 @@ def lookup(numbers, keys, first: bool = False) -> np.ndarray:
     return Lookup(keys, first)(numbers)
 
 
+_getter = functools.lru_cache(maxsize=None)(attrgetter)
+
+
 class Columns:
     """The fields of the records of one list as arrays, each field read once: validate(),
     the freedom roles and the geometry share one reading.  Read field by field, not a
@@ -121,9 +124,10 @@ class Columns:
 
     def values(self, name) -> list:
         """The field's values as they are."""
-        if name not in self._values:
-            self._values[name] = list(map(attrgetter(name), self.records))
-        return self._values[name]
+        vals = self._values.get(name)
+        if vals is None:
+            self._values[name] = vals = list(map(_getter(name), self.records))
+        return vals
 
     def _array(self, key, make):
         if key not in self._arrays:
@@ -211,6 +215,8 @@ def _incidence(table, element_rows, nrows, nel):
     ``table``: the lists as :meth:`Columns.lists` gives them, ``element_rows`` the
     :class:`Lookup` of the element numbers."""
     rows, signed, _ = table
+    if not rows.size:
+        return _matrix(rows, rows, rows, (nrows, nel), nrows * nel <= _DENSE_LIMIT)
     cols = element_rows(np.abs(signed))
     keep = (cols >= 0) & (signed != 0)   # validate() reports unknown elements
     rows, cols, vals = rows[keep], cols[keep], np.sign(signed[keep]).astype(float)

@@ -259,8 +259,8 @@ def _number_types(model, columns, r) -> bool:
             if a.kind == REAL:
                 reals.add(g, place, cols, a, "reals", cols.values(a.attr))
             elif integral:
-                found += [(g, i, place, *rest) for i, *rest in _read_integral(
-                    g, place, cols, a, wholes)]
+                odd = _read_integral(g, place, cols, a, wholes)
+                found += [(g, i, place, *rest) for i, *rest in odd] if odd else ()
     found += wholes.failing(_bad_wholes, _whole_problem)
     found += reals.failing(_not_finite, lambda v: None if _finite(v) else _NOT_FINITE)
     for g, i, _, _, field, value, why in sorted(found, key=lambda x: x[:4]):
@@ -644,6 +644,8 @@ def _chain(signed, elements, r, record, number, field, failure) -> list:
 
 
 def _loops(model, columns, elements, r):
+    if not model.loops:
+        return
     clean, empty, first, last = _walks(columns.loops.lists("elements"), elements,
                                        columns.elements, r)
     closed = clean & ~empty & (last == first)   # with known elements: nothing to report
