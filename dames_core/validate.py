@@ -621,11 +621,10 @@ def _walks(table, elements, cols, r):
     clean = np.ones(n, bool)
     clean[rows[wrong]] = False
     first, last = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
-    if rows.size:
-        heads = np.flatnonzero(new_row)
-        tails = np.append(heads[1:], rows.size) - 1
-        first[rows[heads]] = start[heads]
-        last[rows[heads]] = end[tails]
+    heads = np.flatnonzero(new_row)
+    tails = np.append(heads[1:], rows.size) - 1
+    first[rows[heads]] = start[heads]
+    last[rows[heads]] = end[tails]
     return clean, lengths == 0, first, last
 
 
@@ -683,7 +682,7 @@ def _joint_paths(model, columns, elements, r):
     if bases:   # (one, unless reported above)
         clean &= first == bases[0] if len(bases) == 1 else Lookup(bases)(first) >= 0
     walks = empty | clean & (last == jn)   # runs from the base to its joint
-    fine = walks & (cols.reals("xma") >= 0) & (cols.reals("xmoi") >= 0)
+    fine = walks & (np.minimum(cols.reals("xma"), cols.reals("xmoi")) >= 0)
     for i in np.flatnonzero(~fine).tolist():
         j = model.joints[i]
         n = int(j.jn)
