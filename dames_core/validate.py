@@ -180,6 +180,11 @@ def _signed_name(signed: int) -> str:
     return f"element {signed}" if signed > 0 else f"element {-signed} (reversed)"
 
 
+def _rows(mask) -> list:
+    """The rows where the bool array ``mask`` holds, ascending."""
+    return mask.nonzero()[0].tolist()
+
+
 def _listing(numbers) -> str:
     numbers = [str(n) for n in numbers]
     return numbers[0] if len(numbers) == 1 else ", ".join(numbers[:-1]) + " and " + numbers[-1]
@@ -219,7 +224,7 @@ def _numbered(cols: Columns, attr, count, record, count_field, r) -> _Numbered:
     if not distinct:
         first[:] = False
         first[np.unique(numbers, return_index=True)[1]] = True
-    for i in np.flatnonzero(~first | (numbers < 1) | (numbers > count)).tolist():
+    for i in _rows(~first | (numbers < 1) | (numbers > count)):
         n = int(numbers[i])
         if not first[i]:
             r.error(record, n, attr, f"two {record} records have the number {n}")
@@ -302,7 +307,7 @@ class _Reading:
         bad = bad_of(a, self.values) if a is not None and a.ndim == 1 else None
         if bad is False:
             return []
-        at = range(len(self.values)) if bad is None else np.flatnonzero(bad).tolist()
+        at = range(len(self.values)) if bad is None else _rows(bad)
         out = []
         for k in at:
             why = problem(self.values[k])
@@ -490,7 +495,7 @@ def _characteristic(model, virtual, r):
             r.error("characteristic", None, "tt",
                     f"the total time tt = {c.tt} is shorter than one increment dt = {c.dt}")
     if not virtual.all() and c.kd in (1, 2) and not c.el > 0:
-        elastic = np.flatnonzero(~virtual)[:5].tolist()
+        elastic = (~virtual).nonzero()[0][:5].tolist()
         r.error("characteristic", None, "el",
                 f"the modulus of elasticity el = {c.el} must be positive: elements "
                 f"{_listing(model.elements[i].ne for i in elastic)} are elastic")
@@ -499,7 +504,7 @@ def _characteristic(model, virtual, r):
 # -- element records -----------------------------------------------------------------------
 def _element_records(model, cols, joints, r):
     nco = model.char.nco
-    for i in np.flatnonzero(_failing_elements(cols, joints, nco)).tolist():
+    for i in _rows(_failing_elements(cols, joints, nco)):
         e = model.elements[i]
         ne = int(e.ne)
         for name, what in (("nii", "initial"), ("nti", "terminal")):
@@ -565,7 +570,7 @@ def _element_lengths(model, geometry, q0, r):
     why = ("it must be positive" if structure else
            f"the structure would need a positive one (kd = {model.char.kd} does not build it)")
     L, _ = geometry.lengths_angles(q0)
-    for i in np.flatnonzero(~geometry.virtual & ~(L > 0)).tolist():
+    for i in _rows(~geometry.virtual & ~(L > 0)):
         e, length = model.elements[i], L[i]
         if r.ok("element", int(e.ne)):
             field = "ivl" if int(e.ivl) else "cl"
@@ -621,7 +626,7 @@ def _walks(table, elements, cols, r):
     clean = np.ones(n, bool)
     clean[rows[wrong]] = False
     first, last = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
-    heads = np.flatnonzero(new_row)
+    heads = new_row.nonzero()[0]
     tails = np.append(heads[1:], rows.size) - 1
     first[rows[heads]] = start[heads]
     last[rows[heads]] = end[tails]
@@ -648,7 +653,7 @@ def _loops(model, columns, elements, r):
     clean, empty, first, last = _walks(columns.loops.lists("elements"), elements,
                                        columns.elements, r)
     closed = clean & ~empty & (last == first)   # with known elements: nothing to report
-    for i in np.flatnonzero(~closed).tolist():
+    for i in _rows(~closed):
         lp = model.loops[i]
         ln, signed = int(lp.ln), [int(s) for s in lp.elements]
         if not signed:
@@ -683,7 +688,7 @@ def _joint_paths(model, columns, elements, r):
         clean &= first == bases[0] if len(bases) == 1 else Lookup(bases)(first) >= 0
     walks = empty | clean & (last == jn)   # runs from the base to its joint
     fine = walks & (np.minimum(cols.reals("xma"), cols.reals("xmoi")) >= 0)
-    for i in np.flatnonzero(~fine).tolist():
+    for i in _rows(~fine):
         j = model.joints[i]
         n = int(j.jn)
         if j.xma < 0 or j.xmoi < 0:
@@ -722,7 +727,7 @@ def _variable_masses(model, columns, elements, joints, r):
         meets = (els.ints("nii")[row] == mnv) | (els.ints("nti")[row] == mnv) \
             if len(els) else np.zeros(mnv.size, bool)
         fine &= known & meets
-    for i in np.flatnonzero(~fine).tolist():
+    for i in _rows(~fine):
         pos, vm = i + 1, model.variable_masses[i]
         mnv = int(vm.mnv)
         if mnv not in joints:
@@ -784,8 +789,9 @@ def _grouped_uses(roles):
     t = roles.table
     order = np.argsort(t.number, kind="stable")
     number = t.number[order]
-    heads = np.flatnonzero(np.r_[True, number[1:] != number[:-1]]) if number.size else \
-        np.zeros(0, np.int64)
+    new = np.ones(number.size, bool)   # where a number's run starts
+    np.not_equal(number[1:], number[:-1], out=new[1:])
+    heads = new.nonzero()[0]
     return order, number, heads
 
 
@@ -811,7 +817,7 @@ def _shared_translations(roles, grouped, geometry, q0, r) -> list:
         return []
     t = roles.table
     slot, ne = t.slot[order], t.ne[order]
-    sizes = np.diff(np.r_[heads, number.size])
+    sizes = np.diff(heads, append=number.size)
     first = np.repeat(heads, sizes)   # the first use of each use's number
     look = (sizes >= 2) & (slot[heads] % 3 != 0) & (number[heads] != roles.restrained)
     reported = np.zeros(number.size, bool)
