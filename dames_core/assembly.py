@@ -100,7 +100,7 @@ def snapshot(model: Model) -> Model:
     m.variable_masses, m.primaries = _records(model.variable_masses), _records(model.primaries)
     m.estimates = list(model.estimates)
     m.settings = copy.deepcopy(model.settings)
-    m.locations = copy.copy(model.locations)
+    m.locations = copy.copy(model.locations)   # (a deck's are immutable: shared)
     return m
 
 
