@@ -273,9 +273,10 @@ def case_5(cfg):
         ry = sum(v for v, lab in zip(R, labels) if "y'" in lab)
         total = n_top * frames.H_LOAD
         acc = max(abs(abs(rx) - total), abs(ry)) / total
-        # which factorization the size took (structure.CHOLESKY_FROM): the ordering is
-        # built at the first solve of a Structure: every whole run and the first repeat pay it
-        solver = "nested-dissection Cholesky" if st._dissection else "SuperLU"
+        # which factorization the size took (accel.cholesky.CHOLESKY_FROM): the ordering
+        # is built at the first solve of a Structure: every whole run and the first repeat
+        # pay it
+        solver = "nested-dissection Cholesky" if st.accelerator else "SuperLU"
         for k, t in timed.items():
             out.append(row(5, "grid frame statics", st.n_active, k, t,
                            setting=f"{model.title}, {solver}",

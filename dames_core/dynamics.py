@@ -33,6 +33,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from .errors import AnalysisFailure
+from .geometry import dense
 
 
 @dataclass
@@ -125,7 +126,8 @@ class EquationsOfMotion:
         self.n = self.primary.size
         self.gravity = masses.gravity
         self._selectors = None  # (SL, SA) as _Selector, when the numpy path first needs them
-        self._P = geom._dense(geom.P)
+        #: (nj, nel) the joint-path incidence, dense
+        self.P = dense(geom.P)
         self._R_dense = None    # d theta_joint / d phi, when the numpy path first needs it
         # W, R^T I R and the weights beyond each element of constant masses: built when
         # the numpy path first needs them (the compiled path forms its own)
@@ -136,8 +138,8 @@ class EquationsOfMotion:
         self._all_primary = kin is None or kin.unknown.size == 0
         # no ordinary coordinates and constant masses: free_accelerations() applies
         self.free = self._all_primary and not masses.has_variable
-        if self.free:
-            self._identity = self.primary.tolist() == list(range(self.M))
+        #: the primaries are the coordinates in order (then B is the identity)
+        self.identity = self.free and self.primary.tolist() == list(range(self.M))
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
         self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
@@ -157,7 +159,7 @@ class EquationsOfMotion:
         "rot", lambda: self.masses.rotation_inertia(self.masses.I0)))
     #: the weight of the mass beyond each element, -i g m @ P (complex x + i y)
     _weight = property(lambda self: self._constant_part(
-        "weight", lambda: -1j * self.gravity * (self.masses.m0 @ self._P)))
+        "weight", lambda: -1j * self.gravity * (self.masses.m0 @ self.P)))
 
     def _selector_pair(self):
         """(SL, SA) as :class:`_Selector` (the compiled path reads Geometry's entries)."""
@@ -184,7 +186,7 @@ class EquationsOfMotion:
         return self._pp_index
 
     def _weights(self, m):
-        return self._P.T @ (m[:, None] * self._P)
+        return self.P.T @ (m[:, None] * self.P)
 
     # -- Mq and f0 -----------------------------------------------------------------------
     def mass_matrix(self, q, trig=None) -> np.ndarray:
@@ -228,7 +230,7 @@ class EquationsOfMotion:
         m, I = self.masses.masses(q)
         _, _, acc = self.geom.joint_kinematics(q, qd, qdd)
         # J^T (m a) through the element terms: P^T first, then d v / d phi^T
-        u = self._P.T @ (m[:, None] * acc)           # (nel, 2)
+        u = self.P.T @ (m[:, None] * acc)           # (nel, 2)
         L, th = self.geom.lengths_angles(q)
         c, s = np.cos(th), np.sin(th)
         along = c * u[:, 0] + s * u[:, 1]            # d v/d L . u
@@ -271,7 +273,7 @@ class EquationsOfMotion:
         vdd0 = (-L thd^2 + 2i Ld thd) e), and its work along dL and L dth is
         ``Re(conj(e) F)`` and ``L Im(conj(e) F)`` (docs/theory.md, "Performance").
         """
-        if self._identity:
+        if self.identity:
             q, qd = y_q, y_qd
         else:
             q, qd = np.zeros(self.M), np.zeros(self.M)
@@ -286,16 +288,23 @@ class EquationsOfMotion:
         applied = self._user_parts(t, q, qd)
         rhs = self._spread(z.real, L * z.imag) + applied
         Mq = self.mass_matrix(q, (L, e.real, e.imag))
-        qdd_p = self._cholesky_solve(t, Mq if self._identity else Mq[self._pp],
-                                     rhs if self._identity else rhs[self.primary])
+        qdd_p = self._cholesky_solve(t, Mq if self.identity else Mq[self._pp],
+                                     rhs if self.identity else rhs[self.primary])
         return qdd_p, float(applied @ qd)
+
+    def fixed_user_parts(self, t, q):
+        """The usl and fpc parts of C (M,) when they are constant (both sections
+        constant and #usload sets nothing), else None; ``t``, ``q``: a state to run the
+        sections at (at rest)."""
+        self._user_parts(t, np.asarray(q, float), np.zeros(self.M))
+        return self._fixed
 
     def _user_parts(self, t, q, qd):
         """The usl and fpc parts of C (M,); kept once when both sections are constant
         and #usload sets nothing (usl loads follow the joints, fpc does not)."""
         if self._fixed is not None:
             return self._fixed
-        values = self.forces._user_values(t, q, qd.copy())
+        values = self.forces.user_values(t, q, qd.copy())
         parts = self.forces.load_parts(t, q, qd, weights=False, values=values)
         out = parts["loads"] + parts["drives"]
         uc = self.forces.uc
@@ -379,7 +388,7 @@ class EquationsOfMotion:
         m, I = self.masses.masses(q)
         if qdd is None:
             v, vd, _ = self.geom.element_derivatives(q, qd)
-            pos, vel = self._P @ v, self._P @ vd
+            pos, vel = self.P @ v, self.P @ vd
         else:
             pos, vel, _ = self.geom.joint_kinematics(q, qd, qdd)
         thd = self._R @ qd

@@ -48,10 +48,11 @@ _NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
 
 
 def _pairs(x, y):
-    """(n, 2) with columns x and y (cheaper than np.column_stack for short vectors)."""
-    out = np.empty((x.size, 2))
-    out[:, 0] = x
-    out[:, 1] = y
+    """(..., n, 2) with x and y along the last axis (cheaper than np.stack for short
+    vectors)."""
+    out = np.empty(x.shape + (2,))
+    out[..., 0] = x
+    out[..., 1] = y
     return out
 
 
@@ -302,6 +303,26 @@ class GeometryIndex:
         return read_only(_incidence(paths, self.element_index, self.nj, self.nel, table))
 
 
+def dense(m):
+    """``m`` as a dense array (a scipy.sparse matrix converted, a dense one as it is)."""
+    return m.toarray() if sp.issparse(m) else m
+
+
+def _apply(S, x):
+    """S (rows, n) applied along the second last axis of x: (n, w) -> (rows, w), and
+    (K, n, w) -> (K, rows, w) for K states at once (one product, S dense or sparse)."""
+    if x.ndim == 2:
+        return np.asarray(S @ x)
+    K, n, w = x.shape
+    y = np.asarray(S @ x.transpose(1, 0, 2).reshape(n, K * w))
+    return y.reshape(-1, K, w).transpose(1, 0, 2)
+
+
+def _times(S, x):
+    """S @ x over the coordinates: (M,) -> (rows,), and (K, M) -> (K, rows)."""
+    return S @ x if x.ndim == 1 else _apply(S, x[..., None])[..., 0]
+
+
 def read_only(*values):
     """Make the numpy arrays in ``values`` (dense or sparse, also inside tuples)
     read-only: a topology's parts are shared, no run may change them.  Returns the
@@ -346,23 +367,26 @@ class Geometry:
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         return self.index.P
 
-    # -- element terms -----------------------------------------------------------------
+    # -- element terms: of one state, q (M,), or of K states at once, q (K, M) ----------
+    # (every term below has both forms; the single state is the reference the batched
+    # kinematics and the tests rely on, the K-state form the same formulas over rows)
     def lengths_angles(self, q):
-        """Element lengths L (nel,) and orientations theta (nel,) in radians."""
+        """Element lengths L (nel,) and orientations theta (nel,) in radians ((K, nel)
+        each for K states)."""
         q = np.asarray(q, dtype=float)
-        return self.cl + self.SL @ q, self.alc + self.SA @ q
+        return self.cl + _times(self.SL, q), self.alc + _times(self.SA, q)
 
     def freedom_angles(self, q):
         """Orientations (radians) of the freedom axes at the initial and terminal ends."""
         q = np.asarray(q, dtype=float)
-        return self.gic + self.SGI @ q, self.gtc + self.SGT @ q
+        return self.gic + _times(self.SGI, q), self.gtc + _times(self.SGT, q)
 
     def slot_angles(self, q):
         """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
         ``freedoms.SLOTS``): x' at gamma, y' at gamma + 90 deg; a rotation slot carries
         its end's gamma."""
         gi, gt = self.freedom_angles(q)
-        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
+        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=-1)
 
     def element_vectors(self, q, trig=None):
         """The element vectors v (nel, 2); ``trig`` = :meth:`trig` (q) when known."""
@@ -378,7 +402,7 @@ class Geometry:
         """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
         :meth:`element_terms`."""
         out = self.element_terms(q, qd, qdd)
-        return out[:, 0:2], out[:, 2:4], (None if qdd is None else out[:, 4:6])
+        return out[..., 0:2], out[..., 2:4], (None if qdd is None else out[..., 4:6])
 
     def element_terms(self, q, qd, qdd=None):
         """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
@@ -388,36 +412,37 @@ class Geometry:
         (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd): formed for all three at once."""
         # the rates of all three in one product each (SL, SA have one entry a row at
         # most, so each column is exactly SL @ q, SL @ qd, ...)
-        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float).T
-        a, b = self.SL @ x, self.SA @ x        # (nel, 2|3): L - cl, Ld, Ldd; th - alc, ...
-        a[:, 0] += self.cl
-        L, thd = a[:, 0], b[:, 1]
-        e = np.empty((self.nel, 2))
-        th = self.alc + b[:, 0]
-        np.cos(th, out=e[:, 0])
-        np.sin(th, out=e[:, 1])
-        n = e[:, ::-1] * _NORMAL
+        x = np.stack([q, qd] if qdd is None else [q, qd, qdd], axis=-1).astype(float, copy=False)
+        a, b = _apply(self.SL, x), _apply(self.SA, x)   # (nel, 2|3): L - cl, Ld, Ldd; ...
+        a[..., 0] += self.cl
+        L, thd = a[..., 0], b[..., 1]
+        th = self.alc + b[..., 0]
+        e = np.empty(th.shape + (2,))
+        np.cos(th, out=e[..., 0])
+        np.sin(th, out=e[..., 1])
+        n = e[..., ::-1] * _NORMAL
         if qdd is not None:
-            a[:, 2] -= L * thd * thd
-            b[:, 2] *= L
-            b[:, 2] += 2.0 * a[:, 1] * thd
-        b[:, 1] *= L
-        b[:, 0] = 0.0
-        out = a[:, :, None] * e[:, None, :] + b[:, :, None] * n[:, None, :]
-        return out.reshape(self.nel, 2 * x.shape[1])
+            a[..., 2] -= L * thd * thd
+            b[..., 2] *= L
+            b[..., 2] += 2.0 * a[..., 1] * thd
+        b[..., 1] *= L
+        b[..., 0] = 0.0
+        out = a[..., None] * e[..., None, :] + b[..., None] * n[..., None, :]
+        return out.reshape(th.shape + (2 * x.shape[-1],))
 
     def element_jacobians(self, q, trig=None):
         """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
         L, c, s = self.trig(q) if trig is None else trig
-        SL, SA = self._dense(self.SL), self._dense(self.SA)
-        dvx = c[:, None] * SL - (L * s)[:, None] * SA
-        dvy = s[:, None] * SL + (L * c)[:, None] * SA
+        SL, SA = dense(self.SL), dense(self.SA)
+        dvx = c[..., None] * SL - (L * s)[..., None] * SA
+        dvy = s[..., None] * SL + (L * c)[..., None] * SA
         return dvx, dvy
 
     # -- loops (eq. 1-12) ----------------------------------------------------------------
     def loop_residual(self, q):
         """(2 nl,): for each loop its x sum then its y sum (f1k, f2k)."""
-        return np.asarray(self.C @ self.element_vectors(q)).ravel()   # x, y per loop
+        v = _apply(self.C, self.element_vectors(q))          # x, y per loop
+        return v.reshape(v.shape[:-2] + (2 * self.nl,))
 
     def loop_jacobian(self, q):
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
@@ -427,30 +452,29 @@ class Geometry:
         """(loop_residual, loop_jacobian) from one pass over the elements."""
         trig = self.trig(q)
         dvx, dvy = self.element_jacobians(q, trig)
-        J = np.empty((self.nl, 2, self.M))      # rows x, y of each loop
-        J[:, 0] = self.C @ dvx
-        J[:, 1] = self.C @ dvy
-        J = J.reshape(2 * self.nl, self.M)
-        return np.asarray(self.C @ self.element_vectors(q, trig)).ravel(), J
+        J = np.stack([_apply(self.C, dvx), _apply(self.C, dvy)], axis=-2)  # x, y of each loop
+        J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
+        F = _apply(self.C, self.element_vectors(q, trig))
+        return F.reshape(F.shape[:-2] + (2 * self.nl,)), J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
-        zero = np.zeros(self.M)
-        _, _, vdd0 = self.element_derivatives(q, qd, zero)
-        return np.asarray(self.C @ vdd0).ravel()             # x, y per loop
+        _, _, vdd0 = self.element_derivatives(q, qd, np.zeros_like(q))
+        r = _apply(self.C, vdd0)                             # x, y per loop
+        return r.reshape(r.shape[:-2] + (2 * self.nl,))
 
     # -- joints --------------------------------------------------------------------------
     def joint_positions(self, q):
         """(nj, 2): every joint's x, y from its element path."""
-        return np.asarray(self.P @ self.element_vectors(q))
+        return _apply(self.P, self.element_vectors(q))
 
     def joint_kinematics(self, q, qd, qdd, joints=None):
         """Joint positions, velocities and accelerations, each (nj, 2), read-only;
         ``joints``: P @ :meth:`element_terms` (q, qd, qdd), (nj, 6), when the caller has
         it (the compiled rows).
 
-        The last state's are kept: an output row asks twice at one state (the structure's
-        inertia loads, then the row itself)."""
+        The last single state's are kept: an output row asks twice at one state (the
+        structure's inertia loads, then the row itself)."""
         key = None
         if type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray \
                 and q.ndim == 1:
@@ -459,10 +483,10 @@ class Geometry:
             if last is not None and last[0] == key:
                 return last[1]
         # (nj, 6): one product
-        x = np.asarray(self.P @ self.element_terms(q, qd, qdd)) if joints is None else joints
+        x = _apply(self.P, self.element_terms(q, qd, qdd)) if joints is None else joints
         if key is not None:
             x.setflags(write=False)      # the views below are read-only too
-        out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])
+        out = (x[..., 0:2], x[..., 2:4], x[..., 4:6])
         if key is not None:
             self._last_joints = (key, out)
         return out
@@ -470,8 +494,4 @@ class Geometry:
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
         dvx, dvy = self.element_jacobians(q)
-        return np.asarray(self.P @ dvx), np.asarray(self.P @ dvy)
-
-    @staticmethod
-    def _dense(m):
-        return m.toarray() if sp.issparse(m) else m
+        return _apply(self.P, dvx), _apply(self.P, dvy)

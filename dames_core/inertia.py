@@ -16,7 +16,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from .geometry import Geometry, read_only, value_rows
+from .geometry import Geometry, dense, read_only, value_rows
 
 _MASSES = attrgetter("xma", "xmoi")
 
@@ -32,7 +32,7 @@ class MassModel:
         self.vm_den = np.array([float(v.den) for v in vm]) if vm else np.zeros(0)
         #: the topology's: the joints and elements the masses attach to (read-only)
         self.index = index if index is not None else read_only(self._index(model, geom))
-        (self.rot_element, self._turning, self._turned_by, self.vm_joint, self.vm_e1,
+        (self.rot_element, self.turning, self.turned_by, self.vm_joint, self.vm_e1,
          self.vm_e2) = self.index
         self.gravity = float(model.char.gr)
 
@@ -71,7 +71,7 @@ class MassModel:
     def mass_jacobian(self):
         """(nj, M): d m_j / d phi, den * (dL_im1 + dL_im2) / d phi at the variable masses'
         joints (constant: lengths are linear in phi; zero rows for lumped masses)."""
-        SL = self.geom._dense(self.geom.SL)
+        SL = dense(self.geom.SL)
         out = np.zeros((len(self.m0), self.geom.M))
         np.add.at(out, self.vm_joint,
                   self.vm_den[:, None] * (SL[self.vm_e1] + SL[self.vm_e2]))
@@ -81,7 +81,7 @@ class MassModel:
         """Orientation of each joint's inertia, and its rates (0 where no path)."""
         th = np.zeros(len(self.m0))
         _, theta = self.geom.lengths_angles(q)
-        th[self._turning] = theta[self._turned_by]
+        th[self.turning] = theta[self.turned_by]
         zero = np.zeros_like(th)
         return (th, zero if qd is None else self.rotation_rate(qd),
                 zero.copy() if qdd is None else self.rotation_rate(qdd))
@@ -90,7 +90,7 @@ class MassModel:
         """(nj,) the rate of each joint's inertia orientation for the coordinate rates x
         (velocities or accelerations; 0 where no path)."""
         out = np.zeros(len(self.m0))
-        out[self._turning] = (self.geom.SA @ np.asarray(x, float))[self._turned_by]
+        out[self.turning] = (self.geom.SA @ np.asarray(x, float))[self.turned_by]
         return out
 
     def rotation_inertia(self, I):
@@ -101,18 +101,18 @@ class MassModel:
         if isinstance(cols, list):   # few: a dict costs less than numpy calls
             col, inertia = dict(zip(rows, cols)), np.asarray(I, float).tolist()
             d = [0.0] * (M + 1)        # d[M]: joints whose element's angle follows none
-            for j, e in zip(self._turning.tolist(), self._turned_by.tolist()):
+            for j, e in zip(self.turning.tolist(), self.turned_by.tolist()):
                 d[col.get(e, M)] += inertia[j]
         else:
             at = np.full(self.geom.nel, M, dtype=np.intp)
             at[rows] = cols
-            d = np.bincount(at[self._turned_by], weights=np.asarray(I, float)[self._turning],
+            d = np.bincount(at[self.turned_by], weights=np.asarray(I, float)[self.turning],
                             minlength=M + 1)
         return np.diag(d[:M])
 
     def rotation_jacobian(self):
         """(nj, M): d theta_joint / d phi (constant: orientations are linear in phi)."""
-        SA = self.geom._dense(self.geom.SA)
+        SA = dense(self.geom.SA)
         out = np.zeros((len(self.m0), self.geom.M))
-        out[self._turning] = SA[self._turned_by]
+        out[self.turning] = SA[self.turned_by]
         return out

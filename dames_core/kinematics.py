@@ -38,6 +38,48 @@ class State:
     qdd: np.ndarray
     iterations: int = 0
 
+    def predict(self, t):
+        """q at time t by the second-order Taylor step from this state: a Newton start
+        that keeps the geometric inversion."""
+        h = t - self.t
+        return self.q + h * self.qd + 0.5 * h * h * self.qdd
+
+
+def prescribed_states(kin, times, q, prev=None):
+    """The kinematic State at every time of ``times``; each Newton starts from the state
+    before, extrapolated (:meth:`State.predict`): at the first time from ``q``, or from
+    ``prev`` (the State before it) when given."""
+    for t in times:
+        q = prev.predict(t) if prev is not None else np.array(q, dtype=float)
+        prev = kin.solve_state(t, q)
+        yield prev
+
+
+# -- the pieces of Newton and of the conditioning test, for one matrix (m, n) or a stack
+# of K matrices (K, m, n) and their vectors (K, m): the batched kinematics
+# (accel/batch.py) uses these same functions ------------------------------------------
+
+#: up to this length a last axis is reduced by one elementwise operation per entry (numpy
+#: reduces a short last axis row by row, which is slow for a stack of many rows)
+_SHORT = 16
+
+
+def largest(a):
+    """The largest entry of a (>= 0 entries) along its last axis: 0 where the axis is
+    empty, NaN where an entry is NaN."""
+    n = a.shape[-1]
+    if n == 0 or n > _SHORT or a.size <= 64 * n:
+        return a.max(axis=-1, initial=0.0)
+    out = a[..., 0].copy()
+    for j in range(1, n):
+        np.maximum(out, a[..., j], out=out)
+    return out
+
+
+def norm1(A):
+    """The 1-norm (the largest column sum of |entries|) of a matrix, or of each of a stack."""
+    return largest(np.abs(A).sum(axis=-2))
+
 
 def _inverse_max(m):
     """1/m, with 1 where m is 0 (an all-zero row or column stays as it is: singular)."""
@@ -45,12 +87,18 @@ def _inverse_max(m):
     return 1.0 / m
 
 
-def _equilibrated(Ju):
-    """(Js, r, c) with Js = diag(r) Ju diag(c): rows, then columns, scaled to unit max."""
-    a = np.abs(Ju)
-    r = _inverse_max(a.max(axis=1, initial=0.0))
-    c = _inverse_max((a * r[:, None]).max(axis=0, initial=0.0))
-    return Ju * r[:, None] * c, r, c
+def equilibrated(J):
+    """(Js, r, c) with Js = diag(r) J diag(c): rows, then columns, scaled to unit max
+    (of J (m, n), or of each matrix of a stack (K, m, n))."""
+    a = np.abs(J)
+    r = _inverse_max(largest(a))
+    c = _inverse_max(largest(np.swapaxes(a * r[..., None], -1, -2)))
+    return J * r[..., None] * c[..., None, :], r, c
+
+
+def newton_scale(q):
+    """1 + the largest |q|: the scale of Newton's tests (of q (M,), or per row of (K, M))."""
+    return 1.0 + largest(np.abs(q))
 
 
 class Kinematics:
@@ -66,10 +114,21 @@ class Kinematics:
         self.known = np.flatnonzero(mask)
         self.tol = float(tolerance)
         self.max_iter = int(max_iterations)
-        self.rcond_min = max(RCOND_SINGULAR, 100.0 * self.tol)
+        self.rcond_min = max(RCOND_SINGULAR, 100.0 * self.tol)  # (see RCOND_SINGULAR)
         self.rcond = None   # of the last factor(), for reports
         self.labels = system.labels()
         self._lu = None
+
+    # -- Newton's convergence test (scalars, or arrays of K steps) ---------------------
+    def small_step(self, step, scale):
+        """Whether Newton's correction ``step`` (its largest entry) is small."""
+        return step <= self.tol * scale
+
+    def converged(self, small_step, residual, scale):
+        """Newton has converged: the last correction was small and the residual (its
+        largest entry) is below 1e3 tolerance (or 1e-8), at ``scale``
+        (:func:`newton_scale`)."""
+        return small_step & (residual <= np.maximum(1e3 * self.tol * scale, 1e-8))
 
     # -- counts ----------------------------------------------------------------------
     def check_counts(self):
@@ -105,7 +164,7 @@ class Kinematics:
         qd = np.zeros_like(q) if qd is None else np.array(qd, dtype=float)
         u = self.unknown
         history = []
-        scale = 1.0 + np.abs(q).max(initial=0.0)
+        scale = newton_scale(q)
         small_step = False
         F = np.zeros(0)
         for it in range(self.max_iter + 1):
@@ -116,8 +175,8 @@ class Kinematics:
                 raise AnalysisFailure(
                     f"the constraint equations gave NaN or inf ({', '.join(bad) or 'Jacobian'})"
                     f" at Newton iteration {it}", time=t, details={"equations": bad})
-            residual = float(np.abs(F).max(initial=0.0))
-            if small_step and residual <= max(1e3 * self.tol * scale, 1e-8):
+            residual = float(largest(np.abs(F)))
+            if self.converged(small_step, residual, scale):
                 return q, it, (F, J, Ft)
             if it == self.max_iter:
                 break
@@ -130,9 +189,9 @@ class Kinematics:
                 raise self._singular(t, Ju, "the Jacobian is singular during the position "
                                      "solve")
             q[u] += dq
-            step = float(np.abs(dq).max(initial=0.0))
+            step = float(largest(np.abs(dq)))
             history.append((it + 1, residual, step))
-            small_step = step <= self.tol * scale
+            small_step = self.small_step(step, scale)
             if not np.isfinite(step) or step > 1e12 * scale:
                 break
         worst = int(np.argmax(np.abs(F))) if F.size else 0
@@ -156,13 +215,13 @@ class Kinematics:
         Ju = J[:, self.unknown]
         if Ju.shape[0] != Ju.shape[1]:
             self.check_counts()
-        Js, r, c = _equilibrated(Ju)
+        Js, r, c = equilibrated(Ju)
         if not Js.size:                      # every coordinate is known
             self._lu = None
             self.rcond = 1.0
             return self._lu
         lu, piv, _ = lapack.dgetrf(Js)
-        anorm = np.abs(Js).sum(axis=0).max(initial=0.0)
+        anorm = norm1(Js)
         rcond = lapack.dgecon(lu, anorm, norm="1")[0]
         if not np.isfinite(rcond) or rcond < self.rcond_min:
             raise self._singular(t, Ju, "the position is singular (a toggle or dead-centre "
@@ -176,8 +235,8 @@ class Kinematics:
         if self._lu is None:
             return np.zeros((0,) + rhs.shape[1:])
         lu, piv, r, c = self._lu
-        # (OpenBLAS threads slowed small multi-column solves 100-fold: api.iterate runs
-        # every analysis with one BLAS thread, so one dgetrs call serves all columns)
+        # (one dgetrs call serves all columns: api.iterate runs every analysis with one
+        # BLAS thread, docs/performance.md)
         scale_r = r if rhs.ndim == 1 else r[:, None]
         scale_c = c if rhs.ndim == 1 else c[:, None]
         return scale_c * lapack.dgetrs(lu, piv, scale_r * rhs)[0]
@@ -239,7 +298,7 @@ class Kinematics:
         test in factor()); the null vector, mapped back to the coordinates, says which
         coordinates can move without violating the constraints to first order, the left
         null vector which equations have become dependent."""
-        Js, _, c = _equilibrated(Ju)
+        Js, _, c = equilibrated(Ju)
         U, sv, Vt = np.linalg.svd(Js)
         cond = sv[0] / sv[-1] if sv.size and sv[-1] > 0 else np.inf
         null = c * Vt[-1] if sv.size else np.zeros(0)

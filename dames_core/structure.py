@@ -20,8 +20,10 @@ the element* at its six freedoms (docs/theory.md, "The line-element structure" d
 the groups of held slots that make the reactions) and then, per configuration,
 the element matrices for all elements at once, K over the active freedoms (dense
 when small, scipy.sparse CSC when large), the solve, Pe and the reactions.  Large K
-that are positive definite are factored by a nested-dissection Cholesky; any other K
-(a mechanism, an indefinite one, odd geometry) goes to SuperLU, which diagnoses it.
+that are positive definite are factored by the sparse-cholesky accelerator
+(:mod:`dames_core.accel.cholesky`) when the registry chooses it; any other K (a
+mechanism, an indefinite one, odd geometry) goes to SuperLU, the reference, which
+diagnoses it.
 """
 from __future__ import annotations
 
@@ -33,19 +35,16 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import accel
+from .accel import cholesky
 from .errors import AnalysisFailure
 from .freedoms import SLOTS, freedom_roles
 from .geometry import Geometry, read_only, value_rows
-from .ordering import nested_dissection
 
 _SECTION = attrgetter("ar", "ami")   # an element's cross-section values
 
 #: above this many active freedoms K is assembled and factored as a sparse matrix
 SPARSE_FROM = 200
-#: from this many active freedoms a positive definite K is factored by a Cholesky along a
-#: nested dissection of the joints' positions (compiled/sparse_cholesky.py: 2.8x faster than
-#: SuperLU at 1e5 freedoms); below, SuperLU is as fast and numba's ~1 s start is not paid
-CHOLESKY_FROM = 20_000
 #: reciprocal condition number (of the diagonally scaled K) below which K is singular
 RCOND_SINGULAR = 1e-12
 _KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
@@ -117,8 +116,9 @@ class Structure:
         self.area, self.inertia = value_rows(els, _SECTION, 2)
         self.sparse = self.n_active > SPARSE_FROM
         self._k_flat = None           # the assembly's index arrays, at the first stiffness()
-        self._dissection = None       # (order, tree) of the Cholesky path, at the first solve
-        self._symbolic = None         # and its compiled.sparse_cholesky.Symbolic
+        self._cholesky = None         # the accelerator's Solver, at the first solve it takes
+        #: the accelerator the last solve took ("sparse-cholesky"), or None
+        self.accelerator = None
 
     def _index(self, model) -> tuple:
         """The elastic elements, their freedom numbers, K rows and end joints, and the
@@ -275,13 +275,18 @@ class Structure:
         if self.sparse:
             Ks = K.copy()
             Ks.data *= s[Ks.indices] * np.repeat(s, np.diff(Ks.indptr))
-            if n >= CHOLESKY_FROM:
-                X = self._solve_cholesky(Ks, Ps, q)
+            if accel.choose("sparse-cholesky", n):
+                if self._cholesky is None:
+                    self._cholesky = cholesky.Solver()
+                X = self._cholesky.solve(Ks, Ps, lambda: self._freedom_positions(q),
+                                         RCOND_SINGULAR)
                 if X is not None:
+                    self.accelerator = "sparse-cholesky"
                     return X * s
+            self.accelerator = None
             try:
-                # K is symmetric: a symmetric ordering halves the fill (2.2x faster at 1e5
-                # freedoms); partial pivoting is kept so a mechanism still shows in U
+                # K is symmetric: a symmetric ordering halves the fill; partial pivoting
+                # is kept so a mechanism still shows in U
                 lu = spla.splu(Ks, permc_spec="MMD_AT_PLUS_A")
             except RuntimeError:
                 raise self._mechanism(self._null_freedoms(Ks), t) from None
@@ -296,37 +301,6 @@ class Structure:
         if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
             raise self._mechanism(self._null_freedoms(Ks), t)
         return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
-
-    def _solve_cholesky(self, Ks, Ps, q):
-        """K X = P by the nested-dissection Cholesky, or None where it does not apply.
-
-        None (SuperLU takes over, with its diagnosis) when the freedoms have no usable
-        positions, a front would be too large (a cluster the dissection cannot split),
-        or K is not positive definite by a margin (a pivot <= RCOND_SINGULAR of the
-        largest: the same threshold the LU path applies to U's diagonal).
-        """
-        from . import compiled
-        if not compiled.enabled():
-            return None
-        if self._dissection is None:
-            xy = self._freedom_positions(q)
-            self._dissection = False if xy is None else \
-                nested_dissection(Ks.indptr, Ks.indices, xy)
-        if self._dissection is False:
-            return None
-        from .compiled import sparse_cholesky   # numba: loaded only for large structures
-        if self._symbolic is None or not self._symbolic.fits(Ks):
-            self._symbolic = sparse_cholesky.analyse(Ks, *self._dissection)
-            if self._symbolic is None:
-                return None
-        f = self._symbolic.factor(Ks)
-        if f is None or f.pivots.min() < RCOND_SINGULAR * f.pivots.max():
-            return None
-        # one step of refinement: the dissection order loses a few digits against
-        # SuperLU's on slender members (a cantilever of 80 elements: 4e-9 vs 3e-10
-        # relative); the residual's correction costs ~10 % of the factorization
-        X = f.solve(Ps)
-        return X + f.solve(Ps - Ks @ X)
 
     def _freedom_positions(self, q):
         """(Np, 2): the mean position of the joints where each active freedom is used."""

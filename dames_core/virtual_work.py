@@ -23,6 +23,7 @@ import numpy as np
 
 from .errors import EvaluationError
 from .freedoms import SLOTS
+from .geometry import dense
 
 
 def element_hessian(geom, q, a, b):
@@ -38,7 +39,7 @@ def element_hessian(geom, q, a, b):
     b = np.asarray(b, float)
     w1 = -a * s + b * c
     w2 = -L * (a * c + b * s)
-    SL, SA = geom._dense(geom.SL), geom._dense(geom.SA)
+    SL, SA = dense(geom.SL), dense(geom.SA)
     cross = SL.T @ (w1[:, None] * SA)
     return cross + cross.T + SA.T @ (w2[:, None] * SA)
 
@@ -98,11 +99,11 @@ class GeneralizedForces:
     def _axis_rate(self, target):
         """d gamma / d phi (M,) of a force target (constant: gamma is linear in phi)."""
         _, _, eidx, slot = target
-        S = self.geom._dense(self.geom.SGI if slot < 3 else self.geom.SGT)
+        S = dense(self.geom.SGI if slot < 3 else self.geom.SGT)
         return S[eidx]
 
     # -- the user-code values ---------------------------------------------------------
-    def _user_values(self, t, q, qd, qdd=None):
+    def user_values(self, t, q, qd, qdd=None):
         """(usl dict, fpc array) from #usload and #drive at one state."""
         qdd = np.zeros(self.M) if qdd is None else qdd
         loads = self.uc.loads(t, q, qd, qdd)
@@ -117,17 +118,17 @@ class GeneralizedForces:
     def load_parts(self, t, q, qd, qdd=None, weights=True, values=None) -> dict:
         """C split by source: 'weights', 'loads' (usl), 'drives' (fpc); each (M,).
         ``weights=False``: the user parts alone (the joint Jacobians only when a usl
-        force needs them); ``values``: :meth:`_user_values` at this state, when known."""
+        force needs them); ``values``: :meth:`user_values` at this state, when known."""
         q = np.asarray(q, dtype=float)
         jac = self.geom.joint_jacobians(q) if weights else None
         out = {}
         if weights:
             m, _ = self.masses.masses(q)
             out["weights"] = -self.masses.gravity * (m @ jac[1])
-        loads, drives = self._user_values(t, q, qd, qdd) if values is None else values
+        loads, drives = self.user_values(t, q, qd, qdd) if values is None else values
         usl = np.zeros(self.M)
         if loads:
-            SA = self.geom._dense(self.geom.SA)
+            SA = dense(self.geom.SA)
         for n, P in loads.items():
             tg = self.target(n)
             if tg[0] == "moment":
@@ -166,7 +167,7 @@ class GeneralizedForces:
         qd = np.asarray(qd, dtype=float)
         V = np.eye(self.M) if V is None else np.asarray(V, dtype=float)
         g = self.geom
-        P = g._dense(g.P)
+        P = dense(g.P)
         dX, dY = g.joint_jacobians(q)
         m, _ = self.masses.masses(q)
         grav = self.masses.gravity
@@ -176,9 +177,9 @@ class GeneralizedForces:
         if self.masses.has_variable:
             dm = self.masses.mass_jacobian() @ V   # (nj, ncols)
             K += -grav * (dY.T @ dm)
-        loads, drives = self._user_values(t, q, qd.copy())
+        loads, drives = self.user_values(t, q, qd.copy())
         dloads, ddrives = self._user_rates(t, q, qd, V, step)
-        SA = g._dense(g.SA)
+        SA = dense(g.SA)
         for n in sorted(set(loads) | set(dloads)):
             tg = self.target(n)
             val = loads.get(n, 0.0)
@@ -210,8 +211,8 @@ class GeneralizedForces:
             if nv == 0.0:
                 continue
             h = h0 * (1.0 + np.abs(q).max(initial=0.0)) / nv
-            lp, dp = self._user_values(t, q + h * v, qd.copy())
-            lm, dm = self._user_values(t, q - h * v, qd.copy())
+            lp, dp = self.user_values(t, q + h * v, qd.copy())
+            lm, dm = self.user_values(t, q - h * v, qd.copy())
             for n in set(lp) | set(lm):
                 d = (lp.get(n, 0.0) - lm.get(n, 0.0)) / (2.0 * h)
                 if d:

@@ -92,20 +92,3 @@ def keeping_partial(builder):
         raise
     except Cancelled:
         raise Cancelled(partial=builder.build(partial=True, message="cancelled")) from None
-
-
-def prescribed_states(kin, times, q):
-    """The kinematic State at every time; each Newton starts from the previous state
-    extrapolated by a second-order Taylor step (keeps the chosen inversion)."""
-    q = np.array(q, dtype=float)
-    qd = np.zeros_like(q)
-    qdd = np.zeros_like(q)
-    prev_t = None
-    for t in times:
-        if prev_t is not None:
-            h = t - prev_t
-            q = q + h * qd + 0.5 * h * h * qdd
-        st = kin.solve_state(t, q)
-        q, qd, qdd = st.q, st.qd, st.qdd
-        prev_t = t
-        yield st

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import AnalysisFailure, EvaluationError, UsageError
+from ..geometry import dense
 from ..virtual_work import GeneralizedForces, element_hessian
 from .common import Setup, keeping_partial
 
@@ -97,7 +98,7 @@ class Equilibrium:
         KB = self.forces.derivative(t, q, self.zero.copy(), B)
         nl2 = self.system.n_loop
         if nl2:
-            Cinc = self.geom._dense(self.geom.C)
+            Cinc = dense(self.geom.C)
             lx, ly = pt.lam[0:nl2:2], pt.lam[1:nl2:2]
             KB += element_hessian(self.geom, q, Cinc.T @ lx, Cinc.T @ ly) @ B
         if self.system.m > nl2:

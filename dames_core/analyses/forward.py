@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import compiled as kernels   # light: numba is imported only when a kernel is built
+from .. import accel
+from ..accel import tree
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
 from ..integrators import IntegrationError, check_choice, integrate
@@ -196,7 +197,7 @@ class Forward:
         derivative and the energy come with the row from the compiled loop."""
         n, p, M = self.n, self.primary, self.eom.M
         dy, T, V = compiled.row_values(t, y)
-        if self.eom._identity:        # the primaries are the coordinates in order
+        if self.eom.identity:         # the primaries are the coordinates in order
             q, qd, qdd = y[:n].copy(), y[n:2 * n].copy(), dy[n:2 * n].copy()
         else:
             q, qd, qdd = np.zeros(M), np.zeros(M), np.zeros(M)
@@ -206,7 +207,7 @@ class Forward:
         if self._drives is None:      # constant on this path
             # fpc(k) alone: the fixed user parts are usl = 0 plus fpc(k) on coordinate
             # k (validate: one record per k)
-            self._drives = 0.0 + self.eom._fixed[p]
+            self._drives = 0.0 + compiled.applied
         return q, qd, qdd, self._row(t, y, q, qd, qdd, self._drives.copy(), structure,
                                      energy=(T, V))
 
@@ -238,22 +239,13 @@ class Forward:
         row["primary_loads"] = self.primary_loads(Pe)
         return row
 
-    def compiled_integrator(self, integrator, method, rtol, atol, t0, q0):
-        """The compiled DOP853 (:mod:`dames_core.compiled.tree_dop853`) when it applies:
-        every coordinate primary, constant masses and loads (#usload and #drive
-        constant), the default integrator and method, numba importable; else None."""
-        if not (self._free and integrator == "adaptive" and method == "DOP853"):
+    def compiled_integrator(self):
+        """The tree-dop853 accelerator's integrator (:mod:`dames_core.accel.tree`) when
+        the registry chooses it for this run, else None."""
+        asm, opts = self.setup.assembly, self.setup.opts
+        if not accel.choose("tree-dop853", asm, opts, self.eom):
             return None
-        if not (np.isfinite(rtol) and np.isfinite(atol) and rtol > 0 and atol >= 0):
-            return None      # scipy's own checks report these
-        if not kernels.enabled():
-            return None
-        if self.setup.system.m:
-            return None
-        self.eom._user_parts(t0, np.array(q0, float), np.zeros(self.eom.M))
-        if self.eom._fixed is None:
-            return None
-        return kernels.tree_integrator()(self.eom)
+        return tree.integrator(asm, self.eom)
 
     def initial_state(self, model):
         q0 = np.array(model.initial_coordinates(), dtype=float)
@@ -296,8 +288,10 @@ def solve(assembly, opts):
     every, last = b.every, len(times) - 1
     method = opts.get("method", "DOP853")
     rtol, atol = float(opts.get("rtol", 1e-10)), float(opts.get("atol", 1e-10))
-    compiled = fwd.compiled_integrator(integrator, method, rtol, atol, float(times[0]), q0)
+    compiled = fwd.compiled_integrator()
     b.info["compiled"] = compiled is not None
+    if compiled is not None:
+        accel.record(b.info, "tree-dop853")
     with keeping_partial(b):
         if compiled is not None:
             gen = compiled.integrate(times, y0, rtol, atol)

@@ -10,7 +10,8 @@ joint 3) are read from ``element_loads``: the N1 or N4 column of the driven elem
 """
 from __future__ import annotations
 
-from .common import Setup, keeping_partial, prescribed_states, time_grid
+from ..kinematics import prescribed_states
+from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 

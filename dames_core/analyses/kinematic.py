@@ -2,15 +2,18 @@
 
 Time steps 0, dt, ..., tt.  Each step's Newton starts from the previous state
 extrapolated with its velocity and acceleration (a second-order Taylor step,
-:func:`~dames_core.analyses.common.prescribed_states`), so the mechanism keeps the
+:func:`~dames_core.kinematics.prescribed_states`), so the mechanism keeps the
 geometric inversion that the initial estimates chose and Newton needs about half
 the corrections it would need from the previous position
-(``info['newton_iterations_max']`` reports them).
+(``info['newton_iterations_max']`` reports them).  Long runs take the kinematic-batch
+accelerator (:mod:`dames_core.accel.batch`) when the registry chooses it.
 """
 from __future__ import annotations
 
-from . import batch
-from .common import Setup, keeping_partial, prescribed_states, time_grid
+from .. import accel
+from ..accel import batch
+from ..kinematics import prescribed_states
+from .common import Setup, keeping_partial, time_grid
 
 
 def solve(assembly, opts):
@@ -22,8 +25,12 @@ def solve(assembly, opts):
     with keeping_partial(b):
         kin.check_counts()
         q0 = model.initial_coordinates()
-        states = batch.batched_states(setup, kin, times, q0) \
-            if len(times) >= batch.MIN_STEPS else prescribed_states(kin, times, q0)
+        report = None
+        if accel.choose("kinematic-batch", assembly, len(times)):
+            report = batch.Report()
+            states = batch.batched_states(setup, kin, times, q0, report)
+        else:
+            states = prescribed_states(kin, times, q0)
         step = 0
         for st in states:
             if st is batch.RESTART:      # the sequential loop from step 0: rows again
@@ -44,6 +51,10 @@ def solve(assembly, opts):
             _count_iterations(b.info, step, st.iterations)
             yield setup.progress(step + 1, len(times), st.t)
             step += 1
+    if report is not None:
+        b.info["batch"] = report.info()
+        if report.steps:
+            accel.record(b.info, "kinematic-batch")
     return setup.finish(b)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import accel
 from ..errors import AnalysisFailure
 from .common import Setup, keeping_partial
 
@@ -29,6 +30,7 @@ class StructureStep:
         self.loads = asm.loads(self.structure, masses if masses is not None else asm.masses())
         st = self.structure
         setup.n_free = st.n_active
+        self.accelerators = set()     # those the structure's solves took
 
     def label(self, builder):
         """Column names of X and of the extras this step adds."""
@@ -53,6 +55,8 @@ class StructureStep:
         usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
         P, P_held = self.loads.assemble(t, q, qd, qdd, usl)
         sol = self.structure.solve(q, P, P_held, t=t)
+        if self.structure.accelerator:
+            self.accelerators.add(self.structure.accelerator)
         Pe = sol.Pe.copy()
         Pe[self.setup.geom.virtual] = 0.0     # virtual elements carry no load
         return dict(X=sol.X, element_loads=Pe, loads=P, reactions=sol.reactions,
@@ -61,6 +65,8 @@ class StructureStep:
 
     def finish(self, builder, message=""):
         builder.warnings.extend(w for w in self.loads.warnings if w not in builder.warnings)
+        for name in self.accelerators:
+            accel.record(builder.info, name)
         return self.setup.finish(builder, message)
 
 

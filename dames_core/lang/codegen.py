@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 import sys
 
+import numpy as np
+
 from ..errors import EvaluationError, LanguageError
 from .names import VARIABLES
 from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary, \
@@ -106,6 +108,10 @@ _NAMESPACE = {"_div": _div, "_chk": _chk, "_ix": _ix, "_endless": _endless, "_Fa
               **{f"_f_{n}": f for n, f in _FAST.items()},
               **{f"_c_{n}": _checked(n, f) for n, f in _FAST.items()}}
 _FAST_BOUND = ", ".join(f"_f_{n}=_f_{n}" for n in _FAST)
+#: numpy's counterparts of _FAST: the fast function run on arrays of states
+_ARRAY = {"_f_cos": np.cos, "_f_sin": np.sin, "_f_tan": np.tan, "_f_acos": np.arccos,
+          "_f_asin": np.arcsin, "_f_atan": np.arctan, "_f_power": np.power, "_f_log": np.log,
+          "_f_sqr": np.square, "_f_sqrt": np.sqrt, "_f_exp": np.exp, "_f_abs": np.abs}
 
 
 class _Emitter:
@@ -344,6 +350,15 @@ class CompiledSection:
         if saved:
             ti[:], tiv[:] = saved
         return self.explain(ti, tiv, tia, tm, nst)
+
+    def run_on_arrays(self, ti, tiv, tia, tm, nst):
+        """The section on K states at once: ``ti``, ``tiv``, ``tia`` lists of (K,)
+        arrays, ``tm`` (K,), with numpy's functions in place of math's; the outputs as
+        from a call (their values arrays, or floats where constant).  No checks: the
+        values may be NaN or inf.  A condition on the state or the time, or an index
+        computed from them, raises (an array has no truth value), as may anything
+        else; a section that writes ti/tiv must not be run so."""
+        return self._fast(ti, tiv, tia, tm, nst, **_ARRAY)
 
     def explain(self, ti, tiv, tia, tm, nst=1.0):
         """Run the checked version: the same results, or an EvaluationError saying where."""

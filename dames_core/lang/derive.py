@@ -202,7 +202,8 @@ class Derivatives:
     ``exprs[name]`` maps each index (as in the language: ``(i, j)`` or ``i``) to
     its expression, zero entries left out.  ``position(t, q, qd) -> (G, gt)`` and
     ``acceleration(t, q, qd) -> (Gdot, gtdot)`` use the row layout of UserCode
-    (tc rows first, then sc rows).
+    (tc rows first, then sc rows); ``position_batch`` and ``acceleration_batch`` are
+    the same of K states at once (t (K,), q, qd (K, M) -> (K, n, M), (K, n)).
     """
     ntc: int
     nsc: int
@@ -210,29 +211,34 @@ class Derivatives:
     exprs: dict
 
     def __post_init__(self):
-        e, rows = self.exprs, self._row
-        self._pos = self._compile([("G", e["ptc"], rows, "ptc"), ("G", e["psc"], rows, "psc"),
-                                   ("gt", e["pttc"], rows, "pttc")])
-        self._acc = self._compile([("G", e["dptc"], rows, "dptc"),
-                                   ("G", e["dpsc"], rows, "dpsc"),
-                                   ("gt", e["dpttc"], rows, "dpttc")])
+        self._flat = {}
+        self._pos = self._compile(("ptc", "psc", "pttc"))
+        self._acc = self._compile(("dptc", "dpsc", "dpttc"))
+        self._batch = {}     # the numpy evaluators, lambdified when first asked
 
-    def _row(self, name, i) -> int:
+    def row(self, name, i) -> int:
+        """The row (0-based) of entry i of ``name``: tc rows first, then sc rows."""
         return i - 1 + (self.ntc if name in ("psc", "dpsc") else 0)
 
-    def _compile(self, parts):
-        """parts: (kind, entries, rows, name); one lambdified list, the (n, M) matrix
-        row by row and then the n-vector, so one numpy call shapes both."""
+    def _layout(self, names3):
+        """(flat expressions, their entry names): the (n, M) matrix of names3[0] and [1]
+        row by row, then the n-vector of names3[2]."""
         n, M = self.ntc + self.nsc, self.M
         flat = [sp.Integer(0)] * (n * M + n)
         names = [""] * len(flat)
-        for kind, entries, rows, name in parts:
-            for key, ex in entries.items():
-                k = rows(name, key[0]) * M + key[1] - 1 if kind == "G" else \
-                    n * M + rows(name, key)
+        for name in names3:
+            for key, ex in self.exprs[name].items():
+                k = self.row(name, key[0]) * M + key[1] - 1 if isinstance(key, tuple) else \
+                    n * M + self.row(name, key)
                 flat[k], names[k] = ex, _entry_name(name, key)
-        args = (T, [phi(k) for k in range(1, M + 1)], [phid(k) for k in range(1, M + 1)])
-        fn = sp.lambdify(args, flat, modules="math", cse=False) if any(flat) else None
+        return flat, names
+
+    def _compile(self, names3):
+        """The evaluator (t, q, qd) -> (matrix, vector) of names3: one lambdified list,
+        the (n, M) matrix row by row and then the n-vector, so one numpy call shapes both."""
+        n, M = self.ntc + self.nsc, self.M
+        flat, names = self._flat[names3] = self._layout(names3)
+        fn = sp.lambdify(_ARGS(M), flat, modules="math", cse=False) if any(flat) else None
 
         def evaluate(t, q, qd):
             if fn is None:
@@ -257,6 +263,37 @@ class Derivatives:
 
     def acceleration(self, t, q, qd):
         return self._acc(t, q, qd)
+
+    def position_batch(self, t, Q, Qd):
+        return self._evaluate_batch(("ptc", "psc", "pttc"), t, Q, Qd)
+
+    def acceleration_batch(self, t, Q, Qd):
+        return self._evaluate_batch(("dptc", "dpsc", "dpttc"), t, Q, Qd)
+
+    def _evaluate_batch(self, names3, t, Q, Qd):
+        """The layout of :meth:`_compile` for K states, by numpy (no checks: NaN and inf
+        stay in the values)."""
+        n, M = self.ntc + self.nsc, self.M
+        if names3 not in self._batch:
+            flat, _ = self._flat[names3]
+            at = [k for k, ex in enumerate(flat) if ex != 0]
+            fn = sp.lambdify(_ARGS(M), [flat[k] for k in at], modules="numpy", cse=False) \
+                if at else None
+            self._batch[names3] = (at, fn)
+        at, fn = self._batch[names3]
+        K = Q.shape[0]
+        out = np.zeros((K, n * M + n))
+        if fn is not None:
+            with np.errstate(all="ignore"):
+                vals = fn(t, [Q[:, j] for j in range(M)], [Qd[:, j] for j in range(M)])
+            for k, v in zip(at, vals):
+                out[:, k] = v
+        return out[:, :n * M].reshape(K, n, M), out[:, n * M:]
+
+
+def _ARGS(M):
+    """lambdify's arguments: tm, ti(1..M), tiv(1..M)."""
+    return (T, [phi(k) for k in range(1, M + 1)], [phid(k) for k in range(1, M + 1)])
 
 
 def _entry_name(name, key) -> str:

@@ -4,6 +4,10 @@ Rows of g, G, gt are tc(1..ntc) then sc(1..nsc); columns of G are phi1..phiM.
 With ``derive`` on (and the derivation possible) ptc ... dpsc come from sympy and
 the hand-written entries are only compared (one warning per entry); otherwise the
 hand-written entries are used and missing ones are 0, as in the thesis.
+
+#uscons also runs on K states at once (``position_batch``, ``acceleration_batch``:
+the batched kinematics, :mod:`dames_core.accel.batch`), through the same row layout
+and the same derivative test as one state.
 """
 from __future__ import annotations
 
@@ -21,6 +25,17 @@ from .parser import Assign, If, parse_section, refs, walk
 ATOL, RTOL = 1e-6, 1e-4
 _SPATIAL = ("sc", "psc", "dpsc")   # rows after the ntc time-dependent ones
 _STATE = {"ti", "tiv", "tia", "tm", "nst"}
+
+
+class ArrayModeUnavailable(Exception):
+    """#uscons cannot run on arrays of states: it writes ti/tiv, or a condition or an
+    index depends on the state or the time (the message says what failed)."""
+
+
+def mismatch(u, d):
+    """Whether a hand-written entry u differs from the derived d (scalars or arrays,
+    elementwise; NaN differs)."""
+    return ~(np.abs(u - d) <= ATOL + RTOL * np.maximum(np.abs(u), np.abs(d)))
 
 
 def _initial_state(model):
@@ -204,15 +219,16 @@ class UserCode:
         return int(v)
 
     def _rows(self, name, entries, count, offset, vec, mat=None):
-        """Put tc/sc-style entries (row i, or (i, j)) into vec or mat rows offset+i-1."""
+        """Put tc/sc-style entries (row i, or (i, j)) into vec or mat rows offset+i-1
+        (of one state, or along the last axes of K states' (K, n) and (K, n, M))."""
         for key, v in entries.items():
             i = key[0] if mat is not None else key
             if i > count:
                 raise self._row_error(name, key)
             if mat is None:
-                vec[offset + i - 1] = v
+                vec[..., offset + i - 1] = v
             else:
-                mat[offset + i - 1, key[1] - 1] = v
+                mat[..., offset + i - 1, key[1] - 1] = v
 
     def _row_error(self, name, key) -> EvaluationError:
         idx = key if isinstance(key, tuple) else (key,)
@@ -221,31 +237,53 @@ class UserCode:
         return EvaluationError(f"{name}({','.join(map(str, idx))}) is assigned but {what} = "
                                f"{count}", section="uscons", line=line, column=col)
 
-    def _matrix(self, out, tname, sname, vname):
-        G, gv = np.zeros((self.n, self.M)), np.zeros(self.n)
+    def _matrix(self, out, tname, sname, vname, lead=()):
+        G, gv = np.zeros(lead + (self.n, self.M)), np.zeros(lead + (self.n,))
         self._rows(tname, self._output(self._cons, out, tname), self.ntc, 0, None, G)
         self._rows(sname, self._output(self._cons, out, sname), self.nsc, self.ntc, None, G)
         self._rows(vname, self._output(self._cons, out, vname), self.ntc, 0, gv)
         return G, gv
 
-    def _compare(self, t, out, G, gv, names):
+    def _written(self, out, G, gv, names):
+        """(name, key, hand-written u, derived d) of every hand-written entry of names
+        (matrix, matrix, vector) next to the derived G, gv (of one state, or of K
+        states: then u and d along the first axis)."""
         for name, arr in zip(names, (G, G, gv)):
             offset = self.ntc if name in _SPATIAL else 0
             count = self.nsc if name in _SPATIAL else self.ntc
             for key, u in self._output(self._cons, out, name).items():
-                if (name, key) in self._warned:
-                    continue
                 two = isinstance(key, tuple)
                 i = key[0] if two else key
                 if i > count:
                     raise self._row_error(name, key)
-                d = arr[offset + i - 1, key[1] - 1] if two else arr[offset + i - 1]
-                if abs(u - d) > ATOL + RTOL * max(abs(u), abs(d)):
-                    self._warned.add((name, key))
-                    label = f"{name}({','.join(map(str, key)) if two else key})"
-                    self.warnings.append(f"#uscons: the hand-written {label} = {float(u):.10g} "
-                                         f"differs from the derived {float(d):.10g} at tm = "
-                                         f"{float(t):.6g} (the derived value is used)")
+                d = arr[..., offset + i - 1, key[1] - 1] if two else arr[..., offset + i - 1]
+                yield name, key, u, d
+
+    def _compare(self, t, out, G, gv, names):
+        for name, key, u, d in self._written(out, G, gv, names):
+            if (name, key) not in self._warned and mismatch(u, d):
+                self._warned.add((name, key))
+                two = isinstance(key, tuple)
+                label = f"{name}({','.join(map(str, key)) if two else key})"
+                self.warnings.append(f"#uscons: the hand-written {label} = {float(u):.10g} "
+                                     f"differs from the derived {float(d):.10g} at tm = "
+                                     f"{float(t):.6g} (the derived value is used)")
+
+    def differs(self, out, G, gv, names) -> bool:
+        """Whether a hand-written entry of K states' outputs ``out`` (of
+        :meth:`position_batch` or :meth:`acceleration_batch`) differs from the derived
+        one at some state: the test :meth:`position` warns by, without warning."""
+        return any(np.any(mismatch(u, d)) for _, _, u, d in self._written(out, G, gv, names))
+
+    def checkpoint(self):
+        """The derivative check's record (the warnings given, the entries and times
+        checked), for :meth:`rollback`."""
+        return list(self.warnings), set(self._warned), dict(self._checked)
+
+    def rollback(self, saved):
+        """Back to a :meth:`checkpoint` (a run that starts again gives its warnings
+        again)."""
+        self.warnings[:], self._warned, self._checked = saved[0], set(saved[1]), dict(saved[2])
 
     # -- the contract ---------------------------------------------------------------------
     def position(self, t, q, qd):
@@ -274,6 +312,50 @@ class UserCode:
         if self._checking("acceleration", t):
             self._compare(t, out, Gd, gtd, ("dptc", "dpsc", "dpttc"))
         return Gd, gtd
+
+    # -- K states at once ----------------------------------------------------------------
+    def _run_batch(self, t, Q, Qd, nst):
+        """#uscons's outputs of K states (t (K,), Q, Qd (K, M)): ArrayModeUnavailable
+        when the section cannot run on arrays."""
+        if self._cons.writes_state:
+            raise ArrayModeUnavailable("#uscons writes ti/tiv")
+        K = Q.shape[0]
+        ti = [Q[:, j] for j in range(self.M)]
+        tiv = [Qd[:, j] for j in range(self.M)]
+        try:
+            with np.errstate(all="ignore"):
+                return self._cons.run_on_arrays(ti, tiv, [np.zeros(K)] * self.M, t,
+                                                float(nst))
+        except Exception as e:   # a condition on an array, an index from the state ...
+            raise ArrayModeUnavailable(f"#uscons in array mode: {type(e).__name__}") from None
+
+    def position_batch(self, t, Q, Qd):
+        """(g (K, n), G (K, n, M), gt (K, n), the section's outputs for :meth:`differs`)
+        of K states: :meth:`position` of each, without its derivative check and its
+        checks of the values (NaN and inf stay).  ArrayModeUnavailable when #uscons
+        cannot run on arrays."""
+        K = Q.shape[0]
+        out = self._run_batch(t, Q, Qd, 1.0)
+        g = np.zeros((K, self.n))
+        self._rows("tc", self._output(self._cons, out, "tc"), self.ntc, 0, g)
+        self._rows("sc", self._output(self._cons, out, "sc"), self.nsc, self.ntc, g)
+        if self.derivatives is None:
+            G, gt = self._matrix(out, "ptc", "psc", "pttc", (K,))
+        else:
+            G, gt = self.derivatives.position_batch(t, Q, Qd)
+        return g, G, gt, out
+
+    def acceleration_batch(self, t, Q, Qd):
+        """(Gdot (K, n, M), gtdot (K, n), the outputs for :meth:`differs` or None) of K
+        states: :meth:`acceleration_terms` of each (no derivative check; the outputs come
+        with the derived values while ``check`` is on)."""
+        K = Q.shape[0]
+        der = self.derivatives
+        if der is None:
+            out = self._run_batch(t, Q, Qd, 2.0)
+            return (*self._matrix(out, "dptc", "dpsc", "dpttc", (K,)), None)
+        Gd, gtd = der.acceleration_batch(t, Q, Qd)
+        return Gd, gtd, self._run_batch(t, Q, Qd, 2.0) if self.check else None
 
     def loads(self, t, q, qd, qdd=None) -> dict:
         """{freedom number: usl(i)}."""
@@ -305,4 +387,5 @@ def derivative_report(model, t, q, qd) -> list:
     return uc.warnings[start:]
 
 
-__all__ = ["UserCode", "check_model_code", "derivative_report", "ATOL", "RTOL"]
+__all__ = ["UserCode", "ArrayModeUnavailable", "check_model_code", "derivative_report",
+           "mismatch", "ATOL", "RTOL"]

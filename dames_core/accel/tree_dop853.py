@@ -1,13 +1,22 @@
-"""Forward dynamics of an all-primary model under constant loads, compiled with numba.
+"""Forward dynamics of an all-primary model under constant loads, compiled with numba
+(the kernels of the tree-dop853 accelerator, :mod:`dames_core.accel.tree`).
 
-The right-hand side is :meth:`dames_core.dynamics.EquationsOfMotion.free_accelerations`
-written as loops over the elements and selector rows (each element's length and angle
-move with at most one coordinate) in the primaries' order, the reduced mass matrix's
-lower triangle built in place, so one evaluation costs O(nel^2) flops, no Python calls
-and no allocation.  The integrator is scipy's DOP853 (``scipy.integrate.DOP853``: the
-same tableau, error norm, step-size control, initial step and 7th-order dense output,
-ported line by line), so a run gives scipy's steps to rounding; the tests compare both
-paths.
+Each kernel mirrors one reference function, named in its docstring ("Mirrors"), and
+tests/test_accelerators.py checks it against that function at random states:
+
+* :func:`rhs`: :meth:`dames_core.dynamics.EquationsOfMotion.free_accelerations` (the
+  loads each element carries, C, Mq as in ``mass_matrix``, the Cholesky solve) written
+  as loops over the elements and selector rows (each element's length and angle move
+  with at most one coordinate) in the primaries' order, the reduced mass matrix's lower
+  triangle built in place: O(nel^2) flops, no Python calls and no allocation;
+* :func:`mass_terms`: the constant mass terms of ``EquationsOfMotion`` (W, the weights
+  beyond each element, R^T diag(I) R);
+* :func:`element_terms`: :meth:`dames_core.geometry.Geometry.element_terms`;
+* :func:`_energy`: :meth:`dames_core.dynamics.EquationsOfMotion.energy`;
+* the integrator: scipy's DOP853 (``scipy.integrate.DOP853``: the same tableau, error
+  norm, step-size control, initial step and 7th-order dense output, ported line by
+  line), so a run gives scipy's steps to rounding (solve_ivp's own per-step Python work
+  is what this port avoids).
 
 Python calls :func:`start` once and :func:`advance` in chunks (at most ``max_evals``
 evaluations or a full output buffer per call) so that progress, cancel and Ctrl+C keep
@@ -143,6 +152,7 @@ def _add_quadratic(A, rows, pos, signs, W, X, Y):
 @njit(cache=True, nogil=True)
 def rhs(t, y, ip, fp, out):
     """dy = (qd_p, qdd_p, power of the loads, 0); returns False when Mq is not positive.
+    Mirrors EquationsOfMotion.free_accelerations (and mass_matrix for Mq).
 
     Everything in the order of the primaries (all coordinates are primary here): each
     element's length and angle follow at most one of them (``eL``, ``eA``: its position
@@ -229,7 +239,8 @@ def rhs(t, y, ip, fp, out):
 @njit(cache=True, nogil=True)
 def _energy(y, fp):
     """(T, V) of the state of the last :func:`rhs` call: T = 1/2 |C^T qd|^2 with its
-    Cholesky factor C (Mq = C C^T), V = g sum m_j y_j = -sum_e wy_e L_e sin th_e."""
+    Cholesky factor C (Mq = C C^T), V = g sum m_j y_j = -sum_e wy_e L_e sin th_e.
+    Mirrors EquationsOfMotion.energy."""
     wy, E, A = fp[8], fp[12], fp[13]
     n = A.shape[0]
     T = 0.0
@@ -264,7 +275,8 @@ def mass_terms(P, m, I, turning, turned_by, eA, g, W, wy, rot):
     """The constant mass terms of :func:`rhs`: W = P^T diag(m) P, the weight beyond each
     element wy = -g m @ P (its x part is 0), and rot = R^T diag(I) R in the primaries'
     order (the inertia of joint turning[k] turns with the angle of element
-    turned_by[k], that is with primary eA[e], or with none)."""
+    turned_by[k], that is with primary eA[e], or with none).  Mirrors
+    EquationsOfMotion's W, weight and rot (MassModel.rotation_inertia)."""
     nj, nel = P.shape
     W[:, :] = 0.0
     wy[:] = 0.0
@@ -301,7 +313,7 @@ def joint_terms(row, ip, fp, P, terms, out):
 
 @njit(cache=True, nogil=True)
 def element_terms(row, ip, fp, out):
-    """:meth:`dames_core.geometry.Geometry.element_terms` (nel, 6) of an output row
+    """Mirrors :meth:`dames_core.geometry.Geometry.element_terms`: (nel, 6) of an output row
     [y | dy | T, V]: v, dv/dt, d2v/dt2 of each element, each ``a e + b n`` with (a, b) =
     (L, 0), (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd), e = (cos, sin),
     n = (-sin, cos)."""
@@ -585,7 +597,7 @@ def _index(eom) -> tuple:
     n, nel = p.size, g.nel
     i64 = np.int64
     lr, lp, ar, ap = (np.array(x, i64) for x in (lr, lc, ar, ac))   # (copies)
-    if not eom._identity:   # coordinate -> its primary's position
+    if not eom.identity:    # coordinate -> its primary's position
         pos = np.empty(eom.M, dtype=i64)
         pos[p] = np.arange(n)
         lp, ap = pos[lp], pos[ap]
@@ -594,24 +606,27 @@ def _index(eom) -> tuple:
     sL, sA = np.zeros(nel), np.zeros(nel)
     eL[lr], sL[lr], eA[ar], sA[ar] = lp, ls, ap, as_
     ms = eom.masses
-    P = np.array(eom._P, float, order="C")
-    return (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, np.array(ms._turning, i64),
-            np.array(ms._turned_by, i64))
+    P = np.array(eom.P, float, order="C")
+    return (eL, eA, lr, lp, ar, ap, sL, sA, ls, as_, P, np.array(ms.turning, i64),
+            np.array(ms.turned_by, i64))
 
 
 class TreeIntegrator:
     """DOP853 on the compiled right-hand side of an all-primary, constant-load model.
 
     Built from an :class:`~dames_core.dynamics.EquationsOfMotion` whose ``free`` is true
-    and whose user parts are fixed (``eom._fixed``); ``integrate`` has the protocol of
+    and the constant user parts of C, ``fixed`` (``eom.fixed_user_parts``: the
+    accelerator applies, :func:`dames_core.accel.tree.applies`); ``integrate`` has the
+    protocol of
     :func:`dames_core.integrators.integrate`, and :meth:`row_values` gives the derivative
     and energy of the rows it yields (computed with them, in the compiled loop).
     """
 
-    #: evaluations per compiled call: about 0.1 s of work, so cancel stays prompt
+    #: the work (flops, roughly) of one compiled call: small enough that progress and
+    #: cancel stay prompt, large enough that the calls' overhead does not count
     WORK_PER_CALL = 2e7
 
-    def __init__(self, eom):
+    def __init__(self, eom, fixed):
         g = eom.geom
         p = eom.primary
         n, nel = p.size, g.nel
@@ -620,7 +635,8 @@ class TreeIntegrator:
         ms = eom.masses
         W, wy, rot = np.empty((nel, nel)), np.empty(nel), np.empty((n, n))
         mass_terms(P, ms.m0, ms.I0, turning, turned_by, eA, float(eom.gravity), W, wy, rot)
-        applied = np.ascontiguousarray(eom._fixed if eom._identity else eom._fixed[p], float)
+        #: the constant generalized forces (usl, fpc) in the primaries' order
+        self.applied = applied = np.ascontiguousarray(fixed[p], float)
         self.eom = eom
         self.n = n
         self._P, self._terms = P, np.empty((nel, 6))
@@ -643,8 +659,8 @@ class TreeIntegrator:
 
     def joint_terms(self, t, y):
         """P @ :meth:`Geometry.element_terms`: the (nj, 6) joint positions, velocities
-        and accelerations of an output state, from its row (one compiled call instead of
-        a dozen numpy ones; :meth:`Geometry.joint_kinematics`)."""
+        and accelerations of an output state, from its row (what
+        :meth:`Geometry.joint_kinematics` takes as ``joints``)."""
         P = self._P
         out = np.empty((P.shape[0], 6))
         joint_terms(self._row(t, y), self.ip, self.fp, P, self._terms, out)

@@ -1,0 +1,95 @@
+"""The accelerators: faster ways to one analysis step, and the one place that picks them.
+
+An accelerator computes what a reference path of the analyses computes (the numpy
+code in geometry.py, kinematics.py, dynamics.py, structure.py, integrators.py), with
+the same results to rounding; the reference is what it is tested against
+(tests/test_accelerators.py runs every registered accelerator on and off).
+
+:data:`ACCELERATORS` names each one: what it accelerates and its ``applies`` (a test
+on public fields of the Assembly, the run's pieces and options).  An analysis asks
+:func:`choose` (name, applies' arguments), which is :func:`enabled` and ``applies``
+together, and :func:`record` names the accelerators a run used in its
+``Results.info["accelerator"]``.
+
+``DAMES_JIT=0`` (or no, off, false) in the environment turns every accelerator off:
+the reference paths run everywhere.  The compiled ones (numba) are also off when
+numba cannot be imported.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Callable
+
+from . import batch, cholesky, tree
+
+_OFF = ("0", "no", "off", "false")
+
+
+@dataclass(frozen=True)
+class Accelerator:
+    name: str
+    accelerates: str          #: the reference path it replaces
+    applies: Callable[..., bool]
+    compiled: bool            #: needs numba
+
+
+ACCELERATORS = {a.name: a for a in (
+    Accelerator("kinematic-batch",
+                "kinematic analysis's time steps (kinematics.prescribed_states): "
+                "Newton, velocities and accelerations of many steps at once",
+                batch.applies, compiled=False),
+    Accelerator("tree-dop853",
+                "forward dynamics of an all-primary model under constant loads "
+                "(dynamics.EquationsOfMotion.free_accelerations under "
+                "integrators.integrate's DOP853): the right-hand side and scipy's "
+                "DOP853 compiled together",
+                tree.applies, compiled=True),
+    Accelerator("sparse-cholesky",
+                "K X = P of a large positive definite structure (structure.Structure's "
+                "SuperLU): nested dissection and a multifrontal Cholesky",
+                cholesky.applies, compiled=True),
+)}
+
+_numba = None      # whether numba imports, once tried
+
+
+def _switched_off() -> bool:
+    return os.environ.get("DAMES_JIT", "1").strip().lower() in _OFF
+
+
+def enabled(name: str) -> bool:
+    """Whether accelerator ``name`` may run: not switched off (DAMES_JIT), and numba
+    importable when it is compiled."""
+    return not _switched_off() and (not ACCELERATORS[name].compiled or _numba_imports())
+
+
+def _numba_imports() -> bool:
+    global _numba
+    if _numba is None:
+        try:
+            import numba  # noqa: F401
+            _numba = True
+        except ImportError:
+            _numba = False
+    return _numba
+
+
+def choose(name: str, *args, **kwargs) -> bool:
+    """Whether the analysis should take accelerator ``name`` here: it is enabled and
+    its ``applies(*args, **kwargs)``.  numba is imported here, for a compiled
+    accelerator that applies, and not before: loading it is the largest start-up cost
+    of a run, and a run that cannot use a compiled kernel should not pay it."""
+    acc = ACCELERATORS[name]
+    return (not _switched_off() and acc.applies(*args, **kwargs)
+            and (not acc.compiled or _numba_imports()))
+
+
+def record(info: dict, name: str) -> None:
+    """Name accelerator ``name`` in a run's ``info["accelerator"]`` (names joined by
+    ', ' when a run used more than one)."""
+    names = set(filter(None, (info.get("accelerator") or "").split(", "))) | {name}
+    info["accelerator"] = ", ".join(sorted(names))
+
+
+__all__ = ["ACCELERATORS", "Accelerator", "choose", "enabled", "record"]
