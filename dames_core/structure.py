@@ -82,7 +82,7 @@ def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
     """Ke = A S A^T (n, 6, 6) and A (n, 6, 3), for all elements at once."""
     A = statics_matrix(L, alpha, gamma_i, gamma_t)
     S = natural_stiffness(E, area, inertia, L)
-    return (A @ S) @ A.transpose(0, 2, 1), A, S     # batched matmul: 4x a 3-operand einsum
+    return (A @ S) @ A.transpose(0, 2, 1), A, S     # (batched matmul, not a 3-operand einsum)
 
 
 # -- the solved structure ------------------------------------------------------------------

@@ -127,10 +127,11 @@ def test_compiled_sections_are_reused_and_errors_are_fresh():
     from dames_core.errors import LanguageError
     code = "ntc=1\nnsc=0\ntc(1) = ti(1) - 0.5*tm\nreturn\n"
     a, b = _uc(uscons=code), _uc(uscons=code)
-    assert a._cons is b._cons and a.derivatives is b.derivatives is not None
+    assert a.sections["uscons"] is b.sections["uscons"] and a.derivatives is b.derivatives is not None
     G = a.position(1.0, np.array([0.2, 0.0]), np.zeros(2))[1]
     assert np.allclose(G, [[1.0, 0.0]]) and a.warnings == b.warnings == []
-    assert _uc(uscons=code.replace("0.5", "0.25"))._cons is not a._cons
+    assert _uc(uscons=code.replace("0.5", "0.25")).sections["uscons"] is not \
+        a.sections["uscons"]
     errors = []
     for _ in range(2):
         with pytest.raises(LanguageError) as exc:

@@ -165,14 +165,14 @@ def test_user_parts_without_weights_are_load_parts_own():
 
 @pytest.mark.parametrize("jit", ["1", "0"])
 def test_chain_warns_that_it_has_no_structure(jit, monkeypatch):
-    """The same warning on the compiled path and on the numpy path."""
-    from dames_core import compiled
+    """The same warning with the tree integrator and on the reference path."""
+    from dames_core import accel
     monkeypatch.setenv("DAMES_JIT", jit)
     r = api.run(chain_model(3), rtol=1e-6, atol=1e-6)
     assert r.warnings == [
         "no structure output from t = 0 on: t = 0: every element is virtual (ar = ami = 0): "
         "there is no structure to carry the loads"]
-    assert r.info["compiled"] is compiled.enabled() and "primary_loads" not in r.extras
+    assert r.info["compiled"] is accel.enabled("tree-dop853") and "primary_loads" not in r.extras
 
 
 def test_a_loaded_joint_that_no_elastic_element_reaches_stops_the_structure_output():

@@ -1,4 +1,5 @@
-"""The accelerators: faster ways to one analysis step, and the one place that picks them.
+"""The accelerators: other, quicker ways to one analysis step, and the one place that
+picks them.
 
 An accelerator computes what a reference path of the analyses computes (the numpy
 code in geometry.py, kinematics.py, dynamics.py, structure.py, integrators.py), with

@@ -1,14 +1,16 @@
 """A multifrontal sparse Cholesky factorization K = L L^T along a nested-dissection tree.
 
 SuperLU (``scipy.sparse.linalg.splu``) factors the stiffness matrix of a large frame
-with level-2 kernels; its time grows ~N^1.2 at 1e4-1e5 freedoms.  K is symmetric
+with level-2 kernels and its minimum-degree fill grows faster than N log N
+(docs/performance.md, case 5).  K is symmetric
 positive definite whenever the structure is not a mechanism, so a Cholesky along the
 dissection tree of ``ordering.nested_dissection`` does: every tree node (a separator
 or a leaf part) gathers a dense *front* (its own freedoms, then the later freedoms
 they couple to), adds K's entries and its children's update matrices, and factors it
 with LAPACK/BLAS level-3 calls (potrf, trsm, syrk through scipy's cython bindings),
 compiled with numba and cached on disk (import this module only when it is needed:
-numba takes ~1 s to load).
+it imports numba; :mod:`dames_core.accel.cholesky` does so at a structure's first
+accelerated solve).
 
 ``analyse`` does the pattern-only part once (None when the tree does not separate K's
 pattern or a front would exceed MAX_FRONT); ``Symbolic.factor`` then factors any K of

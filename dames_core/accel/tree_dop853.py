@@ -21,7 +21,7 @@ tests/test_accelerators.py checks it against that function at random states:
 Python calls :func:`start` once and :func:`advance` in chunks (at most ``max_evals``
 evaluations or a full output buffer per call) so that progress, cancel and Ctrl+C keep
 working; the rows come back with their derivative and energy (one more evaluation each,
-as the numpy path's output step), so a short run costs two compiled calls.  The kernels
+as the numpy path's output step), so a short run is two compiled calls.  The kernels
 release the GIL (``nogil``), so the desktop program paints while its worker integrates.
 """
 from __future__ import annotations

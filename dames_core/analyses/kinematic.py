@@ -31,31 +31,38 @@ def solve(assembly, opts):
             states = batch.batched_states(setup, kin, times, q0, report)
         else:
             states = prescribed_states(kin, times, q0)
-        step = 0
-        for st in states:
-            if st is batch.RESTART:      # the sequential loop from step 0: rows again
-                b.__dict__.update(setup.builder(len(times)).__dict__)
-                step = 0
-                continue
-            if isinstance(st, batch.Block):     # K steps of the batch (analyses/batch.py)
-                jp, jv, ja = st.joints
-                b.add_rows(st.t, q=st.q, qd=st.qd, qdd=st.qdd, joint_pos=jp, joint_vel=jv,
-                           joint_acc=ja)
-                if step == 0:
-                    _count_iterations(b.info, 0, int(st.iterations[0]))
-                _count_iterations(b.info, max(step, 1), int(st.iterations.max()))
-                step += len(st)
-                yield setup.progress(step, len(times), float(st.t[-1]))
-                continue
-            setup.add_row(b, st.t, st.q, st.qd, st.qdd)
-            _count_iterations(b.info, step, st.iterations)
-            yield setup.progress(step + 1, len(times), st.t)
-            step += 1
-    if report is not None:
-        b.info["batch"] = report.info()
-        if report.steps:
-            accel.record(b.info, "kinematic-batch")
+        try:
+            yield from _rows(setup, b, states, times)
+        finally:       # (before keeping_partial builds a failure's partial results)
+            if report is not None:
+                b.info["batch"] = report.info()
+                if report.steps:
+                    accel.record(b.info, "kinematic-batch")
     return setup.finish(b)
+
+
+def _rows(setup, b, states, times):
+    """The rows of the states (and Blocks of states) of a run, with its progress."""
+    step = 0
+    for st in states:
+        if st is batch.RESTART:      # the sequential loop from step 0: rows again
+            b.__dict__.update(setup.builder(len(times)).__dict__)
+            step = 0
+            continue
+        if isinstance(st, batch.Block):     # K steps of the batch (accel/batch.py)
+            jp, jv, ja = st.joints
+            b.add_rows(st.t, q=st.q, qd=st.qd, qdd=st.qdd, joint_pos=jp, joint_vel=jv,
+                       joint_acc=ja)
+            if step == 0:
+                _count_iterations(b.info, 0, int(st.iterations[0]))
+            _count_iterations(b.info, max(step, 1), int(st.iterations.max()))
+            step += len(st)
+            yield setup.progress(step, len(times), float(st.t[-1]))
+            continue
+        setup.add_row(b, st.t, st.q, st.qd, st.qdd)
+        _count_iterations(b.info, step, st.iterations)
+        yield setup.progress(step + 1, len(times), st.t)
+        step += 1
 
 
 def _count_iterations(info, step, iterations):
