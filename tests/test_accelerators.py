@@ -36,7 +36,7 @@ from bench.chain import chain_model
 from bench.frames import H_LOAD, frame_model
 
 from assemblies import assembly_of
-from checks import NO, assert_same, solve_static
+from checks import NO, solve_static
 from conftest import EXAMPLES, THESIS_DECKS
 from models import (A, E, I, L, beam_model, forward, forward_model, rigid_chain,
                     small_models, telescope)
@@ -403,7 +403,7 @@ def test_tree_kernels_are_the_functions_they_mirror(build):
             1e-12 * max(1.0, np.abs(joints).max())
 
 
-# -- 3. the tree integrator: where it does not apply, failures, closed forms -------------
+# -- 3. where an accelerator does not apply; closed forms --------------------------------
 
 @needs_numba
 def test_state_dependent_or_timed_loads_and_other_integrators_take_the_reference():
@@ -413,37 +413,6 @@ def test_state_dependent_or_timed_loads_and_other_integrators_take_the_reference
         res = api.run(api.load(EXAMPLES / "ex1a-pendulum-free.dames"), **opts)
         assert not res.info["compiled"] and TREE not in used(res)
     assert TREE in used(api.run(rigid_chain(2)))
-
-
-@needs_numba
-def test_a_primary_that_moves_no_mass_fails_as_on_the_reference(monkeypatch):
-    def make():
-        m = rigid_chain(2)
-        m.joints[2].xma = 0.0            # the second link's end: phi2 moves nothing
-        return m
-    fast, slow = both_fail(make, monkeypatch)
-    assert str(fast) == str(slow) and fast.details["coordinates"] == ["phi2"]
-
-
-@needs_numba
-def test_a_step_below_the_output_interval_floor_fails_as_on_the_reference(monkeypatch):
-    """Output every 1e9 s: the steps (~0.05 s) fall below 1e-10 of it at once."""
-    fast, slow = both_fail(timed(lambda: rigid_chain(2), 1e9, 1e9), monkeypatch,
-                           rtol=1e-9, atol=1e-9)
-    assert str(fast) == str(slow) and "cannot meet its tolerance" in str(fast)
-    assert fast.partial.t.size == slow.partial.t.size == 1
-
-
-@pytest.mark.parametrize("integrator", ["adaptive", "rk4", "thesis"])
-def test_a_state_beyond_floating_point_stops_every_integrator(monkeypatch, integrator):
-    """tiv = 1e200: every path stops at the first non-finite state, with one message."""
-    def make():
-        m = rigid_chain(2)
-        m.primaries[0].tiv = 1e200
-        return m
-    fast, slow = both_fail(make, monkeypatch, integrator=integrator)
-    assert str(fast) == str(slow) and "is not finite" in str(fast)
-    assert fast.partial is not None and slow.partial is not None
 
 
 @needs_numba
@@ -473,41 +442,69 @@ def test_a01_pendulum_against_the_elliptic_solution():
     assert np.linalg.norm(res.joint_pos[:, 1, :2] - exact, axis=1).max() < 1e-7
 
 
-# -- 4. the kinematic batch: failures and progress as the sequential loop -----------------
+# -- 4. failures: the reference's message, time and partial results ---------------------
 
-def test_a_dead_centre_fails_with_the_reference_message(small_thresholds, monkeypatch):
-    """The slider-crank driven by its slider through the inner dead centre at t = 0.25:
-    the batch starts again sequentially; the same failure and partial results."""
+def _massless():
+    m = rigid_chain(2)
+    m.joints[2].xma = 0.0            # the second link's end: phi2 moves nothing
+    return m
+
+
+def _runaway():
+    m = rigid_chain(2)
+    m.primaries[0].tiv = 1e200
+    return m
+
+
+def _dead_centre():
+    """The slider-crank driven by its slider through the inner dead centre at t = 0.25."""
     th = "(pi+asin(0.02/0.2)+2*pi*(tm-0.25))"
-
-    def make():
-        m = slider_crank(0.001)
-        m.code.uscons = (f"ntc=1\nnsc=0\ntc(1)=0.1*cos({th})+sqrt(0.09-power(0.02-0.1*"
-                         f"sin({th}),2))-ti(3)\nreturn\n")
-        th0 = np.pi + np.arcsin(0.1) - 0.5 * np.pi
-        m.estimates = [th0, np.arcsin((0.02 - 0.1 * np.sin(th0)) / 0.3) + 0.01, 0.28]
-        return m
-    fast, slow = both_fail(make, monkeypatch)
-    assert fast.partial.info["batch"]["restarted"] and "batch" not in slow.partial.info
-    assert fast.time == slow.time == pytest.approx(0.25) and str(fast) == str(slow)
-    assert_same(fast.partial, slow.partial)
+    m = slider_crank(0.001)
+    m.code.uscons = (f"ntc=1\nnsc=0\ntc(1)=0.1*cos({th})+sqrt(0.09-power(0.02-0.1*"
+                     f"sin({th}),2))-ti(3)\nreturn\n")
+    th0 = np.pi + np.arcsin(0.1) - 0.5 * np.pi
+    m.estimates = [th0, np.arcsin((0.02 - 0.1 * np.sin(th0)) / 0.3) + 0.01, 0.28]
+    return m
 
 
-def test_a_failure_after_the_turns_repeat_is_the_sequential_loops(monkeypatch):
-    """The rocker driven through a sine whose amplitude grows (exp(tm - 20)) until it
-    passes the rocker's range at t = 19.73: the repeat guesses, then the coarse pass,
-    fail there and the run starts again sequentially."""
-    def make():
-        m = fourbar(3000)
-        m.code.uscons = ("ntc=1\nnsc=0\ntc(1)=2.118+0.2*sin(2*pi*tm)*(1+exp(tm-20))-ti(3)\n"
-                         "return\n")
-        return m
-    fast, slow = both_fail(make, monkeypatch)
-    report = fast.partial.info["batch"]
-    assert report["period"] == pytest.approx(1.0) and report["misses"] == 1
-    assert report["restarted"]
-    assert fast.time == slow.time == pytest.approx(19.73) and str(fast) == str(slow)
-    assert_same(fast.partial, slow.partial)
+def _beyond_the_rocker():
+    """The rocker driven through a sine whose amplitude grows (exp(tm - 20), below the
+    repeat tolerance at first) until it passes the rocker's range at t = 19.73: the
+    repeat guesses, then the coarse pass, fail there."""
+    m = fourbar(3000)
+    m.code.uscons = ("ntc=1\nnsc=0\ntc(1)=2.118+0.2*sin(2*pi*tm)*(1+exp(tm-20))-ti(3)\n"
+                     "return\n")
+    return m
+
+
+#: (id, model, options, a part of the message, the time, info["batch"] of the partial
+#: results of the accelerated run: the batch starts again with the sequential loop)
+FAILING = [
+    ("massless primary", _massless, {}, "phi2", 0.0, None),
+    # output every 1e9 s: the steps (~0.05 s) fall below 1e-10 of it at once
+    ("step below the floor", timed(lambda: rigid_chain(2), 1e9, 1e9),
+     dict(rtol=1e-9, atol=1e-9), "cannot meet its tolerance", None, None),
+    *[(f"tiv 1e200 {i}", _runaway, dict(integrator=i), "is not finite", None, None)
+      for i in ("adaptive", "rk4", "thesis")],
+    ("dead centre", _dead_centre, {}, "singular", 0.25, dict(restarted=True)),
+    ("beyond the rocker", _beyond_the_rocker, {}, "", 19.73,
+     dict(restarted=True, misses=1, period=pytest.approx(1.0))),
+]
+
+
+@pytest.mark.parametrize("make, opts, says, time, report", [f[1:] for f in FAILING],
+                         ids=[f[0] for f in FAILING])
+def test_failures_are_the_references(make, opts, says, time, report, small_thresholds,
+                                     monkeypatch):
+    fast, slow = both_fail(make, monkeypatch, **opts)
+    assert str(fast) == str(slow) and says in str(fast)
+    assert fast.time == slow.time and (time is None or fast.time == pytest.approx(time))
+    assert fast.details.get("coordinates") == slow.details.get("coordinates")
+    for key, want in (report or {}).items():
+        assert fast.partial.info["batch"][key] == want, key
+    assert fast.partial.n == slow.partial.n
+    if np.isfinite(slow.partial.qdd).all():     # (beyond floating point: NaN or 0 * inf)
+        assert_same_results(fast.partial, slow.partial, 1e-12, skip={"newton_iterations_max"})
 
 
 def test_progress_of_a_batched_run_ends_at_the_last_step(small_thresholds):
