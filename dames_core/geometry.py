@@ -22,6 +22,7 @@ Index arrays are built once per model; nothing here loops over elements.
 from __future__ import annotations
 
 import functools
+import math
 from itertools import chain
 from operator import attrgetter
 
@@ -44,7 +45,6 @@ def _signed_index(n: int) -> tuple[int, float]:
     return abs(n) - 1, (1.0 if n > 0 else -1.0)
 
 
-_NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
 
 
 def _pairs(x, y):
@@ -308,19 +308,24 @@ def dense(m):
     return m.toarray() if sp.issparse(m) else m
 
 
-def _apply(S, x):
-    """S (rows, n) applied along the second last axis of x: (n, w) -> (rows, w), and
-    (K, n, w) -> (K, rows, w) for K states at once (one product, S dense or sparse)."""
-    if x.ndim == 2:
+def _along(x, S):
+    """S (rows, n) applied along the last axis of x: (n,) -> (rows,), and (..., n) ->
+    (..., rows) in one product for any leading axes (K states, their rates); S dense
+    or sparse."""
+    if x.ndim == 1:
         return np.asarray(S @ x)
-    K, n, w = x.shape
-    y = np.asarray(S @ x.transpose(1, 0, 2).reshape(n, K * w))
-    return y.reshape(-1, K, w).transpose(1, 0, 2)
+    if x.ndim == 2:
+        return np.asarray(x @ S.T)
+    y = np.asarray(x.reshape(math.prod(x.shape[:-1]), x.shape[-1]) @ S.T)
+    return y.reshape(x.shape[:-1] + (S.shape[0],))
 
 
-def _times(S, x):
-    """S @ x over the coordinates: (M,) -> (rows,), and (K, M) -> (K, rows)."""
-    return S @ x if x.ndim == 1 else _apply(S, x[..., None])[..., 0]
+def _sum_rows(S, rows):
+    """S (r, nel) times element rows: (w, nel) -> (r, w) (as S @ rows.T), and (w, K,
+    nel) -> (K, r, w) for K states (one product along the rows)."""
+    if rows.ndim == 2:
+        return np.asarray(S @ np.ascontiguousarray(rows.T))
+    return np.moveaxis(_along(rows, S), 0, -1)
 
 
 def read_only(*values):
@@ -368,18 +373,19 @@ class Geometry:
         return self.index.P
 
     # -- element terms: of one state, q (M,), or of K states at once, q (K, M) ----------
-    # (every term below has both forms; the single state is the reference the batched
-    # kinematics and the tests rely on, the K-state form the same formulas over rows)
+    # (every term below has both forms, the K-state one the same formulas over rows; the
+    # elements are the last axis of the work arrays, so each sum over elements is one
+    # product and each formula one operation over all states)
     def lengths_angles(self, q):
         """Element lengths L (nel,) and orientations theta (nel,) in radians ((K, nel)
         each for K states)."""
         q = np.asarray(q, dtype=float)
-        return self.cl + _times(self.SL, q), self.alc + _times(self.SA, q)
+        return self.cl + _along(q, self.SL), self.alc + _along(q, self.SA)
 
     def freedom_angles(self, q):
         """Orientations (radians) of the freedom axes at the initial and terminal ends."""
         q = np.asarray(q, dtype=float)
-        return self.gic + _times(self.SGI, q), self.gtc + _times(self.SGT, q)
+        return self.gic + _along(q, self.SGI), self.gtc + _along(q, self.SGT)
 
     def slot_angles(self, q):
         """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
@@ -406,43 +412,76 @@ class Geometry:
 
     def element_terms(self, q, qd, qdd=None):
         """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
-        one array, so that the joints' sums of all three are one product.
+        :meth:`_element_rows` transposed."""
+        rows = self._element_rows(q, qd, qdd)
+        return np.ascontiguousarray(rows.T if rows.ndim == 2 else np.moveaxis(rows, 0, -1))
+
+    def _element_rows(self, q, qd, qdd=None):
+        """(6, nel): the rows vx, vy, dvx/dt, dvy/dt, d2vx/dt2, d2vy/dt2 ((4, nel) without
+        qdd; (6, K, nel) for K states: every row contiguous).
 
         Each is ``a e + b n`` (e = (cos, sin), n = (-sin, cos)) with (a, b) = (L, 0),
         (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd): formed for all three at once."""
         # the rates of all three in one product each (SL, SA have one entry a row at
-        # most, so each column is exactly SL @ q, SL @ qd, ...)
-        x = np.stack([q, qd] if qdd is None else [q, qd, qdd], axis=-1).astype(float, copy=False)
-        a, b = _apply(self.SL, x), _apply(self.SA, x)   # (nel, 2|3): L - cl, Ld, Ldd; ...
-        a[..., 0] += self.cl
-        L, thd = a[..., 0], b[..., 1]
-        th = self.alc + b[..., 0]
-        e = np.empty(th.shape + (2,))
-        np.cos(th, out=e[..., 0])
-        np.sin(th, out=e[..., 1])
-        n = e[..., ::-1] * _NORMAL
+        # most, so each row is exactly SL @ q, SL @ qd, ...)
+        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float)
+        a, b = _along(x, self.SL), _along(x, self.SA)   # (2|3, nel): L - cl, Ld, Ldd; ...
+        a[0] += self.cl
+        L, thd = a[0], b[1]
+        th = self.alc + b[0]
+        c, s = np.cos(th), np.sin(th)
         if qdd is not None:
-            a[..., 2] -= L * thd * thd
-            b[..., 2] *= L
-            b[..., 2] += 2.0 * a[..., 1] * thd
-        b[..., 1] *= L
-        b[..., 0] = 0.0
-        out = a[..., None] * e[..., None, :] + b[..., None] * n[..., None, :]
-        return out.reshape(th.shape + (2 * x.shape[-1],))
+            a[2] -= L * thd * thd
+            b[2] *= L
+            b[2] += 2.0 * a[1] * thd
+        b[1] *= L
+        r = x.shape[0]
+        out = np.empty((2 * r,) + th.shape)
+        out[0], out[1] = a[0] * c, a[0] * s
+        for j in range(1, r):
+            out[2 * j] = a[j] * c - b[j] * s
+            out[2 * j + 1] = a[j] * s + b[j] * c
+        return out
 
     def element_jacobians(self, q, trig=None):
-        """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
-        L, c, s = self.trig(q) if trig is None else trig
-        SL, SA = dense(self.SL), dense(self.SA)
-        dvx = c[..., None] * SL - (L * s)[..., None] * SA
-        dvy = s[..., None] * SL + (L * c)[..., None] * SA
+        """d vx/d phi and d vy/d phi, each (nel, M) (dense; views of
+        :meth:`_jacobian_rows`)."""
+        dvx, dvy = self._jacobian_rows(self.trig(q) if trig is None else trig)
+        return np.moveaxis(dvx, 0, -1), np.moveaxis(dvy, 0, -1)
+
+    @functools.cached_property
+    def _selector_entries(self):
+        """(rows, cols, signs) of SL and of SA as arrays (one entry a row at most)."""
+        return tuple((np.asarray(r, np.intp), np.asarray(c, np.intp), np.asarray(v, float))
+                     for r, c, v in (self.SL_entries, self.SA_entries))
+
+    def _jacobian_rows(self, trig):
+        """(dvx, dvy), each (M, nel) ((M, K, nel) for K states): dv/dphi_m of every
+        element, (cos, sin) SL - L (sin, -cos) SA (eq. 5-8), entry by entry of SL, SA."""
+        L, c, s = trig
+        (lr, lc, ls), (ar, ac, sa) = self._selector_entries
+        dvx, dvy = np.zeros((2, self.M) + c.shape)
+        if c.ndim == 1:
+            dvx[lc, lr], dvy[lc, lr] = c[lr] * ls, s[lr] * ls
+            dvx[ac, ar] -= (L * s)[ar] * sa
+            dvy[ac, ar] += (L * c)[ar] * sa
+        else:                      # (the states' axis between phi_m and the elements)
+            dvx[lc, :, lr], dvy[lc, :, lr] = (c[:, lr] * ls).T, (s[:, lr] * ls).T
+            dvx[ac, :, ar] -= ((L * s)[:, ar] * sa).T
+            dvy[ac, :, ar] += ((L * c)[:, ar] * sa).T
         return dvx, dvy
 
     # -- loops (eq. 1-12) ----------------------------------------------------------------
+    def _per_loop(self, rows):
+        """(..., 2 nl): the sums of element rows x and y (2, ..., nel) along each loop, x
+        then y of every loop."""
+        out = _sum_rows(self.C, rows)                # (..., nl, 2)
+        return out.reshape(out.shape[:-2] + (2 * self.nl,))
+
     def loop_residual(self, q):
         """(2 nl,): for each loop its x sum then its y sum (f1k, f2k)."""
-        v = _apply(self.C, self.element_vectors(q))          # x, y per loop
-        return v.reshape(v.shape[:-2] + (2 * self.nl,))
+        L, c, s = self.trig(q)
+        return self._per_loop(np.array([L * c, L * s]))
 
     def loop_jacobian(self, q):
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
@@ -450,23 +489,24 @@ class Geometry:
 
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
-        trig = self.trig(q)
-        dvx, dvy = self.element_jacobians(q, trig)
-        J = np.stack([_apply(self.C, dvx), _apply(self.C, dvy)], axis=-2)  # x, y of each loop
-        J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
-        F = _apply(self.C, self.element_vectors(q, trig))
-        return F.reshape(F.shape[:-2] + (2 * self.nl,)), J
+        trig = L, c, s = self.trig(q)
+        M = self.M
+        rows = np.concatenate([np.array(self._jacobian_rows(trig)).reshape((2 * M,) + c.shape),
+                               [L * c, L * s]])
+        sums = _sum_rows(self.C, rows)               # (..., nl, 2 M + 2): one product
+        J = sums[..., :2 * M].reshape(sums.shape[:-2] + (2 * self.nl, M))  # x, y of each loop
+        F = sums[..., 2 * M:].reshape(sums.shape[:-2] + (2 * self.nl,))
+        return F, J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
-        _, _, vdd0 = self.element_derivatives(q, qd, np.zeros_like(q))
-        r = _apply(self.C, vdd0)                             # x, y per loop
-        return r.reshape(r.shape[:-2] + (2 * self.nl,))
+        return self._per_loop(self._element_rows(q, qd, np.zeros_like(q))[4:6])
 
     # -- joints --------------------------------------------------------------------------
     def joint_positions(self, q):
         """(nj, 2): every joint's x, y from its element path."""
-        return _apply(self.P, self.element_vectors(q))
+        L, c, s = self.trig(q)
+        return _sum_rows(self.P, np.array([L * c, L * s]))
 
     def joint_kinematics(self, q, qd, qdd, joints=None):
         """Joint positions, velocities and accelerations, each (nj, 2), read-only;
@@ -483,7 +523,7 @@ class Geometry:
             if last is not None and last[0] == key:
                 return last[1]
         # (nj, 6): one product
-        x = _apply(self.P, self.element_terms(q, qd, qdd)) if joints is None else joints
+        x = _sum_rows(self.P, self._element_rows(q, qd, qdd)) if joints is None else joints
         if key is not None:
             x.setflags(write=False)      # the views below are read-only too
         out = (x[..., 0:2], x[..., 2:4], x[..., 4:6])
@@ -493,5 +533,5 @@ class Geometry:
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
-        dvx, dvy = self.element_jacobians(q)
-        return _apply(self.P, dvx), _apply(self.P, dvy)
+        dvx, dvy = self._jacobian_rows(self.trig(q))
+        return _sum_rows(self.P, dvx), _sum_rows(self.P, dvy)
