@@ -490,13 +490,10 @@ class Geometry:
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
         trig = L, c, s = self.trig(q)
-        M = self.M
-        rows = np.concatenate([np.array(self._jacobian_rows(trig)).reshape((2 * M,) + c.shape),
-                               [L * c, L * s]])
-        sums = _sum_rows(self.C, rows)               # (..., nl, 2 M + 2): one product
-        J = sums[..., :2 * M].reshape(sums.shape[:-2] + (2 * self.nl, M))  # x, y of each loop
-        F = sums[..., 2 * M:].reshape(sums.shape[:-2] + (2 * self.nl,))
-        return F, J
+        dvx, dvy = self._jacobian_rows(trig)
+        J = np.stack([_sum_rows(self.C, dvx), _sum_rows(self.C, dvy)], axis=-2)  # x, y of each loop
+        J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
+        return self._per_loop(np.array([L * c, L * s])), J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
