@@ -22,6 +22,7 @@ Index arrays are built once per model; nothing here loops over elements.
 from __future__ import annotations
 
 import functools
+import math
 from itertools import chain
 from operator import attrgetter
 
@@ -31,14 +32,14 @@ import scipy.sparse as sp
 
 DEG = np.pi / 180.0
 _DENSE_LIMIT = 250_000   # incidence matrices smaller than this many entries are dense
-_NORMAL = np.array([-1.0, 1.0])   # n = (-sin, cos) from e = (cos, sin) reversed
 
 
 def _pairs(x, y):
-    """(n, 2) with columns x and y (cheaper than np.column_stack for short vectors)."""
-    out = np.empty((x.size, 2))
-    out[:, 0] = x
-    out[:, 1] = y
+    """(..., n, 2) with x and y along the last axis (cheaper than np.stack for short
+    vectors)."""
+    out = np.empty(x.shape + (2,))
+    out[..., 0] = x
+    out[..., 1] = y
     return out
 
 
@@ -281,6 +282,31 @@ class GeometryIndex:
         return read_only(_incidence(self._paths, self.element_rows, self.nj, self.nel))
 
 
+def dense(m):
+    """``m`` as a dense array (a scipy.sparse matrix converted, a dense one as it is)."""
+    return m.toarray() if sp.issparse(m) else m
+
+
+def _along(x, S):
+    """S (rows, n) applied along the last axis of x: (n,) -> (rows,), and (..., n) ->
+    (..., rows) in one product for any leading axes (K states, their rates); S dense
+    or sparse."""
+    if x.ndim == 1:
+        return np.asarray(S @ x)
+    if x.ndim == 2:
+        return np.asarray(x @ S.T)
+    y = np.asarray(x.reshape(math.prod(x.shape[:-1]), x.shape[-1]) @ S.T)
+    return y.reshape(x.shape[:-1] + (S.shape[0],))
+
+
+def _sum_rows(S, rows):
+    """S (r, nel) times element rows: (w, nel) -> (r, w) (as S @ rows.T), and (w, K,
+    nel) -> (K, r, w) for K states (one product along the rows)."""
+    if rows.ndim == 2:
+        return np.asarray(S @ np.ascontiguousarray(rows.T))
+    return np.moveaxis(_along(rows, S), 0, -1)
+
+
 def read_only(*values):
     """Make the numpy arrays in ``values`` (dense or sparse, also inside tuples)
     read-only: a topology's parts are shared, no run may change them.  Returns the
@@ -321,23 +347,27 @@ class Geometry:
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         return self.index.P
 
-    # -- element terms -----------------------------------------------------------------
+    # -- element terms: of one state, q (M,), or of K states at once, q (K, M) ----------
+    # (every term below has both forms, the K-state one the same formulas over rows; the
+    # elements are the last axis of the work arrays, so each sum over elements is one
+    # product and each formula one operation over all states)
     def lengths_angles(self, q):
-        """Element lengths L (nel,) and orientations theta (nel,) in radians."""
+        """Element lengths L (nel,) and orientations theta (nel,) in radians ((K, nel)
+        each for K states)."""
         q = np.asarray(q, dtype=float)
-        return self.cl + self.SL @ q, self.alc + self.SA @ q
+        return self.cl + _along(q, self.SL), self.alc + _along(q, self.SA)
 
     def freedom_angles(self, q):
         """Orientations (radians) of the freedom axes at the initial and terminal ends."""
         q = np.asarray(q, dtype=float)
-        return self.gic + self.SGI @ q, self.gtc + self.SGT @ q
+        return self.gic + _along(q, self.SGI), self.gtc + _along(q, self.SGT)
 
     def slot_angles(self, q):
         """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
         ``freedoms.SLOTS``): x' at gamma, y' at gamma + 90 deg; a rotation slot carries
         its end's gamma."""
         gi, gt = self.freedom_angles(q)
-        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=1)
+        return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=-1)
 
     def element_vectors(self, q, trig=None):
         """The element vectors v (nel, 2); ``trig`` = :meth:`trig` (q) when known."""
@@ -353,46 +383,80 @@ class Geometry:
         """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
         :meth:`element_terms`."""
         out = self.element_terms(q, qd, qdd)
-        return out[:, 0:2], out[:, 2:4], (None if qdd is None else out[:, 4:6])
+        return out[..., 0:2], out[..., 2:4], (None if qdd is None else out[..., 4:6])
 
     def element_terms(self, q, qd, qdd=None):
         """(nel, 6) v, dv/dt, d2v/dt2 side by side (x, y of each; (nel, 4) without qdd):
-        one array, so that the joints' sums of all three are one product.
+        :meth:`_element_rows` transposed."""
+        rows = self._element_rows(q, qd, qdd)
+        return np.ascontiguousarray(rows.T if rows.ndim == 2 else np.moveaxis(rows, 0, -1))
+
+    def _element_rows(self, q, qd, qdd=None):
+        """(6, nel): the rows vx, vy, dvx/dt, dvy/dt, d2vx/dt2, d2vy/dt2 ((4, nel) without
+        qdd; (6, K, nel) for K states: every row contiguous).
 
         Each is ``a e + b n`` (e = (cos, sin), n = (-sin, cos)) with (a, b) = (L, 0),
         (Ld, L thd), (Ldd - L thd^2, L thdd + 2 Ld thd): formed for all three at once."""
         # the rates of all three in one product each (SL, SA have one entry a row at
-        # most, so each column is exactly SL @ q, SL @ qd, ...)
-        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float).T
-        a, b = self.SL @ x, self.SA @ x        # (nel, 2|3): L - cl, Ld, Ldd; th - alc, ...
-        a[:, 0] += self.cl
-        L, thd = a[:, 0], b[:, 1]
-        e = np.empty((self.nel, 2))
-        th = self.alc + b[:, 0]
-        np.cos(th, out=e[:, 0])
-        np.sin(th, out=e[:, 1])
-        n = e[:, ::-1] * _NORMAL
+        # most, so each row is exactly SL @ q, SL @ qd, ...)
+        x = np.array([q, qd] if qdd is None else [q, qd, qdd], dtype=float)
+        a, b = _along(x, self.SL), _along(x, self.SA)   # (2|3, nel): L - cl, Ld, Ldd; ...
+        a[0] += self.cl
+        L, thd = a[0], b[1]
+        th = self.alc + b[0]
+        c, s = np.cos(th), np.sin(th)
         if qdd is not None:
-            a[:, 2] -= L * thd * thd
-            b[:, 2] *= L
-            b[:, 2] += 2.0 * a[:, 1] * thd
-        b[:, 1] *= L
-        b[:, 0] = 0.0
-        out = a[:, :, None] * e[:, None, :] + b[:, :, None] * n[:, None, :]
-        return out.reshape(self.nel, 2 * x.shape[1])
+            a[2] -= L * thd * thd
+            b[2] *= L
+            b[2] += 2.0 * a[1] * thd
+        b[1] *= L
+        r = x.shape[0]
+        out = np.empty((2 * r,) + th.shape)
+        out[0], out[1] = a[0] * c, a[0] * s
+        for j in range(1, r):
+            out[2 * j] = a[j] * c - b[j] * s
+            out[2 * j + 1] = a[j] * s + b[j] * c
+        return out
 
     def element_jacobians(self, q, trig=None):
-        """d vx/d phi and d vy/d phi, each (nel, M) (dense)."""
-        L, c, s = self.trig(q) if trig is None else trig
-        SL, SA = self._dense(self.SL), self._dense(self.SA)
-        dvx = c[:, None] * SL - (L * s)[:, None] * SA
-        dvy = s[:, None] * SL + (L * c)[:, None] * SA
+        """d vx/d phi and d vy/d phi, each (nel, M) (dense; views of
+        :meth:`_jacobian_rows`)."""
+        dvx, dvy = self._jacobian_rows(self.trig(q) if trig is None else trig)
+        return np.moveaxis(dvx, 0, -1), np.moveaxis(dvy, 0, -1)
+
+    @functools.cached_property
+    def _selector_entries(self):
+        """(rows, cols, signs) of SL and of SA as arrays (one entry a row at most)."""
+        return tuple((np.asarray(r, np.intp), np.asarray(c, np.intp), np.asarray(v, float))
+                     for r, c, v in (self.SL_entries, self.SA_entries))
+
+    def _jacobian_rows(self, trig):
+        """(dvx, dvy), each (M, nel) ((M, K, nel) for K states): dv/dphi_m of every
+        element, (cos, sin) SL - L (sin, -cos) SA (eq. 5-8), entry by entry of SL, SA."""
+        L, c, s = trig
+        (lr, lc, ls), (ar, ac, sa) = self._selector_entries
+        dvx, dvy = np.zeros((2, self.M) + c.shape)
+        if c.ndim == 1:
+            dvx[lc, lr], dvy[lc, lr] = c[lr] * ls, s[lr] * ls
+            dvx[ac, ar] -= (L * s)[ar] * sa
+            dvy[ac, ar] += (L * c)[ar] * sa
+        else:                      # (the states' axis between phi_m and the elements)
+            dvx[lc, :, lr], dvy[lc, :, lr] = (c[:, lr] * ls).T, (s[:, lr] * ls).T
+            dvx[ac, :, ar] -= ((L * s)[:, ar] * sa).T
+            dvy[ac, :, ar] += ((L * c)[:, ar] * sa).T
         return dvx, dvy
 
     # -- loops (eq. 1-12) ----------------------------------------------------------------
+    def _per_loop(self, rows):
+        """(..., 2 nl): the sums of element rows x and y (2, ..., nel) along each loop, x
+        then y of every loop."""
+        out = _sum_rows(self.C, rows)                # (..., nl, 2)
+        return out.reshape(out.shape[:-2] + (2 * self.nl,))
+
     def loop_residual(self, q):
         """(2 nl,): for each loop its x sum then its y sum (f1k, f2k)."""
-        return np.asarray(self.C @ self.element_vectors(q)).ravel()   # x, y per loop
+        L, c, s = self.trig(q)
+        return self._per_loop(np.array([L * c, L * s]))
 
     def loop_jacobian(self, q):
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
@@ -400,32 +464,29 @@ class Geometry:
 
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
-        trig = self.trig(q)
-        dvx, dvy = self.element_jacobians(q, trig)
-        J = np.empty((self.nl, 2, self.M))      # rows x, y of each loop
-        J[:, 0] = self.C @ dvx
-        J[:, 1] = self.C @ dvy
-        J = J.reshape(2 * self.nl, self.M)
-        return np.asarray(self.C @ self.element_vectors(q, trig)).ravel(), J
+        trig = L, c, s = self.trig(q)
+        dvx, dvy = self._jacobian_rows(trig)
+        J = np.stack([_sum_rows(self.C, dvx), _sum_rows(self.C, dvy)], axis=-2)  # x, y of each loop
+        J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
+        return self._per_loop(np.array([L * c, L * s])), J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
-        zero = np.zeros(self.M)
-        _, _, vdd0 = self.element_derivatives(q, qd, zero)
-        return np.asarray(self.C @ vdd0).ravel()             # x, y per loop
+        return self._per_loop(self._element_rows(q, qd, np.zeros_like(q))[4:6])
 
     # -- joints --------------------------------------------------------------------------
     def joint_positions(self, q):
         """(nj, 2): every joint's x, y from its element path."""
-        return np.asarray(self.P @ self.element_vectors(q))
+        L, c, s = self.trig(q)
+        return _sum_rows(self.P, np.array([L * c, L * s]))
 
     def joint_kinematics(self, q, qd, qdd, joints=None):
         """Joint positions, velocities and accelerations, each (nj, 2), read-only;
         ``joints``: P @ :meth:`element_terms` (q, qd, qdd), (nj, 6), when the caller has
         it (the compiled rows).
 
-        The last state's are kept: an output row asks twice at one state (the structure's
-        inertia loads, then the row itself)."""
+        The last single state's are kept: an output row asks twice at one state (the
+        structure's inertia loads, then the row itself)."""
         key = None
         if type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray \
                 and q.ndim == 1:
@@ -434,19 +495,15 @@ class Geometry:
             if last is not None and last[0] == key:
                 return last[1]
         # (nj, 6): one product
-        x = np.asarray(self.P @ self.element_terms(q, qd, qdd)) if joints is None else joints
+        x = _sum_rows(self.P, self._element_rows(q, qd, qdd)) if joints is None else joints
         if key is not None:
             x.setflags(write=False)      # the views below are read-only too
-        out = (x[:, 0:2], x[:, 2:4], x[:, 4:6])
+        out = (x[..., 0:2], x[..., 2:4], x[..., 4:6])
         if key is not None:
             self._last_joints = (key, out)
         return out
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
-        dvx, dvy = self.element_jacobians(q)
-        return np.asarray(self.P @ dvx), np.asarray(self.P @ dvy)
-
-    @staticmethod
-    def _dense(m):
-        return m.toarray() if sp.issparse(m) else m
+        dvx, dvy = self._jacobian_rows(self.trig(q))
+        return _sum_rows(self.P, dvx), _sum_rows(self.P, dvy)
