@@ -99,7 +99,8 @@ def snapshot(model: Model) -> Model:
                                      _records(model.joints))
     m.variable_masses, m.primaries = _records(model.variable_masses), _records(model.primaries)
     m.estimates = list(model.estimates)
-    m.settings = copy.deepcopy(model.settings)
+    m.settings = _copied(model.settings)
+    m.settings.gui = copy.deepcopy(model.settings.gui)   # (the window layout: nested)
     m.locations = copy.copy(model.locations)   # (a deck's are immutable: shared)
     return m
 

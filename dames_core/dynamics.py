@@ -157,9 +157,6 @@ class EquationsOfMotion:
     #: R^T diag(I) R of constant inertias
     _rot = property(lambda self: self._constant_part(
         "rot", lambda: self.masses.rotation_inertia(self.masses.I0)))
-    #: the weight of the mass beyond each element, -i g m @ P (complex x + i y)
-    _weight = property(lambda self: self._constant_part(
-        "weight", lambda: -1j * self.gravity * (self.masses.m0 @ self.P)))
 
     def _selector_pair(self):
         """(SL, SA) as :class:`_Selector` (the compiled path reads Geometry's entries)."""
@@ -264,32 +261,18 @@ class EquationsOfMotion:
         return q, qd, qdd0, B
 
     def free_accelerations(self, t, y_q, y_qd):
-        """(qdd_p, power of usl and fpc) of a model whose coordinates are all primary.
-
-        The same equations as :meth:`evaluate` with B a permutation and qdd0 = 0, without
-        Newton, B products or the joint Jacobians.  Per element, in complex form
-        (x + i y, e = exp(i th)): the load carried is ``F = -i g mP - W vdd0`` (the
-        weight of the mass ``mP = m @ P`` beyond it, less the inertia of qdd_p = 0,
-        vdd0 = (-L thd^2 + 2i Ld thd) e), and its work along dL and L dth is
-        ``Re(conj(e) F)`` and ``L Im(conj(e) F)`` (docs/theory.md, "Performance").
-        """
+        """(qdd_p, power of usl and fpc) of a model whose coordinates are all primary:
+        :meth:`evaluate`'s reduced equations with no constraint to solve (B selects the
+        primaries, qdd0 = 0), without Newton and without a DynState."""
         if self.identity:
-            q, qd = y_q, y_qd
+            q, qd = np.array(y_q, float), np.array(y_qd, float)
         else:
             q, qd = np.zeros(self.M), np.zeros(self.M)
             q[self.primary], qd[self.primary] = y_q, y_qd
-        L, th = self.geom.lengths_angles(q)
-        Ld, thd = self.geom.SL @ qd, self.geom.SA @ qd
-        e = np.exp(1j * th)
-        vdd0 = thd * (2j * Ld - L * thd) * e
-        # W (real) on the (x, y) pairs: a view, no complex copy of W
-        u = (self._W @ vdd0.view(float).reshape(-1, 2)).view(complex).ravel()
-        z = e.conj() * (self._weight - u)
-        applied = self._user_parts(t, q, qd)
-        rhs = self._spread(z.real, L * z.imag) + applied
-        Mq = self.mass_matrix(q, (L, e.real, e.imag))
-        qdd_p = self._cholesky_solve(t, Mq if self.identity else Mq[self._pp],
-                                     rhs if self.identity else rhs[self.primary])
+        parts = self.forces.load_parts(t, q, qd.copy())
+        applied = parts["loads"] + parts["drives"]
+        f0 = self.inertial_force(q, qd, np.zeros(self.M))
+        qdd_p, _ = self.reduced_accelerations(t, q, None, parts["weights"] + applied - f0)
         return qdd_p, float(applied @ qd)
 
     def fixed_user_parts(self, t, q):
@@ -359,11 +342,13 @@ class EquationsOfMotion:
                         float((parts["loads"] + parts["drives"]) @ qd), p_cons)
 
     def reduced_accelerations(self, t, q, B, rhs) -> np.ndarray:
-        """(qdd_p, Mq): (B^T Mq B) qdd_p = B^T rhs by Cholesky; a primary without inertia
-        fails with the coordinates that carry none."""
+        """(qdd_p, Mq): (B^T Mq B) qdd_p = B^T rhs by Cholesky (every coordinate primary:
+        B selects them, and may be None); a primary without inertia fails with the
+        coordinates that carry none."""
         Mq = self.mass_matrix(q)
-        Mr = Mq[self._pp] if self._all_primary else B.T @ Mq @ B
-        return self._cholesky_solve(t, Mr, B.T @ rhs), Mq
+        if self._all_primary:
+            return self._cholesky_solve(t, Mq[self._pp], rhs[self.primary]), Mq
+        return self._cholesky_solve(t, B.T @ Mq @ B, B.T @ rhs), Mq
 
     def _cholesky_solve(self, t, Mr, b):
         """Mr x = b by Cholesky; a primary without inertia fails with its coordinates."""
