@@ -245,7 +245,8 @@ def test_syntax_errors_say_what_was_expected(text, words):
     ("tc(1)=__import__('os')", "'_'"), ("tc(1)=ti.real", "'.'"),
     ("tc(1)=a.b", "'.'"), ('tc(1)="x"', "no strings"), ("tc(1)='x'", "no strings"),
     ("tc(1)=lambda", "unknown name 'lambda'"), ("tc(1)=eval(1)", "unknown name 'eval'"),
-    ("exec=1", "unknown name 'exec'"), ("tc(1)=ti[1]", "round brackets"),
+    ("exec(1)=1", "unknown name 'exec'"), ("tc(1)=exec", "unknown name 'exec'"),
+    ("tc(1)=ti[1]", "round brackets"),
     ("tc(1)=2^3", "power(x,y)"), ("tc(1)=1 # x", "section directive"),
     ("#usload", "is its #end missing"), ("tc(1)=open(1)", "unknown name 'open'"),
 ])

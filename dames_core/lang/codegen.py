@@ -10,7 +10,8 @@ the *checked* one runs again on the same inputs: every division, function,
 index and assignment is guarded there and names its line, column and values.
 
 Labels stand only at the top level of a section, so ``goto`` becomes a block
-dispatch loop around structured code: ``_b = k; continue``.
+dispatch loop around structured code: ``_b = k; continue``.  A local variable ``r``
+is the Python local ``_l_r`` (the parser proved it assigned before every read).
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from ..errors import EvaluationError, LanguageError
 from .names import VARIABLES
-from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary, \
+from .parser import Assign, Bin, Call, Goto, If, Label, Local, Num, Ref, Return, Unary, \
     parse_section, refs, walk
 
 #: the most gotos one evaluation may execute before it counts as an endless loop
@@ -52,6 +53,8 @@ def _domain(name, args) -> str:
         return f"power({a}): cannot raise {args[0]!r} to the power {args[1]!r}"
     if name == "exp":
         return f"exp({a}): the result is too large"
+    if name == "mod" and args[1] == 0:
+        return f"mod({a}): the divisor is zero"
     return f"{name}({a}) is not defined"
 
 
@@ -59,9 +62,33 @@ def _sqr(x):
     return x * x
 
 
+# min, max and sign pass a NaN on (as numpy's do), so the finiteness test still sees it
+def _min(a, b):
+    return a if a <= b else b if b < a else a + b
+
+
+def _max(a, b):
+    return a if a >= b else b if b > a else a + b
+
+
+def _sign(x):
+    return 1.0 if x > 0 else -1.0 if x < 0 else x * 0.0
+
+
+def _floor(x):
+    return float(math.floor(x))      # a float, as numpy's (math.floor gives an int)
+
+
+def _mod(a, b):
+    """a - b*floor(a/b), the sign of b (Python's %, numpy.mod; Fortran's MODULO)."""
+    return a % b
+
+
 _FAST = {"cos": math.cos, "sin": math.sin, "tan": math.tan, "acos": math.acos,
          "asin": math.asin, "atan": math.atan, "power": math.pow, "log": math.log,
-         "sqr": _sqr, "sqrt": math.sqrt, "exp": math.exp, "abs": abs}
+         "sqr": _sqr, "sqrt": math.sqrt, "exp": math.exp, "abs": abs,
+         "atan2": math.atan2, "hypot": math.hypot, "min": _min, "max": _max,
+         "sign": _sign, "mod": _mod, "floor": _floor}
 
 
 def _checked(name, fn):
@@ -111,7 +138,9 @@ _FAST_BOUND = ", ".join(f"_f_{n}=_f_{n}" for n in _FAST)
 #: numpy's counterparts of _FAST: the fast function run on arrays of states
 _ARRAY = {"_f_cos": np.cos, "_f_sin": np.sin, "_f_tan": np.tan, "_f_acos": np.arccos,
           "_f_asin": np.arcsin, "_f_atan": np.arctan, "_f_power": np.power, "_f_log": np.log,
-          "_f_sqr": np.square, "_f_sqrt": np.sqrt, "_f_exp": np.exp, "_f_abs": np.abs}
+          "_f_sqr": np.square, "_f_sqrt": np.sqrt, "_f_exp": np.exp, "_f_abs": np.abs,
+          "_f_atan2": np.arctan2, "_f_hypot": np.hypot, "_f_min": np.minimum,
+          "_f_max": np.maximum, "_f_sign": np.sign, "_f_mod": np.mod, "_f_floor": np.floor}
 
 
 class _Emitter:
@@ -137,6 +166,8 @@ class _Emitter:
             return _const(n.value)
         if isinstance(n, Ref):
             return _const(math.pi) if n.name == "pi" else (self.read(n), _ATOM, None)
+        if isinstance(n, Local):
+            return f"_l_{n.name}", _ATOM, None
         if isinstance(n, Unary):
             s, p, v = self._expr(n.operand)
             if v is not None:
@@ -222,7 +253,9 @@ class _Emitter:
             t = s.target
             if self.checked:
                 value = f"_chk({value}, {self.loc(s, f'the value of {t.name}')})"
-            if t.name in ("ti", "tiv"):
+            if isinstance(t, Local):
+                self.emit(f"_l_{t.name} = {value}", depth, s)
+            elif t.name in ("ti", "tiv"):
                 self.emit(f"_{t.name}[{_zero_based(self.index(t))}] = {value}", depth, s)
             elif t.index:
                 self.emit(f"_a_{t.name}[{self.index(t)}] = {value}", depth, s)

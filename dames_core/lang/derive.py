@@ -9,11 +9,17 @@ join the same way.  A backward goto (a loop) stops the derivation, and so do an
 index that depends on the state, counts ntc/nsc that depend on a branch, and
 constraints that use tiv or tia: the caller then keeps the hand-written entries.
 
+A local variable holds its expression in the state like any other name, so reading
+it substitutes that expression.  min, max and sign are ``Piecewise`` and floor a
+:class:`Floor` whose derivative is 0 (mod(a, b) = a - b*floor(a/b)): all derived
+branch-wise, as abs is (its derivative is sign).
+
 The results are compiled with ``sympy.lambdify`` (plain ``math``, no ``cse`` so
 that an untaken branch is never evaluated).
 """
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from dataclasses import dataclass
 
@@ -21,7 +27,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import EvaluationError
-from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary
+from .parser import Assign, Bin, Call, Goto, If, Label, Local, Num, Ref, Return, Unary
 
 T = sp.Symbol("t", real=True)
 
@@ -42,9 +48,31 @@ def _acc(j):
     return sp.Symbol(f"phidd{j}", real=True)
 
 
+class Floor(sp.floor):
+    """floor(x) derived branch-wise: its derivative is 0 (sympy leaves floor's unevaluated).
+    Lambdified through ``_LAMBDIFY`` (the printers know the name ``floor`` only)."""
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
+
+
+def _mod(a, b):
+    """mod(a, b) = a - b*floor(a/b) (the sign of b, as codegen's): d/da 1, d/db -floor(a/b)."""
+    return a - b * Floor(a / b)
+
+
 _FUNCS = {"cos": sp.cos, "sin": sp.sin, "tan": sp.tan, "acos": sp.acos, "asin": sp.asin,
           "atan": sp.atan, "power": lambda x, y: x ** y, "log": sp.log,
-          "sqr": lambda x: x ** 2, "sqrt": sp.sqrt, "exp": sp.exp, "abs": sp.Abs}
+          "sqr": lambda x: x ** 2, "sqrt": sp.sqrt, "exp": sp.exp, "abs": sp.Abs,
+          "atan2": sp.atan2, "hypot": lambda x, y: sp.sqrt(x ** 2 + y ** 2),
+          # at a tie the first argument's branch: its derivative is the one taken
+          "min": lambda a, b: sp.Piecewise((a, a <= b), (b, True)),
+          "max": lambda a, b: sp.Piecewise((a, a >= b), (b, True)),
+          "sign": lambda x: sp.Piecewise((1, x > 0), (-1, x < 0), (0, True)),
+          "floor": Floor, "mod": _mod}
+#: lambdify's modules: Floor as a float (math.floor gives an int), then math or numpy
+_LAMBDIFY = {"math": [{"Floor": lambda x: float(math.floor(x))}, "math"],
+             "numpy": [{"Floor": np.floor}, "numpy"]}
 _REL = {"=": sp.Eq, "<>": sp.Ne, "<": sp.Lt, ">": sp.Gt, "<=": sp.Le, ">=": sp.Ge}
 _ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
           "/": lambda a, b: a / b}
@@ -105,6 +133,8 @@ class _Executor:
                 return sp.Integer(self.nst)
             key = (n.name, self.indices(n, env))
             return env.get(key, _default(key))
+        if isinstance(n, Local):
+            return env[(n.name, ())]      # assigned on every path here (the parser's proof)
         if isinstance(n, Unary):
             v = self.value(n.operand, env)
             return -v if n.op == "-" else v
@@ -134,8 +164,9 @@ class _Executor:
             if st is None:
                 return None   # unreachable after a goto or return
             if isinstance(s, Assign):
-                st.env[(s.target.name, self.indices(s.target, st.env))] = \
-                    self.value(s.expr, st.env)
+                t = s.target
+                key = (t.name, ()) if isinstance(t, Local) else (t.name, self.indices(t, st.env))
+                st.env[key] = self.value(s.expr, st.env)
             elif isinstance(s, If):
                 st = self.branch(s, st, block)
             elif isinstance(s, Goto):
@@ -238,7 +269,8 @@ class Derivatives:
         the (n, M) matrix row by row and then the n-vector, so one numpy call shapes both."""
         n, M = self.ntc + self.nsc, self.M
         flat, names = self._flat[names3] = self._layout(names3)
-        fn = sp.lambdify(_ARGS(M), flat, modules="math", cse=False) if any(flat) else None
+        fn = sp.lambdify(_ARGS(M), flat, modules=_LAMBDIFY["math"], cse=False) \
+            if any(flat) else None
 
         def evaluate(t, q, qd):
             if fn is None:
@@ -277,8 +309,8 @@ class Derivatives:
         if names3 not in self._batch:
             flat, _ = self._flat[names3]
             at = [k for k, ex in enumerate(flat) if ex != 0]
-            fn = sp.lambdify(_ARGS(M), [flat[k] for k in at], modules="numpy", cse=False) \
-                if at else None
+            fn = sp.lambdify(_ARGS(M), [flat[k] for k in at], modules=_LAMBDIFY["numpy"],
+                             cse=False) if at else None
             self._batch[names3] = (at, fn)
         at, fn = self._batch[names3]
         K = Q.shape[0]
@@ -303,9 +335,13 @@ def _entry_name(name, key) -> str:
 
 def _put(ex, name, dname, key, d, M):
     """Store a partial and its total time derivative, leaving zeros out."""
+    if d.has(sp.Derivative):      # one that sympy left unevaluated cannot be compiled
+        raise DerivationUnavailable(f"sympy cannot differentiate {_entry_name(name, key)}")
     if d != 0:
         ex[name][key] = d
         dd = _ddt(d, M)
+        if dd.has(sp.Derivative):
+            raise DerivationUnavailable(f"sympy cannot differentiate {_entry_name(name, key)}")
         if dd != 0:
             ex[dname][key] = dd
 

@@ -14,11 +14,24 @@ SECTIONS = ("uscons", "usload", "drive")
 #: statement words; they cannot be used as variables
 KEYWORDS = ("if", "else", "endif", "goto", "return")
 
-#: function name -> number of arguments
-FUNCTIONS = {
-    "cos": 1, "sin": 1, "tan": 1, "acos": 1, "asin": 1, "atan": 1,
-    "power": 2, "log": 1, "sqr": 1, "sqrt": 1, "exp": 1, "abs": 1,
+#: function name -> (its call as the user writes it, what it gives); the number of
+#: arguments is that of the call (FUNCTIONS).  docs/language.md and the editor show these.
+FUNCTION_HELP = {
+    "cos": ("cos(x)", "cosine (x in radians)"), "sin": ("sin(x)", "sine"),
+    "tan": ("tan(x)", "tangent"), "acos": ("acos(x)", "arc cosine, 0..pi"),
+    "asin": ("asin(x)", "arc sine, -pi/2..pi/2"), "atan": ("atan(x)", "arc tangent"),
+    "power": ("power(x,y)", "x to the power y"), "log": ("log(x)", "natural logarithm"),
+    "sqr": ("sqr(x)", "x*x"), "sqrt": ("sqrt(x)", "square root"),
+    "exp": ("exp(x)", "e to the power x"), "abs": ("abs(x)", "absolute value"),
+    "atan2": ("atan2(y,x)", "the angle of the point (x, y), -pi..pi"),
+    "hypot": ("hypot(x,y)", "sqrt(x*x + y*y)"),
+    "min": ("min(a,b)", "the smaller of a and b"), "max": ("max(a,b)", "the larger of a and b"),
+    "sign": ("sign(x)", "1 if x > 0, -1 if x < 0, 0 if x = 0"),
+    "mod": ("mod(a,b)", "a - b*floor(a/b): the sign of b, as Python's %"),
+    "floor": ("floor(x)", "the largest whole number <= x"),
 }
+#: function name -> number of arguments
+FUNCTIONS = {name: call.count(",") + 1 for name, (call, _) in FUNCTION_HELP.items()}
 
 
 @dataclass(frozen=True)
@@ -58,6 +71,19 @@ VARIABLES = {v.name: v for v in (
     Var("fpc", 1, "output", ("drive",), "driving load of primary coordinate i"),
 )}
 
+#: every name a local variable may not take (docs/language.md, "Local variables")
+RESERVED = frozenset(VARIABLES) | frozenset(FUNCTIONS) | frozenset(KEYWORDS)
+
+
+def reserved_as(name: str) -> str:
+    """What a reserved name is, for the error that refuses it as a local variable."""
+    if name in KEYWORDS:
+        return "a statement word"
+    if name in FUNCTIONS:
+        return "a function"
+    return f"a DAMES variable ({VARIABLES[name].meaning})"
+
+
 #: the outputs each section may write (inputs ti/tiv aside)
 SECTION_OUTPUTS = {s: tuple(n for n, v in VARIABLES.items()
                             if v.kind == "output" and s in v.writable_in) for s in SECTIONS}
@@ -68,10 +94,17 @@ def readable_in(var: Var, section: str) -> bool:
     return var.kind == "input" or section in var.writable_in
 
 
-def suggestion(name: str, section: str) -> str:
-    """' (did you mean ...?)' for a misspelt name, or ''."""
-    pool = [n for n, v in VARIABLES.items() if readable_in(v, section)]
-    pool += list(FUNCTIONS) + list(KEYWORDS)
+def suggestion(name: str, section: str, indexed: bool = False, local=()) -> str:
+    """' (did you mean ...?)' for a misspelt name, or ''.
+
+    ``indexed``: the name is followed by '(', so a function or an array is meant (only
+    those are offered); else any name is, the section's ``local`` names too.
+    """
+    pool = [n for n, v in VARIABLES.items() if readable_in(v, section)
+            and (v.rank > 0 or not indexed)]
+    pool += list(FUNCTIONS)
+    if not indexed:
+        pool += list(KEYWORDS) + [n for n in local if n != name]
     close = difflib.get_close_matches(name, pool, n=2, cutoff=0.6)
     if not close:
         return ""

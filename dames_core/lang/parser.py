@@ -5,16 +5,23 @@ name is resolved and type-checked here (numbers versus conditions, index
 counts, who may write what), so later stages only see correct trees.  Errors
 are collected, one per bad line, so a user sees all of them at once.
 
+A name that is not reserved (names.RESERVED) is a local variable of its section
+(``Local``).  After the parse, :func:`_check_locals` proves that every local is
+assigned on every path (through if/else, goto and return) before it is read, so
+the code generator and the derivation may read a local without a default.
+
 Precedence, loosest first:  ``|``,  ``&``,  comparisons (``= <> < > <= >=``,
 not chainable),  ``+ -``,  ``* /``,  unary ``- +``,  ``( )`` / calls.
 """
 from __future__ import annotations
 
+from collections import defaultdict
 from dataclasses import dataclass, field
 
 from ..errors import LanguageError
 from .lexer import Token, section_lines, tokenize_line
-from .names import FUNCTIONS, KEYWORDS, VARIABLES, readable_in, suggestion
+from .names import (FUNCTION_HELP, FUNCTIONS, KEYWORDS, RESERVED, VARIABLES, readable_in,
+                    reserved_as, suggestion)
 
 #: deepest nesting of brackets, calls and unary signs in one expression
 MAX_NESTING = 40
@@ -41,6 +48,15 @@ class Ref:
     """A variable: ``tm``, ``ti(2)``, ``ptc(i, j)``."""
     name: str
     index: tuple
+    line: int
+    col: int
+    depth: int = 1
+
+
+@dataclass(slots=True)
+class Local:
+    """A local variable of the section: ``r`` (no index; any name that is not reserved)."""
+    name: str
     line: int
     col: int
     depth: int = 1
@@ -77,7 +93,7 @@ class Bin:
 
 @dataclass(slots=True)
 class Assign:
-    target: Ref
+    target: object     # Ref or Local
     expr: object
     line: int
     col: int
@@ -120,6 +136,7 @@ class Section:
     labels: dict = field(default_factory=dict)     # label -> Label
     written: set = field(default_factory=set)      # names assigned somewhere
     first_write: dict = field(default_factory=dict)  # name -> (line, col) of its first write
+    locals: dict = field(default_factory=dict)     # local name -> (line, col), first in text
 
 
 def is_condition(node) -> bool:
@@ -268,25 +285,44 @@ class _Line:
         name = t.text
         if name in FUNCTIONS:
             if not self.at("("):
-                raise self.error(f"{name} is a function: write {name}(x)", t)
+                raise self.error(f"{name} is a function: write {name}"
+                                 f"{FUNCTION_HELP[name][0][len(name):]}", t)
             args = self._args(t, name)
             if len(args) != FUNCTIONS[name]:
                 want = FUNCTIONS[name]
                 raise self.error(f"{name} takes {want} argument{'s' * (want > 1)}, "
                                  f"got {len(args)}", t)
             return self._node(Call(name, args, t.line, t.col), *args)
+        if name in KEYWORDS:
+            raise self.error(f"'{name}' must begin its own line", t)
+        if name not in VARIABLES:
+            return self.local(t)
         return self.reference(t, writing=False)
+
+    def local(self, t):
+        """A local variable named by token ``t`` (not reserved): it takes no index."""
+        if self.at("("):
+            raise self.error(f"unknown name '{t.text}'"
+                             + (suggestion(t.text, self.section, indexed=True) or
+                                " (not a function or an indexed variable of the language; "
+                                "a local variable takes no index)"), t)
+        return Local(t.text, t.line, t.col)
 
     def reference(self, t, writing):
         """A variable named by token ``t``, its indices parsed and checked."""
         name, sec = t.text, self.section
-        var = VARIABLES.get(name)
-        if var is None:
-            if name in KEYWORDS:
-                raise self.error(f"'{name}' must begin its own line", t)
-            if name in FUNCTIONS:
-                raise self.error(f"{name} is a function, it cannot be assigned", t)
-            raise self.error(f"unknown name '{name}'{suggestion(name, sec)}", t)
+        var = VARIABLES[name]
+        try:
+            return self._reference(t, var, writing)
+        except LanguageError as e:
+            if self.toks[self.pos - 1] is t and not self.at("("):   # bare: meant as a local?
+                e = LanguageError(f"{e.message}; {name} is a reserved name, so it cannot be "
+                                  f"a local variable", section=sec, line=e.line,
+                                  column=e.column)
+            raise e from None
+
+    def _reference(self, t, var, writing):
+        name, sec = t.text, self.section
         if writing and sec not in var.writable_in:
             if var.kind == "input":
                 where = (" except in #" + ", #".join(var.writable_in)) if var.writable_in else ""
@@ -374,6 +410,7 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
     stack: list = []
     gotos = []
     after_else = False
+    broken = set()     # locals assigned on a line with an error: not reported as unassigned
 
     def block():
         if not stack:
@@ -387,6 +424,9 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
         kind = kinds[i]
         chained, after_else = after_else, False
         try:
+            if head.kind == "name" and head.text in KEYWORDS and toks[1].text == "=":
+                raise p.error(f"'{head.text}' is {reserved_as(head.text)}, a reserved name: "
+                              f"it cannot be a local variable", head)
             if kind == "if":
                 node = If(None, [], [], head.line, head.col)
                 block().append(node)
@@ -434,6 +474,8 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
                 block().append(stmt)
         except LanguageError as e:
             errors.append(e)
+            if head.kind == "name" and head.text not in RESERVED and toks[1].text == "=":
+                broken.add(head.text)
         except RecursionError:   # a deep stack already (e.g. called from a GUI callback)
             errors.append(LanguageError("the statement is nested too deeply", section=section,
                                         line=head.line, column=head.col))
@@ -446,6 +488,10 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
             errors.append(LanguageError(f"goto {g.label}: there is no label {g.label}: "
                                         f"(labels here: {have})", section=section,
                                         line=g.line, column=g.col))
+    try:
+        errors += _check_locals(sec, broken)
+    except RecursionError:   # ifs nested past the limit (reported above) on a deep stack
+        pass
     errors.sort(key=lambda e: (e.line or 0, e.column or 0))
     return sec, errors
 
@@ -490,12 +536,18 @@ def _statement(p: _Line, sec: Section):
     if t.text in KEYWORDS:
         raise p.error(f"'{t.text}' is misplaced here")
     p.next()
-    target = p.reference(t, writing=True)
+    if t.text in FUNCTIONS:
+        raise p.error(f"{t.text} is a function, a reserved name: it cannot be assigned or be "
+                      f"a local variable", t)
+    target = p.reference(t, writing=True) if t.text in VARIABLES else p.local(t)
     p.expect("=", "'=' (an assignment)")
     expr = p.number(f"the value assigned to {t.text}")
     p.expect_eol("the expression")
-    sec.written.add(target.name)
-    sec.first_write.setdefault(target.name, (t.line, t.col))
+    if isinstance(target, Local):
+        sec.locals.setdefault(target.name, (t.line, t.col))
+    else:
+        sec.written.add(target.name)
+        sec.first_write.setdefault(target.name, (t.line, t.col))
     return Assign(target, expr, t.line, t.col)
 
 
@@ -503,6 +555,136 @@ def _label(p: _Line, t: Token) -> int:
     if t.value != int(t.value) or "." in t.text or "e" in t.text.lower():
         raise p.error(f"a label is a whole number, got {t.text}", t)
     return int(t.value)
+
+
+# -- locals: assigned on every path before they are read ------------------------------------
+
+def local_reads(node):
+    """Every local variable read in an expression (indices included), left to right."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Local):
+            yield n
+        elif isinstance(n, Ref):
+            stack.extend(reversed(n.index))
+        elif isinstance(n, Unary):
+            stack.append(n.operand)
+        elif isinstance(n, Bin):
+            stack += [n.right, n.left]
+        elif isinstance(n, Call):
+            stack.extend(reversed(n.args))
+
+
+def _reads(s):
+    """The expressions statement ``s`` evaluates before it assigns (target indices first)."""
+    if isinstance(s, Assign):
+        return (*(s.target.index if isinstance(s.target, Ref) else ()), s.expr)
+    if isinstance(s, If):
+        return (s.cond,)
+    return ()
+
+
+def _check_locals(sec: Section, broken=frozenset()) -> list:
+    """The errors of locals read before they are assigned, one per name and line.
+
+    A must-be-assigned data flow over the section: the set of locals assigned on
+    *every* path to a point (the intersection where paths meet: after an if/else, at a
+    label reached by falling through and by gotos, backward ones included).  Code that
+    no path reaches is not checked for it.  Locals in ``broken`` (assigned on a line
+    with an error) count as assigned everywhere, so one mistake gives one error.
+    """
+    errors, seen = [], set()
+
+    def report(node, message):
+        if (node.name, node.line) not in seen:
+            seen.add((node.name, node.line))
+            errors.append(LanguageError(message, section=sec.name, line=node.line,
+                                        column=node.col))
+
+    # a local never assigned anywhere: a misspelling, or an unknown name (even unreached)
+    assigned = set(sec.locals) | set(broken)
+    read = set()
+    for s in walk(sec.body):
+        for e in _reads(s):
+            for r in local_reads(e):
+                read.add(r.name)
+                if r.name not in assigned:
+                    report(r, f"unknown name '{r.name}'" + (
+                        suggestion(r.name, sec.name, local=sec.locals) or
+                        f": it is not a DAMES name, and no local variable {r.name} is "
+                        f"assigned in #{sec.name}"))
+    # a local assigned and never read, named like a reserved name: a misspelt output
+    # (``ntcc = 1`` would otherwise leave ntc at 0 without a word)
+    for name, (line, col) in sec.locals.items():
+        near = "" if name in read else suggestion(name, sec.name)
+        if near:
+            errors.append(LanguageError(
+                f"{name} is assigned but never used{near}: a name that is not reserved is a "
+                f"local variable of #{sec.name}", section=sec.name, line=line, column=col))
+    if not sec.locals:
+        return errors
+
+    blocks = [[]]
+    block_of = {}
+    for s in sec.body:
+        if isinstance(s, Label):
+            block_of[s.label] = len(blocks)
+            blocks.append([])
+        else:
+            blocks[-1].append(s)
+    into = defaultdict(dict)    # block -> {the jump or fall-through into it: assigned set}
+    base = frozenset(broken)
+
+    def run(stmts, cur, check):
+        """The locals assigned after stmts from ``cur`` (None: no path gets there)."""
+        for s in stmts:
+            if cur is None:
+                return None
+            if check:
+                for e in _reads(s):
+                    for r in local_reads(e):
+                        if r.name in sec.locals and r.name not in cur:
+                            report(r, _unassigned(r, sec.locals[r.name]))
+            if isinstance(s, Assign):
+                if isinstance(s.target, Local):
+                    cur = cur | {s.target.name}
+            elif isinstance(s, If):
+                a, b = run(s.then, cur, check), run(s.orelse, cur, check)
+                cur = b if a is None else a if b is None else a & b
+            elif isinstance(s, Goto):
+                into[block_of[s.label]][id(s)] = cur
+                return None
+            elif isinstance(s, Return):
+                return None
+        return cur
+
+    def entry(k):
+        arriving = [v for v in into[k].values() if v is not None]
+        if k == 0:
+            return base
+        return frozenset.intersection(*arriving) if arriving else None
+
+    # iterate to the fixed point (the sets only shrink), then once more to report
+    while True:
+        before = {k: dict(v) for k, v in into.items()}
+        for k, blk in enumerate(blocks):
+            out = run(blk, entry(k), False)
+            if k + 1 < len(blocks):
+                into[k + 1]["fall"] = out
+        if {k: v for k, v in into.items() if v} == {k: v for k, v in before.items() if v}:
+            break
+    for k, blk in enumerate(blocks):
+        run(blk, entry(k), True)
+    return errors
+
+
+def _unassigned(r: Local, first) -> str:
+    line = first[0]
+    if line < r.line:
+        return (f"{r.name} may be used before it is assigned: line {line} assigns it, but "
+                f"not on every path to here (assign it before the if, or in both branches)")
+    return f"{r.name} is used before it is assigned (line {line})"
 
 
 def walk(stmts):
