@@ -496,6 +496,12 @@ def parse_section(text: str, section: str, M: int | None = None, npc: int | None
     return sec, errors
 
 
+def section_locals(text: str, section: str) -> dict:
+    """{local name: line of its first assignment} of a section's text, errors or not
+    (what parses of it: for the editor's variables list)."""
+    return {n: line for n, (line, _) in parse_section(text, section)[0].locals.items()}
+
+
 def _endifs_closed(stack, ifs_after, endifs_after) -> int:
     """How many open ifs an endif closes (the else-if chaining rule, docs/language.md).
 

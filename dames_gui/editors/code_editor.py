@@ -14,8 +14,9 @@ from PySide6.QtWidgets import (QCheckBox, QHBoxLayout, QLabel, QPlainTextEdit, Q
                                QVBoxLayout, QWidget)
 
 from .. import commands
+from dames_core.lang import section_locals
 from dames_core.model import SECTION_NAMES
-from .highlighter import COMMON_VARIABLES, SECTION_VARIABLES, DamesHighlighter
+from .highlighter import COMMON_VARIABLES, FUNCTION_ENTRIES, SECTION_VARIABLES, DamesHighlighter
 
 COMMIT_DELAY_MS = 400
 ERROR_COLOUR = QColor(200, 0, 0)
@@ -177,7 +178,7 @@ class ExpressionEditor(QWidget):
         side = QWidget()
         sl = QVBoxLayout(side)
         sl.setContentsMargins(0, 0, 0, 0)
-        sl.addWidget(QLabel("Variables this section may use:"))
+        sl.addWidget(QLabel("Variables, local variables and functions this section may use:"))
         sl.addWidget(self.variables)
         split = QSplitter()
         split.addWidget(self.tabs)
@@ -203,7 +204,6 @@ class ExpressionEditor(QWidget):
         self.derive.blockSignals(True)
         self.derive.setChecked(bool(self.doc.model.settings.derive))
         self.derive.blockSignals(False)
-        self._show_variables(self.tabs.currentIndex())
         self.show_errors()
 
     def _set_text(self, name: str, text: str) -> None:
@@ -232,9 +232,11 @@ class ExpressionEditor(QWidget):
             errs = [e for e in self.doc.code_errors
                     if (e.section or "").lstrip("#") == name]
             ed.set_errors(errs)
+            ed.highlighter.set_locals(section_locals(ed.toPlainText(), name))
             self.tabs.setTabText(i, f"#{name}" + (f"  ({len(errs)} error"
                                                  f"{'s' if len(errs) > 1 else ''})"
                                                  if errs else ""))
+        self._show_variables(self.tabs.currentIndex())   # the local names may have changed
 
     # -- editors -> document ---------------------------------------------------------
     def commit(self, name: str) -> None:
@@ -253,9 +255,15 @@ class ExpressionEditor(QWidget):
         self.doc.push(commands.SetAttribute(self.doc, "settings", "derive", bool(on)))
 
     def _show_variables(self, index: int):
+        """The current section's variables, its local variables (from its text as it
+        stands) and the functions."""
         name = SECTION_NAMES[index] if 0 <= index < len(SECTION_NAMES) else SECTION_NAMES[0]
         self.variables.clear()
-        for var, meaning in SECTION_VARIABLES[name] + COMMON_VARIABLES:
+        own = tuple((local, f"local variable, first assigned at line {line}")
+                    for local, line in section_locals(self.editors[name].toPlainText(),
+                                                      name).items())
+        for var, meaning in SECTION_VARIABLES[name] + own + COMMON_VARIABLES + \
+                FUNCTION_ENTRIES:
             item = QTreeWidgetItem([var, meaning])
             item.setToolTip(1, meaning)
             self.variables.addTopLevelItem(item)

@@ -1,12 +1,17 @@
-"""Syntax colours for the DAMES expression language (thesis 4.2)."""
+"""Syntax colours for the DAMES expression language (thesis 4.2), and the names the
+editor's variables list shows.  The statement words and functions are the language's
+own (dames_core.lang.names); a section's local variables are set per editor."""
 from __future__ import annotations
 
 import re
 
 from PySide6.QtGui import QColor, QFont, QSyntaxHighlighter, QTextCharFormat
 
-KEYWORDS = ("if", "else", "endif", "goto", "return")
-FUNCTIONS = ("cos", "sin", "tan", "acos", "asin", "atan", "power", "log", "sqr", "sqrt")
+from dames_core.lang.names import FUNCTION_HELP, KEYWORDS
+
+FUNCTIONS = tuple(FUNCTION_HELP)
+#: (call, meaning) of every function, for the variables list
+FUNCTION_ENTRIES = tuple(FUNCTION_HELP.values())
 
 #: the variables each section may use, with what they mean (thesis 4.2.1-4.2.3)
 COMMON_VARIABLES = (
@@ -59,10 +64,27 @@ class DamesHighlighter(QSyntaxHighlighter):
         (re.compile(r"^\s*#\w+"), _format("#555555", bold=True)),        # section marks
     )
     COMMENT = _format("#6a8f3a", italic=True)
+    LOCAL = _format("#8a4b08")
+
+    def __init__(self, document):
+        super().__init__(document)
+        self._locals = None        # the pattern of the section's local variables, or None
+        self.local_names: tuple = ()
+
+    def set_locals(self, names) -> None:
+        """Colour these names as the section's local variables (re-colours if changed)."""
+        names = tuple(sorted(names))
+        if names == self.local_names:
+            return
+        self.local_names = names
+        self._locals = re.compile(r"\b(?:%s)\b" % "|".join(names), re.I) if names else None
+        self.rehighlight()
 
     def highlightBlock(self, text: str) -> None:
         code, _, _ = text.partition(";")
-        for pattern, fmt in self.RULES:
+        rules = self.RULES if self._locals is None else \
+            self.RULES[:3] + ((self._locals, self.LOCAL),) + self.RULES[3:]
+        for pattern, fmt in rules:
             for m in pattern.finditer(code):
                 self.setFormat(m.start(), m.end() - m.start(), fmt)
         if len(code) < len(text):
