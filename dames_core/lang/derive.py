@@ -133,8 +133,11 @@ class _Executor:
                 return sp.Integer(self.nst)
             key = (n.name, self.indices(n, env))
             return env.get(key, _default(key))
-        if isinstance(n, Local):
-            return env[(n.name, ())]      # assigned on every path here (the parser's proof)
+        if isinstance(n, Local):      # assigned on every path here (the parser proves it)
+            v = env.get((n.name, ()))
+            if v is None:
+                self.fail(n, f"the local variable {n.name} is not assigned on this path")
+            return v
         if isinstance(n, Unary):
             v = self.value(n.operand, env)
             return -v if n.op == "-" else v

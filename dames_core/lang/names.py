@@ -1,8 +1,10 @@
 """The vocabulary of the DAMES expression language (thesis 4.2 and 4.2.1-4.2.3).
 
 One table says, for every variable, how many indices it takes, whether it is an
-input or an output, and in which sections it may be written.  The parser, the
-code generator and the derivation all read it from here.
+input or an output, and in which sections it may be written; another the functions.
+The parser, the code generator, the derivation and the editor all read them from
+here.  Every other name is a local variable of its section (``RESERVED``: the names a
+local may not take).
 """
 from __future__ import annotations
 
