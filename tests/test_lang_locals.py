@@ -381,3 +381,24 @@ def test_the_editor_colours_new_functions_and_lists_them_and_the_locals(qtbot):
     fn, local, var = colour(0, 3), colour(0, 0), colour(1, 10)
     assert None not in (fn, local, var) and len({fn, local, var}) == 3
     assert colour(1, 6) == local       # the read of rr
+
+
+def test_a_whole_model_runs_its_locals_in_drive_and_usload(tmp_path):
+    """A damped pendulum of examples/ whose #drive and #usload use locals: through
+    UserCode (the run's door) and `dames check`."""
+    from dames_core.cli import main as dames
+    from dames_core.lang import UserCode
+
+    m = api.load(EXAMPLES / "ex1a-pendulum-free.dames")
+    m.code.drive = "c=0.5\nw=tiv(1)\nif(w>0)\nf=-c*w\nelse\nf=-2*c*w\nendif\nfpc(1)=f\nreturn\n"
+    m.code.usload = "g=9.81\nusl(2)=-g*max(tm,0.5)\nreturn\n"
+    uc = UserCode.from_model(m)
+    q, qd = np.array([0.2]), np.array([-0.4])
+    assert uc.drives(0.0, q, qd).tolist() == [pytest.approx(0.4)]
+    assert uc.loads(1.5, q, qd) == {2: pytest.approx(-9.81 * 1.5)}
+    path = tmp_path / "locals.dames"
+    api.save(m, path)
+    assert dames(["check", str(path)]) == 0
+    m.code.drive = "if(tm>0)\nf=1\nendif\nfpc(1)=f\nreturn\n"
+    api.save(m, path)
+    assert dames(["check", str(path)]) == 1
