@@ -378,6 +378,10 @@ class Model:
     #: NUMBER as read, the position of a variable mass; 'lpe(2)', 'nle' ...).  Not saved.
     #: A mapping: a deck's is an immutable :class:`~dames_core.io.deck.DeckLocations`.
     locations: dict = field(default_factory=dict, compare=False, repr=False)
+    #: the mechanism description the records were built from
+    #: (:class:`dames_core.mechanism.Mechanism`: its data, the names of the points,
+    #: coordinates and drivers), None for a model of records alone
+    mechanism: object = field(default=None, repr=False)
 
     # -- convenient views -------------------------------------------------------------
     @property
@@ -445,4 +449,5 @@ class Model:
         d = asdict(self)
         d.pop("source", None)
         d.pop("locations", None)
+        d.pop("mechanism", None)
         return d

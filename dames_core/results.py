@@ -7,6 +7,8 @@ Shapes (n output steps, M coordinates, nj joints, Np active freedoms, nel elemen
 * ``joint_pos``, ``joint_vel``, ``joint_acc`` (n, nj, 2): x and y of every joint
 * ``X`` (n, Np): elastic displacements of the active freedoms 1..Np
 * ``element_loads`` (n, nel, 6): Pe of every element in N1..N6 order (0 for virtual)
+* ``joint_deflection`` (n, nj, 2): the elastic translation of every joint in global x, y
+  (NaN where the analysis has no structure); ``joint_names``, ``coordinate_names``
 * ``extras``: what the analysis adds, each a numpy array with its first axis n
   (e.g. ``reactions``, ``driving_loads``, ``energy``, ``residual``), with
   ``extra_labels[name]`` naming the columns.
@@ -41,7 +43,11 @@ def _rows(source, n, partial, message, copy=False, handover=False) -> "Results":
         kind=source.kind, **dict(zip(ARRAYS, arrays)), extras=extras,
         extra_labels=dict(source.extra_labels), joint_numbers=list(source.joint_numbers),
         element_numbers=list(source.element_numbers), partial=partial, message=message,
-        warnings=list(source.warnings), info=dict(source.info))
+        warnings=list(source.warnings), info=dict(source.info),
+        joint_names=list(getattr(source, "joint_names", ())),
+        coordinate_names=list(getattr(source, "coordinate_names", ())),
+        joint_deflection=(None if getattr(source, "joint_deflection", None) is None
+                          else source.joint_deflection[:n]))
 
 
 def _nans(shape) -> np.ndarray:
@@ -80,6 +86,12 @@ class Results:
     message: str = ""              # why it stopped early, or a summary
     warnings: list = field(default_factory=list)
     info: dict = field(default_factory=dict)  # scalars: converged, stable, eigenvalues...
+    #: names of the joints of axis 1 (a mechanism file's point names; a deck's numbers)
+    joint_names: list = field(default_factory=list)
+    #: names of the coordinates ('crank.angle', 'C.travel'; a deck's 'phi1' ...)
+    coordinate_names: list = field(default_factory=list)
+    #: (n, nj, 2) the elastic translation of each joint in global x, y (NaN: no structure)
+    joint_deflection: np.ndarray | None = None
 
     @property
     def n(self) -> int:

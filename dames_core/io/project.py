@@ -11,7 +11,9 @@ Layout (``format_version`` 1)::
      "primaries": [{"k": 1, "ti": -1.4, "tiv": 0.0, "npf": 4, "elements": [1]}],
      "estimates": [3.5174, 2.6174],
      "code": {"uscons": [...lines...], "usload": "...", "drive": "..."},
-     "settings": {"tolerance": 1e-10, ...}}
+     "settings": {"tolerance": 1e-10, ...},
+     "mechanism": {...}}         (a model built from a mechanism description: its data,
+                                  the source of truth; the records are derived from it)
 
 Texts with several lines are written as lists of lines (readable, diffable);
 either form is read.  Records must have every field; top-level sections and
@@ -46,7 +48,7 @@ _CHAR = _layout(Characteristic)
 #: top-level list sections: JSON key -> (record class, layout)
 _LISTS = {key: (cls, _layout(cls)) for key, (cls, _) in RECORD_LISTS.items()}
 _TOP = ("format_version", "title", "comments", "characteristic", *_LISTS, "estimates", "code",
-        "settings")
+        "settings", "mechanism")
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -61,6 +63,8 @@ def model_to_dict(model: Model) -> dict:
     d["estimates"] = [float(x) for x in model.estimates]
     d["code"] = {name: _text_out(model.code.get(name)) for name in SECTION_NAMES}
     d["settings"] = dataclasses.asdict(model.settings)
+    if model.mechanism is not None:   # the source of truth; the records above are derived
+        d["mechanism"] = model.mechanism.data
     return d
 
 
@@ -167,6 +171,12 @@ class _Reader:
         self.keys(code, "code", SECTION_NAMES, required=())
         m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
         m.settings = self.settings(data.get("settings", {}))
+        if "mechanism" in data:    # the description wins: the records are built from it
+            from ..mechanism import model_of
+            built = model_of(data["mechanism"], path=self.path)
+            built.settings = m.settings
+            built.settings.units = built.mechanism.data.get("units", m.settings.units)
+            return built
         return m
 
     def keys(self, obj, where: str, known, required):
