@@ -13,6 +13,7 @@ from .analyses import solver_for
 from .assembly import Assembly, prepare
 from .errors import Cancelled, DamesError, ModelError, UsageError
 from .io import read_model, write_model
+from .mechanism.annotate import annotate
 from .model import Model, run_option_fields
 from .results import Progress, Results
 
@@ -52,8 +53,20 @@ def iterate(model: Model | Assembly, *, single_blas_thread: bool = True,
     """
     assembly = model if isinstance(model, Assembly) else _prepared(model)
     opts = options_for(assembly.model, options)
-    gen = solver_for(assembly.kind)(assembly, opts)
+    gen = _annotated(assembly, solver_for(assembly.kind)(assembly, opts))
     return _one_blas_thread_for(gen) if single_blas_thread else gen
+
+
+def _annotated(assembly, gen):
+    """The run's results (and a failure's partial ones) in the model's own names
+    (:func:`dames_core.mechanism.annotate.annotate`)."""
+    try:
+        results = yield from gen
+    except DamesError as exc:
+        annotate(assembly, getattr(exc, "partial", None))
+        raise
+    annotate(assembly, results)
+    return results
 
 
 def _prepared(model: Model) -> Assembly:

@@ -96,8 +96,8 @@ def _angle(a, b) -> float:
 
 def _deg(rad: float) -> float:
     """Degrees in (-180, 180], rounded off the noise of atan2."""
-    d = math.degrees(math.remainder(rad, 2 * math.pi))
-    return 180.0 if d == -180.0 else d
+    d = round(math.degrees(math.remainder(rad, 2 * math.pi)), 12)
+    return 180.0 if d == -180.0 else d + 0.0
 
 
 class _Builder:
@@ -156,13 +156,11 @@ class _Builder:
         length (default the drawn distance), ``travel``: a coordinate added to it."""
         pa, pb = self.pos[a], self.pos[b]
         L = math.dist(pa, pb) if length is None else length
-        theta = _angle(pa, pb) if length is None else None
-        if angle_of is not None:
-            base, k = self.direction(angle_of)
-            rel = (theta if theta is not None else 0.0) - (
-                _angle(self.pos[self.d.links[angle_of].points[0]],
-                       self.pos[self.d.links[angle_of].points[1]]) if k else 0.0)
-            alc, ialv = (_deg(rel), k) if k else (_deg(theta), 0)
+        theta = _angle(pa, pb)
+        base, k = self.direction(angle_of) if angle_of is not None else (0.0, 0)
+        if k:    # rides the link's coordinate at the drawn offset from its direction
+            L0 = self.d.links[angle_of]
+            alc, ialv = _deg(theta - _angle(self.pos[L0.points[0]], self.pos[L0.points[1]])), k
         else:
             alc, ialv = _deg(theta), 0
         self.elements.append(dict(a=a, b=b, body=body, cl=L, ivl=travel, alc=alc,
@@ -211,10 +209,10 @@ class _Builder:
             self.slot_element[s.point] = self.element(
                 anchor, s.point, M.name, angle_of=M.name, length=reach, travel=k,
                 name=f"{s.point}.slot")
-            # (the length-only element's angle: its direction is the slot's)
+            # its direction exactly the slot's (not atan2 of the constructed anchor)
             e = self.elements[self.slot_element[s.point]]
             base, km = self.direction(M.name)
-            e["alc"], e["ialv"] = _deg(math.radians(s.angle)), km
+            e["alc"], e["ialv"] = _deg(math.radians(s.angle) + base), km
         # the ground: virtual elements from the origin to its points
         for p in list(d.pins) + list(d.clamps):
             if p != self.origin:
@@ -321,6 +319,7 @@ class _Builder:
         self.held_rotation = {}     # (joint, link) -> 'restrained' | ('shared', key) | 'primary'
         self.slider_x = {}          # slider point -> 'restrained' | 'shared' | 'primary'
         self.driver_loads = []
+        self.primary_at = {}        # primary coordinate -> (joint, link) of its rotation
         for i, x in enumerate(d.drivers):
             path = ("drivers", i)
             if x.kind in ("angle", "torque"):
@@ -430,7 +429,6 @@ class _Builder:
                 at = next((p for p in L.points if p in d.pins), None) or next(
                     (p for p in L.points if len(d.links_at(p)) > 1), L.points[0])
                 self.held_rotation[(at, what)] = "primary"
-                self.primary_at = getattr(self, "primary_at", {})
                 self.primary_at[k] = (at, what)
 
     # -- freedom numbers --------------------------------------------------------------------------
@@ -558,15 +556,12 @@ class _Builder:
         if primaries:
             for k in self.primary:
                 what = {v: kk for kk, v in self.coord.items()}[k]
-                if isinstance(what, tuple):
-                    key, els = ("slide", what[1]), self.slide_elements(what[1])
-                else:
-                    at, link = self.primary_at[k]
-                    key = ("primary-rotation", at, link)
-                    els = [i + 1 for i, e in enumerate(self.elements)
-                           if not e["virtual"] and e["body"] == link and at in (e["a"], e["b"])]
+                key = ("slide", what[1]) if isinstance(what, tuple) else \
+                    ("primary-rotation", *self.primary_at[k])
+                npf = self.freedom_number[key]
+                els = [e.ne for e in elements if npf in e.N]   # the elements joined there
                 prim.append(PrimaryCoordinate(k=k, ti=float(self.start[k - 1]), tiv=0.0,
-                                              npf=self.freedom_number[key], elements=els))
+                                              npf=npf, elements=els))
         estimates = [float(self.start[k - 1]) for k in range(1, len(self.start) + 1)
                      if k not in {p.k for p in prim}]
         char = Characteristic(nel=len(elements), nl=len(loops), nco=len(self.coord_names),
@@ -578,11 +573,6 @@ class _Builder:
             setattr(settings, k, v)
         return Model(title=d.title, char=char, elements=elements, loops=loops, joints=joints,
                      primaries=prim, estimates=estimates, settings=settings)
-
-    def slide_elements(self, point):
-        return [i + 1 for i, e in enumerate(self.elements)
-                if not e["virtual"] and e["b"] == point and
-                (self.d.slider_at(point).on == GROUND or True)]
 
 
 def build(desc: Description, source: str | None = None) -> Model:

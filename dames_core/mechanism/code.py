@@ -173,14 +173,15 @@ def code_sections(b, model):
         else:
             comps = ((N[1], f"({fx})*cos({g})+({fy})*sin({g})"),
                      (N[2], f"-({fx})*sin({g})+({fy})*cos({g})"))
-        for n, text in comps:
-            if n == restrained:
-                if point in d.grounded if hasattr(d, "grounded") else point in b.grounded:
-                    continue      # the ground takes it
-                b.fail(path, f"a load at {point} along a freedom that its driver holds: DAMES "
-                             f"cannot pass it to the driver; put the load on a point of a link")
-                continue
-            loads.append((n, text))
+        slider = d.slider_at(point)
+        for axis, (n, text) in enumerate(comps):
+            if n != restrained:
+                loads.append((n, text))
+            elif not (slider is not None and slider.on == GROUND and axis == 1):
+                # (the normal of a ground slot: the ground takes it)
+                b.fail(path, f"a load at {point} along its slot, which its position driver "
+                             f"holds: DAMES cannot pass it to the driver; put the load on "
+                             f"another point of the link")
 
     for i, ld in enumerate(d.loads):
         path = ("loads", i, "force")
