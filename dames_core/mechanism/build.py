@@ -192,43 +192,55 @@ class _Builder:
                 else L.points[1]
             self.element(root, j, L.name, angle_of=L.name, name=f"{L.name}.com", rigid=True)
             self.com_joint[L.name] = j
-        # slots on moving links: the link's line through the slider, D + travel long
-        reach = 2.0 * self.size
+        # slots: each slot's line through its slider, from an anchor on it
         self.slot_element = {}
         for s in d.sliders:
+            base, km = self.direction(s.on)
             if s.on == GROUND:
-                continue
-            M = d.links[s.on]
+                root, body = self.origin, GROUND
+                rel = math.radians(s.angle)
+            else:
+                M = d.links[s.on]
+                root, body = M.points[0], M.name
+                rel = math.radians(s.angle)
+            slot = rel + (base if s.on == GROUND or not km else
+                          _angle(self.pos[M.points[0]], self.pos[M.points[1]]))
+            anchor_xy, length, back = self.slot_anchor(self.pos[root], self.pos[s.point], slot)
+            virtual = s.on == GROUND
+            if anchor_xy is None:
+                anchor = root
+            else:
+                anchor = self.joint(f"{s.point}.slot", anchor_xy)
+                self.element(root, anchor, body, angle_of=None if virtual else body,
+                             virtual=virtual, rigid=True, name=f"{s.point}.slot")
             k = self.coord[("travel", s.point)]
-            c0 = self.pos[s.point]
-            slot = math.radians(s.angle) + _angle(self.pos[M.points[0]], self.pos[M.points[1]])
-            anchor_xy = (c0[0] - reach * math.cos(slot), c0[1] - reach * math.sin(slot))
-            anchor = self.joint(f"{s.point}.slot", anchor_xy)
-            self.element(M.points[0], anchor, M.name, angle_of=M.name, name=f"{s.point}.slot",
-                         rigid=True)
-            self.slot_element[s.point] = self.element(
-                anchor, s.point, M.name, angle_of=M.name, length=reach, travel=k,
-                name=f"{s.point}.slot")
-            # its direction exactly the slot's (not atan2 of the constructed anchor)
-            e = self.elements[self.slot_element[s.point]]
-            base, km = self.direction(M.name)
-            e["alc"], e["ialv"] = _deg(math.radians(s.angle) + base), km
+            i = self.element(anchor, s.point, body, angle_of=None if virtual else body,
+                             length=length, travel=-k if back else k, virtual=virtual,
+                             name=f"{s.point}.slot")
+            # its direction exactly the slot's (not atan2 of the drawn points)
+            e = self.elements[i]
+            e["alc"] = _deg(rel + (base if not km else 0.0) + (math.pi if back else 0.0))
+            e["ialv"] = km
+            if not virtual:
+                self.slot_element[s.point] = i
         # the ground: virtual elements from the origin to its points
         for p in list(d.pins) + list(d.clamps):
             if p != self.origin:
                 self.element(self.origin, p, GROUND, virtual=True)
-        for s in d.sliders:
-            if s.on != GROUND:
-                continue
-            k = self.coord[("travel", s.point)]
-            c0 = self.pos[s.point]
-            a = math.radians(s.angle)
-            anchor = self.joint(f"{s.point}.slot",
-                                (c0[0] - reach * math.cos(a), c0[1] - reach * math.sin(a)))
-            self.element(self.origin, anchor, GROUND, virtual=True, name=f"{s.point}.slot")
-            i = self.element(anchor, s.point, GROUND, length=reach, travel=k, virtual=True,
-                             name=f"{s.point}.slot")
-            self.elements[i]["alc"] = _deg(a)
+
+    def slot_anchor(self, root, c0, slot):
+        """(anchor (x, y) or None for ``root`` itself, the slot element's length at the
+        drawing, whether it runs against the slot's direction): the anchor is the foot of
+        the perpendicular from ``root`` on the slot's line, or, when the slider is drawn
+        there, a point twice the drawing's size before it (a line element needs a length)."""
+        e = (math.cos(slot), math.sin(slot))
+        t = (c0[0] - root[0]) * e[0] + (c0[1] - root[1]) * e[1]
+        foot = (c0[0] - t * e[0], c0[1] - t * e[1])
+        if abs(t) >= 0.05 * self.size:
+            on_root = math.dist(foot, root) <= self.tol
+            return (None if on_root else foot), abs(t), t < 0
+        reach = 2.0 * self.size
+        return (c0[0] - reach * e[0], c0[1] - reach * e[1]), reach, False
 
     # -- loops and paths -------------------------------------------------------------------------
     def tree(self):
