@@ -18,7 +18,7 @@ def model_of(data: dict, lines: dict | None = None, path: str | None = None):
     return build(read_description(data, lines, path), path)
 
 
-def read_mechanism(path) -> "Model":
+def read_mechanism(path):
     """Read a mechanism file (``*.toml``) and build its model."""
     path = Path(path)
     raw = path.read_bytes()

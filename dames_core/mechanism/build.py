@@ -27,7 +27,6 @@ The derivation, in order:
 from __future__ import annotations
 
 import math
-import re
 from collections import deque
 from dataclasses import dataclass
 
@@ -35,7 +34,7 @@ import numpy as np
 
 from ..errors import Problem
 from ..geometry import Geometry
-from ..model import (Characteristic, CodeSections, Element, Joint, Loop, Model,
+from ..model import (Characteristic, Element, Joint, Loop, Model,
                      PrimaryCoordinate, Settings)
 from .description import GROUND, Description, MechanismFileError
 
@@ -330,7 +329,6 @@ class _Builder:
         d = self.d
         self.held_rotation = {}     # (joint, link) -> 'restrained' | ('shared', key) | 'primary'
         self.slider_x = {}          # slider point -> 'restrained' | 'shared' | 'primary'
-        self.driver_loads = []
         self.primary_at = {}        # primary coordinate -> (joint, link) of its rotation
         for i, x in enumerate(d.drivers):
             path = ("drivers", i)
@@ -352,7 +350,6 @@ class _Builder:
                                     + ": pin it there, or give relative_to the link it turns "
                                       "against")
                     continue
-                x_at = at
                 if x.kind == "angle":
                     if ref == GROUND:
                         self.held_rotation[(at, x.link)] = "restrained"
@@ -360,12 +357,10 @@ class _Builder:
                         key = ("motor", at, x.link, ref)
                         self.held_rotation[(at, x.link)] = key
                         self.held_rotation[(at, ref)] = key
-                self.driver_loads.append((i, x, x_at))
             else:
                 s = d.slider_at(x.slider)
                 if x.kind == "position":
                     self.slider_x[s.point] = "restrained" if s.on == GROUND else "shared"
-                self.driver_loads.append((i, x, s.point))
         # primaries: one per free degree of freedom (forward and equilibrium)
         self.primary = []
         if d.kind in ("forward", "equilibrium") and not self.fail.problems:
@@ -446,7 +441,6 @@ class _Builder:
     # -- freedom numbers --------------------------------------------------------------------------
     def freedoms(self):
         """N1..N6 and the axes of every element end (see the module docstring)."""
-        d = self.d
         ids, order, kinds = {}, [], {}
         R = "restrained"
 
@@ -616,6 +610,3 @@ def build(desc: Description, source: str | None = None) -> Model:
         dof=b.dof, explanation=b.explanation)
     return model
 
-
-_FUNC = re.compile(r"\b(vx|vy|x|y|angle|omega|travel|speed)\s*\(\s*([A-Za-z_][A-Za-z0-9_.]*)"
-                   r"\s*\)")

@@ -25,7 +25,11 @@ import re
 
 from ..errors import LanguageError
 from ..lang import compile_section
-from .build import GROUND, DriverLoad, _FUNC
+from .build import GROUND, DriverLoad
+
+#: a named quantity of an expression: x(C), angle(crank) ...
+_FUNC = re.compile(r"\b(vx|vy|x|y|angle|omega|travel|speed)\s*\(\s*([A-Za-z_][A-Za-z0-9_.]*)"
+                   r"\s*\)")
 
 _RESTRAINED = "restrained"
 
@@ -135,7 +139,7 @@ def code_sections(b, model):
     ex = _Expressions(b, model)
     M, npc = model.char.nco, model.char.npc
     jn = ex.jn
-    cons, loads, drive, drivers = [], [], [], []
+    cons, loads, drivers = [], [], []
 
     def expr(text, path):
         out = ex.substitute(text, path)
@@ -278,7 +282,6 @@ def _rotation_of(b, model, link) -> int:
 
 
 def _driver_load(b, model, i, x, ex) -> DriverLoad:
-    jn = {name: n for n, name in enumerate(b.joints, 1)}
     if x.kind in ("torque", "force"):
         what = f"{x.link} torque" if x.kind == "torque" else f"{x.slider} force"
         text = ex.substitute(x.expression, ("drivers", i, x.kind))
