@@ -123,3 +123,22 @@ class SetAttribute(QUndoCommand):
     def undo(self):
         setattr(self._obj(), self.name, self.old)
         self.doc.touched(self.target)
+
+
+class Detach(QUndoCommand):
+    """Detach the records from the mechanism description they were built from: the
+    records (and code sections) become the model's source, editable; undo attaches
+    them again (the records are then those the description builds)."""
+
+    def __init__(self, doc):
+        super().__init__("detach the records from the mechanism description")
+        self.doc = doc
+        self.mechanism = doc.model.mechanism
+
+    def redo(self):
+        self.doc.model.mechanism = None
+        self.doc.touched("mechanism")
+
+    def undo(self):
+        self.doc.model.mechanism = self.mechanism
+        self.doc.touched("mechanism")

@@ -89,8 +89,9 @@ class Document(QObject):
     def name(self) -> str:
         if self.path:
             return self.path.name
-        if self.model.source:      # an imported deck: not saved as a project yet
-            return f"{Path(self.model.source).name} (deck)"
+        if self.model.source:      # an imported deck or mechanism file: not saved as a project yet
+            kind = "mechanism file" if self.model.mechanism is not None else "deck"
+            return f"{Path(self.model.source).name} ({kind})"
         return "untitled"
 
     def push(self, command) -> None:

@@ -15,7 +15,8 @@ from . import messages
 from .document import discard_recovery, pending_recoveries
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-PROJECT_FILTER = "DAMES projects (*.dames);;Decks (*.dat);;All files (*)"
+PROJECT_FILTER = ("DAMES projects (*.dames);;Mechanism files (*.toml);;Decks (*.dat);;"
+                  "All files (*)")
 DECK_FILTER = "Decks (*.dat);;All files (*)"
 MAX_RECENT = 10
 RECENT_KEY = "recentFiles"
@@ -23,7 +24,8 @@ RECENT_KEY = "recentFiles"
 
 def shipped_examples() -> list[Path]:
     """The *.dames and *.dat files in the examples folder beside the package."""
-    return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat")))
+    return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat"))
+                  + list(EXAMPLES.glob("*.toml")))
 
 
 def recent_files() -> list[str]:

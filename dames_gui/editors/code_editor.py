@@ -198,8 +198,10 @@ class ExpressionEditor(QWidget):
 
     # -- document -> editors ---------------------------------------------------------
     def load(self) -> None:
+        derived = self.doc.model.mechanism is not None   # built from a description
         for name, ed in self.editors.items():
             self._set_text(name, self.doc.model.code.get(name))
+            ed.setReadOnly(derived)
         self.derive.blockSignals(True)
         self.derive.setChecked(bool(self.doc.model.settings.derive))
         self.derive.blockSignals(False)
@@ -224,7 +226,7 @@ class ExpressionEditor(QWidget):
                 if self._timers[name].isActive():
                     continue
                 self._set_text(name, self.doc.model.code.get(name))
-        elif key == "settings":
+        elif key in ("settings", "mechanism"):
             self.load()
 
     def show_errors(self) -> None:

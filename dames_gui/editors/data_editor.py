@@ -33,6 +33,7 @@ class RecordPage(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(self.view)
+        self.buttons: list[QPushButton] = []
         if kind.key != "char":
             buttons = QHBoxLayout()
             for text, tip, slot in (
@@ -44,6 +45,7 @@ class RecordPage(QWidget):
                 b.setToolTip(tip)
                 b.clicked.connect(slot)
                 buttons.addWidget(b)
+                self.buttons.append(b)
             buttons.addStretch()
             layout.addLayout(buttons)
 
@@ -98,13 +100,50 @@ class DataEditor(QWidget):
         split.setStretchFactor(0, 3)
         split.setStretchFactor(1, 2)
         self.splitter = split
+        # a model built from a mechanism description: its records are derived
+        self.banner = QWidget()
+        bl = QHBoxLayout(self.banner)
+        bl.setContentsMargins(6, 2, 6, 2)
+        self.banner_text = QLabel()
+        self.banner_text.setWordWrap(True)
+        self.detach_button = QPushButton("Detach and edit the records")
+        self.detach_button.setToolTip("make the records the model's source: they become "
+                                      "editable and the mechanism description is dropped "
+                                      "(undo brings it back)")
+        self.detach_button.clicked.connect(self.detach)
+        bl.addWidget(self.banner_text, 1)
+        bl.addWidget(self.detach_button)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.banner)
         layout.addWidget(split)
+        doc.reset.connect(self.show_source)
+        doc.changed.connect(lambda key, _row: key == "mechanism" and self.show_source())
+        self.show_source()
         # the picture follows the document's check (debounced after each edit, and run
         # for a new model): it draws from the check's Assembly
         doc.problems_changed.connect(self.redraw)
         self.redraw()
+
+    def show_source(self):
+        """The banner and the editing buttons: records built from a description are
+        read-only until detached."""
+        mech = self.doc.model.mechanism
+        self.banner.setVisible(mech is not None)
+        if mech is not None:
+            names = ", ".join(mech.joint_names)
+            self.banner_text.setText(
+                f"These records are built from the mechanism description "
+                f"({mech.dof} degree{'s' * (mech.dof != 1)} of freedom: {mech.explanation}; "
+                f"points {names}). Edit the mechanism file, or detach to edit the records.")
+        for page in self.pages.values():
+            for b in page.buttons:
+                b.setEnabled(mech is None)
+
+    def detach(self):
+        from ..commands import Detach
+        if self.doc.model.mechanism is not None:
+            self.doc.push(Detach(self.doc))
 
     def redraw(self):
         model = self.doc.model

@@ -47,6 +47,9 @@ class RecordTableModel(QAbstractTableModel):
         return None
 
     def flags(self, index):
+        # records built from a mechanism description are read-only until detached
+        if self.doc.model.mechanism is not None:
+            return Qt.ItemIsSelectable | Qt.ItemIsEnabled
         return Qt.ItemIsSelectable | Qt.ItemIsEnabled | Qt.ItemIsEditable
 
     # -- cells ---------------------------------------------------------------------

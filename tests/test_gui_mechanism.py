@@ -1,0 +1,68 @@
+"""A mechanism file in the desktop program: its records are shown, read-only, until
+detached (one undo step), and Save As keeps the description."""
+import pytest
+from PySide6.QtCore import Qt
+
+from dames_core import api
+from dames_gui import messages
+from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
+
+pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
+              pytest.mark.qt_log_ignore("propagateSizeHints")]
+
+FOURBAR = """
+title = "Crank-rocker four-bar"
+[analysis]
+kind = "kinematic"
+duration = 0.1
+[points]
+A = [0.0, 0.0]
+B = [0.08775825618903728, 0.479425538604203e-1]
+C = [0.33729, 0.29337]
+D = [0.4, 0.0]
+[ground]
+pins = ["A", "D"]
+[links.crank]
+points = ["A", "B"]
+[links.coupler]
+points = ["B", "C"]
+[links.rocker]
+points = ["D", "C"]
+[[drivers]]
+from = "A"
+to = "B"
+angle = "0.5 + 2*pi*tm"
+"""
+
+
+def test_mechanism_records_are_read_only_until_detached(main_window, tmp_path):
+    path = tmp_path / "fourbar.toml"
+    path.write_text(FOURBAR)
+    win = main_window
+    assert win.project.open_path(path, ask=False), messages.last_error
+    doc, editor = win.doc, win.data_editor
+    assert doc.model.mechanism is not None
+    assert "mechanism file" in doc.name
+    page = editor.pages["elements"]
+    cell = page.table_model.index(0, 1)
+    assert not page.table_model.flags(cell) & Qt.ItemIsEditable
+    assert not editor.banner.isHidden()
+    assert all(not b.isEnabled() for b in page.buttons)
+    assert all(ed.isReadOnly() for ed in win.code_editor.editors.values())
+
+    editor.detach()                       # one undo step
+    assert doc.model.mechanism is None
+    assert page.table_model.flags(cell) & Qt.ItemIsEditable
+    assert editor.banner.isHidden()
+    assert all(b.isEnabled() for b in page.buttons)
+    assert not any(ed.isReadOnly() for ed in win.code_editor.editors.values())
+    doc.undo_stack.undo()
+    assert doc.model.mechanism is not None
+    assert not page.table_model.flags(cell) & Qt.ItemIsEditable
+
+    target = tmp_path / "fourbar.dames"
+    doc.save(target)                     # the project keeps the description
+    again = api.load(target)
+    assert again.mechanism is not None
+    assert again.mechanism.data == doc.model.mechanism.data
+    assert again.elements == doc.model.elements
