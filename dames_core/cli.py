@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from . import api
-from .errors import AnalysisFailure, Cancelled, DamesError, Problem, UsageError
+from .errors import AnalysisFailure, Cancelled, DamesError, LanguageError, Problem, \
+    UsageError
 from .io import model_format
 from .io.results_files import FORMATS, write_results
 from .lang import derivative_report
@@ -103,10 +104,17 @@ def _check(args) -> int:
         # hand-written derivatives against the sympy-derived ones, at the initial state
         q = np.array(model.initial_coordinates(), float)
         qd = np.array(model.initial_velocities(), float)
-        problems += [Problem("code", None, None, text.removeprefix("#uscons: "),
-                             severity="warning", section="uscons")
-                     for text in derivative_report(model, 0.0, q, qd)
-                     if not text.startswith("#uscons: nothing was derived")]
+        try:
+            problems += [Problem("code", None, None, text.removeprefix("#uscons: "),
+                                 severity="warning", section="uscons")
+                         for text in derivative_report(model, 0.0, q, qd)
+                         if not text.startswith("#uscons: nothing was derived")]
+        except LanguageError as exc:   # the derived derivatives fail at the initial state:
+            # a bad model the run's first step would meet (exit 1, not a failed analysis)
+            problems.append(Problem("code", None, None, exc.message, "error",
+                                    (exc.section or "uscons").lstrip("#"), exc.line,
+                                    exc.column))
+            errors = [p for p in problems if p.severity == "error"]
     for p in problems:
         print(problem_line(p, args.model))
     c = model.char

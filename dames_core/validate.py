@@ -923,26 +923,97 @@ def _code(model, r):
 def _constraint_count(model, r, sections, counts=None):
     """M = 2q + h + w, with h = ntc and w = nsc from one run of #uscons at the initial
     state (``sections``: :func:`_code`'s); returns (ntc, nsc), or None when #uscons was
-    not run.  ``counts``: (ntc, nsc) when they are known whatever the values (a #uscons
-    that reads no state: :func:`~dames_core.lang.usercode.counts_are_fixed`)."""
+    not run or the analysis is static (kd = 2: it solves no position of its own).
+    ``counts``: (ntc, nsc) when they are known whatever the values (a #uscons that reads
+    no state: :func:`~dames_core.lang.usercode.counts_are_fixed`).  Then every section
+    runs once at the initial state as the run's first step runs it
+    (:func:`_first_step`)."""
     c = model.char
-    if c.kd not in (0, 1, 3) or sections is None:
-        return None   # static analysis (kd = 2) solves no position; or the code is reported
+    if c.kd not in (0, 1, 2, 3) or sections is None:
+        return None   # an unknown kd is reported; or the code is reported
     try:   # runs #uscons once at the initial state; derivatives are the run's business
-        uc = UserCode(model, sections, derive=False, check=False, counts=counts)
+        uc = UserCode(model, sections, derive=False, check=False,
+                      counts=counts if c.kd != 2 else None)
     except LanguageError as exc:
         r.code_error(exc)
         return None
     h, w = int(uc.ntc), int(uc.nsc)
-    free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium") else 0)
-    q = len(model.loops)   # the loop records, should nl disagree (reported above)
-    if free != 2 * q + h + w:
-        lhs = "nco" if free == c.nco else "nco - npc"
-        r.error("characteristic", None, "nco",
-                f"the equations do not match the unknowns: {lhs} = {free} but "
-                f"2 nl + ntc + nsc = 2*{q} + {h} + {w} = {2 * q + h + w} "
-                f"(nl loops, ntc and nsc from #uscons)")
-    return h, w
+    if c.kd != 2:
+        free = c.nco - (len(model.primaries) if model.kind in ("forward", "equilibrium")
+                        else 0)
+        q = len(model.loops)   # the loop records, should nl disagree (reported above)
+        if free != 2 * q + h + w:
+            lhs = "nco" if free == c.nco else "nco - npc"
+            r.error("characteristic", None, "nco",
+                    f"the equations do not match the unknowns: {lhs} = {free} but "
+                    f"2 nl + ntc + nsc = 2*{q} + {h} + {w} = {2 * q + h + w} "
+                    f"(nl loops, ntc and nsc from #uscons)")
+    _first_step(model, uc, r)
+    return (h, w) if c.kd != 2 else None
+
+
+#: the evaluations of the user code the first step of each analysis makes at the initial
+#: state: #uscons at nst = 1 (the position solve) and at nst = 2 (the acceleration terms),
+#: #usload, #drive (analyses/kinematic.py, inverse.py, static.py, forward.py, equilibrium.py)
+_FIRST_STEP = {"kinematic": ("position", "acceleration"),
+               "inverse": ("position", "acceleration", "loads"),
+               "static": ("position", "loads"),
+               "forward": ("position", "acceleration", "loads", "drives"),
+               "equilibrium": ("position", "loads", "drives")}
+
+
+def _first_step(model, uc: UserCode, r):
+    """Every section once at the initial state (the estimates and the primary ti, tiv,
+    t = 0), through the UserCode calls of the run's first step (nst = 1 for the
+    positions, the loads and the drives, 2 for the acceleration terms): every problem that
+    step would meet is an error here, at its section and line (not an analysis failure of
+    the run).  A row 1..ntc of tc (1..nsc of sc) that the path taken at nst = 1 never
+    assigns is one too (the run would stop at a singular Jacobian)."""
+    q0 = np.array(model.initial_coordinates(), dtype=float)
+    qd0 = np.array(model.initial_velocities(), dtype=float)
+    calls = {"position": lambda: uc.position(0.0, q0.copy(), qd0.copy()),
+             "acceleration": lambda: uc.acceleration_terms(0.0, q0.copy(), qd0.copy()),
+             "loads": lambda: uc.loads(0.0, q0.copy(), qd0.copy(), np.zeros_like(q0)),
+             "drives": lambda: uc.drives(0.0, q0.copy(), qd0.copy())}
+    skip = set()
+    if not (uc.n or model.loops):
+        skip.add("position")       # no equation: no position solve runs #uscons
+    if not uc.n:
+        skip.add("acceleration")   # (ConstraintSystem.acceleration_rhs)
+    if not uc.npc:
+        skip.add("drives")         # (GeneralizedForces.user_values)
+    steps = [s for s in _FIRST_STEP.get(model.kind, ()) if s not in skip]
+    seen = set()
+    for name in steps:
+        try:
+            calls[name]()
+        except LanguageError as exc:
+            key = (exc.message, exc.section, exc.line, exc.column)
+            if key not in seen:
+                seen.add(key)
+                r.code_error(exc)
+            if name == "position":
+                return   # the acceleration terms would fail the same way, or after it
+        else:
+            if name == "position":
+                _unassigned_rows(uc, q0, qd0, r)
+
+
+def _unassigned_rows(uc: UserCode, q0, qd0, r):
+    """ntc = h but some tc(i), i <= h, never assigned at nst = 1, t = 0 (and sc, nsc)."""
+    cons = uc.sections["uscons"]
+    out = cons(q0.tolist(), qd0.tolist(), [0.0] * len(q0), 0.0, 1.0)   # (on copies)
+    for name, count_name, count in (("tc", "ntc", uc.ntc), ("sc", "nsc", uc.nsc)):
+        k = cons.slot.get(name)
+        given = set(out[k]) if k is not None else set()
+        missing = [i for i in range(1, count + 1) if i not in given]
+        if missing:
+            line, col = cons.tree.first_write.get(count_name, (None, None))
+            rows = ", ".join(f"{name}({i})" for i in missing)
+            r.code_error(LanguageError(
+                f"{count_name} = {count} but {rows} {'is' if len(missing) == 1 else 'are'} "
+                "never assigned on the path taken at t = 0", section="uscons", line=line,
+                column=col))
 
 
 def _loop_independence(model, geometry, q0, r):
