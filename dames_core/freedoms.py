@@ -27,7 +27,8 @@ SLOTS = (("i", "rotation"), ("i", "x"), ("i", "y"),
          ("t", "rotation"), ("t", "x"), ("t", "y"))
 SLOT_NAMES = ("N1", "N2", "N3", "N4", "N5", "N6")
 
-_KIND_TEXT = {"rotation": "rotation", "x": "translation along x'", "y": "translation along y'"}
+#: how a message names the kind of a freedom
+KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
 
 
 class FreedomRoles:
@@ -44,6 +45,7 @@ class FreedomRoles:
         self.table = table
         self._uses = None
         self._element_joints = None
+        self._at_joint = None
 
     _FIELDS = ("restrained", "primary", "active", "index", "uses", "primary_coordinates",
                "element_joints")
@@ -115,17 +117,46 @@ class FreedomRoles:
         return joints[0] if len(joints) == 1 else None
 
     def describe(self, n: int) -> str:
-        """A sentence for a user, e.g. 'freedom 4: primary (phi1), rotation at joint 1'."""
+        """A sentence for a user, e.g. 'freedom 4: primary (phi1), rotation of element 1
+        at joint 1'."""
         role = self.role(n)
         text = f"freedom {n}: {role}"
         if role == "primary":
             text += " (" + ", ".join(f"phi{k}" for k in self.primary_coordinates[n]) + ")"
-        joints = self.joints_of(n)
-        if role == "restrained" or not joints:
+        if role == "restrained" or n not in self.uses:
             return text
-        kinds = " / ".join(_KIND_TEXT[k] for k in self.kinds_of(n))
-        where = ", ".join(str(j) for j in joints)
-        return f"{text}, {kinds} at joint{'s' if len(joints) > 1 else ''} {where}"
+        return f"{text}, {self.label(n)}"
+
+    def elements_at(self, joint: int) -> list:
+        """Sorted non-virtual elements with an end at ``joint``."""
+        if self._at_joint is None:
+            at: dict = {}
+            for ne, ends in self.element_joints.items():
+                for j in set(ends):
+                    at.setdefault(j, []).append(ne)
+            self._at_joint = {j: sorted(els) for j, els in at.items()}
+        return self._at_joint.get(joint, [])
+
+    def label(self, n: int) -> str:
+        """Where freedom n is, unique among the freedoms: by its joint when every
+        non-virtual element there shares it ("x' at joint 2", a weld's 'rotation at joint
+        3'), else by its elements too ("x' of element 3 at joint 2"); a rotation of one
+        element end always names it ('rotation of element 3 at joint 2': a pin gives each
+        element its own).  A freedom
+        used at several places (an error, or the restrained number) lists each."""
+        places: dict = {}
+        for ne, end, kind in self.uses.get(n, ()):
+            places.setdefault((kind, self.joint_at((ne, end, kind))), set()).add(ne)
+        parts = []
+        for (kind, j), els in places.items():
+            els = sorted(els)
+            if els == self.elements_at(j) and (kind != "rotation" or len(els) > 1):
+                parts.append(f"{KIND_TEXT[kind]} at joint {j}")
+            else:
+                which = ", ".join(map(str, els))
+                parts.append(f"{KIND_TEXT[kind]} of element{'s' if len(els) > 1 else ''} "
+                             f"{which} at joint {j}")
+        return "; ".join(parts) if parts else "unused"
 
 
 @dataclass

@@ -38,7 +38,7 @@ import scipy.sparse.linalg as spla
 from . import accel
 from .accel import cholesky
 from .errors import AnalysisFailure
-from .freedoms import SLOTS, freedom_roles
+from .freedoms import KIND_TEXT, SLOTS, freedom_roles
 from .geometry import Geometry, read_only, value_rows
 
 _SECTION = attrgetter("ar", "ami")   # an element's cross-section values
@@ -47,7 +47,6 @@ _SECTION = attrgetter("ar", "ami")   # an element's cross-section values
 SPARSE_FROM = 200
 #: reciprocal condition number (of the diagonally scaled K) below which K is singular
 RCOND_SINGULAR = 1e-12
-_KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
 
 
 # -- the element ------------------------------------------------------------------------
@@ -177,7 +176,7 @@ class Structure:
             key = (n, j, kind, axes)
             if key not in keys:
                 keys[key] = len(labels)
-                labels.append(f"R{n} ({_KIND_TEXT[kind]} at joint {j})")
+                labels.append(f"R{n} ({KIND_TEXT[kind]} at joint {j})")
             group[k, s] = keys[key]
         seen = {}
         for i, lab in enumerate(labels):             # same text for different axes: say so
@@ -269,7 +268,7 @@ class Structure:
         scale = d.max(initial=0.0)
         zero = np.flatnonzero(d <= 1e-14 * scale) if scale > 0 else np.arange(n)
         if zero.size:
-            raise self._mechanism(zero, t, "they have no stiffness at all")
+            raise self._mechanism(np.eye(n)[:, zero], t, "they have no stiffness at all")
         s = 1.0 / np.sqrt(d)                 # symmetric scaling: units of rotations vs lengths
         Ps = P * s
         if self.sparse:
@@ -289,17 +288,17 @@ class Structure:
                 # is kept so a mechanism still shows in U
                 lu = spla.splu(Ks, permc_spec="MMD_AT_PLUS_A")
             except RuntimeError:
-                raise self._mechanism(self._null_freedoms(Ks), t) from None
+                raise self._mechanism(self._null_space(Ks), t) from None
             u = np.abs(lu.U.diagonal())
             if u.min(initial=np.inf) < RCOND_SINGULAR * u.max(initial=0.0):
-                raise self._mechanism(self._null_freedoms(Ks), t)
+                raise self._mechanism(self._null_space(Ks), t)
             return lu.solve(Ps) * s
         Ks = K * np.outer(s, s)
         lu, piv = sla.lu_factor(Ks, check_finite=False)
         anorm = np.abs(Ks).sum(axis=0).max()
         rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0]
         if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
-            raise self._mechanism(self._null_freedoms(Ks), t)
+            raise self._mechanism(self._null_space(Ks), t)
         return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
 
     def _freedom_positions(self, q):
@@ -316,42 +315,91 @@ class Structure:
         pos /= np.maximum(count, 1)[:, None]
         return pos if np.isfinite(pos).all() else None
 
-    def _null_freedoms(self, Ks):
-        """Rows of the freedoms that move in the near-null space of the scaled K.
+    def _null_space(self, Ks):
+        """(Np, k): a basis of the near-null space of the scaled K, orthonormal columns.
 
         Small K: the eigenvectors of eigenvalues below 1e-11 of the largest.  Large
         (sparse) K: two steps of inverse iteration with a shift of 1e-10 (the scaled
-        diagonal is 1), which leaves a random start vector in the near-null space.
+        diagonal is 1), which leaves a random start vector in the near-null space (one
+        column: the modes are not told apart there).
         """
         if not sp.issparse(Ks) or Ks.shape[0] <= 2000:
             Kd = Ks.toarray() if sp.issparse(Ks) else Ks
             w, V = np.linalg.eigh(0.5 * (Kd + Kd.T))
             tol = max(RCOND_SINGULAR * 10 * np.abs(w).max(initial=0.0), 1e-300)
             null = V[:, np.abs(w) <= tol]
-            if null.shape[1] == 0:
-                null = V[:, :1]
-            weight = np.sqrt((null ** 2).sum(axis=1))
+            return null if null.shape[1] else V[:, :1]
+        n = Ks.shape[0]
+        lu = spla.splu((Ks + 1e-10 * sp.eye_array(n)).tocsc())
+        v = np.random.default_rng(0).standard_normal(n)
+        for _ in range(2):
+            v = lu.solve(v)
+            v /= np.abs(v).max()
+        return (v / np.linalg.norm(v))[:, None]
+
+    def _restraints(self, null) -> tuple:
+        """(per mode, the rows that would hold it, best first; the modes left over) for
+        the fewest freedoms whose restraint holds every mode of ``null`` (an orthonormal
+        basis of the near-null space of the scaled K).
+
+        Greedy: restraining row i leaves the null vectors with no component there,
+        ``null @ (basis of the null space of null[i])``: one mode fewer whenever
+        ``null[i]`` is not 0 (the rank re-tested on the basis, exactly).  Each time a row
+        that moves is restrained: first those whose element end holds most of its other
+        directions with the restrained number (a forgotten restraint, as a motor's
+        rotation on a ground pin, sits at an end that is otherwise held), then the one
+        with the largest component; the others of that rank with at least half its
+        component are the alternatives ("restrain one of")."""
+        held = self._held_neighbours()
+        modes = []
+        N = np.asarray(null, float)
+        while N.shape[1] and len(modes) < 12:
+            weight = np.sqrt((N ** 2).sum(axis=1))
+            moving = weight > 1e-6 * weight.max(initial=0.0)
+            if not moving.any():
+                break
+            w = np.where(moving & (held == held[moving].max()), weight, 0.0)
+            order = np.argsort(-w, kind="stable")
+            best = int(order[0])
+            modes.append([int(i) for i in order[:4] if w[i] >= 0.5 * w[best]])
+            _, _, vt = np.linalg.svd(N[best][None, :])
+            N = N @ vt[1:].T   # the null vectors that do not move row ``best``
+        return modes, N.shape[1]
+
+    def _held_neighbours(self) -> np.ndarray:
+        """(Np,) for each active freedom, the most directions an element end where it
+        sits holds with the restrained number (0..2)."""
+        ends = (self.N == self.roles.restrained).reshape(-1, 2, 3).sum(axis=2)   # (ne, 2)
+        per_slot = np.repeat(ends, 3, axis=1)                                   # (ne, 6)
+        out = np.zeros(self.n_active, int)
+        act = self.rows >= 0
+        np.maximum.at(out, self.rows[act], per_slot[act])
+        return out
+
+    def _mechanism(self, null, t, why=None):
+        """The AnalysisFailure of a singular K: what to restrain, mode by mode (``null``:
+        the near-null space of the scaled K, its rows the active freedoms)."""
+        active, label = self.roles.active, self.roles.label
+        weight = np.sqrt((np.asarray(null) ** 2).sum(axis=1))
+        nums = [active[i] for i in np.flatnonzero(weight > 1e-6 * weight.max(initial=0.0))]
+        modes, left = self._restraints(null)
+        k = len(modes) + left
+        moving = ", ".join(map(str, nums[:12])) + (f" and {len(nums) - 12} more"
+                                                   if len(nums) > 12 else "")
+        if all(len(m) == 1 for m in modes):
+            what = "restrain " + ", ".join(f"{active[m[0]]} ({label(active[m[0]])})"
+                                           for m in modes)
         else:
-            n = Ks.shape[0]
-            lu = spla.splu((Ks + 1e-10 * sp.eye_array(n)).tocsc())
-            weight = np.random.default_rng(0).standard_normal(n)
-            for _ in range(2):
-                weight = lu.solve(weight)
-                weight /= np.abs(weight).max()
-            weight = np.abs(weight)
-        return np.flatnonzero(weight > 1e-6 * weight.max())
-
-    def _mechanism(self, rows, t, why=None):
-        nums = [self.roles.active[i] for i in rows]
-        where = "; ".join(self._describe(n) for n in nums[:12])
-        more = f" and {len(nums) - 12} more" if len(nums) > 12 else ""
-        msg = (f"freedoms {', '.join(map(str, nums))} ({where}{more}) are not restrained: "
-               f"the structure is a mechanism under these loads (the stiffness matrix is "
-               f"singular{': ' + why if why else ''}). Restrain them (give them the "
-               f"restrained number {self.roles.restrained}) or connect them to the structure")
-        return AnalysisFailure(msg, time=t, details={"freedoms": nums})
-
-    def _describe(self, n):
-        kinds = "/".join(_KIND_TEXT[k] for k in self.roles.kinds_of(n))
-        joints = ", ".join(map(str, self.roles.joints_of(n)))
-        return f"{kinds} at joint {joints}"
+            what = "; and ".join("restrain one of: " + ", ".join(
+                f"{active[i]} ({label(active[i])})" for i in m) for m in modes)
+        if left:
+            what += f" (and {left} more mode{'s' if left > 1 else ''})"
+        one = len(modes) == 1
+        msg = (f"{k} mode{'s' if k > 1 else ''} of motion {'are' if k > 1 else 'is'} not "
+               f"restrained: the structure is a mechanism under these loads (the stiffness "
+               f"matrix is singular{': ' + why if why else ''}; freedoms {moving} move). "
+               f"To hold {'it' if k == 1 else 'them'}, {what} (give {'it' if one else 'each'} "
+               f"the restrained number {self.roles.restrained}) or connect "
+               f"{'it' if one else 'them'} to the structure")
+        return AnalysisFailure(msg, time=t, details={
+            "freedoms": nums, "restrain": [[active[i] for i in m] for m in modes]})

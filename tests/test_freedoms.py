@@ -27,8 +27,8 @@ def test_example1_pendulum_roles():
     assert r.uses[1] == [(1, "t", "rotation")]
     assert r.joint_of(4) == 1 and r.joint_of(2) == 2
     assert r.joint_of(5) == 1   # both restrained uses sit at the pivot here
-    assert r.describe(4) == "freedom 4: primary (phi1), rotation at joint 1"
-    assert r.describe(3) == "freedom 3: active, translation along y' at joint 2"
+    assert r.describe(4) == "freedom 4: primary (phi1), rotation of element 1 at joint 1"
+    assert r.describe(3) == "freedom 3: active, y' at joint 2"
     assert r.describe(5) == "freedom 5: restrained"
     assert r.describe(7) == "freedom 7: unused"
 
@@ -52,7 +52,7 @@ def test_example3_primaries_among_actives_leave_gaps_in_the_rows():
     assert r.primary == {7: 6, 8: 7}
     assert r.active == [1, 2, 3, 4, 5, 6, 9, 10, 11]
     assert r.index[9] == 6 and r.index[11] == 8
-    assert r.describe(7) == "freedom 7: primary (phi6), translation along y' at joint 4"
+    assert r.describe(7) == "freedom 7: primary (phi6), y' at joint 4"
     # virtual elements 1, 2, 6, 7 use nothing
     assert not {ne for uses in r.uses.values() for ne, _, _ in uses} & {1, 2, 6, 7}
 

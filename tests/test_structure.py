@@ -172,7 +172,7 @@ def test_mechanism_names_the_unrestrained_freedoms(n):
     assert not any(k % 3 == 2 for k in moving)          # axial: held by the pin
     assert len(moving) == 2 * n + 1                     # every rotation and every y'
 
-    assert ("rotation at joint 1" in text) if n == 1 else ("more" in text)
+    assert ("rotation of element 1 at joint 1" in text) if n == 1 else ("more" in text)
 
 
 def test_freedom_without_stiffness_is_named():
