@@ -349,7 +349,8 @@ class Structure:
         directions with the restrained number (a forgotten restraint, as a motor's
         rotation on a ground pin, sits at an end that is otherwise held), then the one
         with the largest component; the others of that rank with at least half its
-        component are the alternatives ("restrain one of")."""
+        component are the alternatives ("restrain one of"), unless another mode
+        restrains them."""
         held = self._held_neighbours()
         modes = []
         N = np.asarray(null, float)
@@ -364,7 +365,8 @@ class Structure:
             modes.append([int(i) for i in order[:4] if w[i] >= 0.5 * w[best]])
             _, _, vt = np.linalg.svd(N[best][None, :])
             N = N @ vt[1:].T   # the null vectors that do not move row ``best``
-        return modes, N.shape[1]
+        chosen = {m[0] for m in modes}   # (an alternative another mode needs is none)
+        return [m[:1] + [i for i in m[1:] if i not in chosen] for m in modes], N.shape[1]
 
     def _held_neighbours(self) -> np.ndarray:
         """(Np,) for each active freedom, the most directions an element end where it

@@ -143,6 +143,7 @@ def _check(model, topology) -> Checked:
     if not virtual.all():   # (virtual elements may have any length)
         _element_lengths(model, geometry, q0, r)
     _freedom_axes(model, out.roles, out.grouped, geometry, q0, r)
+    _loose_elements(model, geometry, q0, r)
     out.sections = topology.sections if topology is not None else _code(model, r)
     out.counts = _constraint_count(model, r, out.sections,
                                    topology.fixed_counts if topology is not None else None)
@@ -163,6 +164,7 @@ def _topology(model, columns, r):
     _variable_masses(model, columns, elements, joints, r)
     roles = freedom_roles(model, columns.elements)
     grouped = _grouped_uses(roles)   # read by both freedom checks
+    _restrained_number(model, roles, grouped, r)
     _freedom_places(roles, grouped, r)
     _primaries(model, elements, roles, r)
     return roles, grouped
@@ -783,6 +785,42 @@ def _freedom_places(roles, grouped, r):
                "used by no elastic element")
 
 
+def _restrained_number(model, roles, grouped, r):
+    """The largest number used is the restrained one (docs/theory.md, "Freedom numbers
+    and their roles"): warn when that changes the meaning of the next one below it, R2,
+    which then counts as an active (or primary) freedom.  Either R2 sits at several
+    joints, as the restrained number may and a freedom of the stiffness matrix may not,
+    or R is beyond ``ntf``'s count: ``ntf`` + the primary freedoms + 1 (every thesis
+    example and shipped model keeps its restrained number within it; Example 8 has
+    ntf = the restrained number).  A mistyped large number (14 for 13) is the usual
+    cause."""
+    order, number, heads = grouped
+    if heads.size < 2 or roles.restrained is None:
+        return
+    R, R2 = roles.restrained, int(number[heads[-2]])
+    ntf, n_primary = model.char.ntf, len(roles.primary)
+    joints = roles.joints_of(R2)
+    if len(joints) > 1:
+        why = (f"it is used at joints {_listing(joints)}, but a freedom of the stiffness "
+               "matrix sits at one joint")
+    elif ntf > 0 and R > ntf + n_primary + 1:
+        why = (f"ntf = {ntf} with {n_primary} primary freedom{'s' if n_primary != 1 else ''}"
+               f" leaves {ntf + n_primary + 1} as the restrained number, not {R}")
+    else:
+        return
+    elements = sorted({ne for ne, _, _ in roles.uses[R2]})
+    shown = ", ".join(map(str, elements[:6])) + (f" and {len(elements) - 6} more"
+                                                 if len(elements) > 6 else "")
+    at_r = _uses_text(roles.uses[R][:4]) + (" ..." if len(roles.uses[R]) > 4 else "")
+    first = roles.uses[R][0]
+    r.warn("element", first[0], _slot(first[1], first[2]),
+           f"freedom {R} is the largest number used, so it is the restrained number; "
+           f"{R2} (used by element{'s' if len(elements) > 1 else ''} {shown}) is then "
+           f"{'an' if roles.role(R2) == 'active' else 'a'} {roles.role(R2)} freedom: {why}. "
+           f"If {R2} is meant to be restrained, number {at_r} below it as an active "
+           f"freedom, or give {'it' if len(roles.uses[R]) == 1 else 'them'} {R2} too")
+
+
 def _grouped_uses(roles):
     """The use table sorted by freedom number (element order kept within one number) and
     the start of each number's run: (order, sorted numbers, heads)."""
@@ -833,6 +871,48 @@ def _shared_translations(roles, grouped, geometry, q0, r) -> list:
     off = np.degrees(np.angle(np.exp(1j * (angles - angles[first]))))
     odd = np.logical_or.reduceat(np.abs(off) > 1e-6, heads)
     return number[heads[look & odd]].tolist()
+
+
+#: an element in no loop and no path whose end is further than this fraction of the
+#: model's size from its terminal joint is reported (the loops' closure at the thesis's
+#: estimates is off by up to 14 % of the size (Example 7), but no shipped model has such
+#: an element; a wrong angle of 16 degrees is 28 % of the element's length)
+_LOOSE_RTOL = 1e-2
+
+
+def _loose_elements(model, geometry, q0, r):
+    """Every element in no loop and no joint path ends where its terminal joint is: its
+    start joint's position (from that joint's path) plus its vector, at the initial
+    estimates, against its terminal joint's position (from its path)."""
+    tied = {abs(int(e)) for lp in model.loops for e in lp.elements} | \
+        {abs(int(e)) for j in model.joints for e in j.path}
+    loose = [i for i, e in enumerate(model.elements) if int(e.ne) not in tied]
+    if not loose or "joint" in r.broken_records or "loop" in r.broken_records or \
+            len(q0) != model.M:
+        return
+    broken = r.numbers_broken("element", "ne", "nii", "nti", "ivl", "ialv")
+    g = geometry
+    loose = [i for i in loose if int(model.elements[i].ne) not in broken and
+             g.nii[i] >= 0 and g.nti[i] >= 0]
+    if not loose:
+        return
+    pos, v = g.joint_positions(q0), g.element_vectors(q0)
+    size = max(np.abs(pos).max(initial=0.0), np.abs(g.lengths_angles(q0)[0]).max(initial=0.0))
+    if not size > 0:
+        return
+    for i in loose:
+        end, joint = pos[g.nii[i]] + v[i], pos[g.nti[i]]
+        d = float(np.hypot(*(end - joint)))
+        if d > _LOOSE_RTOL * size:
+            e = model.elements[i]
+            ne, nii, nti = int(e.ne), int(e.nii), int(e.nti)
+            r.warn("element", ne, None,
+                   f"element {ne} ends at ({end[0]:.4g}, {end[1]:.4g}), {d:.3g} from joint "
+                   f"{nti} at ({joint[0]:.4g}, {joint[1]:.4g}), where its path puts it "
+                   f"({100 * d / size:.2g} % of the model's size {size:.3g}, at the initial "
+                   f"estimates): check its cl, alc (ivl, ialv) and the paths of joints "
+                   f"{nii} and {nti}; it is in no loop and no joint path, so nothing else "
+                   "ties it to its joints")
 
 
 def _freedom_axes(model, roles, grouped, geometry, q0, r):
@@ -1017,22 +1097,48 @@ def _unassigned_rows(uc: UserCode, q0, qd0, r):
 
 
 def _loop_independence(model, geometry, q0, r):
-    """The loop Jacobian at the initial estimates has rank 2 nl; else name the loop."""
+    """The loop Jacobian at the initial estimates has rank 2 nl; else name the loop.
+
+    Independence is a property of the topology: when the rank drops at the estimates,
+    the loop Jacobian at generic coordinates (seeded random ones) tells a dependent loop
+    (the rank drops there too) from a singular starting position (it does not: the
+    estimates are degenerate, e.g. all zero)."""
     if not model.loops or model.M == 0:
         return
     coordinates_ok = not r.numbers_broken("element", "ivl", "ialv")
     if not coordinates_ok or "loop" in r.broken_records or len(q0) != model.M:
         return
-    J = geometry.loop_jacobian(q0)
-    scale = np.linalg.norm(J, 2) if J.size else 0.0
-    rank_before = 0
-    for i, lp in enumerate(model.loops):
-        rank = int(np.linalg.matrix_rank(J[: 2 * i + 2], tol=_RANK_RTOL * scale)) if scale else 0
-        if rank - rank_before < 2:
+    dropped = _rank_drops(geometry.loop_jacobian(q0), len(model.loops))
+    if not dropped:
+        return
+    generic = np.random.default_rng(20).uniform(0.3, 1.7, model.M)   # (deterministic)
+    dependent = dict(_rank_drops(geometry.loop_jacobian(generic), len(model.loops)))
+    for i, added in dropped:
+        lp = model.loops[i]
+        if i in dependent:
             others = (f" together with loop{'s' if i > 1 else ''} "
                       f"{_listing(int(x.ln) for x in model.loops[:i])}" if i else "")
             r.error("loop", int(lp.ln), None,
                     f"loop {lp.ln} is not independent{others}: its two closure equations "
-                    f"add {rank - rank_before} instead of 2 to the rank of the loop Jacobian "
-                    "at the initial estimates")
+                    f"add {dependent[i]} instead of 2 to the rank of the loop Jacobian at "
+                    "any configuration (tested at random coordinates): it repeats another "
+                    "loop, or too few of its elements have a varying length or angle")
+        else:
+            r.error("loop", int(lp.ln), None,
+                    f"the initial estimates put loop {lp.ln} in a singular position: its "
+                    f"two closure equations add {added} instead of 2 to the rank of the "
+                    "loop Jacobian there, though the loops are independent (full rank at "
+                    "random coordinates); give estimates near the assembled position (all "
+                    "zero, or elements lined up, are degenerate starts)")
+
+
+def _rank_drops(J, n_loops) -> list:
+    """[(loop index, rank it adds < 2), ...] of the loop Jacobian J (2 rows a loop)."""
+    scale = np.linalg.norm(J, 2) if J.size else 0.0
+    out, rank_before = [], 0
+    for i in range(n_loops):
+        rank = int(np.linalg.matrix_rank(J[: 2 * i + 2], tol=_RANK_RTOL * scale)) if scale else 0
+        if rank - rank_before < 2:
+            out.append((i, rank - rank_before))
         rank_before = rank
+    return out

@@ -144,7 +144,18 @@ TRIGGERS = {
         t, lambda m: setattr(m.char, "dt", 1e-12)))],
     "MODEL-RESULTS-TOO-LARGE": lambda t: ["run", "--quiet", str(model_file(
         t, lambda m: setattr(m.char, "dt", 1.0 / 9e6)))],
+    "MODEL-LOOP-DEPENDENT": lambda t: ["check", str(model_file(
+        t, _repeated_loop, "ex5-3r-robot.dames"))],
+    "MODEL-SINGULAR-START": lambda t: ["check", str(model_file(
+        t, lambda m: setattr(m, "estimates", [0.0, 0.0, 0.0])))],
+    "MODEL-RESTRAINED-NUMBER": lambda t: ["check", str(model_file(   # 6 meant as active
+        t, lambda m: setattr(m.elements[0], "N", (4, 5, 5, 1, 2, 6)), "ex1a-pendulum-free.dames"))],
+    "MODEL-LOOSE-ELEMENT": lambda t: ["check", str(model_file(t, _loose_brace))],
     # the language
+    "LANG-FIRST-STEP": with_code("uscons", "ntc=1\nnsc=0\ntc(99999999999999999999)=ti(1)\n"
+                                           "return\n"),
+    "LANG-ROW-NEVER-ASSIGNED": with_code("uscons", "ntc=1\nnsc=0\nif(tm>5)\n"
+                                                   "tc(1)=2*pi*tm+0.5-ti(1)\nendif\nreturn\n"),
     "LANG-CHARACTER": with_code("uscons", "ntc=1\nnsc=0\ntc(1)=ti_1\nreturn\n"),
     "LANG-UNKNOWN-NAME": with_code("uscons", "ntc=1\nnsc=0\ntc(1)=tii(1)\nreturn\n"),
     "LANG-NO-LABEL": with_code("uscons", "ntc=1\nnsc=0\ngoto 30\ntc(1)=ti(1)\nreturn\n"),
@@ -179,6 +190,20 @@ TRIGGERS = {
     "USAGE-OUTPUT-EVERY": lambda t: ["run", "--quiet", "--out", str(t),
                                      str(EXAMPLES / "fourbar.dames"), "--output-every", "0"],
 }
+
+
+def _repeated_loop(m):
+    m.loops[1].elements = [-e for e in reversed(m.loops[0].elements)]   # loop 1 again
+
+
+def _loose_brace(m):
+    """The four-bar with a virtual brace 6 from joint 2 to the coupler point 5, at 45
+    instead of 30 degrees, in no loop and no path."""
+    import copy
+    brace = copy.copy(m.elements[4])
+    brace.ne, brace.alc = 6, 45.0
+    m.elements.append(brace)
+    m.char.nel = 6
 
 
 def _runaway_pendulum():

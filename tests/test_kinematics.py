@@ -370,7 +370,7 @@ def test_estimates_on_one_line_give_a_singular_jacobian_in_newton():
     """All links sketched along x: no x-row can be corrected (the row of loop 1 x is 0)."""
     m = example("fourbar")
     m.estimates = [0.0, 0.0, 0.0]
-    with pytest.raises(ModelError, match="loop 1 is not independent"):
+    with pytest.raises(ModelError, match="the initial estimates put loop 1 in a singular position"):
         run(m)                      # validation sees it at the estimates ...
     with pytest.raises(AnalysisFailure) as info:
         next(kinematic.solve(unchecked(m), options_for(m, {})))   # ... and so does the analysis
