@@ -148,8 +148,8 @@ TRIGGERS = {
         t, _repeated_loop, "ex5-3r-robot.dames"))],
     "MODEL-SINGULAR-START": lambda t: ["check", str(model_file(
         t, lambda m: setattr(m, "estimates", [0.0, 0.0, 0.0])))],
-    "MODEL-RESTRAINED-NUMBER": lambda t: ["check", str(model_file(   # 6 meant as active
-        t, lambda m: setattr(m.elements[0], "N", (4, 5, 5, 1, 2, 6)), "ex1a-pendulum-free.dames"))],
+    "MODEL-RESTRAINED-NUMBER": lambda t: ["check", str(model_file(   # 11 meant as active
+        t, lambda m: setattr(m.elements[0], "N", (11, 10, 10, 3, 1, 2))))],
     "MODEL-LOOSE-ELEMENT": lambda t: ["check", str(model_file(t, _loose_brace))],
     # the language
     "LANG-FIRST-STEP": with_code("uscons", "ntc=1\nnsc=0\ntc(99999999999999999999)=ti(1)\n"
