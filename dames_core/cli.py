@@ -245,12 +245,20 @@ def _listing(paths: list, fname: str) -> str:
 
 
 class _ProgressBar:
-    """A tqdm bar on stderr that shows itself only when a run takes more than a moment."""
+    """A tqdm bar on stderr that shows itself only when a run takes more than a moment,
+    and only on a terminal: a log or a pipe gets no bar (the summary on stdout says what
+    was done), as a bar's carriage returns would leave its fragments there.
+
+    Closed, it leaves nothing behind: tqdm's ``leave=False`` erases its line (the width
+    the bar used, so a narrower terminal after a resize is still cleared).
+    """
 
     DELAY = 0.5   # seconds from the start of the run
 
-    def __init__(self, disabled: bool):
-        self.disabled, self.bar = disabled, None
+    def __init__(self, disabled: bool, stream=None):
+        self.stream = sys.stderr if stream is None else stream
+        self.disabled = disabled or not _is_terminal(self.stream)
+        self.bar = None
         self.start = time.monotonic()
 
     def update(self, p) -> None:
@@ -260,7 +268,7 @@ class _ProgressBar:
             if time.monotonic() - self.start < self.DELAY:
                 return
             from tqdm import tqdm
-            self.bar = tqdm(total=p.total, file=sys.stderr, mininterval=0.2, unit="step",
+            self.bar = tqdm(total=p.total, file=self.stream, mininterval=0.2, unit="step",
                             leave=False, dynamic_ncols=True)
         if p.time is not None:
             self.bar.set_postfix_str(f"t={p.time:.4g}", refresh=False)
@@ -269,7 +277,15 @@ class _ProgressBar:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+            self.stream.flush()
             self.bar = None
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):   # no isatty, or a closed stream
+        return False
 
 
 # -- convert ----------------------------------------------------------------------------------
