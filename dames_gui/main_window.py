@@ -6,6 +6,7 @@ each have their own module; this one lays them out and wires them together.
 """
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, Signal
@@ -25,7 +26,9 @@ from .problems_panel import ProblemsPanel
 from .project_actions import ProjectActions
 from .run_worker import RunPanel, RunWorker
 
-ICONS = Path(__file__).resolve().parents[1] / "resources" / "icons"
+#: the toolbar's icons: package data of dames_gui (installed with it, editable or from a
+#: wheel); an installed package is a folder, so this is a plain path
+ICONS = Path(str(files("dames_gui") / "resources" / "icons"))
 DATA_PAGE, CODE_PAGE = 0, 1
 
 

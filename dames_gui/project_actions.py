@@ -2,6 +2,7 @@
 crash recovery.  Every failure becomes a message that says what and where."""
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt
@@ -14,7 +15,10 @@ from dames_core.model import Model
 from . import messages
 from .document import discard_recovery, pending_recoveries
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: the shipped examples: package data of dames_core (``dames_core/examples`` is a link to
+#: the top-level ``examples/`` the README's commands use; a wheel holds copies); an
+#: installed package is a folder, so this is a plain path
+EXAMPLES = Path(str(files("dames_core") / "examples"))
 PROJECT_FILTER = "DAMES projects (*.dames);;Decks (*.dat);;All files (*)"
 DECK_FILTER = "Decks (*.dat);;All files (*)"
 MAX_RECENT = 10
@@ -22,7 +26,7 @@ RECENT_KEY = "recentFiles"
 
 
 def shipped_examples() -> list[Path]:
-    """The *.dames and *.dat files in the examples folder beside the package."""
+    """The *.dames and *.dat files shipped in the dames_core package."""
     return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat")))
 
 
