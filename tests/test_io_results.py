@@ -151,3 +151,51 @@ def test_unknown_format_is_a_usage_error(tmp_path):
     from dames_core.errors import UsageError
     with pytest.raises(UsageError, match="xlsx"):
         write_results(made()[0].build(), tmp_path, "x", formats=("xlsx",))
+
+
+def _with_driving_loads():
+    b = ResultsBuilder("inverse", 3, 1, 1, 0, 1, joint_numbers=[1], element_numbers=[1])
+    for i in range(3):
+        b.add(0.1 * i, q=[0.2 * i], driving_loads=[1.5 + i], reactions=[0.25 * i, -1.0])
+    b.extra_labels["driving_loads"] = ["T at joint 1 (rotation 4, element 1)"]
+    return b.build()
+
+
+def test_driving_loads_have_one_name_in_every_file(tmp_path):
+    """extras["driving_loads"], the NPZ array driving_loads, FNAME_driving_loads.csv."""
+    res = _with_driving_loads()
+    write_results(res, tmp_path, "r", formats=("csv", "npz"))
+    header, data = read_csv(tmp_path / "r_driving_loads.csv")
+    assert header == ["t", "T at joint 1 (rotation 4, element 1)"]
+    assert data[:, 1].tolist() == [1.5, 2.5, 3.5]
+    with np.load(tmp_path / "r.npz") as z:
+        assert "driving_loads" in z.files and not any(k.startswith("extra_") for k in z.files)
+        assert z["driving_loads"][:, 0].tolist() == [1.5, 2.5, 3.5]
+    back = read_npz(tmp_path / "r.npz")
+    assert set(back.extras) == {"driving_loads", "reactions"}
+    assert back.extras["driving_loads"][:, 0].tolist() == [1.5, 2.5, 3.5]
+
+
+def test_an_older_npz_with_extra_prefixes_still_reads(tmp_path):
+    """Files written before issue 20 named the extras extra_<name>."""
+    import json
+    res = _with_driving_loads()
+    arrays = {k: getattr(res, k) for k in ("t", "q", "qd", "qdd", "joint_pos", "joint_vel",
+                                           "joint_acc", "X", "element_loads")}
+    arrays.update({f"extra_{k}": v for k, v in res.extras.items()})
+    meta = {"kind": "inverse", "partial": False, "message": "", "joint_numbers": [1],
+            "element_numbers": [1], "extra_labels": res.extra_labels, "warnings": [],
+            "info": {}}
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "old.npz", **arrays)
+    back = read_npz(tmp_path / "old.npz")
+    assert set(back.extras) == {"driving_loads", "reactions"}
+    assert back.extras["driving_loads"][:, 0].tolist() == [1.5, 2.5, 3.5]
+    assert back.extra_labels == res.extra_labels
+
+
+def test_an_extra_named_like_a_results_array_is_refused(tmp_path):
+    res = _with_driving_loads()
+    res.extras["q"] = res.extras.pop("reactions")
+    with pytest.raises(ValueError, match="extra.s. q have the name of a Results array"):
+        write_results(res, tmp_path, "bad", formats=("npz",))

@@ -7,7 +7,9 @@ loads Pe (a table per step for a static analysis).  For kd = 3 the time column
 is the iteration number and only BK1 and BK4 (positions) are written, as in the
 thesis.  Columns that hold only NaN (not computed) are left out of BK and CSV
 files; the NPZ keeps every array as it is and reads back with :func:`read_npz`.
-Every file is written atomically.
+An extra has one name everywhere: ``Results.extras["driving_loads"]``, the NPZ array
+``driving_loads``, the CSV file ``FNAME_driving_loads.csv``.  Every file is written
+atomically.
 """
 from __future__ import annotations
 
@@ -153,11 +155,22 @@ def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
     return paths
 
 
+#: NPZ keys that are not extras: the Results' arrays and the metadata
+_NPZ_RESERVED = frozenset(ARRAYS) | {"meta"}
+#: the prefix older NPZ files put before an extra's name (``extra_driving_loads``)
+_OLD_EXTRA_PREFIX = "extra_"
+
+
 def write_npz(results: Results, path) -> Path:
-    """Every array of the Results (extras as ``extra_<name>``) and its metadata as JSON."""
+    """Every array of the Results, each extra under its own name (``driving_loads``), and
+    the metadata as JSON (its ``extras`` lists the extras' names)."""
     arrays = {name: np.asarray(getattr(results, name)) for name in ARRAYS}
-    arrays.update({f"extra_{k}": np.asarray(v) for k, v in results.extras.items()})
+    clash = sorted(set(results.extras) & _NPZ_RESERVED)
+    if clash:   # an analysis's bug, not the user's: extras must not shadow the arrays
+        raise ValueError(f"extra(s) {', '.join(clash)} have the name of a Results array")
+    arrays.update({k: np.asarray(v) for k, v in results.extras.items()})
     meta = {k: getattr(results, k) for k in _META}
+    meta["extras"] = list(results.extras)
     arrays["meta"] = np.array(json.dumps(meta, default=_jsonable))
     path = Path(path)
     with atomic_open(path, "wb") as f:
@@ -166,11 +179,17 @@ def write_npz(results: Results, path) -> Path:
 
 
 def read_npz(path) -> Results:
+    """A Results from :func:`write_npz`'s file, or from an older one whose extras are
+    ``extra_<name>`` (read under their names: ``driving_loads``)."""
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
-        return Results(**{k: z[k] for k in ARRAYS},
-                       extras={k[len("extra_"):]: z[k] for k in z.files if k.startswith("extra_")},
-                       **meta)
+        names = meta.pop("extras", None)
+        if names is not None:
+            extras = {k: z[k] for k in names}
+        else:
+            extras = {k[len(_OLD_EXTRA_PREFIX):]: z[k] for k in z.files
+                      if k.startswith(_OLD_EXTRA_PREFIX)}
+        return Results(**{k: z[k] for k in ARRAYS}, extras=extras, **meta)
 
 
 def _texts(data: np.ndarray, results: Results):
