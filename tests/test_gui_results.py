@@ -66,8 +66,11 @@ def _expected(results, model, key, i, component="axial"):
         return t, results.joint_pos[:, i // 2, i % 2]
     if key == "paths":
         return results.joint_pos[:, i, 0], results.joint_pos[:, i, 1]
-    if key == "extras":
-        cols = [np.asarray(v, float).reshape(results.n, -1).T for v in results.extras.values()]
+    if key in ("extras", "driving"):
+        driving = ("driving_loads", "drives")    # their page, in this order
+        names = ([n for n in driving if n in results.extras] if key == "driving" else
+                 [n for n in results.extras if n not in driving])
+        cols = [np.asarray(results.extras[n], float).reshape(results.n, -1).T for n in names]
         return t, np.concatenate(cols)[i]
     if key == "forces":
         e = [k for k, el in enumerate(model.elements) if not el.is_virtual][i]
@@ -90,7 +93,7 @@ def test_every_presentation_plots_exactly_the_results(window, kind):
     if kind != "equilibrium":
         assert {"velocities", "accelerations"} <= set(keys)
     if kind in ("inverse", "forward"):
-        assert {"forces", "deflections", "extras"} <= set(keys)
+        assert {"forces", "deflections", "extras", "driving"} <= set(keys)
     for key in keys:
         w.set_presentation(key)
         if key == "configurations":
@@ -532,3 +535,39 @@ def test_the_window_takes_the_documents_assembly_while_it_is_current(qtbot, fres
     doc.validate()
     assert w.assembly() is doc.assembly and doc.assembly.model.settings.units == other
     doc.shutdown()
+
+
+def test_driving_loads_have_their_own_page_with_units(window):
+    """Inverse dynamics (Example 5, inch-pound-second): the motor torque T1 on a page of
+    its own, right after the coordinates, in lbf·in; not repeated under "Other results"."""
+    w, model, results = window("inverse")
+    keys = w.presentation_keys()
+    assert keys.index("driving") == keys.index("accelerations") + 1
+    assert w.presentation_box.itemText(keys.index("driving")) == "Driving loads"
+    w.set_presentation("driving")
+    assert rs.choices(results, model, "driving") == results.extra_labels["driving_loads"]
+    (s,) = w.current_series()
+    np.testing.assert_array_equal(s.y, results.extras["driving_loads"][:, 0])
+    assert s.y_label == "torque (lbf·in)"
+    assert w.table_model.headers == ["t (s)", f"{s.name} torque (lbf·in)"]
+    assert not any(c.startswith("driving_loads") for c in rs.choices(results, model, "extras"))
+    w.set_units("SI")
+    assert w.current_series()[0].y_label == "torque (N·m)"
+
+
+def test_forward_drives_are_forces_or_torques_by_their_freedom(window):
+    """Forward dynamics: fpc(i) of a rotation is a torque, of a translation a force."""
+    w, model, results = window("forward")       # ex1b: fpc(1) turns the pendulum
+    w.set_presentation("driving")
+    (s,) = w.current_series()
+    assert s.name == "fpc(1) on phi1 at freedom 4" and s.y_label == "torque (N·m)"
+    np.testing.assert_array_equal(s.y, results.extras["drives"][:, 0])
+    ex3 = example_model("ex3-car-rough-road.dames")
+    labels = [x.y_label for x in rs.series(*ex3, "driving", [0, 1])]
+    assert labels == ["force (lbf)", "force (lbf)"]     # the car's two suspension drives
+
+
+def example_model(name):
+    from gui_support import run_example
+    model, results = run_example(name)
+    return results, model

@@ -46,6 +46,12 @@ FORCE_COMPONENTS = {
 #: extras whose columns are loads (forces or moments); the rest carry no unit
 _LOAD_EXTRAS = {"loads", "reactions", "driving_loads", "natural_loads", "primary_loads",
                 "drives", "D"}
+#: the extras the "Driving loads" presentation shows (not repeated under "Other
+#: results"): the motor torques an inverse or static analysis finds at held rotations
+#: (``driving_loads``, all moments: dames_core.structure), and the known driving loads
+#: fpc(i) a forward run applies (``drives``, a moment or a force by the kind of the
+#: primary coordinate's freedom npf)
+DRIVING_EXTRAS = ("driving_loads", "drives")
 
 
 def unit(units: str, dimension: str, rate: int = 0) -> str:
@@ -102,6 +108,8 @@ def presentations(results, model) -> list[Presentation]:
         out.append(Presentation("velocities", "Coordinates: velocities"))
     if has(results.qdd):
         out.append(Presentation("accelerations", "Coordinates: accelerations"))
+    if any(has(np.asarray(y, dtype=float)) for *_, y in _extra_columns(results, DRIVING_EXTRAS)):
+        out.append(Presentation("driving", "Driving loads"))
     if results.element_loads.shape[1] and has(results.element_loads) and any(
             not e.is_virtual for e in model.elements):
         out.append(Presentation("forces", "Element internal forces"))
@@ -111,7 +119,7 @@ def presentations(results, model) -> list[Presentation]:
     out.append(Presentation("paths", "Joint paths (XY)", equal_axes=True))
     if results.kind == "equilibrium" and results.n:
         out.append(Presentation("configurations", "Initial guess and equilibrium"))
-    if any(v.ndim >= 1 and v.size for v in results.extras.values()):
+    if _extra_columns(results, exclude=DRIVING_EXTRAS):
         out.append(Presentation("extras", "Other results"))
     return out
 
@@ -139,8 +147,11 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
         return [f"joint {jn}" for jn in results.joint_numbers]
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
+    if key == "driving":
+        return [label for _, label, _ in _extra_columns(results, DRIVING_EXTRAS)]
     if key == "extras":
-        return [f"{name}: {label}" for name, label, _ in _extra_columns(results)]
+        return [f"{name}: {label}" for name, label, _ in
+                _extra_columns(results, exclude=DRIVING_EXTRAS)]
     raise KeyError(key)
 
 
@@ -204,8 +215,17 @@ def series(results, model, key: str, chosen, component: str = "axial",
                 2: results.joint_pos[-1, :, 0], 3: results.joint_pos[-1, :, 1]}
         return [Series(names[i], jn, rows[i], "joint", labelled("position", u))
                 for i in chosen]
+    if key == "driving":
+        cols = _extra_columns(results, DRIVING_EXTRAS)
+        dims = _driving_dimensions(results, model, assembly)
+        out = []
+        for i in chosen:
+            dim = dims[i]
+            name = "torque" if dim == "moment" else "force"
+            out.append(Series(names[i], t, cols[i][2], tl, labelled(name, unit(units, dim))))
+        return out
     if key == "extras":
-        cols = _extra_columns(results)
+        cols = _extra_columns(results, exclude=DRIVING_EXTRAS)
         out = []
         for i in chosen:
             name, _label, y = cols[i]
@@ -354,10 +374,33 @@ def _freedom_name(roles, n: int) -> str:
     return f"X{n} ({'/'.join(what[k] for k in kinds)}{where})"
 
 
-def _extra_columns(results):
-    """(extra name, column label, values) of every column of every extra."""
+def _driving_dimensions(results, model, assembly=None) -> list[str]:
+    """'moment' or 'force' of each column of the "Driving loads" presentation (see
+    DRIVING_EXTRAS): column i of ``drives`` is fpc(i+1), at freedom npf of primary i."""
+    out, roles = [], None
+    drive = 0
+    for name, _label, _y in _extra_columns(results, DRIVING_EXTRAS):
+        if name == "driving_loads":
+            out.append("moment")
+            continue
+        if roles is None:
+            roles = _roles(model, assembly)
+        prims = model.primaries
+        npf = int(prims[drive].npf) if drive < len(prims) else 0
+        out.append("moment" if roles.kinds_of(npf) == ["rotation"] else "force")
+        drive += 1
+    return out
+
+
+def _extra_columns(results, only=None, exclude=()):
+    """(extra name, column label, values) of every column of every extra (of those named
+    in ``only`` when given, in that order; but those in ``exclude``)."""
     cols = []
-    for name, values in results.extras.items():
+    names = list(results.extras) if only is None else [n for n in only if n in results.extras]
+    for name in names:
+        if name in exclude:
+            continue
+        values = results.extras[name]
         v = np.asarray(values, dtype=float)
         if v.ndim == 0 or not v.size:
             continue
