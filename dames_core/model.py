@@ -371,6 +371,10 @@ class Model:
     code: CodeSections = field(default_factory=CodeSections)
     settings: Settings = field(default_factory=Settings)
     source: str | None = None   # the file it was loaded from, if any (not saved)
+    #: the gr that settings.units was inferred from, when the file read stored no unit
+    #: system (a deck never does: dames_core.io.deck.infer_units); None when the file
+    #: stored it or the model was made here.  Not saved, not compared.
+    units_inferred_from: float | None = field(default=None, compare=False, repr=False)
     comments: str = ""          # free text / the deck's header comments (kept on round trip)
     #: where each record field stood in the deck it was read from, (record, number,
     #: field) -> (line, column), 1-based (field None: the record's first number); the
@@ -445,4 +449,5 @@ class Model:
         d = asdict(self)
         d.pop("source", None)
         d.pop("locations", None)
+        d.pop("units_inferred_from", None)
         return d

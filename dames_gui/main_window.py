@@ -14,6 +14,7 @@ from PySide6.QtGui import QAction, QIcon, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QLabel, QMainWindow, QMessageBox, QStackedWidget)
 
 from dames_core.errors import Cancelled, LanguageError
+from dames_core.io.deck import infer_units
 from dames_core.model import ANALYSIS_NAMES
 
 from . import messages
@@ -34,6 +35,15 @@ DATA_PAGE, CODE_PAGE = 0, 1
 
 def icon(name: str) -> QIcon:
     return QIcon(str(ICONS / f"{name}.svg"))
+
+
+def units_text(model) -> str:
+    """'units: IPS (inferred from gr = 386)' while the unit system is the one inferred
+    when the file was read (it stored none), else 'units: SI' (stored or chosen)."""
+    units, g = model.settings.units, model.units_inferred_from
+    if g is not None and infer_units(g) == units:
+        return f"units: {units} (inferred from gr = {g:g})"
+    return f"units: {units}"
 
 
 class MainWindow(QMainWindow):
@@ -223,7 +233,7 @@ class MainWindow(QMainWindow):
         kind = ANALYSIS_NAMES.get(m.char.kd, f"kd = {m.char.kd}")
         self.status_label.setText(
             f"{kind} ({m.kind}): {len(m.elements)} elements, {len(m.joints)} joints, "
-            f"{m.M} coordinates; {n_err} error(s), {n_warn} warning(s)")
+            f"{m.M} coordinates; {units_text(m)}; {n_err} error(s), {n_warn} warning(s)")
         self.update_title()
 
     def update_actions(self):

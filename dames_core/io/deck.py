@@ -13,6 +13,10 @@ own ``; --- characteristic record`` header excepted), and a first comment line
 Every record is read and written field by field from its class's ``SCHEMA``
 (:mod:`dames_core.model`); where each field stood goes to ``Model.locations``
 (a :class:`DeckLocations`).
+
+A deck names no unit system (DAMES never converts values, the user keeps them
+consistent): it is inferred from gr, inch-pound-second near 386.09 in/s² and SI
+near 9.81 m/s² (:func:`infer_units`), and ``Model.units_inferred_from`` says so.
 """
 from __future__ import annotations
 
@@ -119,6 +123,36 @@ class _Numbers:
                              tok, "end of the numeric data", None)
 
 
+#: the standard gravity in each unit system a deck may be written in (m/s², in/s²)
+GRAVITY = {"SI": 9.80665, "IPS": 9.80665 / 0.0254}
+#: how near gr must be to one of GRAVITY (relative) to tell the unit system
+GRAVITY_TOLERANCE = 0.01
+
+
+def infer_units(gr) -> str | None:
+    """The unit system a model's gr tells (a deck names none): 'IPS' within 1 % of
+    386.09 in/s², 'SI' within 1 % of 9.81 m/s²; None for any other gr (0 in a model
+    without weights, or another system)."""
+    try:
+        gr = abs(float(gr))
+    except (TypeError, ValueError):
+        return None
+    for system, g in GRAVITY.items():
+        if abs(gr - g) <= GRAVITY_TOLERANCE * g:
+            return system
+    return None
+
+
+def apply_inferred_units(model: Model) -> Model:
+    """A model read from a file that stored no unit system: its settings.units from its
+    gr when gr tells one (``model.units_inferred_from`` = gr), else the default."""
+    units = infer_units(model.char.gr)
+    if units is not None:
+        model.settings.units = units
+        model.units_inferred_from = float(model.char.gr)
+    return model
+
+
 def read_deck(path) -> Model:
     """Read a deck file; any error is a FileFormatError naming line, column, record, field."""
     path = Path(path)
@@ -145,7 +179,7 @@ def parse_deck(text: str, path: str | None = None) -> Model:
     first_data = tokens[0].line - 1 if tokens else code_start
     model.title, model.comments = _leading_comments(lines[:first_data])
     model.code = _read_code(lines, code_start, path)
-    return model
+    return apply_inferred_units(model)
 
 
 def _read_records(nums: _Numbers) -> Model:

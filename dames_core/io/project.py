@@ -15,7 +15,9 @@ Layout (``format_version`` 1)::
 
 Texts with several lines are written as lists of lines (readable, diffable);
 either form is read.  Records must have every field; top-level sections and
-settings that are missing take their defaults.  Unknown keys, wrong types and a
+settings that are missing take their defaults, but a missing ``settings.units`` is
+inferred from gr as for a deck (:func:`dames_core.io.deck.infer_units`): the unit
+system a project stores is the user's choice and wins.  Unknown keys, wrong types and a
 newer ``format_version`` are errors naming the JSON path.  A record's keys are its
 class's attributes (``ATTRIBUTES`` in :mod:`dames_core.model`), in order.
 """
@@ -30,6 +32,7 @@ from ..errors import FileFormatError, ModelError, Problem
 from ..model import (BOOL, INT, INTS, OBJECT, REAL, RECORD_LISTS, SECTION_NAMES, TEXT,
                      Characteristic, CodeSections, Model, Settings)
 from .atomic import atomic_write_text
+from .deck import apply_inferred_units
 
 FORMAT_VERSION = 1
 
@@ -167,6 +170,8 @@ class _Reader:
         self.keys(code, "code", SECTION_NAMES, required=())
         m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
         m.settings = self.settings(data.get("settings", {}))
+        if "units" not in data.get("settings", {}):   # a stored unit system wins
+            apply_inferred_units(m)
         return m
 
     def keys(self, obj, where: str, known, required):
