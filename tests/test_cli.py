@@ -279,6 +279,7 @@ def test_ctrl_c_stops_the_run_and_writes_partial_results(ex2, monkeypatch, tmp_p
 
 
 def test_progress_bar_only_for_runs_that_take_a_moment(ex2, monkeypatch, capsys):
+    monkeypatch.setattr(cli, "_is_terminal", lambda stream: True)   # as if on a terminal
     fake_analysis(monkeypatch, steps=3, pause=0.2)
     assert main(["run", str(ex2), "--format", "npz"]) == 0
     assert "/3 [" in capsys.readouterr().err      # a tqdm bar "n/3 [elapsed..."
