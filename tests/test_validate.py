@@ -411,7 +411,7 @@ def test_count_uses_ntc_and_nsc_from_uscons():
 
 def test_every_compile_error_is_a_located_problem():
     m = deck("ex1a")
-    m.code.uscons = "ntc=0\nnsc=0\nx=1\ntc(1)=sqrt(\nreturn"
+    m.code.uscons = "ntc=0\nnsc=0\ntm=1\ntc(1)=sqrt(\nreturn"
     problems = validate(m)
     code = [p for p in problems if p.record == "code"]
     assert where(problems) == [("code", None, None) for p in code]
