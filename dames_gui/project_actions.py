@@ -27,12 +27,9 @@ RECENT_KEY = "recentFiles"
 
 
 def shipped_examples() -> list[Path]:
-#: the shipped examples: package data of dames_core (``dames_core/examples`` is a link to
-#: the top-level ``examples/`` the README's commands use; a wheel holds copies); an
-#: installed package is a folder, so this is a plain path
-EXAMPLES = Path(str(files("dames_core") / "examples"))
-PROJECT_FILTER = ("DAMES projects (*.dames);;Mechanism files (*.toml);;Decks (*.dat);;"
-                  "All files (*)")
+    """The *.dames, *.dat and *.toml files shipped in the dames_core package."""
+    return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat"))
+                  + list(EXAMPLES.glob("*.toml")))
 
 
 def recent_files() -> list[str]:

@@ -417,7 +417,7 @@ def test_every_compile_error_is_a_located_problem():
     assert where(problems) == [("code", None, None) for p in code]
     assert [(p.section, p.line) for p in code] == [("uscons", 3), ("uscons", 4)]
     assert code[0].where() == f"#uscons line 3, col {code[0].column}"
-    assert "'x'" in code[0].message
+    assert "tm is read-only" in code[0].message
 
 
 def test_a_static_model_reports_its_compile_errors_too():
