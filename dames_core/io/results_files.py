@@ -26,7 +26,7 @@ from .atomic import atomic_open
 
 FORMATS = ("bk", "csv", "npz")
 _META = ("kind", "partial", "message", "joint_numbers", "element_numbers", "extra_labels",
-         "warnings", "info")
+         "warnings", "info", "joint_names", "coordinate_names")
 #: the quantities in BK order: (CSV name, BK number, what the file holds)
 QUANTITIES = (("positions", 1, "positions of the coordinates"),
               ("velocities", 2, "velocities of the coordinates"),
@@ -65,14 +65,15 @@ def tables(results: Results, model=None) -> dict:
     """
     r = results
     n = r.n
-    joints = _numbers(r.joint_numbers, r.joint_pos.shape[1])
     elements = _numbers(r.element_numbers, r.element_loads.shape[1])
-    q_labels = [f"phi{k}" for k in range(1, r.q.shape[1] + 1)]
+    joints = _names(r)
+    q_labels = (list(r.coordinate_names) if len(r.coordinate_names) == r.q.shape[1] else
+                [f"phi{k}" for k in range(1, r.q.shape[1] + 1)])
     out = {
         "positions": (q_labels, r.q),
         "velocities": (q_labels, r.qd),
         "accelerations": (q_labels, r.qdd),
-        "joints": ([f"{p}{a}_j{j}" for p in ("", "v", "a") for j in joints for a in "xy"],
+        "joints": ([f"{p}{a}_{j}" for p in ("", "v", "a") for j in joints for a in "xy"],
                    np.concatenate([a.reshape(n, -1) for a in (r.joint_pos, r.joint_vel,
                                                                 r.joint_acc)], axis=1)),
         "displacements": ([f"X{i}" for i in r.extra_labels.get("X", range(1, r.X.shape[1] + 1))],
@@ -156,7 +157,7 @@ def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
 
 
 #: NPZ keys that are not extras: the Results' arrays and the metadata
-_NPZ_RESERVED = frozenset(ARRAYS) | {"meta"}
+_NPZ_RESERVED = frozenset(ARRAYS) | {"meta", "joint_deflection"}
 #: the prefix older NPZ files put before an extra's name (``extra_driving_loads``)
 _OLD_EXTRA_PREFIX = "extra_"
 
@@ -165,6 +166,8 @@ def write_npz(results: Results, path) -> Path:
     """Every array of the Results, each extra under its own name (``driving_loads``), and
     the metadata as JSON (its ``extras`` lists the extras' names)."""
     arrays = {name: np.asarray(getattr(results, name)) for name in ARRAYS}
+    if results.joint_deflection is not None:
+        arrays["joint_deflection"] = np.asarray(results.joint_deflection)
     clash = sorted(set(results.extras) & _NPZ_RESERVED)
     if clash:   # an analysis's bug, not the user's: extras must not shadow the arrays
         raise ValueError(f"extra(s) {', '.join(clash)} have the name of a Results array")
@@ -189,7 +192,9 @@ def read_npz(path) -> Results:
         else:
             extras = {k[len(_OLD_EXTRA_PREFIX):]: z[k] for k in z.files
                       if k.startswith(_OLD_EXTRA_PREFIX)}
-        return Results(**{k: z[k] for k in ARRAYS}, extras=extras, **meta)
+        joint_deflection = z["joint_deflection"] if "joint_deflection" in z.files else None
+        return Results(**{k: z[k] for k in ARRAYS}, extras=extras,
+                       joint_deflection=joint_deflection, **meta)
 
 
 def _texts(data: np.ndarray, results: Results):
@@ -204,6 +209,13 @@ def _partial_note(results: Results) -> list:
     if not results.partial:
         return []
     return [f"PARTIAL results: {results.message or 'the run stopped early'}"]
+
+
+def _names(r: Results) -> list:
+    """The joints' names: the run's (a mechanism file's points), else 'j' and the number."""
+    if len(r.joint_names) == r.joint_pos.shape[1]:
+        return list(r.joint_names)
+    return [f"j{j}" for j in _numbers(r.joint_numbers, r.joint_pos.shape[1])]
 
 
 def _numbers(given, count: int) -> list:

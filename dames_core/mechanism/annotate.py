@@ -22,7 +22,7 @@ def annotate(assembly, results) -> None:
         results.joint_names = list(mech.joint_names)
         results.coordinate_names = list(mech.coordinate_names)
     else:
-        results.joint_names = [str(jn) for jn in results.joint_numbers]
+        results.joint_names = [f"j{jn}" for jn in results.joint_numbers]
         results.coordinate_names = [f"phi{k}" for k in range(1, results.q.shape[1] + 1)]
     results.joint_deflection = joint_deflection(results, assembly)
     if mech is not None and mech.drivers and "driver_loads" not in results.extras:
