@@ -22,6 +22,7 @@ from .errors import AnalysisFailure, Cancelled, DamesError, LanguageError, Probl
 from .io import model_format
 from .io.results_files import FORMATS, write_results
 from .lang import derivative_report
+from .mechanism import MechanismFileError
 from .validate import validate
 
 EXIT_OK, EXIT_BAD_MODEL, EXIT_USAGE, EXIT_FAILED = 0, 1, 2, 3
@@ -97,7 +98,13 @@ def _formats(text: str) -> tuple:
 # -- check ------------------------------------------------------------------------------------
 
 def _check(args) -> int:
-    model = api.load(args.model)
+    try:
+        model = api.load(args.model)
+    except MechanismFileError as exc:   # a mechanism file: every problem, each at its line
+        for p in exc.problems:
+            print(problem_line(p, args.model))
+        print(f"{args.model}: {len(exc.problems)} error(s)")
+        return EXIT_BAD_MODEL
     problems = validate(model)     # the code's compile errors included
     errors = [p for p in problems if p.severity == "error"]
     if not errors and model.settings.check_derivatives:
@@ -118,6 +125,9 @@ def _check(args) -> int:
     for p in problems:
         print(problem_line(p, args.model))
     c = model.char
+    if model.mechanism is not None:
+        m = model.mechanism
+        print(f"{args.model}: {m.dof} degree{'s' * (m.dof != 1)} of freedom ({m.explanation})")
     print(f"{args.model}: {model.kind} analysis, {c.nel} elements, {c.nl} loops, {c.nco} "
           f"coordinates, {c.nj} joints: {len(errors)} error(s), "
           f"{len(problems) - len(errors)} warning(s)")

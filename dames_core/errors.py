@@ -101,6 +101,8 @@ class Problem:
                 s += f" line {self.line}" + (f", col {self.column}"
                                              if self.column is not None else "")
             return s
+        if self.record == "mechanism":    # a mechanism file's key: links.crank.mass
+            return self.field or "mechanism"
         s = self.record + (f" {self.number}" if self.number is not None else "")
         if self.field:
             s += f", field {self.field}"
