@@ -21,6 +21,7 @@ from itertools import chain, compress
 
 import numpy as np
 
+from . import indeterminacy
 from .errors import LanguageError, Problem
 from .freedoms import SLOT_NAMES, SLOTS, FreedomRoles, freedom_roles
 from .geometry import Columns, Geometry, Lookup, ModelColumns
@@ -147,6 +148,8 @@ def _check(model, topology) -> Checked:
     out.counts = _constraint_count(model, r, out.sections,
                                    topology.fixed_counts if topology is not None else None)
     _loop_independence(model, geometry, q0, r)
+    if not out.errors:   # a kd = 1 structure whose driving loads depend on EA, EI
+        r.problems.extend(indeterminacy.warnings(model, geometry, out.roles, q0))
     return out
 
 
