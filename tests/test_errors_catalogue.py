@@ -99,6 +99,12 @@ def _set(path, value):
     return change
 
 
+def _clamped_rocker(m):
+    """The four-bar in inverse dynamics with its rocker's ground pin a clamp."""
+    m.char.kd = 1
+    m.elements[2].N = [10, 10, 10, 8, 5, 6]
+
+
 TRIGGERS = {
     # files
     "FILE-EXTENSION": lambda t: ["check", str(deck(t, PORTAL, "model.txt"))],
@@ -144,6 +150,7 @@ TRIGGERS = {
         t, lambda m: setattr(m.char, "dt", 1e-12)))],
     "MODEL-RESULTS-TOO-LARGE": lambda t: ["run", "--quiet", str(model_file(
         t, lambda m: setattr(m.char, "dt", 1.0 / 9e6)))],
+    "MODEL-INDETERMINATE": lambda t: ["check", str(model_file(t, _clamped_rocker))],
     # the language
     "LANG-CHARACTER": with_code("uscons", "ntc=1\nnsc=0\ntc(1)=ti_1\nreturn\n"),
     "LANG-UNKNOWN-NAME": with_code("uscons", "ntc=1\nnsc=0\ntc(1)=tii(1)\nreturn\n"),

@@ -375,7 +375,8 @@ def test_unused_freedom_number_is_a_warning():
     m.elements[1].N = (7, 2, 3, 4, 5, 9)      # nobody uses 6 any more
     problems = validate(m)
     assert where(problems) == []
-    assert where(problems, "warning") == [("element", None, None)]
+    # (and the tip is held in y: a redundant, tests/test_indeterminacy.py)
+    assert where(problems, "warning") == [("element", None, None), ("element", 1, None)]
     assert "freedom number 6 below the restrained number 9" in problems[0].message
 
 
