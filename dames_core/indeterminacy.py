@@ -8,13 +8,13 @@ loads (N, M_i, M_t) to the loads at the active freedoms, P = sum_e A_e (N, M_i, 
 with the element's own A (:func:`~dames_core.structure.statics_matrix`, through
 :meth:`Structure.element_matrices`) and its rows (:attr:`Structure.rows`).  The
 null space of B are the self-stress states: natural loads in equilibrium with no load
-at all.  Their number, 3 n_el - rank B, is the number of redundants; when it is not 0
-the natural loads, and so the reactions and the driving loads, depend on the
-elements' EA and EI.  (rank B < n_active is a mechanism, which the structure solve
-reports; it is not repeated here.)
+at all.  Their number, 3 n_el - rank B, is the number of redundants; those that are
+not inert (:attr:`Indeterminacy.inert`) make the natural loads, and so the reactions
+and the driving loads, depend on the elements' EA and EI.  (rank B < n_active is a
+mechanism, which the structure solve reports; it is not repeated here.)
 
 For a rigid-body mechanism (kd = 1) the driving loads must not depend on the
-stiffnesses, so :func:`warnings` warns there, naming the elements and joints of each
+stiffnesses, so :func:`problems` warns there, naming the elements and joints of each
 redundant loop; an elastic frame (kd = 2) is meant to be indeterminate, and kd 0 and
 3 never solve the structure.
 """
@@ -192,7 +192,7 @@ def message(ind: Indeterminacy, driving: bool = True) -> str:
             f"see {SLIDERS}")
 
 
-def warnings(model, geometry: Geometry, roles, q) -> list[Problem]:
+def problems(model, geometry: Geometry, roles, q) -> list[Problem]:
     """The warning of a kd = 1 model whose structure (primary freedoms held) is
     statically indeterminate at q (the effective redundants), placed on the first
     element of its first loop; [] otherwise.

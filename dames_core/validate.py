@@ -149,7 +149,7 @@ def _check(model, topology) -> Checked:
                                    topology.fixed_counts if topology is not None else None)
     _loop_independence(model, geometry, q0, r)
     if not out.errors:   # a kd = 1 structure whose driving loads depend on EA, EI
-        r.problems.extend(indeterminacy.warnings(model, geometry, out.roles, q0))
+        r.problems.extend(indeterminacy.problems(model, geometry, out.roles, q0))
     return out
 
 

@@ -15,7 +15,6 @@ from dames_core import api
 from dames_core.assembly import prepare
 from dames_core.indeterminacy import degree, equilibrium_matrix
 from dames_core.model import Characteristic, Element, Joint, Model
-from dames_core.structure import Structure
 from dames_core.validate import validate
 
 INVERTED = EXAMPLES / "inverted-slider-crank.dat"
@@ -211,3 +210,7 @@ def test_every_shipped_model_has_its_documented_count_and_warning(path):
     if count is not None:
         ind = _degree(model)
         assert (ind.redundants, ind.inert) == count
+        # validate counts at the initial estimates: the same there
+        _, a = prepare(model)
+        q0 = np.array(model.initial_coordinates(), dtype=float)
+        assert degree(a.structure(), q0) == ind
