@@ -99,6 +99,12 @@ def _set(path, value):
     return change
 
 
+def _clamped_rocker(m):
+    """The four-bar in inverse dynamics with its rocker's ground pin a clamp."""
+    m.char.kd = 1
+    m.elements[2].N = [10, 10, 10, 8, 5, 6]
+
+
 TRIGGERS = {
     # files
     "FILE-EXTENSION": lambda t: ["check", str(deck(t, PORTAL, "model.txt"))],
@@ -151,6 +157,7 @@ TRIGGERS = {
     "MODEL-RESTRAINED-NUMBER": lambda t: ["check", str(model_file(   # 11 meant as active
         t, lambda m: setattr(m.elements[0], "N", (11, 10, 10, 3, 1, 2))))],
     "MODEL-LOOSE-ELEMENT": lambda t: ["check", str(model_file(t, _loose_brace))],
+    "MODEL-INDETERMINATE": lambda t: ["check", str(model_file(t, _clamped_rocker))],
     # the language
     "LANG-FIRST-STEP": with_code("uscons", "ntc=1\nnsc=0\ntc(99999999999999999999)=ti(1)\n"
                                            "return\n"),
