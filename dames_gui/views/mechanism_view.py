@@ -155,8 +155,11 @@ class MechanismView(pg.PlotWidget):
         self.model = model
         for item in self.labels + self.element_labels:
             self.removeItem(item)
-        self.labels = [pg.TextItem(str(j.jn), color=(0, 0, 0), anchor=(-0.2, 1.1))
-                       for j in model.joints]
+        mech = getattr(model, "mechanism", None)   # a mechanism file's points by name
+        names = (mech.joint_names if mech is not None and len(mech.joint_names) ==
+                 len(model.joints) else [str(j.jn) for j in model.joints])
+        self.labels = [pg.TextItem(name, color=(0, 0, 0), anchor=(-0.2, 1.1))
+                       for name in names]
         self.element_labels = [pg.TextItem(str(e.ne), color=(30, 60, 140), anchor=(0.5, 0.5),
                                            fill=pg.mkBrush(255, 255, 255, 210))
                                for e in model.elements]

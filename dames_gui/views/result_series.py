@@ -51,7 +51,16 @@ _LOAD_EXTRAS = {"loads", "reactions", "driving_loads", "natural_loads", "primary
 #: (``driving_loads``, all moments: dames_core.structure), and the known driving loads
 #: fpc(i) a forward run applies (``drives``, a moment or a force by the kind of the
 #: primary coordinate's freedom npf)
-DRIVING_EXTRAS = ("driving_loads", "drives")
+DRIVING_EXTRAS = ("driver_loads", "driving_loads", "drives")
+
+
+def _driving(results) -> tuple:
+    """The extras of the "Driving loads" page: a mechanism file's ``driver_loads`` (one
+    per driver, named by it) when the run has them, else the motors' ``driving_loads``
+    and a forward run's ``drives``."""
+    if "driver_loads" in results.extras:
+        return ("driver_loads",)
+    return DRIVING_EXTRAS[1:]
 
 
 def unit(units: str, dimension: str, rate: int = 0) -> str:
@@ -108,7 +117,7 @@ def presentations(results, model) -> list[Presentation]:
         out.append(Presentation("velocities", "Coordinates: velocities"))
     if has(results.qdd):
         out.append(Presentation("accelerations", "Coordinates: accelerations"))
-    if any(has(np.asarray(y, dtype=float)) for *_, y in _extra_columns(results, DRIVING_EXTRAS)):
+    if any(has(np.asarray(y, dtype=float)) for *_, y in _extra_columns(results, _driving(results))):
         out.append(Presentation("driving", "Driving loads"))
     if results.element_loads.shape[1] and has(results.element_loads) and any(
             not e.is_virtual for e in model.elements):
@@ -130,10 +139,21 @@ def time_axis(results, units: str):
     return labelled("t", unit(units, "time"))
 
 
+def _joint_names(results, model) -> list[str]:
+    """A mechanism file's point names, else 'joint N'."""
+    if getattr(model, "mechanism", None) is not None and \
+            len(results.joint_names) == len(results.joint_numbers):
+        return list(results.joint_names)
+    return [f"joint {jn}" for jn in results.joint_numbers]
+
+
 # -- the curves one can choose, per presentation --------------------------------------
 def choices(results, model, key: str, assembly=None) -> list[str]:
     """Names of the curves of a presentation (what the chooser lists)."""
     if key in ("positions", "velocities", "accelerations"):
+        if getattr(model, "mechanism", None) is not None and \
+                len(results.coordinate_names) == results.q.shape[1]:
+            return list(results.coordinate_names)    # crank.angle, C.travel
         return [f"phi{k + 1}" for k in range(results.q.shape[1])]
     if key == "forces":
         return [f"element {ne}" for ne, e in zip(results.element_numbers, model.elements)
@@ -142,13 +162,13 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
         roles = _roles(model, assembly)
         return [_freedom_name(roles, n) for n in _x_freedoms(results, model, assembly)]
     if key == "joints":
-        return [f"joint {jn} {c}" for jn in results.joint_numbers for c in ("x", "y")]
+        return [f"{name} {c}" for name in _joint_names(results, model) for c in ("x", "y")]
     if key == "paths":
-        return [f"joint {jn}" for jn in results.joint_numbers]
+        return _joint_names(results, model)
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
     if key == "driving":
-        return [label for _, label, _ in _extra_columns(results, DRIVING_EXTRAS)]
+        return [label for _, label, _ in _extra_columns(results, _driving(results))]
     if key == "extras":
         return [f"{name}: {label}" for name, label, _ in
                 _extra_columns(results, exclude=DRIVING_EXTRAS)]
@@ -216,7 +236,7 @@ def series(results, model, key: str, chosen, component: str = "axial",
         return [Series(names[i], jn, rows[i], "joint", labelled("position", u))
                 for i in chosen]
     if key == "driving":
-        cols = _extra_columns(results, DRIVING_EXTRAS)
+        cols = _extra_columns(results, _driving(results))
         dims = _driving_dimensions(results, model, assembly)
         out = []
         for i in chosen:
@@ -379,7 +399,11 @@ def _driving_dimensions(results, model, assembly=None) -> list[str]:
     DRIVING_EXTRAS): column i of ``drives`` is fpc(i+1), at freedom npf of primary i."""
     out, roles = [], None
     drive = 0
-    for name, _label, _y in _extra_columns(results, DRIVING_EXTRAS):
+    mech = getattr(model, "mechanism", None)
+    for i, (name, _label, _y) in enumerate(_extra_columns(results, _driving(results))):
+        if name == "driver_loads":     # each driver says what it is
+            out.append(mech.drivers[i].unit if mech is not None else "moment")
+            continue
         if name == "driving_loads":
             out.append("moment")
             continue

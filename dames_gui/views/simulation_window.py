@@ -68,7 +68,7 @@ class SimulationWindow(QMainWindow):
         self.order = [results.joint_numbers.index(j.jn) for j in model.joints]
         self.pos = results.joint_pos[:, self.order]
         defl = joint_deflections(results, model, document_assembly(document, model))
-        self.defl = None if defl is None else defl[:, self.order]
+        self.defl = None if defl is None or _rigid(model) else defl[:, self.order]
         self.t = np.asarray(results.t, dtype=float)
         self.frame = 0
         self.clock = float(self.t[0]) if results.n else 0.0
@@ -115,8 +115,11 @@ class SimulationWindow(QMainWindow):
         col = QVBoxLayout(side)
         col.addWidget(QLabel("Trace the paths of joints:"))
         self.trace_list = QListWidget()
-        for j in self.model.joints:
-            item = QListWidgetItem(f"joint {j.jn}")
+        mech = self.model.mechanism
+        names = (mech.joint_names if mech is not None else
+                 [f"joint {j.jn}" for j in self.model.joints])
+        for name in names:
+            item = QListWidgetItem(name)
             item.setFlags(item.flags() | Qt.ItemIsUserCheckable)
             item.setCheckState(Qt.Unchecked)
             self.trace_list.addItem(item)
@@ -130,7 +133,9 @@ class SimulationWindow(QMainWindow):
         self.deflection_box.setEnabled(has)
         self.scale_box.setEnabled(has)
         if not has:
-            self.deflection_box.setToolTip("this analysis computed no elastic deflections")
+            self.deflection_box.setToolTip(
+                "a mechanism of rigid links: no elastic deflections to draw" if _rigid(self.model)
+                else "this analysis computed no elastic deflections")
         self.deflection_box.toggled.connect(lambda _: self.set_frame(self.frame))
         self.scale_box.valueChanged.connect(lambda _: self.set_frame(self.frame))
         col.addWidget(self.deflection_box)
@@ -366,3 +371,13 @@ class SimulationWindow(QMainWindow):
     def closeEvent(self, event):
         self.timer.stop()
         super().closeEvent(event)
+
+
+def _rigid(model) -> bool:
+    """A mechanism file's model whose links are all rigid (their deflections are those of
+    the nominal stiffness that keeps the structure determinate: nothing to look at)."""
+    mech = getattr(model, "mechanism", None)
+    if mech is None:
+        return False
+    links = mech.data.get("links", {})
+    return not any(isinstance(v, dict) and "EA" in v for v in links.values())
