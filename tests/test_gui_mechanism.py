@@ -66,3 +66,21 @@ def test_mechanism_records_are_read_only_until_detached(main_window, tmp_path):
     assert again.mechanism is not None
     assert again.mechanism.data == doc.model.mechanism.data
     assert again.elements == doc.model.elements
+
+
+def test_results_read_in_the_mechanism_names(tmp_path):
+    """The curves, the driving-loads page and the trace list name the file's points,
+    coordinates and drivers."""
+    from dames_gui.views import result_series as rs
+    from dames_core.mechanism import parse_mechanism
+    model = parse_mechanism(FOURBAR.replace('kind = "kinematic"', 'kind = "inverse"')
+                            .replace('points = ["A", "B"]',
+                                     'points = ["A", "B"]\nmass = 0.2\ninertia = 1e-4'))
+    results = api.run(model)
+    assert rs.choices(results, model, "positions") == ["crank.angle", "coupler.angle",
+                                                       "rocker.angle"]
+    assert rs.choices(results, model, "joints")[:2] == ["A x", "A y"]
+    assert rs.choices(results, model, "driving") == ["crank torque"]
+    (torque,) = rs.series(results, model, "driving", [0])
+    assert "N·m" in torque.y_label
+    assert torque.y == pytest.approx(results.extras["driver_loads"][:, 0])
