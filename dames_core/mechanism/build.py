@@ -343,11 +343,9 @@ class _Builder:
                 x_at = at
                 if x.kind == "angle":
                     if ref == GROUND:
-                        self.held_rotation[(at, x.link)] = "restrained"
+                        self.hold(at, (x.link,), "restrained")
                     else:
-                        key = ("motor", at, x.link, ref)
-                        self.held_rotation[(at, x.link)] = key
-                        self.held_rotation[(at, ref)] = key
+                        self.hold(at, (x.link, ref), ("motor", at, x.link, ref))
                 self.driver_loads.append((i, x, x_at))
             else:
                 s = d.slider_at(x.slider)
@@ -358,6 +356,20 @@ class _Builder:
         self.primary = []
         if d.kind in ("forward", "equilibrium") and not self.fail.problems:
             self.choose_primaries()
+
+    def hold(self, at, links, key) -> None:
+        """Hold the rotations of ``links`` at joint ``at`` as one (``key``), merged with
+        what other motors at ``at`` already hold them with: two motors on one reference
+        link at one joint (an elbow driving two links) share one rotation, and a motor
+        relative to a link that a ground motor holds there is held too."""
+        old = {self.held_rotation.get((at, L)) for L in links} - {None}
+        if "restrained" in old:
+            key = "restrained"
+        for k, v in list(self.held_rotation.items()):
+            if k[0] == at and v in old:
+                self.held_rotation[k] = key
+        for L in links:
+            self.held_rotation[(at, L)] = key
 
     def constraint_jacobian(self, model) -> np.ndarray:
         q = np.array(self.start, float)
