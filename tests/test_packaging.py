@@ -40,7 +40,7 @@ def test_the_examples_of_the_package_are_those_of_the_readme():
     from dames_gui.project_actions import shipped_examples
     names = [p.name for p in shipped_examples()]
     assert names == sorted(p.name for p in (ROOT / "examples").iterdir()
-                           if p.suffix in (".dames", ".dat"))
+                           if p.suffix in (".dames", ".dat", ".toml"))
     assert "fourbar.dames" in names and "portal-frame.dat" in names
 
 
