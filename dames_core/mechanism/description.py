@@ -281,6 +281,10 @@ class _Reader:
             kind = "kinematic"
         dt = self.number(a, "dt", ("analysis",), 0.01, positive=True)
         duration = self.number(a, "duration", ("analysis",), 1.0, nonnegative=True)
+        if KINDS[kind] in (0, 1) and dt > 0 and duration is not None and 0 <= duration < dt:
+            self.fail(("analysis", "duration"), f"the {kind} analysis runs at least one output "
+                                                f"interval: the duration {duration:g} is "
+                                                f"shorter than dt = {dt:g}")
         settings = {k: v for k, v in a.items() if k in _SETTINGS}
         if "pyslvs" in d:
             self.merge_pyslvs(d)
