@@ -82,10 +82,22 @@ class _Fail:
     def __init__(self, desc: Description):
         self.desc, self.problems = desc, []
 
-    def __call__(self, path, message):
+    def __call__(self, path, message, at=()):
+        """A problem of the key ``path``; its line is the first of the paths ``at`` (the
+        links or drivers it names) that the file has, else ``path``'s: a whole-mechanism
+        problem still points the user at a line."""
         key = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in path)
+        line = next((n for n in (self.desc.line(*a) for a in (*at, path)) if n is not None),
+                    None)
         self.problems.append(Problem("mechanism", None, key.replace(".[", "[") or None,
-                                    message, line=self.desc.line(*path)))
+                                    message, line=line))
+
+    def near_drivers(self) -> tuple:
+        """Where "add/remove a driver" points: the last [[drivers]], else the analysis
+        kind, else the last link."""
+        d = self.desc
+        return ((("drivers", len(d.drivers) - 1),) if d.drivers else ()) + (
+            ("analysis", "kind"),) + tuple(("links", n) for n in reversed(list(d.links)))
 
 
 # -- the geometry of the description ----------------------------------------------------------
@@ -256,7 +268,8 @@ class _Builder:
             self.fail(("links",), f"points {', '.join(lost)}"
                       + (f" (links {', '.join(links)})" if links else "")
                       + " are not connected to the ground: pin one of them to the ground "
-                        "or join them to a link that is")
+                        "or join them to a link that is",
+                      at=[("links", n) for n in links] + [("points", n) for n in lost])
             return
         self.paths = path
         self.loops = []
@@ -291,21 +304,25 @@ class _Builder:
         drv = f"{kinematic} driver{'s' * (kinematic != 1)}"
         kind = d.kind
         if self.dof < 0:
-            loops = ", ".join(sorted({self.elements[abs(x) - 1]["body"] for lp in self.loops
-                                      for x in lp} - {GROUND}))
-            if kind != "static":
+            in_loops = {self.elements[abs(x) - 1]["body"] for lp in self.loops for x in lp}
+            loops = ", ".join(sorted(in_loops - {GROUND}))
+            if kind != "static":     # the line: the last link of the loops in the file
                 self.fail(("links",), f"the mechanism is over-constrained ({dofs}; {words}): "
                                       f"it cannot move. Its loops are made of links {loops}; "
-                                      f"remove a link or a pin, or make a joint a slider")
+                                      f"remove a link or a pin, or make a joint a slider",
+                          at=[("links", n) for n in reversed(list(d.links)) if n in in_loops])
         if kind in ("kinematic", "inverse"):
             if self.dof > kinematic:
-                self.fail(("drivers",), f"{dofs}, {drv}: add a driver or a link ({words})")
+                self.fail(("drivers",), f"{dofs}, {drv}: add a driver or a link ({words})",
+                          at=self.fail.near_drivers())
             elif 0 <= self.dof < kinematic:
-                self.fail(("drivers",), f"{dofs}, {drv}: remove a driver ({words})")
+                self.fail(("drivers",), f"{dofs}, {drv}: remove a driver ({words})",
+                          at=self.fail.near_drivers())
         elif kind == "static":
             if self.dof > kinematic:
                 self.fail(("ground",), f"{dofs}, {drv}: a static structure must not move; "
-                                       f"clamp or pin it, or add a driver ({words})")
+                                       f"clamp or pin it, or add a driver ({words})",
+                          at=[("ground",)] + [("links", n) for n in d.links])
         else:
             free = self.dof - kinematic
             if free <= 0 and self.dof >= 0:
@@ -410,14 +427,16 @@ class _Builder:
         if len(chosen) != self.dof - self.n_kin:
             self.fail(("links",), f"DAMES found only {len(chosen)} independent coordinates of "
                                   f"the {self.dof - self.n_kin} free degrees of freedom at the "
-                                  f"drawn position: is the drawing at a singular position?")
+                                  f"drawn position: is the drawing at a singular position?",
+                      at=[("links", n) for n in d.links])
             return
-        for x in d.drivers:
+        for i, x in enumerate(d.drivers):
             if x.kind == "force":
                 s = d.slider_at(x.slider)
                 if self.coord[("travel", s.point)] not in chosen:
                     self.fail(("drivers",), f"the force on slider {s.point} needs its travel "
-                                            f"as a free coordinate, and here it is not")
+                                            f"as a free coordinate, and here it is not",
+                              at=[("drivers", i)])
         self.primary = sorted(chosen)
         inv = {v: k for k, v in self.coord.items()}
         for k in self.primary:
