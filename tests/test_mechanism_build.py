@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 import dames_core
+from dames_core.cli import main
 from dames_core.mechanism import parse_mechanism
 
 #: the module (the package's ``build`` is the function of that name)
@@ -109,6 +110,7 @@ def test_fourbar_rocker_angle_follows_freudenstein_over_a_turn():
     model, r = run(fourbar_text())
     th2 = TH0 + 2 * np.pi * r.t
     assert r.n == 101
+    assert np.isnan(r.joint_deflection).all()       # a kinematic run has no structure
     np.testing.assert_allclose(column(r, "crank.angle"), th2, atol=1e-12)
     # the branch of the drawing: the root that gives C as drawn at t = 0
     expected = freudenstein(th2, +1)
@@ -449,10 +451,57 @@ def test_project_rebuilds_the_same_records_and_the_deck_runs_the_same(tmp_path, 
     assert records(back) == records(model)
     assert back.mechanism.joint_names == model.mechanism.joint_names
     r = dames_core.run(model)
-    deck = tmp_path / "m.dat"
-    dames_core.save(model, deck)
-    r2 = dames_core.run(dames_core.load(deck))
+    source, deck = tmp_path / "m.toml", tmp_path / "m.dat"
+    source.write_text(text)
+    assert main(["convert", str(source), str(deck)]) == 0
+    derived = dames_core.load(deck)
+    assert derived.mechanism is None           # a deck holds the records alone
+    assert (derived.char, derived.elements, derived.loops) == records(model)[:3]
+    r2 = dames_core.run(derived)
     for name in ("q", "joint_pos", "element_loads"):
         a, b = getattr(r, name), getattr(r2, name)
         scale = max(np.nanmax(np.abs(a), initial=0.0), 1.0)   # a kinematic run: loads NaN
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9 * scale)
+
+
+# -- a torque driver in forward dynamics: the damped pendulum -----------------------------------
+
+def test_damper_torque_driver_moves_the_pendulum_and_reports_its_torque():
+    m, c, I, b = 2.0, 0.5, 0.03, 0.4       # mass, com distance, inertia, damping N m s
+    text = f"""
+gravity = {G!r}
+[analysis]
+kind = "forward"
+dt = 0.05
+duration = 1.0
+rtol = 1e-10
+atol = 1e-12
+[points]
+O = [0.0, 0.0]
+A = [1.0, 0.0]
+[ground]
+pins = ["O"]
+[links.arm]
+points = ["O", "A"]
+mass = {m!r}
+com = [{c!r}, 0.0]
+inertia = {I!r}
+[[drivers]]
+from = "O"
+to = "A"
+torque = "-{b!r}*omega(arm)"
+"""
+    model, r = run(text)
+    assert r.extra_labels["driver_loads"] == ["arm torque"]
+    J = I + m * c * c
+
+    def rhs(t, s):
+        return [s[1], (-m * G * c * math.cos(s[0]) - b * s[1]) / J]
+
+    sol = solve_ivp(rhs, (0, 1.0), [0.0, 0.0], t_eval=r.t, rtol=1e-11, atol=1e-12,
+                    method="DOP853")
+    np.testing.assert_allclose(column(r, "arm.angle"), sol.y[0], atol=1e-9)
+    # the given torque, evaluated at each output
+    omega = r.qd[:, r.coordinate_names.index("arm.angle")]
+    np.testing.assert_allclose(r.extras["driver_loads"][:, 0], -b * omega, atol=1e-12)
+    assert np.abs(omega).max() > 1.0
