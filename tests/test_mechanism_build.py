@@ -505,3 +505,150 @@ torque = "-{b!r}*omega(arm)"
     omega = r.qd[:, r.coordinate_names.index("arm.angle")]
     np.testing.assert_allclose(r.extras["driver_loads"][:, 0], -b * omega, atol=1e-12)
     assert np.abs(omega).max() > 1.0
+
+
+# -- a slider on a moving link: the quick-return (Whitworth) lever, offset slot ---------------
+
+QR_R, QR_D, QR_E = 0.1, (0.0, -0.3), (0.3, 0.3)     # crank, the lever's pivot, its far end
+QR_ML, QR_IL, QR_MB = 2.0, 0.05, 0.4                # lever mass and inertia, the block's mass
+
+
+def quick_return_text(kind):
+    return f"""
+gravity = {G!r}
+[analysis]
+kind = "{kind}"
+dt = 0.05
+duration = 1.0
+[points]
+O = [0.0, 0.0]
+B = [{QR_R!r}, 0.0]
+D = {xy(QR_D)}
+E = {xy(QR_E)}
+[ground]
+pins = ["O", "D"]
+[links.crank]
+points = ["O", "B"]
+[links.lever]
+points = ["D", "E"]
+mass = {QR_ML!r}
+com = [0.1, 0.0]
+inertia = {QR_IL!r}
+[[sliders]]
+point = "B"
+on = "lever"
+angle = 0.0
+mass = {QR_MB!r}
+[[drivers]]
+from = "O"
+to = "B"
+angle = "2*pi*tm"
+"""
+
+
+def quick_return_geometry(tm):
+    """(lever angle, travel, block x, block y) as sympy expressions of tm: B - D = s u +
+    e n along the lever's unit u and normal n, e the slot's drawn offset from D."""
+    th = 2 * sp.pi * tm
+    bx, by = QR_R * sp.cos(th), QR_R * sp.sin(th)
+    ux, uy = QR_E[0] - QR_D[0], QR_E[1] - QR_D[1]
+    u0 = math.atan2(uy, ux)
+    e = (math.cos(u0) * (0 - QR_D[1]) - math.sin(u0) * (QR_R - QR_D[0]))  # n = (-sin, cos)
+    rx, ry = bx - QR_D[0], by - QR_D[1]
+    s = sp.sqrt(rx ** 2 + ry ** 2 - e ** 2)
+    phi = sp.atan2(ry, rx) - sp.atan2(e, s)
+    s0 = math.sqrt((QR_R - QR_D[0]) ** 2 + QR_D[1] ** 2 - e ** 2)
+    return phi, s - s0, bx, by, u0
+
+
+def test_quick_return_lever_follows_the_offset_slot():
+    model, r = run(quick_return_text("kinematic"))
+    assert model.mechanism.dof == 1
+    assert model.mechanism.coordinate_names == ("crank.angle", "lever.angle", "B.travel")
+    tm = sp.symbols("t")
+    phi, travel, bx, by, u0 = quick_return_geometry(tm)
+    f = sp.lambdify(tm, [phi, travel], "numpy")
+    want = np.array([[float(v) for v in f(t)] for t in r.t])
+    got = column(r, "lever.angle")
+    np.testing.assert_allclose(unwrap_to(got, want[:, 0]), want[:, 0], atol=1e-9)
+    np.testing.assert_allclose(column(r, "B.travel"), want[:, 1], atol=1e-9)
+    assert abs(math.atan2(QR_E[1] - QR_D[1], QR_E[0] - QR_D[0]) - got[0]) < 1e-12
+
+
+def test_quick_return_driving_torque_is_the_energy_balance():
+    model, r = run(quick_return_text("inverse"))
+    tm = sp.symbols("t")
+    phi, travel, bx, by, u0 = quick_return_geometry(tm)
+    # the lever's centre of mass, drawn at (0.1, 0): fixed to the lever, turning about D
+    gx0, gy0 = 0.1 - QR_D[0], 0.0 - QR_D[1]
+    turn = phi - u0
+    gx = QR_D[0] + sp.cos(turn) * gx0 - sp.sin(turn) * gy0
+    gy = QR_D[1] + sp.sin(turn) * gx0 + sp.cos(turn) * gy0
+    d = lambda f: sp.diff(f, tm)                          # noqa: E731
+    energy = (QR_ML * (d(gx) ** 2 + d(gy) ** 2) + QR_IL * d(phi) ** 2
+              + QR_MB * (d(bx) ** 2 + d(by) ** 2)) / 2 + G * (QR_ML * gy + QR_MB * by)
+    torque = sp.lambdify(tm, d(energy) / (2 * sp.pi), "numpy")
+    expected = np.array([float(torque(t)) for t in r.t])
+    T = r.extras["driver_loads"][:, 0]
+    np.testing.assert_allclose(T, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+# -- a two-link arm: a shoulder motor and an elbow motor between the links ------------------------
+
+def test_two_link_arm_motor_torques_are_its_inverse_dynamics():
+    t1, t2 = 0.3, 0.8                 # drawn absolute angles of the upper and lower links
+    A = (P_L1 * math.cos(t1), P_L1 * math.sin(t1))
+    B = (A[0] + 0.6 * math.cos(t2), A[1] + 0.6 * math.sin(t2))
+    g1 = (P_C1 * math.cos(t1), P_C1 * math.sin(t1))
+    g2 = (A[0] + P_C2 * math.cos(t2), A[1] + P_C2 * math.sin(t2))
+    text = f"""
+gravity = {G!r}
+[analysis]
+kind = "inverse"
+dt = 0.05
+duration = 1.0
+[points]
+O = [0.0, 0.0]
+A = {xy(A)}
+B = {xy(B)}
+[ground]
+pins = ["O"]
+[links.upper]
+points = ["O", "A"]
+mass = {P_M1!r}
+com = {xy(g1)}
+inertia = {P_I1!r}
+[links.lower]
+points = ["A", "B"]
+mass = {P_M2!r}
+com = {xy(g2)}
+inertia = {P_I2!r}
+[[drivers]]
+from = "O"
+to = "A"
+angle = "{t1!r} + 0.5*sin(2*tm)"
+[[drivers]]
+from = "A"
+to = "B"
+relative_to = "upper"
+angle = "{t2 - t1!r} + 0.7*tm*tm"
+"""
+    model, r = run(text)
+    assert r.extra_labels["driver_loads"] == ["upper torque", "lower torque"]
+    t = r.t
+    p1, p1d, p1dd = t1 + 0.5 * np.sin(2 * t), np.cos(2 * t), -2 * np.sin(2 * t)
+    p2 = p1 + (t2 - t1) + 0.7 * t * t
+    p2d, p2dd = p1d + 1.4 * t, p1dd + 1.4
+    np.testing.assert_allclose(column(r, "lower.angle"), p2, atol=1e-12)
+    # the generalized forces on the absolute angles (the double pendulum's equations)
+    c, s = np.cos(p1 - p2), np.sin(p1 - p2)
+    M11, M12 = P_M1 * P_C1 ** 2 + P_I1 + P_M2 * P_L1 ** 2, P_M2 * P_L1 * P_C2 * c
+    M22 = P_M2 * P_C2 ** 2 + P_I2
+    Q1 = (M11 * p1dd + M12 * p2dd + P_M2 * P_L1 * P_C2 * s * p2d ** 2
+          + (P_M1 * P_C1 + P_M2 * P_L1) * G * np.cos(p1))
+    Q2 = M12 * p1dd + M22 * p2dd - P_M2 * P_L1 * P_C2 * s * p1d ** 2 + P_M2 * P_C2 * G * np.cos(p2)
+    # the elbow's torque acts on the lower link and back on the upper: virtual work
+    # tau1 dp1 + tau2 (dp2 - dp1) = Q1 dp1 + Q2 dp2
+    loads = r.extras["driver_loads"]
+    np.testing.assert_allclose(loads[:, 1], Q2, rtol=0, atol=1e-9 * np.abs(Q2).max())
+    np.testing.assert_allclose(loads[:, 0], Q1 + Q2, rtol=0, atol=1e-9 * np.abs(Q1 + Q2).max())
