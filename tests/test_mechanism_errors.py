@@ -175,9 +175,9 @@ def test_dames_check_exits_1_and_prints_the_line(tmp_path, capsys, case):
     path = tmp_path / "bad.toml"
     path.write_text(text)
     assert main(["check", str(path)]) == 1
-    err = capsys.readouterr().err
-    assert f"{path}, line {line}: {key}: {message}" in err
-    assert "Traceback" not in err
+    out = capsys.readouterr()
+    assert f"{path}:{line}: error: {key}: {message}" in out.out.splitlines()
+    assert "Traceback" not in out.out + out.err
 
 
 def test_dames_check_in_a_process_prints_no_traceback(tmp_path):

@@ -5,7 +5,8 @@ lists lines its output must contain.
 * ```toml: its first line is ``# file: NAME``; the block is written to NAME;
 * ```python: executed in one namespace shared by all the tutorial's Python blocks;
 * ```sh: run by bash with ``dames`` meaning ``python3 -m dames_core`` of this checkout;
-  it must exit 0, or 1 when its expected output shows a ``dames: error:``.
+  it must exit 0, or 1 when its expected output shows an error (``dames: error:`` or
+  ``FILE:LINE: error:``).
 """
 from __future__ import annotations
 
@@ -28,9 +29,11 @@ def blocks() -> list:
 
 
 def expect(output: str, text: str, where: str) -> None:
-    have = {line.strip() for line in output.splitlines()}
+    """Every line shown in the tutorial is a line of the output, or the start of one (a
+    number shown to fewer digits than the file holds)."""
+    have = [line.strip() for line in output.splitlines()]
     missing = [line.strip() for line in text.splitlines()
-               if line.strip() and line.strip() not in have]
+               if line.strip() and not any(h.startswith(line.strip()) for h in have)]
     assert not missing, f"{where}: the output lacks {missing}; it was:\n{output}"
 
 
@@ -70,7 +73,7 @@ def test_every_block_of_the_tutorial_runs(tmp_path, monkeypatch):
             code, output = run_sh(text, tmp_path)
             following = blocks()[n][1] if n < len(blocks()) and blocks()[n][0] == "text" \
                 else ""
-            wanted = 1 if "dames: error:" in following else 0
+            wanted = 1 if re.search(r"(^|\n)(dames: error:|\S+:\d+: error:)", following) else 0
             assert code == wanted, f"{where} exited {code}:\n{output}"
             assert "Traceback" not in output, f"{where}:\n{output}"
         elif kind == "text":
