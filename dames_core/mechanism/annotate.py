@@ -6,6 +6,8 @@ read from the structure) or is given (forward dynamics and equilibrium, its
 expression evaluated at each row), in the file's order of [[drivers]]."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..deflection import joint_deflection
@@ -21,6 +23,7 @@ def annotate(assembly, results) -> None:
     if mech is not None:
         results.joint_names = list(mech.joint_names)
         results.coordinate_names = list(mech.coordinate_names)
+        _named_labels(results, dict(zip(results.joint_numbers, mech.joint_names)))
     else:
         results.joint_names = [f"j{jn}" for jn in results.joint_numbers]
         results.coordinate_names = [f"phi{k}" for k in range(1, results.q.shape[1] + 1)]
@@ -28,6 +31,16 @@ def annotate(assembly, results) -> None:
     if mech is not None and mech.drivers and "driver_loads" not in results.extras:
         results.extras["driver_loads"] = driver_loads(assembly, results, mech.drivers)
         results.extra_labels["driver_loads"] = [d.label for d in mech.drivers]
+
+
+def _named_labels(results, names: dict) -> None:
+    """The extras' labels with a mechanism's point names for its joint numbers
+    ("R13 (rotation at joint 1)" -> "R13 (rotation at A)")."""
+    def name(m):
+        return names.get(int(m.group(1)), m.group(0))
+    for key, labels in results.extra_labels.items():
+        results.extra_labels[key] = [re.sub(r"\bjoint (\d+)", name, str(lab))
+                                     if isinstance(lab, str) else lab for lab in labels]
 
 
 def driver_loads(assembly, results, drivers) -> np.ndarray:
