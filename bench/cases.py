@@ -20,7 +20,7 @@ import numpy as np
 
 from dames_core import api, prepare
 
-from . import chain, frames, peer_exudyn, peer_sympy
+from . import chain, first_run, frames, peer_exudyn, peer_sympy
 from .timing import interleaved, measure
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -368,4 +368,33 @@ def case_7(cfg):
                 per_value=1e3 * r["median"], target="< 50 ms", met=bool(r["median"] < 0.05))]
 
 
-CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7}
+# -- case 9 ---------------------------------------------------------------------------------
+FIRST_RUN_TARGET = 1.0     # s wall, a warm run of ex1a on an idle machine (issue 20)
+
+
+def case_9(cfg):
+    """A fresh process's ``dames run`` of every shipped example (bench/first_run.py):
+    wall time (min_s, median_s) and CPU time (per, the median), with cold caches (the
+    first run after installing: one run) and warm ones (``cfg.repeats`` runs)."""
+    paths = first_run.shipped_examples()
+    if cfg.smoke:
+        paths = [p for p in paths if p.name == "ex1a-pendulum-free.dames"]
+    out = []
+    with tempfile.TemporaryDirectory(prefix="dames-bench-first-run-") as work:
+        for p in paths:
+            r = first_run.time_example(p, cfg.repeats, Path(work))
+            c, w = r["cold"], r["warm"]
+            out.append(row(9, "fresh dames run, cold caches", p.name, "DAMES",
+                           dict(min=c["wall"], median=c["wall"]), per="s CPU",
+                           per_value=c["cpu"], setting=c["note"] or "cold"))
+            wall = dict(min=min(w["wall"]), median=float(np.median(w["wall"])))
+            target = p.name == "ex1a-pendulum-free.dames"
+            out.append(row(9, "fresh dames run, warm caches", p.name, "DAMES", wall,
+                           per="s CPU", per_value=float(np.median(w["cpu"])), setting="warm",
+                           target=f"< {FIRST_RUN_TARGET:g} s wall" if target else "",
+                           met=bool(wall["median"] < FIRST_RUN_TARGET) if target else None))
+    return out
+
+
+CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
+         9: case_9}

@@ -28,6 +28,8 @@ class Config:
 
 
 SMOKE_SIZES = {2: [2], 4: [1000], 5: [1000]}
+#: the cases of a full run (case 9, fresh processes with cold caches, runs when named)
+DEFAULT_CASES = "1,2,3,4,5,6,7"
 
 
 def parse_sizes(items) -> dict:
@@ -43,7 +45,9 @@ def parse_sizes(items) -> dict:
 
 def build_parser():
     p = argparse.ArgumentParser(prog="python3 -m bench", description=__doc__.split("\n\n")[1])
-    p.add_argument("--cases", default="1,2,3,4,5,6,7", help="comma-separated case numbers")
+    p.add_argument("--cases", default=DEFAULT_CASES,
+                   help="comma-separated case numbers (9: the first run, fresh processes "
+                        "with cold and warm caches; not in the default)")
     p.add_argument("--sizes", nargs="*", metavar="CASE=N,...",
                    help="sizes per case: 2 = chain links, 4 = steps, 5 = freedoms")
     p.add_argument("--repeats", type=int, default=11)
@@ -126,7 +130,8 @@ def main(argv=None) -> int:
                repeats=cfg.repeats, smoke=cfg.smoke, rows=rows, failures=failures,
                growth={k: cases.growth(rows, k) for k in ("assembly", "assembly+solve",
                                                           "whole run")})
-    full = not args.smoke and set(chosen) == set(cases.CASES) and not args.sizes
+    full = not args.smoke and set(chosen) == {int(c) for c in DEFAULT_CASES.split(",")} \
+        and not args.sizes
     path = args.json or Path(__file__).with_name(
         "results.json" if full else "results-smoke.json" if args.smoke else
         "results-partial.json")

@@ -1,14 +1,14 @@
 """The one door into the core: ``load`` a model, ``run`` its analysis."""
 from __future__ import annotations
 
+import dataclasses
 import os
 import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
-from threadpoolctl import ThreadpoolController, threadpool_limits
-
+from . import accel
 from .analyses import solver_for
 from .assembly import Assembly, prepare
 from .errors import Cancelled, DamesError, ModelError, UsageError
@@ -49,11 +49,53 @@ def iterate(model: Model | Assembly, *, single_blas_thread: bool = True,
     with errors raises :class:`ModelError`, listing all), or an Assembly.
     ``single_blas_thread``: the run's linear algebra on one BLAS thread
     (:func:`one_blas_thread`); False leaves the BLAS libraries' threads as they are.
+    While a compiled accelerator that applies compiles in the background, the
+    progress says so (``Progress.note``) and the Results name it in
+    ``info["compiling"]`` (:mod:`dames_core.accel`).
     """
     assembly = model if isinstance(model, Assembly) else _prepared(model)
     opts = options_for(assembly.model, options)
-    gen = solver_for(assembly.kind)(assembly, opts)
+    gen = _noting_compilation(solver_for(assembly.kind)(assembly, opts))
     return _one_blas_thread_for(gen) if single_blas_thread else gen
+
+
+def _noting_compilation(gen):
+    """``gen`` (an analysis), each step inside :func:`accel.deferring`: its progress
+    carries the note of the accelerators compiling in the background, its Results
+    (also partial ones) their names in ``info["compiling"]``."""
+    names = set()
+
+    def step(method, *args):
+        with accel.deferring() as found:
+            try:
+                return method(*args)
+            finally:
+                names.update(found)
+    try:
+        p = step(next, gen)
+        while True:
+            if names:
+                p = dataclasses.replace(p, note=accel.while_compiling(names))
+            try:
+                yield p
+            except GeneratorExit:
+                gen.close()
+                raise
+            except BaseException as exc:      # Cancelled from run(): the analysis's own
+                p = step(gen.throw, exc)
+            else:
+                p = step(next, gen)
+    except StopIteration as stop:
+        return _noted(stop.value, names)
+    except DamesError as exc:
+        _noted(getattr(exc, "partial", None), names)
+        raise
+
+
+def _noted(results, names):
+    if names and results is not None:
+        results.info["compiling"] = ", ".join(sorted(names))
+    return results
 
 
 def _prepared(model: Model) -> Assembly:
@@ -78,6 +120,7 @@ def limit_blas_threads() -> None:
     global _process_blas_limit
     if _process_blas_limit is None:
         os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        from threadpoolctl import threadpool_limits
         _process_blas_limit = threadpool_limits(1, user_api="blas")
 
 
@@ -98,6 +141,7 @@ def one_blas_thread():
     with _blas_lock:
         if _blas["users"] == 0:
             if _blas["controller"] is None:
+                from threadpoolctl import ThreadpoolController
                 _blas["controller"] = ThreadpoolController()
             _blas["limiter"] = _blas["controller"].limit(limits=1, user_api="blas")
         _blas["users"] += 1

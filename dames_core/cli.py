@@ -252,10 +252,17 @@ class _ProgressBar:
     def __init__(self, disabled: bool):
         self.disabled, self.bar = disabled, None
         self.start = time.monotonic()
+        self.note = ""
 
     def update(self, p) -> None:
         if self.disabled:
             return
+        if p.note and p.note != self.note:   # said at once and once: the bar may never show
+            self.note = p.note
+            if self.bar is not None:
+                self.bar.write(f"dames: {p.note}", file=sys.stderr)
+            else:
+                print(f"dames: {p.note}", file=sys.stderr, flush=True)
         if self.bar is None:
             if time.monotonic() - self.start < self.DELAY:
                 return

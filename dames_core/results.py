@@ -58,6 +58,7 @@ class Progress:
     step: int            # output steps done (or iteration number for kd = 3)
     total: int | None    # expected number of steps, None when unknown
     time: float | None   # the current time (None for kd = 3)
+    note: str = ""       # what the user should know of the run as it goes (one sentence)
 
 
 @dataclass

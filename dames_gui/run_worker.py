@@ -101,13 +101,15 @@ class RunPanel(QWidget):
 
     def show_progress(self, p) -> None:
         unit = "iteration" if p.time is None else "step"
+        note = f" ({p.note})" if getattr(p, "note", "") else ""
         if p.total:
             self.bar.setRange(0, int(p.total))
-            self.bar.setFormat(f"{unit} %v of %m")
+            self.bar.setFormat(f"{unit} %v of %m{note}")
         else:
             self.bar.setRange(0, 0)
         self.bar.setValue(int(p.step))
-        self.bar.setToolTip(f"t = {p.time:.6g}" if p.time is not None else f"{unit} {p.step}")
+        self.bar.setToolTip((f"t = {p.time:.6g}" if p.time is not None else f"{unit} {p.step}")
+                            + note)
 
     def _show_elapsed(self):
         self.elapsed_label.setText(f"{self._clock.elapsed() / 1000:.1f} s")

@@ -26,7 +26,7 @@ import pytest
 import scipy.sparse as sp
 
 from dames_core import accel, api, structure
-from dames_core.accel import batch, cholesky, ordering
+from dames_core.accel import background, batch, cholesky, ordering
 from dames_core.errors import AnalysisFailure
 from dames_core.kinematics import equilibrated, largest, newton_scale, norm1
 from dames_core.lang.usercode import ArrayModeUnavailable
@@ -41,6 +41,13 @@ from conftest import EXAMPLES, THESIS_DECKS
 from models import (A, E, I, L, beam_model, forward, forward_model, rigid_chain,
                     small_models, telescope)
 
+# A compiled accelerator runs only where its kernels are ready (no run waits for numba:
+# dames_core/accel/background.py); these tests compile them here and now, as the
+# background process would, when numba is there.
+if background.numba_available():
+    for _name in background.KERNELS:
+        if not background.ready(_name):
+            background.compile_now(_name)
 COMPILED = accel.enabled("tree-dop853")
 needs_numba = pytest.mark.skipif(not COMPILED, reason="numba is not importable")
 

@@ -15,14 +15,24 @@ together, and :func:`record` names the accelerators a run used in its
 ``DAMES_JIT=0`` (or no, off, false) in the environment turns every accelerator off:
 the reference paths run everywhere.  The compiled ones (numba) are also off when
 numba cannot be imported.
+
+No run waits for numba to compile (issue 20): a compiled accelerator runs only when
+its kernels are ready in numba's disk cache (:mod:`~dames_core.accel.background`).
+Where one applies but is not ready, :func:`choose` starts its compilation in a
+background process and says no: the run takes the reference path, and the next run
+the kernels.  The accelerator's ``while_compiling`` sentence goes to the run's
+progress (``Progress.note``) and its name to ``Results.info["compiling"]``
+(:func:`deferring` collects them for :func:`dames_core.api.iterate`).
 """
 from __future__ import annotations
 
 import os
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
 
-from . import batch, cholesky, tree
+from . import background, batch, cholesky, tree
 
 _OFF = ("0", "no", "off", "false")
 
@@ -33,6 +43,8 @@ class Accelerator:
     accelerates: str          #: the reference path it replaces
     applies: Callable[..., bool]
     compiled: bool            #: needs numba
+    #: what a run's progress says while the kernels compile (compiled ones)
+    while_compiling: str = ""
 
 
 ACCELERATORS = {a.name: a for a in (
@@ -45,11 +57,15 @@ ACCELERATORS = {a.name: a for a in (
                 "(dynamics.EquationsOfMotion.free_accelerations under "
                 "integrators.integrate's DOP853): the right-hand side and scipy's "
                 "DOP853 compiled together",
-                tree.applies, compiled=True),
+                tree.applies, compiled=True,
+                while_compiling="compiling the fast integrator in the background; this "
+                                "run uses the numpy path"),
     Accelerator("sparse-cholesky",
                 "K X = P of a large positive definite structure (structure.Structure's "
                 "SuperLU): nested dissection and a multifrontal Cholesky",
-                cholesky.applies, compiled=True),
+                cholesky.applies, compiled=True,
+                while_compiling="compiling the sparse Cholesky in the background; this "
+                                "run uses SuperLU"),
 )}
 
 _numba = None      # whether numba imports, once tried
@@ -60,9 +76,11 @@ def _switched_off() -> bool:
 
 
 def enabled(name: str) -> bool:
-    """Whether accelerator ``name`` may run: not switched off (DAMES_JIT), and numba
-    importable when it is compiled."""
-    return not _switched_off() and (not ACCELERATORS[name].compiled or _numba_imports())
+    """Whether accelerator ``name`` may run now: not switched off (DAMES_JIT), and for
+    a compiled one numba importable and its kernels ready (compiled and cached)."""
+    acc = ACCELERATORS[name]
+    return not _switched_off() and (not acc.compiled or (background.ready(name)
+                                                         and _numba_imports()))
 
 
 def _numba_imports() -> bool:
@@ -79,11 +97,42 @@ def _numba_imports() -> bool:
 def choose(name: str, *args, **kwargs) -> bool:
     """Whether the analysis should take accelerator ``name`` here: it is enabled and
     its ``applies(*args, **kwargs)``.  numba is imported here, for a compiled
-    accelerator that applies, and not before: loading it is the largest start-up cost
-    of a run, and a run that cannot use a compiled kernel should not pay it."""
+    accelerator that applies and whose kernels are ready, and not before: loading it
+    is the largest start-up cost of a run, and a run that cannot use a compiled
+    kernel should not pay it.  One that applies but is not ready starts compiling in
+    the background (:mod:`~dames_core.accel.background`) and is noted (:func:`deferring`)."""
     acc = ACCELERATORS[name]
-    return (not _switched_off() and acc.applies(*args, **kwargs)
-            and (not acc.compiled or _numba_imports()))
+    if _switched_off() or not acc.applies(*args, **kwargs):
+        return False
+    if not acc.compiled:
+        return True
+    if background.ready(name):
+        return _numba_imports()
+    if _numba is not False and background.numba_available() and background.start(name):
+        for noted in getattr(_deferred, "stack", ()):
+            noted.add(name)
+    return False
+
+
+_deferred = threading.local()     # .stack: the sets deferring() collects into
+
+
+@contextmanager
+def deferring():
+    """``with deferring() as names:`` the compiled accelerators that :func:`choose`
+    found compiling (in the background) inside the block, on this thread."""
+    names = set()
+    stack = _deferred.__dict__.setdefault("stack", [])
+    stack.append(names)
+    try:
+        yield names
+    finally:
+        stack.remove(names)
+
+
+def while_compiling(names) -> str:
+    """The progress note of the accelerators ``names`` compiling in the background."""
+    return "; ".join(ACCELERATORS[n].while_compiling for n in sorted(names))
 
 
 def record(info: dict, name: str) -> None:
@@ -93,4 +142,5 @@ def record(info: dict, name: str) -> None:
     info["accelerator"] = ", ".join(sorted(names))
 
 
-__all__ = ["ACCELERATORS", "Accelerator", "choose", "enabled", "record"]
+__all__ = ["ACCELERATORS", "Accelerator", "choose", "enabled", "record", "deferring",
+           "while_compiling"]

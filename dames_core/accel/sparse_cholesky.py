@@ -278,3 +278,22 @@ def _solve(tree, uptr, uidx, l_ptr, l_val, y):
         y[lo:hi] = ys
     return y
 
+
+
+def warm_up() -> None:
+    """Compile every kernel for the types of a run (:mod:`dames_core.accel.background`):
+    the solve of a small positive definite grid (a Laplacian plus the identity) along
+    its nested dissection, as :class:`dames_core.accel.cholesky.Solver` solves K."""
+    import scipy.sparse as sps
+
+    from .cholesky import Solver
+    m = 12
+    one = sps.diags([-np.ones(m - 1), 4.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    K = (sps.kron(sps.identity(m), one) + sps.kron(sps.diags(
+        [-np.ones(m - 1), -np.ones(m - 1)], [-1, 1]), sps.identity(m))).tocsc()
+    K.sort_indices()
+    xy = np.array([(i, j) for i in range(m) for j in range(m)], float)
+    b = np.ones(m * m)
+    x = Solver().solve(K, b, lambda: xy, 1e-14)
+    if x is None or not np.allclose(K @ x, b):
+        raise RuntimeError("the sparse Cholesky's warm-up solve failed")

@@ -46,10 +46,31 @@ RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING, NOT_FINITE = 0, 1, 2, 3, 4, 5
 
 @functools.cache
 def coefficients():
-    """DOP853's tableau from scipy (A, B, C, E3, E5, D), as contiguous arrays."""
-    from scipy.integrate._ivp import dop853_coefficients as co
+    """DOP853's tableau from scipy (A, B, C, E3, E5, D), as contiguous arrays.
+
+    Read from scipy's own file without importing ``scipy.integrate`` (a compiled run
+    never needs the rest of it, and importing it costs a new process a third of a
+    second); by import where the file is not found."""
+    co = _scipy_file("scipy.integrate._ivp.dop853_coefficients")
     return tuple(np.ascontiguousarray(a, dtype=float)
                  for a in (co.A, co.B, co.C, co.E3, co.E5, co.D))
+
+
+def _scipy_file(name):
+    """Module ``name`` of scipy run from its file alone (it imports numpy only), or
+    imported as usual when its file is not there."""
+    import importlib
+    import importlib.util
+    from pathlib import Path
+    top = importlib.util.find_spec("scipy")
+    path = Path(top.origin).parent.joinpath(*name.split(".")[1:]).with_suffix(".py") \
+        if top is not None and top.origin else None
+    if path is None or not path.is_file():
+        return importlib.import_module(name)
+    spec = importlib.util.spec_from_file_location(f"_dames_{name.replace('.', '_')}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 #: rows of the element scratch array: cos th, sin th, L, L cos, L sin, the acceleration
@@ -731,3 +752,26 @@ class TreeIntegrator:
                 raise not_finite(method, float(st[0]))
             if status == CRAWLING:
                 raise crawling(method, rtol, atol, abs(st[3]), st[0])
+
+
+def warm_up() -> None:
+    """Compile every kernel for the types of a run (:mod:`dames_core.accel.background`):
+    a forward run of a two-link pendulum chain (all primary, constant loads) through
+    the analysis, so that what compiles is what a run calls."""
+    from .. import api
+    from ..model import (Characteristic, CodeSections, Element, Joint, Model,
+                         PrimaryCoordinate)
+    n = 2
+    model = Model(
+        title="warm-up chain",
+        char=Characteristic(nel=n, nl=0, nco=n, nj=n + 1, dt=0.05, tt=0.1, kd=1, gr=9.81,
+                            el=1.0, npc=n),
+        elements=[Element(ne=i, cl=1.0, ialv=i, nii=i, nti=i + 1) for i in range(1, n + 1)],
+        joints=[Joint(jn=1)] + [Joint(jn=i + 1, xma=1.0, path=list(range(1, i + 1)))
+                                for i in range(1, n + 1)],
+        primaries=[PrimaryCoordinate(k=i, ti=-1.2, elements=[i]) for i in range(1, n + 1)],
+        code=CodeSections(uscons="ntc=0\nnsc=0\nreturn\n", usload="return\n",
+                          drive="fpc(1)=0\nfpc(2)=0\nreturn\n"))
+    res = api.run(model)
+    if "tree-dop853" not in (res.info.get("accelerator") or ""):
+        raise RuntimeError("the warm-up run did not take the compiled integrator")

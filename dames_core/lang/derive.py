@@ -17,10 +17,9 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass
 
-import numpy as np
 import sympy as sp
 
-from ..errors import EvaluationError
+from ..compiled.derivatives import KINDS, CompiledDerivatives, Unportable, portable
 from .parser import Assign, Bin, Call, Goto, If, Label, Num, Ref, Return, Unary
 
 T = sp.Symbol("t", real=True)
@@ -196,14 +195,14 @@ def _ddt(e, M):
 
 
 @dataclass
-class Derivatives:
-    """The derived entries and their compiled evaluators.
+class Derivatives(CompiledDerivatives):
+    """The derived entries and their compiled evaluators
+    (:class:`~dames_core.compiled.derivatives.CompiledDerivatives`: position,
+    acceleration and their ``_batch``, evaluated from the source lambdify prints, which
+    the on-disk cache keeps).
 
     ``exprs[name]`` maps each index (as in the language: ``(i, j)`` or ``i``) to
-    its expression, zero entries left out.  ``position(t, q, qd) -> (G, gt)`` and
-    ``acceleration(t, q, qd) -> (Gdot, gtdot)`` use the row layout of UserCode
-    (tc rows first, then sc rows); ``position_batch`` and ``acceleration_batch`` are
-    the same of K states at once (t (K,), q, qd (K, M) -> (K, n, M), (K, n)).
+    its expression, zero entries left out.
     """
     ntc: int
     nsc: int
@@ -211,14 +210,14 @@ class Derivatives:
     exprs: dict
 
     def __post_init__(self):
-        self._flat = {}
-        self._pos = self._compile(("ptc", "psc", "pttc"))
-        self._acc = self._compile(("dptc", "dpsc", "dpttc"))
-        self._batch = {}     # the numpy evaluators, lambdified when first asked
-
-    def row(self, name, i) -> int:
-        """The row (0-based) of entry i of ``name``: tc rows first, then sc rows."""
-        return i - 1 + (self.ntc if name in ("psc", "dpsc") else 0)
+        code = {}
+        for kind, names3 in KINDS.items():
+            flat, names = self._layout(names3)
+            code[kind] = dict(_printed(flat, "math", self.M), names=names)
+            at = [k for k, ex in enumerate(flat) if ex != 0]
+            code[kind + "_batch"] = dict(_printed([flat[k] for k in at], "numpy", self.M),
+                                         at=at)
+        CompiledDerivatives.__init__(self, self.ntc, self.nsc, self.M, code)
 
     def _layout(self, names3):
         """(flat expressions, their entry names): the (n, M) matrix of names3[0] and [1]
@@ -233,62 +232,19 @@ class Derivatives:
                 flat[k], names[k] = ex, _entry_name(name, key)
         return flat, names
 
-    def _compile(self, names3):
-        """The evaluator (t, q, qd) -> (matrix, vector) of names3: one lambdified list,
-        the (n, M) matrix row by row and then the n-vector, so one numpy call shapes both."""
-        n, M = self.ntc + self.nsc, self.M
-        flat, names = self._flat[names3] = self._layout(names3)
-        fn = sp.lambdify(_ARGS(M), flat, modules="math", cse=False) if any(flat) else None
 
-        def evaluate(t, q, qd):
-            if fn is None:
-                return np.zeros((n, M)), np.zeros(n)
-            try:
-                vals = fn(float(t), q.tolist(), qd.tolist())
-            except (ArithmeticError, ValueError, TypeError) as exc:
-                raise EvaluationError(f"a derived derivative cannot be evaluated at tm = "
-                                      f"{t!r}: {exc}", section="uscons") from None
-            s = sum(vals)
-            if s - s != 0.0:
-                bad = next(nm for nm, v in zip(names, vals) if v - v != 0.0)
-                raise EvaluationError(f"the derived {bad} is not finite at tm = {t!r}",
-                                      section="uscons")
-            a = np.array(vals, dtype=float)
-            return a[:n * M].reshape(n, M), a[n * M:]
-        evaluate.names = names
-        return evaluate
-
-    def position(self, t, q, qd):
-        return self._pos(t, q, qd)
-
-    def acceleration(self, t, q, qd):
-        return self._acc(t, q, qd)
-
-    def position_batch(self, t, Q, Qd):
-        return self._evaluate_batch(("ptc", "psc", "pttc"), t, Q, Qd)
-
-    def acceleration_batch(self, t, Q, Qd):
-        return self._evaluate_batch(("dptc", "dpsc", "dpttc"), t, Q, Qd)
-
-    def _evaluate_batch(self, names3, t, Q, Qd):
-        """The layout of :meth:`_compile` for K states, by numpy (no checks: NaN and inf
-        stay in the values)."""
-        n, M = self.ntc + self.nsc, self.M
-        if names3 not in self._batch:
-            flat, _ = self._flat[names3]
-            at = [k for k, ex in enumerate(flat) if ex != 0]
-            fn = sp.lambdify(_ARGS(M), [flat[k] for k in at], modules="numpy", cse=False) \
-                if at else None
-            self._batch[names3] = (at, fn)
-        at, fn = self._batch[names3]
-        K = Q.shape[0]
-        out = np.zeros((K, n * M + n))
-        if fn is not None:
-            with np.errstate(all="ignore"):
-                vals = fn(t, [Q[:, j] for j in range(M)], [Qd[:, j] for j in range(M)])
-            for k, v in zip(at, vals):
-                out[:, k] = v
-        return out[:, :n * M].reshape(K, n, M), out[:, n * M:]
+def _printed(flat, modules, M) -> dict:
+    """The function of the list ``flat`` (lambdify with ``modules``, no ``cse`` so that
+    an untaken branch is never evaluated) as :func:`~dames_core.compiled.derivatives.portable`
+    code, or with the function itself (``fn``) when it is not portable; source None
+    when every entry is zero."""
+    if not any(flat):
+        return dict(source=None, globals={})
+    fn = sp.lambdify(_ARGS(M), flat, modules=modules, cse=False)
+    try:
+        return portable(fn)
+    except Unportable:
+        return dict(source="", globals={}, fn=fn)
 
 
 def _ARGS(M):

@@ -84,11 +84,8 @@ def _compile_section(name, text, M, npc):
 @functools.lru_cache(maxsize=64)
 def _derivation(sec, M):
     """(Derivatives or None, the reason it is None) of a compiled #uscons, kept with it."""
-    from .derive import DerivationUnavailable, derive   # sympy: imported when first needed
-    try:
-        return derive(sec.tree, M), ""
-    except DerivationUnavailable as e:
-        return None, str(e)
+    from ..compiled.derivatives import derivation   # the on-disk cache; sympy on a miss
+    return derivation(sec.tree, M)
 
 
 def compile_model_code(model) -> tuple:
