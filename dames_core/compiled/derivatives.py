@@ -45,7 +45,13 @@ def portable(fn) -> dict:
     global name it reads as ``["attr", module, name]``, ``["module", name]`` or
     ``["value", number]`` (Unportable when one is none of those)."""
     import inspect
-    source = inspect.getsource(fn)
+    import re
+    # lambdify numbers the dummies of the list arguments by a process-wide counter:
+    # named by their order instead, the text of one section is the same in every process
+    dummies = {}
+    source = re.sub(r"\b_Dummy_\d+\b",
+                    lambda m: dummies.setdefault(m.group(), f"_arg{len(dummies) + 1}"),
+                    inspect.getsource(fn))
     names = {}
     for name in sorted(_global_names(compile(source, "<derived>", "exec"))):
         if name not in fn.__globals__:

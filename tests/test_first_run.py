@@ -1,0 +1,234 @@
+"""The first run (issue 20): what a new process imports, the on-disk cache of derived
+sections, and a forward run that does not wait for numba to compile.
+
+* A run of Example 1a (every section empty) in a fresh process with a warm derive
+  cache never imports sympy.
+* A derived section read from the cache gives the results of a fresh derivation, bit
+  for bit (the same generated source runs); a corrupt entry is ignored and replaced;
+  DAMES_CACHE=0 reads and writes nothing; a section that cannot be derived is cached
+  with its reason.
+* With numba's cache folder empty, a forward run of a chain takes the numpy path at
+  once (``Results.info``), says so in its progress, starts the compilation in the
+  background, and gives the reference results.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dames_core import accel, api
+from dames_core.accel import background
+from dames_core.compiled import cache, derivatives
+from dames_core.lang import parse_section, usercode
+from dames_core.lang.derive import derive
+from bench.chain import chain_model, reference_angles
+
+from conftest import EXAMPLES, ROOT
+
+EX1A = EXAMPLES / "ex1a-pendulum-free.dames"
+SECTION = ("ntc=1\nnsc=1\nif(ti(1)>0)\ngoto 10\nendif\ntc(1)=sqr(ti(1))*tm-ti(2)\n"
+           "goto 20\n10:\ntc(1)=sin(ti(1))*exp(tm)-ti(2)\n20:\nsc(1)=ti(1)*ti(2)+cos(ti(3))-1\n")
+
+
+@pytest.fixture
+def cache_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames-cache"))
+    monkeypatch.delenv("DAMES_CACHE", raising=False)
+    usercode._derivation.cache_clear()
+    yield tmp_path / "dames-cache"
+    usercode._derivation.cache_clear()
+
+
+def _tree(text, M=3):
+    tree, errors = parse_section(text, "uscons", M, 0)
+    assert not errors
+    return tree
+
+
+def _entries(root):
+    return sorted((root / "derived").glob("*.json")) if (root / "derived").exists() else []
+
+
+# -- what a fresh process imports -------------------------------------------------------------
+def test_a_run_of_ex1a_with_a_warm_derive_cache_does_not_import_sympy(tmp_path):
+    code = ("import sys, dames_core; r = dames_core.run(sys.argv[1]); "
+            "print(r.n, 'sympy' in sys.modules)")
+    env = dict(os.environ, DAMES_CACHE_DIR=str(tmp_path), DAMES_JIT="0")
+    env.pop("DAMES_CACHE", None)
+    first, second = (subprocess.run([sys.executable, "-c", code, str(EX1A)], cwd=ROOT,
+                                    env=env, capture_output=True, text=True, timeout=120)
+                     for _ in range(2))
+    assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
+    assert first.stdout.split()[0] == "501" and _entries(tmp_path)
+    assert second.stdout.split() == ["501", "False"]
+
+
+# -- the cache of derived sections ---------------------------------------------------------
+def _values(d, rng):
+    """Every evaluator of d at random states (some on each side of the branch)."""
+    out = []
+    for _ in range(6):
+        t, q, qd = rng.uniform(0, 2), rng.uniform(-2, 2, d.M), rng.uniform(-2, 2, d.M)
+        out += [*d.position(t, q, qd), *d.acceleration(t, q, qd)]
+    T, Q, Qd = rng.uniform(0, 2, 5), rng.uniform(-2, 2, (5, d.M)), rng.uniform(-2, 2, (5, d.M))
+    return out + [*d.position_batch(T, Q, Qd), *d.acceleration_batch(T, Q, Qd)]
+
+
+def test_a_cached_section_gives_the_results_of_a_fresh_derivation(cache_dir):
+    tree = _tree(SECTION)
+    fresh = derive(tree, 3)
+    first, why = derivatives.derivation(tree, 3)          # derived, stored
+    assert why == "" and len(_entries(cache_dir)) == 1
+    cached, why = derivatives.derivation(tree, 3)         # read back
+    assert why == "" and type(cached) is derivatives.CompiledDerivatives
+    assert (cached.ntc, cached.nsc, cached.M) == (1, 1, 3)
+    for d in (first, cached):
+        for a, b in zip(_values(d, np.random.default_rng(5)),
+                        _values(fresh, np.random.default_rng(5))):
+            assert np.array_equal(a, b)
+    # the branch taken is the derived one: d tc(1) / d ti(1) = cos(ti(1)) exp(tm) for ti(1) > 0
+    G, _ = cached.position(0.5, np.array([0.3, 1.0, -2.0]), np.zeros(3))
+    assert G[0].tolist() == [np.cos(0.3) * np.exp(0.5), -1.0, 0.0]
+    assert G[1].tolist() == [1.0, 0.3, -np.sin(-2.0)]
+
+
+def test_a_run_with_the_cached_section_equals_one_derived_afresh(cache_dir, monkeypatch):
+    model = api.load(EXAMPLES / "ex5-3r-robot.dames")
+    monkeypatch.setenv("DAMES_CACHE", "0")
+    fresh = api.run(model)
+    assert not _entries(cache_dir)          # the cache off: nothing written
+    monkeypatch.delenv("DAMES_CACHE")
+    usercode._derivation.cache_clear()
+    api.run(model)                          # derives and stores
+    usercode._derivation.cache_clear()
+    cached = api.run(model)                 # reads
+    assert len(_entries(cache_dir)) == 1
+    for name in ("q", "qd", "qdd", "joint_pos", "element_loads"):
+        assert np.array_equal(getattr(fresh, name), getattr(cached, name), equal_nan=True)
+    assert fresh.warnings == cached.warnings
+
+
+def test_a_corrupt_entry_is_ignored_and_replaced(cache_dir):
+    tree = _tree(SECTION)
+    derivatives.derivation(tree, 3)
+    (entry,) = _entries(cache_dir)
+    good = json.loads(entry.read_text())
+    for bad in ("{not json", json.dumps({"ntc": 1}), json.dumps(
+            dict(good, code=dict(good["code"], position=dict(
+                good["code"]["position"], source="def f(:\n")))), "\x00\xff"):
+        entry.write_text(bad, encoding="latin-1")
+        d, why = derivatives.derivation(tree, 3)
+        assert why == "" and d.ntc == 1
+        assert np.array_equal(d.position(0.5, np.ones(3), np.zeros(3))[0],
+                              derive(tree, 3).position(0.5, np.ones(3), np.zeros(3))[0])
+        assert json.loads(entry.read_text()) == good    # written again, whole
+
+
+def test_a_section_that_cannot_be_derived_is_cached_with_its_reason(cache_dir):
+    tree = _tree("ntc=1\n10:\ntc(1)=ti(1)-tm\nif(tm<0)\ngoto 10\nendif\n")
+    first = derivatives.derivation(tree, 3)
+    assert first[0] is None and "jumps backwards" in first[1]
+    assert json.loads(_entries(cache_dir)[0].read_text()) == {"unavailable": first[1]}
+    assert derivatives.derivation(tree, 3) == first
+
+
+def test_the_key_is_the_section_and_m():
+    a, b = _tree(SECTION), _tree(SECTION.replace("-1\n", "-2\n"))
+    assert derivatives.section_key(a, 3) == derivatives.section_key(_tree(SECTION), 3)
+    assert len({derivatives.section_key(a, 3), derivatives.section_key(b, 3),
+                derivatives.section_key(a, 4)}) == 3
+
+
+def test_the_cache_folder(monkeypatch, tmp_path):
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path))
+    assert cache.directory() == tmp_path and cache.enabled()
+    monkeypatch.delenv("DAMES_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.directory().name == "dames"
+    for off in ("0", "off", "No", "false"):
+        monkeypatch.setenv("DAMES_CACHE", off)
+        assert not cache.enabled() and cache.read_json("derived", "x") is None
+        assert not cache.write_json("derived", "x", {})
+
+
+# -- a forward run that does not wait for numba ------------------------------------------------
+@pytest.mark.skipif(not background.numba_available(), reason="numba is not installed")
+def test_a_forward_run_with_an_empty_kernel_cache_takes_the_numpy_path_at_once(
+        tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames"))
+    monkeypatch.delenv("DAMES_JIT", raising=False)
+    monkeypatch.setattr(accel, "_numba", None)
+    model = chain_model(3, tt=1.0, dt=0.1)
+    notes = []
+    try:
+        assert not background.ready("tree-dop853")
+        res = api.run(model, progress=lambda p: notes.append(p.note))
+        assert background.started().keys() == {"tree-dop853"}   # compiling meanwhile
+        assert background.running("tree-dop853") or background.ready("tree-dop853")
+    finally:
+        background.stop_started()
+    assert not res.info["compiled"] and "accelerator" not in res.info
+    assert res.info["compiling"] == "tree-dop853"
+    assert set(notes) == {"compiling the fast integrator in the background; this run "
+                          "uses the numpy path"}
+    monkeypatch.setenv("DAMES_JIT", "0")
+    reference = api.run(model)
+    assert "compiling" not in reference.info
+    assert np.array_equal(res.q, reference.q) and np.array_equal(res.qd, reference.qd)
+    # and the physics: the angles at tt against the chain's own Lagrange equations
+    assert np.abs(res.q[-1] - reference_angles(3, 1.0)).max() < 1e-7
+
+
+def test_a_kernel_that_failed_to_compile_is_not_tried_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames"))
+    failed = background._file("tree-dop853", ".failed")
+    failed.parent.mkdir(parents=True)
+    failed.write_text("numba: an error")
+    assert background.failed("tree-dop853") == "numba: an error"
+    assert not background.start("tree-dop853") and not background.started()
+    res = api.run(chain_model(2))
+    assert not res.info["compiled"] and "compiling" not in res.info
+
+
+def test_a_stamp_whose_index_changed_is_not_ready(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames"))
+    index = tmp_path / "kernel.nbi"
+    index.write_bytes(b"12345")
+    st = index.stat()
+    stamp = background._file("tree-dop853", ".json")
+    stamp.parent.mkdir(parents=True)
+    stamp.write_text(json.dumps(dict(index=[[str(index), st.st_size, st.st_mtime_ns + 1]])))
+    assert not background.ready("tree-dop853")
+    stamp.write_text(json.dumps(dict(index=[[str(index), st.st_size, st.st_mtime_ns]])))
+    assert background.ready("tree-dop853")
+    background._ready.clear()
+    index.unlink()
+    assert not background.ready("tree-dop853")
+
+
+def test_a_stale_lock_is_taken_over(tmp_path, monkeypatch):
+    """A lock whose process died does not stop the next compilation (the spawn itself
+    replaced by a stand-in process that ends at once)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames"))
+    lock = background._file("tree-dop853", ".lock")
+    lock.parent.mkdir(parents=True)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock.write_text(str(dead.pid))
+    monkeypatch.setattr(background, "_MAIN", "pass")
+    try:
+        assert background.start("tree-dop853")
+        pid = background.started()["tree-dop853"]
+        assert lock.read_text() == str(pid)
+    finally:
+        background.stop_started()
+    assert not lock.exists()
