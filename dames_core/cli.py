@@ -278,10 +278,17 @@ class _ProgressBar:
         self.disabled = disabled or not _is_terminal(self.stream)
         self.bar = None
         self.start = time.monotonic()
+        self.note = ""
 
     def update(self, p) -> None:
         if self.disabled:
             return
+        if p.note and p.note != self.note:   # said at once and once: the bar may never show
+            self.note = p.note
+            if self.bar is not None:
+                self.bar.write(f"dames: {p.note}", file=sys.stderr)
+            else:
+                print(f"dames: {p.note}", file=sys.stderr, flush=True)
         if self.bar is None:
             if time.monotonic() - self.start < self.DELAY:
                 return
