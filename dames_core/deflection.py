@@ -20,7 +20,10 @@ def joint_deflection(results, assembly) -> np.ndarray:
     if X.shape[1] == 0 or not rows.any():
         return out
     model, geom = assembly.model, assembly.geometry
-    column = {f: i for i, f in enumerate(assembly.roles.active)}
+    labels = results.extra_labels.get("X")     # the freedom of each column, when labelled
+    freedoms = ([int(n) for n in labels] if labels is not None and len(labels) == X.shape[1]
+                else list(assembly.roles.active))
+    column = {f: i for i, f in enumerate(freedoms)}
     q = results.q[rows]
     gi, gt = geom.freedom_angles(q)                        # (K, nel) each
     Xz = np.concatenate([X[rows], np.zeros((int(rows.sum()), 1))], axis=1)   # col -1: held

@@ -328,37 +328,23 @@ def angles_over_time(results, model, cache: dict | None = None, assembly=None):
 
 
 def joint_deflections(results, model, assembly=None) -> np.ndarray | None:
-    """(n, nj, 2): the elastic translation of every joint in global x, y, from X.
-
-    Each elastic element end gives u = X_x' c(gamma) + X_y' c(gamma + 90 deg) with
-    its freedoms' values (0 when held or primary); a joint takes the mean over the
-    element ends that meet there (their shared translations agree).  None when the
-    analysis computed no deflections.  ``assembly`` as in the module docstring.
-    """
+    """(n, nj, 2): the elastic translation of every joint in global x, y
+    (:func:`dames_core.deflection.joint_deflection`, which a run leaves in
+    ``Results.joint_deflection``), 0 at joints no elastic element reaches; None when the
+    analysis computed no deflections.  ``assembly`` as in the module docstring."""
     X = results.X
     if X.size == 0 or not np.isfinite(X).any():
         return None
-    _alpha, gi, gt = angles_over_time(results, model, assembly=assembly)
-    col = {n: i for i, n in enumerate(_x_freedoms(results, model, assembly))}
-    jindex = {jn: i for i, jn in enumerate(results.joint_numbers)}
-    Xz = np.where(np.isfinite(X), X, 0.0)
-    zero = np.zeros(results.n)
-    out = np.zeros(results.joint_pos.shape)
-    count = np.zeros(len(results.joint_numbers))
-    for ei, e in enumerate(model.elements):
-        if e.is_virtual:
-            continue
-        for jn, nx, ny, g in ((e.nii, e.N[1], e.N[2], gi[:, ei]),
-                              (e.nti, e.N[4], e.N[5], gt[:, ei])):
-            j = jindex.get(int(jn))
-            if j is None:
-                continue
-            ux = Xz[:, col[int(nx)]] if int(nx) in col else zero
-            uy = Xz[:, col[int(ny)]] if int(ny) in col else zero
-            out[:, j, 0] += ux * np.cos(g) - uy * np.sin(g)
-            out[:, j, 1] += ux * np.sin(g) + uy * np.cos(g)
-            count[j] += 1
-    return out / np.maximum(count, 1)[None, :, None]
+    defl = results.joint_deflection
+    if defl is None:      # results read from an older file
+        from dames_core.deflection import joint_deflection
+        if assembly is None:
+            from dames_core import prepare
+            assembly = prepare(model)[1]
+            if assembly is None:
+                return None
+        defl = joint_deflection(results, assembly)
+    return np.nan_to_num(defl)
 
 
 def document_assembly(document, model):
