@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from . import api
-from .errors import AnalysisFailure, Cancelled, DamesError, LanguageError, Problem, \
-    UsageError
+from .errors import AnalysisFailure, Cancelled, DamesError, LanguageError, ModelError, \
+    Problem, UsageError
 from .io import model_format
 from .io.results_files import FORMATS, write_results
 from .lang import derivative_report
@@ -155,6 +155,11 @@ def problem_line(p: Problem, path) -> str:
 def _run(args) -> int:
     path = Path(args.model)
     model = api.load(path)
+    problems, assembly = api.prepare(model)
+    if assembly is None:
+        raise ModelError([p for p in problems if p.severity == "error"])
+    for p in problems:     # the model's warnings (an indeterminate structure ...): said once
+        print(f"dames: {problem_line(p, args.model)}", file=sys.stderr)
     out_dir = Path(args.out) if args.out else path.parent
     options = {k: getattr(args, k) for k in ("integrator", "method", "formulation", "rtol",
                                              "atol", "tolerance", "output_every")
@@ -164,7 +169,7 @@ def _run(args) -> int:
     try:
         try:
             with _ctrl_c_cancels() as cancel, _numpy_warnings_summed(met):
-                results = api.run(model, progress=bar.update, cancel=cancel, **options)
+                results = api.run(assembly, progress=bar.update, cancel=cancel, **options)
         finally:
             bar.close()
             if met:

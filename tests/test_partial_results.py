@@ -59,7 +59,8 @@ def test_a_failing_run_stops_with_exit_3_and_keeps_its_partial_results(name, tmp
     model = make()
     code, err = run_cli(model, tmp_path, capsys)
     assert code == 3, err
-    first = err.splitlines()[0]
+    # the model's warnings come first (an element of zero length warns of a stiff loop)
+    first = next(line for line in err.splitlines() if not line.startswith("dames: warning:"))
     assert first.startswith("dames: error: ")
     for f in fragments:
         assert f in err, (f, err)
