@@ -140,7 +140,7 @@ def test_a_corrupted_project_is_refused_with_its_place_and_left_untouched(tmp_pa
 
 def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
     m = api.load(EXAMPLES / "fourbar.dames")
-    m.char.dt = 2e-6              # 5 10^5 steps: a few seconds (batched kinematics)
+    m.char.dt, m.char.tt = 2e-6, 2.0   # 10^6 steps: several seconds (batched kinematics)
     path = tmp_path / "long.dames"
     api.save(m, path)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -150,12 +150,10 @@ def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
                                   "--format", "npz,bk"], stdout=subprocess.DEVNULL,
                                  stderr=err, env=env, cwd=tmp_path)
     try:
-        # the progress bar appears after half a second of running: the run is under way
-        deadline = time.monotonic() + 60
-        while log.stat().st_size == 0 and child.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.02)
+        # stderr is no terminal, so no progress bar: the run is under way once the
+        # interpreter and the model are loaded (about a second) and it has not ended
+        time.sleep(2.5)
         assert child.poll() is None, log.read_text()
-        time.sleep(0.3)
         sent = time.monotonic()
         child.send_signal(signal.SIGINT)
         while "cancelled at step" not in log.read_text() and time.monotonic() < sent + 10:
@@ -171,6 +169,6 @@ def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
     assert code == 3, text
     assert "partial results" in text
     r = read_npz(tmp_path / "long.npz")
-    assert r.partial and 0 < r.n < 500_001
+    assert r.partial and 0 < r.n < 1_000_001
     np.testing.assert_allclose(np.diff(r.t), 2e-6, rtol=1e-6)
     assert "PARTIAL" in (tmp_path / "long.BK1").read_text()
