@@ -69,6 +69,9 @@ def test_every_deck_and_example_prepares_and_validate_gives_its_problems(path):
 @pytest.mark.parametrize("path", QUICK, ids=lambda p: p.stem)
 def test_a_sweep_on_one_topology_shares_its_parts_and_runs_as_a_fresh_prepare(path):
     model = api.load(path)
+    # 40 steps say what the whole run would: the thesis decks' ex1b/ex1c damp negatively
+    # (fpc = +C tiv, thesis-notes) and spin up for a minute over their 2.5 s
+    model.char.tt = min(model.char.tt, 40 * model.char.dt)
     _, base = prepare(model)
     base_run = api.run(base)                      # builds the structure's parts, if any
     edited = _value_edit(model)
