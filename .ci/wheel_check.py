@@ -35,7 +35,7 @@ def main(source: Path, out: Path) -> list[str]:
         failed.append(f"toolbar actions without an icon: {', '.join(no_icon)}")
     shipped = sorted(p.name for p in shipped_examples())
     expected = sorted(p.name for p in (source / "examples").iterdir()
-                      if p.suffix in (".dames", ".dat"))
+                      if p.suffix in (".dames", ".dat", ".toml"))
     if shipped != expected:
         failed.append(f"shipped examples {shipped} differ from the source tree's {expected}")
     menu = [a.text() for a in window.examples_menu.actions()]
