@@ -3,12 +3,17 @@ DAMES or damaged ones are refused with the reason and left untouched, and Ctrl+C
 a `dames run` within a second, keeping what was computed."""
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
+import pty
+import select
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 import tracemalloc
 from pathlib import Path
@@ -140,35 +145,55 @@ def test_a_corrupted_project_is_refused_with_its_place_and_left_untouched(tmp_pa
 
 def test_ctrl_c_stops_a_run_within_a_second_and_keeps_partial_results(tmp_path):
     m = api.load(EXAMPLES / "fourbar.dames")
-    m.char.dt, m.char.tt = 2e-6, 2.0   # 10^6 steps: several seconds (batched kinematics)
+    m.char.dt = 2e-6              # 5 10^5 steps: a few seconds (batched kinematics)
     path = tmp_path / "long.dames"
     api.save(m, path)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    log = tmp_path / "stderr.txt"
-    with open(log, "w") as err:
-        child = subprocess.Popen([sys.executable, "-m", "dames_core", "run", str(path),
-                                  "--format", "npz,bk"], stdout=subprocess.DEVNULL,
-                                 stderr=err, env=env, cwd=tmp_path)
+    # stderr on a terminal (a pty), as a user's: the progress bar says the run is under way
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a width
+    child = subprocess.Popen([sys.executable, "-m", "dames_core", "run", str(path),
+                              "--format", "npz,bk"], stdout=subprocess.DEVNULL,
+                             stderr=slave, env=env, cwd=tmp_path)
+    os.close(slave)
+    out = []
+
+    def read(timeout):
+        ready, _, _ = select.select([master], [], [], timeout)
+        if ready:
+            try:
+                out.append(os.read(master, 65536).decode(errors="replace"))
+            except OSError:      # the child closed its end
+                return False
+        return True
+
     try:
-        # stderr is no terminal, so no progress bar: the run is under way once the
-        # interpreter and the model are loaded (about a second) and it has not ended
-        time.sleep(2.5)
-        assert child.poll() is None, log.read_text()
+        deadline = time.monotonic() + 120
+        while not "".join(out).strip() and child.poll() is None and \
+                time.monotonic() < deadline:
+            read(0.05)
+        assert child.poll() is None, "".join(out)
+        time.sleep(0.3)
         sent = time.monotonic()
         child.send_signal(signal.SIGINT)
-        while "cancelled at step" not in log.read_text() and time.monotonic() < sent + 10:
-            time.sleep(0.01)
+        while "cancelled at step" not in "".join(out) and time.monotonic() < sent + 10:
+            if not read(0.01):
+                break
         stopped = time.monotonic() - sent
-        code = child.wait(timeout=20)    # then the partial results are written
+        code = child.wait(timeout=60)    # then the partial results are written
+        while read(0.1) and child.poll() is None:
+            pass
+        read(0.1)
     finally:
         if child.poll() is None:
             child.kill()
             child.wait()
-    text = log.read_text()
+        os.close(master)
+    text = "".join(out)
     assert stopped < 1.0, (stopped, text)
     assert code == 3, text
     assert "partial results" in text
     r = read_npz(tmp_path / "long.npz")
-    assert r.partial and 0 < r.n < 1_000_001
+    assert r.partial and 0 < r.n < 500_001
     np.testing.assert_allclose(np.diff(r.t), 2e-6, rtol=1e-6)
     assert "PARTIAL" in (tmp_path / "long.BK1").read_text()
