@@ -13,7 +13,8 @@ Element internal forces are read from ``element_loads`` (Pe, the loads acting on
 the element at its freedoms N1..N6, in the end axes at gamma_i / gamma_t):
 the axial force is the terminal end force along the element direction e, the shear
 the terminal end force along n = e turned +90 deg (both derived in
-docs/theory.md, "Presenting the results").
+docs/theory.md, "Element internal forces from Pe"; computed by
+dames_core.internal_forces).
 
 The element angles and the freedom roles are those of the model's Assembly when the
 caller has one at hand (``assembly``: the document's, of the model as it is now),
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dames_core.internal_forces import element_angles, internal_force
 from dames_core.model import UNIT_SYSTEMS, unit_text
 
 _RATE = {0: "", 1: "/s", 2: "/s²"}
@@ -285,30 +287,19 @@ def table(series_list: list[Series]):
 # -- derived quantities ----------------------------------------------------------------
 def element_forces(results, model, component: str, cache: dict | None = None,
                    assembly=None) -> np.ndarray:
-    """(n, nel): one component of every element's internal load (module docstring).
+    """(n, nel): one component of every element's internal load
+    (:func:`dames_core.internal_forces.internal_force`, the formulas' one home).
 
     ``cache`` (a dict the caller keeps per Results) spares recomputing the angles."""
-    Pe = results.element_loads
-    if component.startswith("N"):
-        return Pe[:, :, int(component[1]) - 1]
-    if component == "Mi":
-        return Pe[:, :, 0]
-    if component == "Mt":
-        return Pe[:, :, 3]
-    alpha, _gi, gamma_t = angles_over_time(results, model, cache, assembly)
-    rel = alpha - gamma_t
-    fx, fy = Pe[:, :, 4], Pe[:, :, 5]
-    c, s = np.cos(rel), np.sin(rel)
-    if component == "axial":
-        return fx * c + fy * s
-    if component == "shear":
-        return -fx * s + fy * c
-    raise KeyError(component)
+    if component in ("axial", "shear"):
+        alpha, _gi, gamma_t = angles_over_time(results, model, cache, assembly)
+        return internal_force(results.element_loads, component, alpha, gamma_t)
+    return internal_force(results.element_loads, component)
 
 
 def angles_over_time(results, model, cache: dict | None = None, assembly=None):
     """Element orientations alpha and end freedom-axis angles gamma_i, gamma_t, each
-    (n, nel), at every output step (the geometry takes one configuration a call):
+    (n, nel), at every output step (:func:`dames_core.internal_forces.element_angles`):
     ``assembly``'s geometry when one is given, else the model's."""
     if cache is not None and "angles" in cache:
         return cache["angles"]
@@ -317,14 +308,10 @@ def angles_over_time(results, model, cache: dict | None = None, assembly=None):
     else:
         from dames_core.geometry import Geometry
         geom = Geometry(model)
-    n, nel = results.n, len(model.elements)
-    alpha, gi, gt = (np.empty((n, nel)) for _ in range(3))
-    for i, q in enumerate(results.q):
-        alpha[i] = geom.lengths_angles(q)[1]
-        gi[i], gt[i] = geom.freedom_angles(q)
+    angles = element_angles(geom, results.q)
     if cache is not None:
-        cache["angles"] = (alpha, gi, gt)
-    return alpha, gi, gt
+        cache["angles"] = angles
+    return angles
 
 
 def joint_deflections(results, model, assembly=None) -> np.ndarray | None:
