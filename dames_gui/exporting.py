@@ -3,6 +3,7 @@ table, GIF (Pillow) or MP4 (imageio with the imageio-ffmpeg plugin) of an animat
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,7 @@ from PySide6.QtSvg import QSvgGenerator
 from PySide6.QtWidgets import QGraphicsView
 
 from dames_core.errors import DamesError
+from dames_core.io.atomic import atomic_open
 
 from . import printing
 
@@ -69,18 +71,38 @@ def save_pdf(path, job: printing.PrintJob) -> Path:
 
 
 def write_csv(path, headers, columns) -> Path:
-    """One header row, then the numbers at full precision (repr: they read back exactly)."""
+    """One header row, then the rows; numbers at full precision (repr: they read back
+    exactly; NaN an empty cell), integers as integers, text columns (numpy str or object arrays) as they are,
+    quoted where CSV needs it.  Written column by column and atomically
+    (:mod:`dames_core.io.atomic`: the old file or the complete new one)."""
     path = writable(path)
-    rows = np.column_stack([np.asarray(c, dtype=float) for c in columns]) if columns else []
+    cols = [np.asarray(c) for c in columns]
+    cells = [_csv_cells(c) for c in cols]
+    buf = io.StringIO()
+    csv.writer(buf).writerow(headers)
     try:
-        with path.open("w", newline="", encoding="utf-8") as f:
-            w = csv.writer(f)
-            w.writerow(headers)
-            for row in rows:
-                w.writerow(["" if np.isnan(v) else repr(float(v)) for v in row])
+        with atomic_open(path, "w", newline="") as f:
+            f.write(buf.getvalue())           # csv's own line ends, CRLF
+            if cells and len(cells[0]):
+                f.write("\r\n".join(",".join(row) for row in zip(*cells)) + "\r\n")
     except OSError as exc:
         raise DamesError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path
+
+
+def _csv_cells(column) -> list[str]:
+    """The CSV cells of one column (see write_csv)."""
+    if column.dtype.kind in "biu":
+        return [str(v) for v in column.tolist()]
+    if column.dtype.kind == "f":
+        return ["" if v != v else repr(v) for v in column.astype(float).tolist()]
+    out = []
+    for v in column.tolist():
+        v = str(v)
+        if any(c in v for c in ',"\n\r'):
+            v = '"' + v.replace('"', '""') + '"'
+        out.append(v)
+    return out
 
 
 def image_array(widget) -> np.ndarray:

@@ -128,6 +128,11 @@ def presentations(results, model) -> list[Presentation]:
         out.append(Presentation("deflections", "Joint deflections"))
     out.append(Presentation("joints", "Joint positions"))
     out.append(Presentation("paths", "Joint paths (XY)", equal_axes=True))
+    if any(p.key in ("forces", "deflections") for p in out):
+        # where is the worst (views/tables_view): first for a static analysis, which
+        # has no time for the charts
+        out.insert(0 if results.kind == "static" else len(out),
+                   Presentation("tables", "Tables: largest first"))
     if results.kind == "equilibrium" and results.n:
         out.append(Presentation("configurations", "Initial guess and equilibrium"))
     if _extra_columns(results, exclude=DRIVING_EXTRAS):
@@ -167,6 +172,8 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
         return [f"{name} {c}" for name in _joint_names(results, model) for c in ("x", "y")]
     if key == "paths":
         return _joint_names(results, model)
+    if key == "tables":      # a page of tables (views/tables_view), no curves
+        return []
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
     if key == "driving":
@@ -230,6 +237,8 @@ def series(results, model, key: str, chosen, component: str = "axial",
         u = unit(units, "length")
         return [Series(names[i], results.joint_pos[:, i, 0], results.joint_pos[:, i, 1],
                        labelled("x", u), labelled("y", u), t=t, t_label=tl) for i in chosen]
+    if key == "tables":
+        return []
     if key == "configurations":
         u = unit(units, "length")
         jn = np.asarray(results.joint_numbers, dtype=float)

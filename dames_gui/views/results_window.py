@@ -25,6 +25,7 @@ from .. import exporting, messages, printing
 from . import result_series as rs
 from .mechanism_view import Configuration, MechanismView
 from .plots import CurvePlot
+from .tables_view import TablesPage
 
 ALIGN_RIGHT = int(Qt.AlignRight | Qt.AlignVCenter)
 EXPORT_FILTER = "PNG picture (*.png);;SVG drawing (*.svg);;PDF document (*.pdf);;CSV table (*.csv)"
@@ -160,6 +161,8 @@ class ResultsWindow(QMainWindow):
         self.chart = QStackedWidget()
         self.chart.addWidget(self.plot)
         self.chart.addWidget(self.pair)
+        self.tables = TablesPage()      # the "tables" presentation
+        self.chart.addWidget(self.tables)
         self.table_model = SeriesTableModel(self)
         self.table = QTableView()
         self.table.setModel(self.table_model)
@@ -276,6 +279,9 @@ class ResultsWindow(QMainWindow):
         if p.key == "configurations":
             self.pair.set_results(self.results, self.model)
             self.chart.setCurrentWidget(self.pair)
+        elif p.key == "tables":
+            self.tables.set_results(self.results, self.model, self.assembly())
+            self.chart.setCurrentWidget(self.tables)
         else:
             self.plot.set_series(series, p.title, equal_axes=p.equal_axes)
             self.chart.setCurrentWidget(self.plot)
@@ -347,6 +353,8 @@ class ResultsWindow(QMainWindow):
             return exporting.save_svg(widget, path, self.presentation.title)
         if suffix == ".pdf":
             return exporting.save_pdf(path, self.print_job(what))
+        if suffix == ".csv" and widget is self.tables:
+            return self.tables.export_csv(path)
         if suffix == ".csv":
             return exporting.write_csv(path, *rs.table(self.current_series()))
         raise DamesError(f"unknown export format {suffix!r}: use .png, .svg, .pdf or .csv")
@@ -362,6 +370,8 @@ class ResultsWindow(QMainWindow):
 
     def copy_table(self) -> str:
         """Copy the selected cells (all when nothing is selected) as tab-separated text."""
+        if self.chart.currentWidget() is self.tables and self.tabs.currentWidget() is self.chart:
+            return self.tables.copy()
         sel = self.table.selectionModel().selectedIndexes()
         if sel:
             rows = sorted({i.row() for i in sel})
