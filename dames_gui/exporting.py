@@ -96,13 +96,12 @@ def _csv_cells(column) -> list[str]:
         return [str(v) for v in column.tolist()]
     if column.dtype.kind == "f":
         return ["" if v != v else repr(v) for v in column.astype(float).tolist()]
-    out = []
-    for v in column.tolist():
-        v = str(v)
-        if any(c in v for c in ',"\n\r'):
-            v = '"' + v.replace('"', '""') + '"'
-        out.append(v)
-    return out
+    cells = [str(v) for v in column.tolist()]
+    joined = "".join(cells)
+    if not any(c in joined for c in ',"\n\r'):     # the usual case: nothing to quote
+        return cells
+    return ['"' + v.replace('"', '""') + '"' if any(c in v for c in ',"\n\r') else v
+            for v in cells]
 
 
 def image_array(widget) -> np.ndarray:
