@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dames_core.diagrams import end_forces
 from dames_core.model import UNIT_SYSTEMS, unit_text
 
 _RATE = {0: "", 1: "/s", 2: "/s²"}
@@ -295,15 +296,11 @@ def element_forces(results, model, component: str, cache: dict | None = None,
         return Pe[:, :, 0]
     if component == "Mt":
         return Pe[:, :, 3]
+    if component not in ("axial", "shear"):
+        raise KeyError(component)
     alpha, _gi, gamma_t = angles_over_time(results, model, cache, assembly)
-    rel = alpha - gamma_t
-    fx, fy = Pe[:, :, 4], Pe[:, :, 5]
-    c, s = np.cos(rel), np.sin(rel)
-    if component == "axial":
-        return fx * c + fy * s
-    if component == "shear":
-        return -fx * s + fy * c
-    raise KeyError(component)
+    axial, shear = end_forces(Pe, alpha, gamma_t)
+    return axial if component == "axial" else shear
 
 
 def angles_over_time(results, model, cache: dict | None = None, assembly=None):
