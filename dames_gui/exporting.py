@@ -29,15 +29,19 @@ def writable(path) -> Path:
 
 
 def save_png(widget, path) -> Path:
+    """The widget's picture (:func:`printing.picture_of`) as drawn on the screen."""
     path = writable(path)
+    widget = printing.picture_of(widget)
     if not widget.grab().save(str(path), "PNG"):
         raise DamesError(f"cannot write the picture {path}")
     return path
 
 
 def save_svg(widget, path, title: str = "") -> Path:
-    """Vector drawing of the widget (a pyqtgraph view paints its scene as vectors)."""
+    """Vector drawing of the widget's picture (a pyqtgraph view paints its scene as
+    vectors)."""
     path = writable(path)
+    widget = printing.picture_of(widget)
     gen = QSvgGenerator()
     gen.setFileName(str(path))
     size = QSize(max(widget.width(), 1), max(widget.height(), 1))

@@ -107,8 +107,17 @@ def _title_block(painter: QPainter, page: QRectF, lines, resolution) -> QRectF:
                   page.bottom() - box.bottom() - gap)
 
 
+def picture_of(widget):
+    """What of ``widget`` is printed and exported: a page with controls around its
+    drawing (the Structure page) offers it as ``picture()``; any other widget is its
+    own picture."""
+    picture = getattr(widget, "picture", None)
+    return picture() if callable(picture) else widget
+
+
 def _paint_widget(painter: QPainter, rect: QRectF, widget) -> None:
-    """Scale the widget into rect, keeping its aspect ratio."""
+    """Scale the widget (its picture) into rect, keeping its aspect ratio."""
+    widget = picture_of(widget)
     w, h = max(widget.width(), 1), max(widget.height(), 1)
     s = min(rect.width() / w, rect.height() / h)
     target = QRectF(rect.left(), rect.top(), w * s, h * s)

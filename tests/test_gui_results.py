@@ -96,7 +96,7 @@ def test_every_presentation_plots_exactly_the_results(window, kind):
         assert {"forces", "deflections", "extras", "driving"} <= set(keys)
     for key in keys:
         w.set_presentation(key)
-        if key == "configurations":
+        if key in ("configurations", "structure"):   # drawings (tests/test_gui_structure)
             continue
         n = len(rs.choices(results, model, key))
         picked = sorted(set(np.linspace(0, n - 1, min(n, 10)).round().astype(int)))

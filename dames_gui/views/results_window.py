@@ -25,6 +25,7 @@ from .. import exporting, messages, printing
 from . import result_series as rs
 from .mechanism_view import Configuration, MechanismView
 from .plots import CurvePlot
+from .structure_view import STRUCTURE, StructurePage, structure_presentation
 
 ALIGN_RIGHT = int(Qt.AlignRight | Qt.AlignVCenter)
 EXPORT_FILTER = "PNG picture (*.png);;SVG drawing (*.svg);;PDF document (*.pdf);;CSV table (*.csv)"
@@ -117,6 +118,8 @@ class ResultsWindow(QMainWindow):
         self.results, self.model, self.document = results, model, document
         self.setObjectName("DAMESResultsWindow")
         self.presentations = rs.presentations(results, model)
+        structure_presentation(self.presentations, results, model)   # first when static
+        self.structure_page = None      # built when first shown
         self.chosen: dict[str, list[int]] = {}
         self.component = "axial"
         self._cache: dict = {}          # derived arrays of these results (element angles)
@@ -220,6 +223,12 @@ class ResultsWindow(QMainWindow):
         if self.presentation_box.currentIndex() != i:
             self.presentation_box.setCurrentIndex(i)   # comes back here
             return
+        if key == STRUCTURE:            # the page has its own controls: no curves
+            self.curve_list.clear()
+            self.component_box.setVisible(False)
+            self.component_label.setVisible(False)
+            self.refresh()
+            return
         assembly = self.assembly()
         names = rs.choices(self.results, self.model, key, assembly)
         chosen = self.chosen.setdefault(key, rs.default_choice(self.results, self.model, key,
@@ -262,6 +271,8 @@ class ResultsWindow(QMainWindow):
 
     def current_series(self) -> list[rs.Series]:
         p = self.presentation
+        if p.key == STRUCTURE:
+            return self.structure().series()
         return rs.series(self.results, self.model, p.key, self.chosen.get(p.key, []),
                          self.component, self._cache, self.assembly())
 
@@ -276,11 +287,22 @@ class ResultsWindow(QMainWindow):
         if p.key == "configurations":
             self.pair.set_results(self.results, self.model)
             self.chart.setCurrentWidget(self.pair)
+        elif p.key == STRUCTURE:
+            self.structure().set_units(self.model.settings.units)
+            self.chart.setCurrentWidget(self.structure())
         else:
             self.plot.set_series(series, p.title, equal_axes=p.equal_axes)
             self.chart.setCurrentWidget(self.plot)
         self.table_model.set_table(*rs.table(series))
         self._fit_columns()
+
+    def structure(self) -> StructurePage:
+        """The Structure page (built on first use: it prepares the model when the
+        document has no current Assembly)."""
+        if self.structure_page is None:
+            self.structure_page = StructurePage(self.results, self.model, self.assembly())
+            self.chart.addWidget(self.structure_page)
+        return self.structure_page
 
     def _fit_columns(self):
         if self.tabs.currentWidget() is self.table:   # widths are only needed when seen
@@ -325,7 +347,9 @@ class ResultsWindow(QMainWindow):
         kind = ANALYSIS_NAMES.get(self.model.char.kd, self.results.kind)
         job = printing.PrintJob(project=self.project_name(),
                                 analysis=f"{kind} ({self.results.kind})",
-                                subject=self.presentation.title)
+                                subject=(self.structure().title()
+                                         if self.presentation.key == STRUCTURE
+                                         else self.presentation.title))
         if what == "table":
             job.headers, job.columns = rs.table(self.current_series())
         else:
@@ -384,4 +408,8 @@ class ResultsWindow(QMainWindow):
         for key in self.presentation_keys():
             self.set_presentation(key)
             shots.append(grab(self, folder / f"{stem}-{key}.png"))
+            if key == STRUCTURE:        # the bending moments above, the deflected shape
+                self.structure().set_kind("deflected")
+                shots.append(grab(self, folder / f"{stem}-deflected.png"))
+                self.structure().set_kind("M")
         return shots

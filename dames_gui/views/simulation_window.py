@@ -6,7 +6,9 @@ runs in real time times the speed (0.1x to 10x; for kd = 3 one iteration per
 second), with loop, single steps and a time slider.  Traces draw the chosen joints'
 paths up to the current time; the view is fitted once to the whole motion.  Where
 the analysis computed elastic deflections, they can be drawn exaggerated by a scale
-factor over the rigid drawing.  The animation exports to GIF or MP4, a frame to PNG.
+factor over the rigid drawing, and the diagrams on the structure (normal force, shear,
+bending moment, the deflected shape: ``structure_view``) at the frame shown.  The
+animation exports to GIF or MP4, a frame to PNG.
 """
 from __future__ import annotations
 
@@ -20,12 +22,14 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFileDialog
                                QMainWindow, QSlider, QSplitter, QToolButton, QVBoxLayout,
                                QWidget)
 
+from dames_core.diagrams import StructureDiagrams, has_diagrams
 from dames_core.errors import DamesError
 
 from .. import exporting, messages
 from .mechanism_view import Configuration, MechanismView
 from .plots import colour
 from .result_series import document_assembly, joint_deflections
+from .structure_view import KINDS, StructureDrawing, nice_scale
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
 FRAME_MS = 33                      # about 30 frames a second on screen
@@ -140,6 +144,21 @@ class SimulationWindow(QMainWindow):
         self.scale_box.valueChanged.connect(lambda _: self.set_frame(self.frame))
         col.addWidget(self.deflection_box)
         col.addWidget(self.scale_box)
+        # the diagrams on the structure at the current frame (built when first shown)
+        self.diagrams_box = QCheckBox("Show diagrams on the structure")
+        self.diagram_kind = QComboBox()
+        for key, title in KINDS.items():
+            self.diagram_kind.addItem(title, key)
+        has = has_diagrams(self.results, self.model)
+        self.diagrams_box.setEnabled(has)
+        self.diagram_kind.setEnabled(has)
+        if not has:
+            self.diagrams_box.setToolTip("this analysis computed no element loads")
+        self.diagrams_box.toggled.connect(lambda _: self.set_frame(self.frame))
+        self.diagram_kind.currentIndexChanged.connect(lambda _: self.set_frame(self.frame))
+        col.addWidget(self.diagrams_box)
+        col.addWidget(self.diagram_kind)
+        self.structure = None           # (StructureDiagrams, StructureDrawing) once shown
 
         centre = QWidget()
         lay = QVBoxLayout(centre)
@@ -163,11 +182,7 @@ class SimulationWindow(QMainWindow):
             return 1.0
         biggest = float(np.nanmax(np.hypot(self.defl[..., 0], self.defl[..., 1])))
         extent = float(np.nanmax(np.ptp(self.pos.reshape(-1, 2), axis=0)))
-        if not biggest > 0 or not extent > 0:
-            return 1.0
-        raw = 0.1 * extent / biggest
-        decade = 10.0 ** np.floor(np.log10(raw))
-        return float(max(m for m in (1, 2, 5, 10) if m * decade <= raw * 1.0000001) * decade)
+        return nice_scale(biggest, extent)
 
     # -- the frame shown ---------------------------------------------------------------------
     @property
@@ -194,6 +209,7 @@ class SimulationWindow(QMainWindow):
         self.frame = i
         self.view.set_positions(self.pos[i])
         self.view.set_overlay(self.deflected_positions(i))
+        self._draw_diagrams(i)
         for j, curve in self.traces.items():
             curve.setData(self.pos[: i + 1, j, 0], self.pos[: i + 1, j, 1])
         text = self.time_text_of(i)
@@ -205,6 +221,36 @@ class SimulationWindow(QMainWindow):
             self.slider.blockSignals(True)
             self.slider.setValue(i)
             self.slider.blockSignals(False)
+
+    def _draw_diagrams(self, i: int) -> None:
+        """The chosen diagram of output step i over the mechanism (or none)."""
+        on = self.diagrams_box.isChecked()
+        if not on and self.structure is None:
+            return
+        if self.structure is None:
+            from dames_core.assembly import prepare
+            assembly = document_assembly(self.document, self.model) or prepare(self.model)[1]
+            try:
+                if assembly is None:
+                    raise DamesError("the model has errors: check it")
+                source = StructureDiagrams(self.results, assembly)
+            except DamesError as exc:
+                self.diagrams_box.setChecked(False)
+                self.diagrams_box.setEnabled(False)
+                self.diagrams_box.setToolTip(f"no diagrams: {exc}")
+                return
+            self.structure = (source, StructureDrawing(self.view, undeformed=False))
+        source, drawing = self.structure
+        if not on:
+            drawing.clear()
+            return
+        try:
+            d = source.at(i)
+        except DamesError:            # a step without element loads (a partial run's end)
+            drawing.clear()
+            return
+        drawing.draw(d, self.diagram_kind.currentData(), self.model.settings.units,
+                     scale=self.scale_box.value())
 
     def time_text_of(self, i: int) -> str:
         if self.results.kind == "equilibrium":
