@@ -52,9 +52,17 @@ def internal_force(element_loads, component: str, alpha=None, gamma_t=None) -> n
                        f"one of {', '.join(COMPONENTS)}")
     if alpha is None or gamma_t is None:
         raise ValueError(f"the {component} force needs the element angles alpha, gamma_t")
-    rel = np.asarray(alpha) - np.asarray(gamma_t)
-    fx, fy = Pe[:, :, 4], Pe[:, :, 5]
+    axial, shear = end_forces(Pe, alpha, gamma_t)
+    return axial if component == "axial" else shear
+
+
+def end_forces(Pe, alpha, gamma_t):
+    """(N, V): the normal force (tension positive) and the shear of elements with end
+    loads ``Pe`` (..., 6) at orientation ``alpha`` and terminal axes ``gamma_t`` (...):
+    the terminal end force f_t = P5 c(gamma_t) + P6 c(gamma_t + 90 deg) projected on
+    e and on n."""
+    Pe = np.asarray(Pe, float)
+    rel = np.asarray(alpha, float) - np.asarray(gamma_t, float)
     c, s = np.cos(rel), np.sin(rel)
-    if component == "axial":
-        return fx * c + fy * s
-    return -fx * s + fy * c
+    fx, fy = Pe[..., 4], Pe[..., 5]
+    return fx * c + fy * s, -fx * s + fy * c
