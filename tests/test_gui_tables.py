@@ -74,12 +74,15 @@ def test_example5_tables_sorted_largest_first_as_numpy_sorts_the_envelope(window
     assert joints.table_model.data(joints.table_model.index(7, 2)) == ""
 
 
-def test_portal_frame_opens_on_the_tables_with_the_largest_moment_first(qtbot):
+def test_portal_frame_tables_come_after_the_structure_largest_moment_first(qtbot):
     model = api.load(EXAMPLES / "portal-frame.dat")
     results = api.run(model)
     w = ResultsWindow(results, model)
     qtbot.addWidget(w)
-    assert w.presentation_keys()[0] == "tables" and w.chart.currentWidget() is w.tables
+    # a static analysis opens on the structure, the tables next
+    assert w.presentation_keys()[:2] == ["structure", "tables"]
+    w.set_presentation("tables")
+    assert w.chart.currentWidget() is w.tables
     view = w.tables.show_table("Element end loads")
     m = view.table_model
     assert m.table.headers[:3] == ["element", "name", "|M| (N·m)"]
