@@ -6,6 +6,7 @@ each have their own module; this one lays them out and wires them together.
 """
 from __future__ import annotations
 
+from functools import partial
 from importlib.resources import files
 from pathlib import Path
 
@@ -56,7 +57,7 @@ class MainWindow(QMainWindow):
         self.doc = Document(parent=self)
         self.worker: RunWorker | None = None
         self.last_run_error = None
-        self.child_windows: list = []
+        self.child_windows: list = []   # the open results, simulation and guide windows
         self._force_close = False
         self.pages = QStackedWidget()
         self.data_editor = DataEditor(self.doc)
@@ -83,6 +84,7 @@ class MainWindow(QMainWindow):
         self.doc.state_changed.connect(self.update_title)
         self.doc.problems_changed.connect(self.update_status)
         self.doc.results_changed.connect(self.update_actions)
+        self.doc.results_changed.connect(self._results_changed)
         self.doc.reset.connect(self.update_status)
         self.resize(1280, 800)
         self.restore_layout()
@@ -292,6 +294,15 @@ class MainWindow(QMainWindow):
                                       f"{n} output steps")
         self.run_finished.emit(results, error)
 
+    # -- the results and simulation windows -----------------------------------------
+    # One window of each kind at most, and it always shows the document's results: a new
+    # run's results (or a cancelled run's partial ones) replace an open window by a new
+    # one built from them, in the old one's place and showing what it showed
+    # (``take_view_of``); a closed window is deleted (WA_DeleteOnClose), with its plots
+    # and its hold on the results.  Replaced, not updated in place: each window is built
+    # by its constructor from one Results, so nothing derived from an earlier run (a
+    # page, a curve list, a cached array) can be left showing old numbers.
+
     # the views are imported on first use: pyqtgraph would slow the start-up
     def show_results(self):
         from .views.results_window import ResultsWindow
@@ -301,18 +312,78 @@ class MainWindow(QMainWindow):
         from .views.simulation_window import SimulationWindow
         return self._open_child(SimulationWindow)
 
+    def result_window(self, window_cls):
+        """The open window of this kind (ResultsWindow, SimulationWindow), or None (a closed
+        window is hidden until Qt deletes it: it no longer counts)."""
+        return next((w for w in self.child_windows
+                     if type(w) is window_cls and w.isVisible()), None)
+
     def _open_child(self, window_cls):
+        """Raise the open window of this kind, or open one on the current results."""
         if self.doc.results is None or self.doc.results.n == 0:
             self.update_actions()
             return None
+        w = self.result_window(window_cls)
+        if w is not None and w.results is self.doc.results:
+            w.setWindowState(w.windowState() & ~Qt.WindowMinimized)
+            w.show()
+            w.raise_()
+            w.activateWindow()
+            return w
+        return self._replace_child(window_cls, w)
+
+    def _replace_child(self, window_cls, old, activate=True):
+        """A new window of this kind on the current results, in ``old``'s place (old: None
+        or a window of earlier results, closed here).  None if it cannot be built: then
+        there is a message, and no window shows numbers that are no longer the run's."""
         try:
             w = window_cls(self.doc.results, self.doc.model, document=self.doc)
+            if old is not None:
+                w.take_view_of(old)
         except Exception as exc:  # noqa: BLE001 - a failing view must not take the editor down
+            if old is not None:
+                old.close()
             messages.show_error(self, f"Cannot open the {window_cls.__name__}", exc)
             return None
-        self.child_windows.append(w)
-        w.show()
+        self._adopt(w)
+        if old is not None:   # its place, size and state; the focus stays where it is
+            state = old.windowState()
+            w.setGeometry(old.normalGeometry() if state & (Qt.WindowMaximized
+                                                           | Qt.WindowFullScreen)
+                          else old.geometry())
+            w.setWindowState(state)
+            w.setAttribute(Qt.WA_ShowWithoutActivating, not old.isActiveWindow())
+            self._forget_child(id(old))
+            old.close()
+            w.show()
+            w.setAttribute(Qt.WA_ShowWithoutActivating, False)
+        else:
+            w.show()
+            if activate:
+                w.raise_()
+                w.activateWindow()
         return w
+
+    def _adopt(self, w):
+        """Keep ``w`` in ``child_windows`` while it lives; it is deleted when closed."""
+        w.setAttribute(Qt.WA_DeleteOnClose)
+        self.child_windows.append(w)
+        w.destroyed.connect(partial(self._forget_child, id(w)))   # no reference to w
+
+    def _forget_child(self, key, *_):
+        self.child_windows[:] = [w for w in self.child_windows if id(w) != key]
+
+    def _results_changed(self):
+        """The document's results changed: open windows show the new ones, or close when
+        there are none (another model was opened)."""
+        results = self.doc.results
+        for w in list(self.child_windows):
+            if not hasattr(w, "take_view_of") or w.results is results or not w.isVisible():
+                continue
+            if results is None or results.n == 0:
+                w.close()
+            else:
+                self._replace_child(type(w), w, activate=False)
 
     # -- help ------------------------------------------------------------------------
     def about(self):
@@ -322,10 +393,13 @@ class MainWindow(QMainWindow):
                           "elastic line elements, after the 1993 MSc thesis.</p>")
 
     def show_guide(self):
-        dlg = GuideDialog(self)
-        dlg.page_requested.connect(self.show_page)
+        dlg = next((w for w in self.child_windows if isinstance(w, GuideDialog)), None)
+        if dlg is None:
+            dlg = GuideDialog(self)
+            dlg.page_requested.connect(self.show_page)
+            self._adopt(dlg)
         dlg.show()
-        self.child_windows.append(dlg)
+        dlg.raise_()
         return dlg
 
     # -- layout and closing ------------------------------------------------------------
@@ -373,5 +447,5 @@ class MainWindow(QMainWindow):
         self.data_editor.shutdown()
         self.code_editor.shutdown()
         self.doc.remove_recovery()
-        for w in self.child_windows:
+        for w in list(self.child_windows):
             w.close()

@@ -373,6 +373,20 @@ class ResultsWindow(QMainWindow):
         QApplication.clipboard().setText(text)
         return text
 
+    # -- a new run -------------------------------------------------------------------------------
+    def take_view_of(self, old: "ResultsWindow") -> None:
+        """Show what ``old``, the window of an earlier run, showed: its presentation and
+        tab, and its ticked curves and force component when these results have the same
+        coordinates, joints and elements (the indices then name the same curves)."""
+        key = old.presentation.key
+        if key not in self.presentation_keys():
+            return
+        self.set_presentation(key)
+        if same_layout(old.results, self.results):
+            self.set_component(old.component)
+            self.set_chosen(old.chosen.get(key, []))
+        self.tabs.setCurrentIndex(old.tabs.currentIndex())
+
     # -- pictures for the docs -----------------------------------------------------------------
     def save_screenshots(self, folder, stem: str = "results") -> list[Path]:
         """One PNG per presentation (the chart tab)."""
@@ -385,3 +399,12 @@ class ResultsWindow(QMainWindow):
             self.set_presentation(key)
             shots.append(grab(self, folder / f"{stem}-{key}.png"))
         return shots
+
+
+def same_layout(a, b) -> bool:
+    """Two Results of the same kind over the same coordinates, joints and elements."""
+    return (a.kind == b.kind and a.q.shape[1:] == b.q.shape[1:]
+            and list(a.joint_numbers) == list(b.joint_numbers)
+            and list(a.element_numbers) == list(b.element_numbers)
+            and list(a.coordinate_names) == list(b.coordinate_names)
+            and sorted(a.extras) == sorted(b.extras))

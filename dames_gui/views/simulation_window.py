@@ -348,6 +348,22 @@ class SimulationWindow(QMainWindow):
         except DamesError as exc:
             messages.show_error(self, "Export failed", exc)
 
+    # -- a new run -------------------------------------------------------------------------------
+    def take_view_of(self, old: "SimulationWindow") -> None:
+        """Go on as ``old``, the window of an earlier run, was: the same traced joints
+        (those still in the model), speed, loop and deflections shown, at the same time,
+        and playing if it played."""
+        numbers = [j.jn for j in self.model.joints]
+        traced = [old.results.joint_numbers[old.order[j]] for j in old.traces]
+        self.set_traces([jn for jn in traced if jn in numbers])
+        self.set_speed(old.speed)
+        self.loop_box.setChecked(old.loop_box.isChecked())
+        if self.defl is not None:
+            self.deflection_box.setChecked(old.deflection_box.isChecked())
+        self.seek(float(old.t[old.frame]))
+        if old.playing:
+            self.play()
+
     # -- pictures for the docs -----------------------------------------------------------------
     def save_screenshots(self, folder, stem: str = "simulation") -> list[Path]:
         """The window at the start, the middle and the end of the motion (with traces of
