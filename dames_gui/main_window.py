@@ -47,6 +47,14 @@ def units_text(model) -> str:
     return f"units: {units}"
 
 
+def _bring_forward(window) -> None:
+    """Show an open window in front of the others, restored if it was minimized."""
+    window.setWindowState(window.windowState() & ~Qt.WindowMinimized)
+    window.show()
+    window.raise_()
+    window.activateWindow()
+
+
 class MainWindow(QMainWindow):
     #: a run ended (results or None, error or None); emitted in the GUI thread
     run_finished = Signal(object, object)
@@ -325,14 +333,11 @@ class MainWindow(QMainWindow):
             return None
         w = self.result_window(window_cls)
         if w is not None and w.results is self.doc.results:
-            w.setWindowState(w.windowState() & ~Qt.WindowMinimized)
-            w.show()
-            w.raise_()
-            w.activateWindow()
+            _bring_forward(w)
             return w
         return self._replace_child(window_cls, w)
 
-    def _replace_child(self, window_cls, old, activate=True):
+    def _replace_child(self, window_cls, old):
         """A new window of this kind on the current results, in ``old``'s place (old: None
         or a window of earlier results, closed here).  None if it cannot be built: then
         there is a message, and no window shows numbers that are no longer the run's."""
@@ -358,10 +363,7 @@ class MainWindow(QMainWindow):
             w.show()
             w.setAttribute(Qt.WA_ShowWithoutActivating, False)
         else:
-            w.show()
-            if activate:
-                w.raise_()
-                w.activateWindow()
+            w.show()            # a new window comes up in front, and active
         return w
 
     def _adopt(self, w):
@@ -383,7 +385,7 @@ class MainWindow(QMainWindow):
             if results is None or results.n == 0:
                 w.close()
             else:
-                self._replace_child(type(w), w, activate=False)
+                self._replace_child(type(w), w)
 
     # -- help ------------------------------------------------------------------------
     def about(self):
@@ -394,12 +396,13 @@ class MainWindow(QMainWindow):
 
     def show_guide(self):
         dlg = next((w for w in self.child_windows if isinstance(w, GuideDialog)), None)
-        if dlg is None:
-            dlg = GuideDialog(self)
-            dlg.page_requested.connect(self.show_page)
-            self._adopt(dlg)
+        if dlg is not None:
+            _bring_forward(dlg)
+            return dlg
+        dlg = GuideDialog(self)
+        dlg.page_requested.connect(self.show_page)
+        self._adopt(dlg)
         dlg.show()
-        dlg.raise_()
         return dlg
 
     # -- layout and closing ------------------------------------------------------------

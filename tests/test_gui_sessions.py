@@ -12,6 +12,7 @@ from PySide6.QtCore import QCoreApplication, QEvent
 from PySide6.QtWidgets import QApplication
 
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
+from dames_gui.views import result_series as rs
 
 from conftest import EXAMPLES
 
@@ -19,6 +20,7 @@ pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints", "raise")]
 
 EX5 = EXAMPLES / "ex5-3r-robot.dames"
+RUNS = 6     # each builds two windows (about 0.3 s): enough to see a count that grows
 
 
 def _open_ex5(win, steps=6):
@@ -47,12 +49,12 @@ def _kinds(win):
     return sorted(type(w).__name__ for w in win.child_windows)
 
 
-def test_ten_runs_with_both_windows_keep_the_widgets_and_free_the_old_results(
+def test_runs_with_both_windows_keep_the_widgets_and_free_the_old_results(
         main_window, qtbot):
     win = main_window
     _open_ex5(win)
     counts, old_results, old_windows = [], [], []
-    for _ in range(10):
+    for _ in range(RUNS):
         results = _run(win, qtbot)
         res, sim = win.show_results(), win.show_simulation()
         assert res.results is results and sim.results is results
@@ -61,12 +63,12 @@ def test_ten_runs_with_both_windows_keep_the_widgets_and_free_the_old_results(
         del results, res, sim
         _settle()
         counts.append(len(QApplication.topLevelWidgets()))
-    assert counts == [counts[0]] * 10, counts
+    assert counts == [counts[0]] * RUNS, counts
     assert _kinds(win) == ["ResultsWindow", "SimulationWindow"]
-    assert [r() is None for r in old_results] == [True] * 9 + [False]
+    assert [r() is None for r in old_results] == [True] * (RUNS - 1) + [False]
     # the windows of the first nine runs are gone, Qt's widgets and Python's objects (a
     # plot's menus are parentless widgets that the plot's Python object owns)
-    assert [w() is not None for w in old_windows] == [False] * 18 + [True, True]
+    assert [w() is not None for w in old_windows] == [False] * 2 * (RUNS - 1) + [True, True]
 
 
 def test_a_run_while_the_windows_are_open_shows_its_results_in_their_place(
@@ -84,6 +86,7 @@ def test_a_run_while_the_windows_are_open_shows_its_results_in_their_place(
     sim.set_speed(2.0)
     sim.seek(0.1)
     geometry = res.geometry()
+    old_columns = [c.copy() for c in res.table_model.columns]
     model.elements[1].cl *= 1.5           # the user changes the design, and runs again
     results = _run(win, qtbot)
     assert _kinds(win) == ["ResultsWindow", "SimulationWindow"]
@@ -93,12 +96,12 @@ def test_a_run_while_the_windows_are_open_shows_its_results_in_their_place(
     assert res2.geometry() == geometry
     assert res2.presentation.key == "forces" and res2.chosen["forces"] == [1, 2]
     assert res2.tabs.currentWidget() is res2.table
-    # the table shows the new run's element loads (thesis 3.13: the longer arm's)
-    n_shown = res2.table_model.columnCount() - 1
-    assert n_shown == 2
-    np.testing.assert_array_equal(res2.table_model.columns[0], results.t)
-    assert not np.allclose(res2.table_model.columns[1],
-                           res.table_model.columns[1]) if shiboken6.isValid(res) else True
+    # the table is the new run's element loads (and they differ from the old run's)
+    headers, columns = rs.table(rs.series(results, model, "forces", [1, 2], res2.component))
+    assert res2.table_model.headers == list(headers) and len(columns) == 3
+    for shown, expected in zip(res2.table_model.columns, columns):
+        np.testing.assert_array_equal(shown, expected)
+    assert not np.allclose(res2.table_model.columns[1], old_columns[1])
     assert sim2.results is results and list(sim2.traces) == [len(model.joints) - 1]
     assert sim2.speed == 2.0 and sim2.t[sim2.frame] == pytest.approx(0.1)
     np.testing.assert_array_equal(sim2.view.positions, sim2.pos[sim2.frame])
