@@ -4,7 +4,7 @@
     python3 bench/soak.py                 # 100 runs of every example + the 10^6-step run
     python3 bench/soak.py --runs 3 --steps 20000
     python3 bench/soak.py --gui           # a desktop session: 100 runs of Example 5, each
-                                          # followed by opening the results and simulation windows
+                                          # followed by opening both result windows
 
 Memory is measured with tracemalloc (Python allocations, numpy arrays included): the
 traced size after the first traced pass (after an untraced warm-up) is the baseline, and every later run must end within

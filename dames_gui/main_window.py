@@ -395,7 +395,8 @@ class MainWindow(QMainWindow):
                           "elastic line elements, after the 1993 MSc thesis.</p>")
 
     def show_guide(self):
-        dlg = next((w for w in self.child_windows if isinstance(w, GuideDialog)), None)
+        dlg = next((w for w in self.child_windows
+                    if isinstance(w, GuideDialog) and w.isVisible()), None)
         if dlg is not None:
             _bring_forward(dlg)
             return dlg

@@ -138,8 +138,14 @@ def test_opening_a_window_twice_raises_the_one_open(main_window, qtbot):
     sim = win.show_simulation()
     sim.showMinimized()
     assert win.show_simulation() is sim and not sim.isMinimized()
-    assert win.show_guide() is win.show_guide()
+    guide = win.show_guide()
+    assert win.show_guide() is guide
     assert _kinds(win) == ["GuideDialog", "SimulationWindow"]
+    guide.close()                         # closed: the next one is new, the old one deleted
+    again = win.show_guide()
+    assert again is not guide and again.isVisible()
+    _settle()
+    assert not shiboken6.isValid(guide) and _kinds(win) == ["GuideDialog", "SimulationWindow"]
 
 
 def test_another_model_closes_the_windows_of_the_old_ones_results(main_window, qtbot):
