@@ -351,13 +351,76 @@ def first_paint_seconds(model_path, env):
                        f"{p.stderr[-500:]}")
 
 
+#: case 7's large models: freedoms -> the limit of every step of the desktop program (s)
+GUI_LARGE_LIMITS = {10_000: 1.0, 100_000: 5.0}
+GUI_LARGE_MEMORY_MB = 2048          # peak resident memory at 10^5 freedoms
+GUI_LARGE_TIMEOUT = 900             # s: a step that hangs ends the model's rows there
+
+
+def gui_large_steps(project, env, timeout=GUI_LARGE_TIMEOUT):
+    """[(step, seconds, peak MB)] of ``bench.gui_redraw large`` (its docstring) on a
+    project file, and None or the reason it stopped early (a hang: the steps done)."""
+    try:
+        p = subprocess.run([sys.executable, "-m", "bench.gui_redraw", "large", str(project)],
+                           env=env, capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+        out, stopped = p.stdout, (None if p.returncode == 0 else
+                                  f"exit {p.returncode}: {p.stderr.strip()[-300:]}")
+    except subprocess.TimeoutExpired as exc:
+        out = exc.stdout.decode() if isinstance(exc.stdout, bytes) else (exc.stdout or "")
+        stopped = f"killed after {timeout} s"
+    steps = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    return [(s["step"], s["s"], s["rss_mb"]) for s in steps], stopped
+
+
+def case_7_large(cfg, env):
+    """The grid frame of case 5 in the desktop program: each step a user takes
+    (``gui_large_steps``), beside the core's own solve of the same model."""
+    sizes = cfg.sizes.get(7, [300] if cfg.smoke else sorted(GUI_LARGE_LIMITS))
+    out = []
+    with tempfile.TemporaryDirectory(prefix="dames-bench-gui-large-") as work:
+        for f in sizes:
+            model = frames.frame_model(*frames.frame_size(f))
+            project = Path(work) / f"frame-{f}.dames"
+            api.save(model, project)
+            solve = measure(lambda: api.run(model), 1 if cfg.smoke else 3)
+            n = solve["value"].X.shape[1]
+            # the limit of the next listed size up (a smaller model: at least as fast)
+            limit = next((v for k, v in sorted(GUI_LARGE_LIMITS.items()) if f <= k),
+                         max(GUI_LARGE_LIMITS.values()))
+            size = f"{n} freedoms"
+            out.append(row(7, "large model: core solve (api.run)", size, "DAMES core", solve,
+                           per="s", per_value=solve["median"]))
+            steps, stopped = gui_large_steps(project, env)
+            peak = 0.0
+            for name, s, mb in steps:
+                peak = max(peak, mb)
+                timed = name != "run"     # the run is the analysis: compared, not held
+                out.append(row(7, f"large model: {name}", size, "DAMES GUI",
+                               dict(min=s, median=s), per="x core solve",
+                               per_value=s / solve["median"],
+                               target=f"< {limit:g} s" if timed else "",
+                               met=bool(s < limit) if timed else None))
+            # the session's rows: min/median s are the whole session's, its steps summed
+            total = sum(s for _, s, _ in steps) or math.nan
+            session = dict(min=total, median=total)
+            if stopped:
+                out.append(row(7, "large model: stopped", size, "DAMES GUI", session,
+                               setting=stopped, target="every step", met=False))
+            mem_target = f"< {GUI_LARGE_MEMORY_MB} MB" if f >= 100_000 else ""
+            out.append(row(7, "large model: peak memory", size, "DAMES GUI", session,
+                           per="MB", per_value=peak, setting="s: the whole session",
+                           target=mem_target,
+                           met=bool(peak < GUI_LARGE_MEMORY_MB) if mem_target else None))
+    return out
+
+
 def case_7(cfg):
     env = _gui_env()
     path = EXAMPLES / "fourbar.dames"
     ts = [first_paint_seconds(path, env) for _ in range(cfg.repeats)]
     m = dict(min=min(ts), median=float(np.median(ts)))
     points = 1000 if cfg.smoke else 100_000
-    p = subprocess.run([sys.executable, "-m", "bench.gui_redraw", str(points),
+    p = subprocess.run([sys.executable, "-m", "bench.gui_redraw", "redraw", str(points),
                         str(max(cfg.repeats, 5))], env=env, capture_output=True, text=True,
                        cwd=ROOT, timeout=120, check=True)
     rt = json.loads(p.stdout.strip().splitlines()[-1])["times"]
@@ -365,7 +428,8 @@ def case_7(cfg):
     return [row(7, "dames-gui to first paint", path.name, "DAMES", m, per="s",
                 per_value=m["median"], target="< 2 s", met=bool(m["median"] < 2.0)),
             row(7, "pyqtgraph redraw", points, "DAMES GUI stack", r, per="ms",
-                per_value=1e3 * r["median"], target="< 50 ms", met=bool(r["median"] < 0.05))]
+                per_value=1e3 * r["median"], target="< 50 ms", met=bool(r["median"] < 0.05))
+            ] + case_7_large(cfg, env)
 
 
 # -- case 9 ---------------------------------------------------------------------------------

@@ -29,6 +29,9 @@ SLOT_NAMES = ("N1", "N2", "N3", "N4", "N5", "N6")
 
 #: how a message names the kind of a freedom
 KIND_TEXT = {"rotation": "rotation", "x": "x'", "y": "y'"}
+#: a set of kinds as bits (rotation 1, x 2, y 4) -> its text, the kinds sorted
+_KINDS_OF_BITS = ["/".join(KIND_TEXT[k] for b, k in ((1, "rotation"), (2, "x"), (4, "y"))
+                           if bits & b) for bits in range(8)]
 
 
 class FreedomRoles:
@@ -110,6 +113,35 @@ class FreedomRoles:
     def kinds_of(self, n: int) -> list:
         """Sorted kinds ('rotation', 'x', 'y') in which freedom n is used."""
         return sorted({kind for _, _, kind in self.uses.get(n, ())})
+
+    def places(self, numbers) -> tuple[list[str], list[str]]:
+        """For each freedom number: the kinds it is used in and the joints where it
+        sits, as text ("x'/y'", "3, 5"; both '' when unused): what ``kinds_of`` and
+        ``joints_of`` say of each, from one pass over the uses (sorting the
+        (number, joint) pairs), for any number of freedoms at once."""
+        t = self.table
+        numbers = np.asarray(numbers, dtype=np.int64).ravel()
+        wanted, back = np.unique(numbers, return_inverse=True)
+        at = np.searchsorted(wanted, t.number)
+        hit = at < wanted.size
+        hit[hit] = wanted[at[hit]] == t.number[hit]
+        at, slot, joint = at[hit], t.slot[hit], t.joint[hit]
+        # kinds as bits (rotation 1, x 2, y 4: their sorted order), or-ed per freedom
+        bits = np.zeros(wanted.size, np.int64)
+        np.bitwise_or.at(bits, at, np.array([1, 2, 4, 1, 2, 4])[slot])
+        kinds = [_KINDS_OF_BITS[b] for b in bits.tolist()]
+        # the distinct (freedom, joint) pairs, sorted (as one integer key each): each
+        # freedom's joints in a run
+        joint = joint.astype(np.int64)
+        base = int(joint.max()) + 1 if joint.size else 1
+        pairs = np.unique(at * base + joint)
+        start = np.searchsorted(pairs // base, np.arange(wanted.size + 1))
+        js = (pairs % base).tolist()
+        joints = [", ".join(map(str, js[a:b])) if b - a > 1 else
+                  (str(js[a]) if b > a else "") for a, b in zip(start[:-1].tolist(),
+                                                               start[1:].tolist())]
+        back = back.tolist()
+        return [kinds[i] for i in back], [joints[i] for i in back]
 
     def joint_of(self, n: int) -> int | None:
         """The joint where freedom n sits; None when unused or at several joints."""

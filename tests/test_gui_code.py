@@ -54,13 +54,13 @@ def test_a_broken_expression_is_marked_at_its_line_and_column(main_window, deck,
     assert err.message in QToolTip.text()
     QToolTip.hideText()
     panel = main_window.problems
-    texts = [panel.item(i).text() for i in range(panel.count())]
+    texts = panel.texts()
     assert any(f"#uscons, line {line}" in t for t in texts)
     assert "error" in main_window.code_editor.tabs.tabText(0)
     # clicking it in the problems panel puts the cursor there
     main_window.show_data_editor()
-    item = next(panel.item(i) for i in range(panel.count()) if "#uscons" in panel.item(i).text())
-    panel.itemClicked.emit(item)
+    row = next(i for i, t in enumerate(texts) if "#uscons" in t)
+    panel.clicked.emit(panel.problems_model.index(row))
     assert main_window.pages.currentWidget() is main_window.code_editor
     assert editor.textCursor().blockNumber() == line - 1
     # fixing it clears the marks
@@ -160,5 +160,5 @@ def test_a_problem_goes_where_its_fields_say(main_window, deck):
     problem = Problem("code", None, None, "a mistake", section="drive", line=4)
     main_window.doc.problems = [problem]
     main_window.doc.problems_changed.emit()
-    texts = [main_window.problems.item(i).text() for i in range(main_window.problems.count())]
+    texts = main_window.problems.texts()
     assert f"error: {problem.where()}: a mistake" in texts

@@ -111,11 +111,10 @@ def test_problems_are_listed_live_and_select_their_cell(main_window, deck, qtbot
     hits = [p for p in doc.problems if p.record == "element" and p.number == 3]
     assert hits and hits[0].field == "nti"
     panel = main_window.problems
-    items = [panel.item(i) for i in range(panel.count())
-             if "element 3" in panel.item(i).text()]
-    assert items
+    rows = [i for i, t in enumerate(panel.texts()) if "element 3" in t]
+    assert rows
     main_window.show_code_editor()
-    panel.itemClicked.emit(items[0])
+    panel.clicked.emit(panel.problems_model.index(rows[0]))
     assert main_window.pages.currentWidget() is main_window.data_editor
     page = _page(main_window, "elements")
     assert main_window.data_editor.tabs.currentWidget() is page
@@ -406,7 +405,7 @@ def test_the_problems_listed_are_those_of_the_checks_after_a_value_edit(main_win
     _edit(main_window, qtbot, "joints", 0, "xma", "2.5")
     assert doc.assembly.topology is old.topology
     assert doc.problems == validate(doc.model) == first
-    texts = [main_window.problems.item(i).text() for i in range(main_window.problems.count())]
+    texts = main_window.problems.texts()
     assert texts == [f"{p.severity}: {p.where()}: {p.message}" for p in first]
     # a compile error: listed once, as the code check's (which the expression editor marks)
     from dames_gui import commands

@@ -168,10 +168,10 @@ def test_choosing_curves_changes_them(window):
     (x, y), = _shown(w)
     np.testing.assert_array_equal(y, results.q[:, 1])
     # ticking an item in the list adds its curve
-    w.curve_list.item(2).setCheckState(Qt.Checked)
+    w.curve_model.setData(w.curve_model.index(2), Qt.Checked, Qt.CheckStateRole)
     assert [c.name() for c in w.plot.curves] == ["phi2", "phi3"]
     np.testing.assert_array_equal(w.plot.curves[1].yData, results.q[:, 2])
-    w.curve_list.item(1).setCheckState(Qt.Unchecked)
+    w.curve_model.setData(w.curve_model.index(1), Qt.Unchecked, Qt.CheckStateRole)
     assert [c.name() for c in w.plot.curves] == ["phi3"]
     # each presentation keeps its own choice
     w.set_presentation("velocities")

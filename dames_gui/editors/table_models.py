@@ -13,6 +13,17 @@ from .. import records as rk
 PROBLEM_COLOUR = QColor(255, 214, 214)
 WARNING_COLOUR = QColor(255, 240, 200)
 
+# the roles and flags by their full names, looked up once: ``data`` runs for every cell
+# a view measures or paints (10^5 rows: millions of calls), and PySide6 resolves a short
+# name such as ``Qt.DisplayRole`` through a compatibility lookup of about 25 us a time
+DISPLAY, EDIT = Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.EditRole
+BACKGROUND, TOOLTIP = Qt.ItemDataRole.BackgroundRole, Qt.ItemDataRole.ToolTipRole
+ALIGNMENT = Qt.ItemDataRole.TextAlignmentRole
+HORIZONTAL = Qt.Orientation.Horizontal
+ALIGN_RIGHT = int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+READ_ONLY = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
+EDITABLE = READ_ONLY | Qt.ItemFlag.ItemIsEditable
+
 
 class RecordTableModel(QAbstractTableModel):
     """The rows of one record kind; edits become undoable commands on the document."""
@@ -35,43 +46,43 @@ class RecordTableModel(QAbstractTableModel):
     def columnCount(self, parent=QModelIndex()):
         return 0 if parent.isValid() else len(self.kind.columns)
 
-    def headerData(self, section, orientation, role=Qt.DisplayRole):
-        if orientation == Qt.Horizontal:
+    def headerData(self, section, orientation, role=DISPLAY):
+        if orientation == HORIZONTAL:
             col = self.kind.columns[section]
-            if role == Qt.DisplayRole:
+            if role == DISPLAY:
                 return col.name
-            if role == Qt.ToolTipRole:
+            if role == TOOLTIP:
                 return col.tooltip(self.doc.model.settings.units)
-        elif role == Qt.DisplayRole:
+        elif role == DISPLAY:
             return str(section + 1)
         return None
 
     def flags(self, index):
         # records built from a mechanism description are read-only until detached
-        if self.doc.model.mechanism is not None:
-            return Qt.ItemIsSelectable | Qt.ItemIsEnabled
-        return Qt.ItemIsSelectable | Qt.ItemIsEnabled | Qt.ItemIsEditable
+        return READ_ONLY if self.doc.model.mechanism is not None else EDITABLE
 
     # -- cells ---------------------------------------------------------------------
-    def data(self, index, role=Qt.DisplayRole):
+    def data(self, index, role=DISPLAY):
         if not index.isValid():
             return None
-        col = self.kind.columns[index.column()]
-        if role in (Qt.DisplayRole, Qt.EditRole):
-            value = rk.get_value(self.doc.model, self.kind, index.row(), index.column())
-            return rk.display(col, value)
-        mark = self._marks.get((index.row(), index.column()))
-        if role == Qt.BackgroundRole and mark:
-            return PROBLEM_COLOUR if mark[0] == "error" else WARNING_COLOUR
-        if role == Qt.ToolTipRole:
-            tip = col.tooltip(self.doc.model.settings.units)
+        if role == DISPLAY or role == EDIT:
+            c = index.column()
+            value = rk.get_value(self.doc.model, self.kind, index.row(), c)
+            return rk.display(self.kind.columns[c], value)
+        if role == BACKGROUND:
+            mark = self._marks.get((index.row(), index.column()))
+            return None if not mark else (
+                PROBLEM_COLOUR if mark[0] == "error" else WARNING_COLOUR)
+        if role == TOOLTIP:
+            mark = self._marks.get((index.row(), index.column()))
+            tip = self.kind.columns[index.column()].tooltip(self.doc.model.settings.units)
             return f"{mark[1]}\n\n{tip}" if mark else tip
-        if role == Qt.TextAlignmentRole:
-            return int(Qt.AlignRight | Qt.AlignVCenter) if col.kind != rk.INTS else None
+        if role == ALIGNMENT:
+            return ALIGN_RIGHT if self.kind.columns[index.column()].kind != rk.INTS else None
         return None
 
-    def setData(self, index, value, role=Qt.EditRole):
-        if role != Qt.EditRole or not index.isValid():
+    def setData(self, index, value, role=EDIT):
+        if role != EDIT or not index.isValid():
             return False
         col = self.kind.columns[index.column()]
         try:
@@ -120,7 +131,7 @@ class RecordTableModel(QAbstractTableModel):
     # -- document signals ----------------------------------------------------------
     def _on_changed(self, key: str, row: int):
         if key == "settings":   # units change the tooltips only
-            self.headerDataChanged.emit(Qt.Horizontal, 0, self.columnCount() - 1)
+            self.headerDataChanged.emit(HORIZONTAL, 0, self.columnCount() - 1)
         if key != self.kind.key:
             return
         if row >= 0 and row < self.rowCount():

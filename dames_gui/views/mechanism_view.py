@@ -116,8 +116,18 @@ def _mass(xma) -> float:
     return m if 0 < m < np.inf else 0.0
 
 
+#: the most joints (and, apart, elements) drawn with their names: beyond, the names
+#: would cover one another and the drawing (a few hundred fit a window), and each name
+#: is a graphics item of its own (10^5 of them take minutes to build and paint)
+LABEL_LIMIT = 200
+
+
 class MechanismView(pg.PlotWidget):
-    """The drawing; ``highlight(element=ne)`` or ``highlight(joint=jn)`` marks one part."""
+    """The drawing; ``highlight(element=ne)`` or ``highlight(joint=jn)`` marks one part.
+
+    One pyqtgraph item per kind of thing (elastic elements, virtual ones, ground marks,
+    joints, masses, the highlight), each fed whole arrays, so a model of 10^5 elements
+    draws and moves as fast as numpy indexes; names only up to ``LABEL_LIMIT``."""
 
     def __init__(self, parent=None):
         super().__init__(parent, background="w")
@@ -129,6 +139,7 @@ class MechanismView(pg.PlotWidget):
         self.positions = None
         self.fixed = np.zeros(0, bool)
         self._build_items()
+        self._topology(None)
 
     def _build_items(self):
         self.real = pg.PlotCurveItem(connect="pairs", pen=ELEMENT_PEN)
@@ -147,22 +158,38 @@ class MechanismView(pg.PlotWidget):
         self.element_labels: list[pg.TextItem] = []
         self._selected = (None, None, ())
 
+    def _topology(self, model) -> None:
+        """The index arrays of a model's drawing, built once a model: each element's
+        end rows into the positions (-1: a joint not in the records), whether virtual,
+        its number; each joint's number and mass."""
+        elements = model.elements if model is not None else []
+        joints = model.joints if model is not None else []
+        row = {j.jn: i for i, j in enumerate(joints)}
+        self._jn = np.array([j.jn for j in joints], dtype=np.int64)
+        self._ne = np.array([e.ne for e in elements], dtype=np.int64)
+        self._ends_at = np.array([(row.get(e.nii, -1), row.get(e.nti, -1)) for e in elements],
+                                 dtype=np.int64).reshape(-1, 2)
+        self._is_virtual = np.array([e.is_virtual for e in elements], dtype=bool)
+        self._mass = np.array([_mass(j.xma) for j in joints], dtype=float)
+
     # -- building ------------------------------------------------------------------
     def set_model(self, model, config: Configuration | None = None) -> None:
         """Draw a model; its configuration is solved (:func:`solve_configuration`)
         unless one is given."""
         config = config or solve_configuration(model)
         self.model = model
+        self._topology(model)
         for item in self.labels + self.element_labels:
             self.removeItem(item)
         mech = getattr(model, "mechanism", None)   # a mechanism file's points by name
         names = (mech.joint_names if mech is not None and len(mech.joint_names) ==
                  len(model.joints) else [str(j.jn) for j in model.joints])
         self.labels = [pg.TextItem(name, color=(0, 0, 0), anchor=(-0.2, 1.1))
-                       for name in names]
+                       for name in names] if len(names) <= LABEL_LIMIT else []
         self.element_labels = [pg.TextItem(str(e.ne), color=(30, 60, 140), anchor=(0.5, 0.5),
                                            fill=pg.mkBrush(255, 255, 255, 210))
-                               for e in model.elements]
+                               for e in model.elements] \
+            if len(model.elements) <= LABEL_LIMIT else []
         for item in self.labels + self.element_labels:
             self.addItem(item)
         self.note = config.note
@@ -179,29 +206,32 @@ class MechanismView(pg.PlotWidget):
         self.set_positions(config.positions)
         self.autoRange(padding=0.15)
 
+    def element_segments(self, positions, mask=None) -> np.ndarray:
+        """(2k, 2): the ends of the elements (those of ``mask`` when given) that have
+        both ends among the positions, one after the other (for ``connect="pairs"``)."""
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        ends = self._ends_at if mask is None else self._ends_at[mask]
+        ends = ends[((ends >= 0) & (ends < len(pos))).all(axis=1)]  # (an edit not drawn yet)
+        return pos[ends.ravel()]
+
     def set_positions(self, positions) -> None:
         """Move every item to new joint positions (nj, 2): one call per animation frame."""
         pos = np.asarray(positions, dtype=float)
         self.positions = pos
-        model = self.model
-        index = {j.jn: i for i, j in enumerate(model.joints)}
-        real, virtual = [], []
-        for e, label in zip(model.elements, self.element_labels):
-            ends = self._ends(e, index, pos)
-            if ends is None:
-                label.setVisible(False)
-                continue
-            (virtual if e.is_virtual else real).extend(ends)
-            label.setVisible(True)
-            label.setPos(*((ends[0] + ends[1]) / 2))
-        self._lines(self.real, real)
-        self._lines(self.virtual, virtual)
+        self._lines(self.real, self.element_segments(pos, ~self._is_virtual))
+        self._lines(self.virtual, self.element_segments(pos, self._is_virtual))
+        if self.element_labels:
+            drawn = ((self._ends_at >= 0) & (self._ends_at < len(pos))).all(axis=1)
+            for label, ok, (a, b) in zip(self.element_labels, drawn, self._ends_at):
+                label.setVisible(bool(ok))
+                if ok:
+                    label.setPos(*((pos[a] + pos[b]) / 2))
         self.joints.setData(pos=pos)
-        masses = [(p, m) for p, m in zip(pos, (_mass(j.xma) for j in model.joints)) if m]
-        if masses:
-            mmax = max(m for _, m in masses)
-            self.masses.setData(pos=np.array([p for p, _ in masses]),
-                                size=[10 + 10 * np.sqrt(m / mmax) for _, m in masses])
+        m = self._mass[:len(pos)]
+        heavy = m > 0
+        if heavy.any():
+            self.masses.setData(pos=pos[:len(m)][heavy],
+                                size=10 + 10 * np.sqrt(m[heavy] / m[heavy].max()))
         else:
             self.masses.setData([], [])
         for p, label in zip(pos, self.labels):
@@ -219,27 +249,25 @@ class MechanismView(pg.PlotWidget):
 
     @staticmethod
     def _lines(item, points):
-        if points:
-            arr = np.asarray(points)
+        if len(points):
+            arr = np.asarray(points, dtype=float)
             item.setData(arr[:, 0], arr[:, 1])
         else:
             item.setData([], [])
+
+    #: the ground mark of a joint at (0, 0), in units of its size s: two legs, the
+    #: base, four hatches (pairs of points, as ``connect="pairs"`` draws them)
+    GROUND_MARK = np.array([(0, 0), (-1, -1.5), (0, 0), (1, -1.5), (-1.6, -1.5), (1.6, -1.5)]
+                           + [p for k in range(4) for p in ((-1.4 + 0.9 * k, -1.5),
+                                                            (-2.0 + 0.9 * k, -2.2))])
 
     def _ground_segments(self, pos):
         """A small hatched base under every fixed joint."""
         span = float(np.ptp(pos, axis=0).max()) if len(pos) > 1 else 1.0
         s = 0.04 * (span or 1.0)
-        segs = []
-        for p, fixed in zip(pos, self.fixed):
-            if not fixed:
-                continue
-            x, y = p
-            segs += [(x, y), (x - s, y - 1.5 * s), (x, y), (x + s, y - 1.5 * s),
-                     (x - 1.6 * s, y - 1.5 * s), (x + 1.6 * s, y - 1.5 * s)]
-            for k in range(4):
-                hx = x - 1.4 * s + k * 0.9 * s
-                segs += [(hx, y - 1.5 * s), (hx - 0.6 * s, y - 2.2 * s)]
-        return segs
+        fixed = np.asarray(self.fixed, dtype=bool)[:len(pos)]
+        at = pos[:len(fixed)][fixed]
+        return (at[:, None, :] + s * self.GROUND_MARK[None]).reshape(-1, 2)
 
     # -- selection -----------------------------------------------------------------
     def highlight(self, element: int | None = None, joint: int | None = None,
@@ -249,13 +277,10 @@ class MechanismView(pg.PlotWidget):
         self._selected = (element, joint, tuple(wanted))
         if self.positions is None or self.model is None:
             return
-        index = {j.jn: i for i, j in enumerate(self.model.joints)}
-        segs = []
-        for e in self.model.elements:
-            if e.ne in wanted:
-                segs += self._ends(e, index, self.positions) or []
-        self._lines(self.hilite, segs)
-        if joint is not None and index.get(joint, len(self.positions)) < len(self.positions):
-            self.joint_hilite.setData(pos=self.positions[[index[joint]]])
+        mask = np.isin(self._ne, np.fromiter(wanted, dtype=np.int64, count=len(wanted)))
+        self._lines(self.hilite, self.element_segments(self.positions, mask))
+        row = np.flatnonzero(self._jn == joint) if joint is not None else ()
+        if len(row) and row[0] < len(self.positions):
+            self.joint_hilite.setData(pos=self.positions[row[:1]])
         else:
             self.joint_hilite.setData([], [])

@@ -148,8 +148,18 @@ def _joint_names(results, model) -> list[str]:
 
 
 # -- the curves one can choose, per presentation --------------------------------------
-def choices(results, model, key: str, assembly=None) -> list[str]:
-    """Names of the curves of a presentation (what the chooser lists)."""
+def choices(results, model, key: str, assembly=None, cache: dict | None = None) -> list[str]:
+    """Names of the curves of a presentation (what the chooser lists), each built once
+    in linear time; ``cache`` (as in ``element_forces``) keeps them per presentation."""
+    if cache is not None:
+        names = cache.get(("names", key))
+        if names is None:
+            names = cache[("names", key)] = _choices(results, model, key, assembly)
+        return names
+    return _choices(results, model, key, assembly)
+
+
+def _choices(results, model, key: str, assembly=None) -> list[str]:
     if key in ("positions", "velocities", "accelerations"):
         if getattr(model, "mechanism", None) is not None and \
                 len(results.coordinate_names) == results.q.shape[1]:
@@ -159,8 +169,7 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
         return [f"element {ne}" for ne, e in zip(results.element_numbers, model.elements)
                 if not e.is_virtual]
     if key == "deflections":
-        roles = _roles(model, assembly)
-        return [_freedom_name(roles, n) for n in _x_freedoms(results, model, assembly)]
+        return freedom_names(_roles(model, assembly), _x_freedoms(results, model, assembly))
     if key == "joints":
         return [f"{name} {c}" for name in _joint_names(results, model) for c in ("x", "y")]
     if key == "paths":
@@ -175,9 +184,10 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
     raise KeyError(key)
 
 
-def default_choice(results, model, key: str, assembly=None) -> list[int]:
+def default_choice(results, model, key: str, assembly=None,
+                   cache: dict | None = None) -> list[int]:
     """The curves shown first: a few, so a large model still gives a readable chart."""
-    n = len(choices(results, model, key, assembly))
+    n = len(choices(results, model, key, assembly, cache))
     if key == "configurations":
         return list(range(n))
     if key in ("joints", "paths"):   # the joints that move farthest, not the ground ones
@@ -194,7 +204,7 @@ def series(results, model, key: str, chosen, component: str = "axial",
     ``element_forces``; ``assembly`` as in the module docstring."""
     units = model.settings.units
     chosen = list(chosen)
-    names = choices(results, model, key, assembly)
+    names = choices(results, model, key, assembly, cache)
     tl = time_axis(results, units)
     t = results.t
     if key in ("positions", "velocities", "accelerations"):
@@ -372,12 +382,14 @@ def _x_freedoms(results, model, assembly=None) -> list[int]:
     return list(_roles(model, assembly).active)[:results.X.shape[1]]
 
 
-def _freedom_name(roles, n: int) -> str:
-    kinds = roles.kinds_of(n)
-    what = {"rotation": "rotation", "x": "x'", "y": "y'"}
-    joints = roles.joints_of(n)
-    where = f" at joint {', '.join(map(str, joints))}" if joints else ""
-    return f"X{n} ({'/'.join(what[k] for k in kinds)}{where})"
+def freedom_names(roles, numbers) -> list[str]:
+    """The name of each freedom number, e.g. "X4 (rotation at joint 2)", "X7 (x'/y' at
+    joint 3, 5)": the kinds it is used in and the joints it sits at, sorted
+    (:meth:`FreedomRoles.places <dames_core.freedoms.FreedomRoles.places>`, one pass over
+    the uses: linear in the model's size)."""
+    kinds, joints = roles.places(numbers)
+    return [f"X{n} ({k}{' at joint ' + j if j else ''})"
+            for n, k, j in zip(np.asarray(numbers, dtype=int).tolist(), kinds, joints)]
 
 
 def _driving_dimensions(results, model, assembly=None) -> list[str]:

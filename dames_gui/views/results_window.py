@@ -14,15 +14,15 @@ import numpy as np
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (QAbstractItemView, QApplication, QComboBox, QFileDialog,
-                               QFormLayout, QHBoxLayout, QLabel, QListWidget,
-                               QListWidgetItem, QMainWindow, QSplitter, QStackedWidget,
-                               QTableView, QTabWidget, QVBoxLayout, QWidget)
+                               QFormLayout, QHBoxLayout, QLabel, QMainWindow, QSplitter,
+                               QStackedWidget, QTableView, QTabWidget, QVBoxLayout, QWidget)
 
 from dames_core.errors import DamesError
 from dames_core.model import ANALYSIS_NAMES
 
 from .. import exporting, messages, printing
 from . import result_series as rs
+from .check_list import CheckListModel, check_list_view
 from .mechanism_view import Configuration, MechanismView
 from .plots import CurvePlot
 
@@ -146,8 +146,10 @@ class ResultsWindow(QMainWindow):
         self._show_units()
         self.units_box.currentIndexChanged.connect(
             lambda i: self.set_units(self.units_box.itemData(i)))
-        self.curve_list = QListWidget()
-        self.curve_list.itemChanged.connect(self._curve_ticked)
+        # the curves to tick: a list model (10^5 freedoms list 10^5 curves)
+        self.curve_model = CheckListModel(self)
+        self.curve_model.checked_changed.connect(self._curve_ticked)
+        self.curve_list = check_list_view(self.curve_model)
         form.addRow("Presentation", self.presentation_box)
         self.component_label = QLabel("Component")
         form.addRow(self.component_label, self.component_box)
@@ -221,17 +223,12 @@ class ResultsWindow(QMainWindow):
             self.presentation_box.setCurrentIndex(i)   # comes back here
             return
         assembly = self.assembly()
-        names = rs.choices(self.results, self.model, key, assembly)
+        names = rs.choices(self.results, self.model, key, assembly, self._cache)
         chosen = self.chosen.setdefault(key, rs.default_choice(self.results, self.model, key,
-                                                               assembly))
-        self.curve_list.blockSignals(True)
-        self.curve_list.clear()
-        for j, name in enumerate(names):
-            item = QListWidgetItem(name)
-            item.setFlags(item.flags() | Qt.ItemIsUserCheckable)
-            item.setCheckState(Qt.Checked if j in chosen else Qt.Unchecked)
-            self.curve_list.addItem(item)
-        self.curve_list.blockSignals(False)
+                                                               assembly, self._cache))
+        self.curve_model.set_items(names, chosen)
+        if chosen:
+            self.curve_list.scrollTo(self.curve_model.index(chosen[0]))
         forces = key == "forces"
         self.component_box.setVisible(forces)
         self.component_label.setVisible(forces)
@@ -241,16 +238,11 @@ class ResultsWindow(QMainWindow):
         """Show exactly these curves (indices into the presentation's choices)."""
         key = self.presentation.key
         self.chosen[key] = sorted(set(int(i) for i in indices))
-        self.curve_list.blockSignals(True)
-        for j in range(self.curve_list.count()):
-            self.curve_list.item(j).setCheckState(
-                Qt.Checked if j in self.chosen[key] else Qt.Unchecked)
-        self.curve_list.blockSignals(False)
+        self.curve_model.set_checked(self.chosen[key])
         self.refresh()
 
-    def _curve_ticked(self, _item):
-        self.set_chosen([j for j in range(self.curve_list.count())
-                         if self.curve_list.item(j).checkState() == Qt.Checked])
+    def _curve_ticked(self, rows):
+        self.set_chosen(rows)
 
     def set_component(self, key: str):
         self.component = key
