@@ -1,14 +1,17 @@
 """The live list of the model's problems: validation problems and code errors.
 Activating one asks the window to show the cell or the code line it is about.
 
-The list is a Qt list model in a ``QListView`` (not one widget item per problem): a
+The list is a Qt list model in a table view dressed as a list
+(:func:`~dames_gui.views.check_list.list_table`, not one widget item per problem): a
 large model with an error in every record lists 10^5 problems as fast as one.
 """
 from __future__ import annotations
 
 from PySide6.QtCore import QAbstractListModel, QModelIndex, QSize, Qt, Signal
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QListView
+from PySide6.QtWidgets import QTableView
+
+from .views.check_list import list_table
 
 # full enum names, looked up once (``data`` runs for every row painted; PySide6 resolves
 # a short name such as ``Qt.DisplayRole`` through a slow compatibility lookup)
@@ -57,7 +60,7 @@ class ProblemsModel(QAbstractListModel):
         return Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
 
 
-class ProblemsPanel(QListView):
+class ProblemsPanel(QTableView):
     chosen = Signal(object)   # a Problem or a LanguageError
 
     def __init__(self, doc, parent=None):
@@ -65,8 +68,7 @@ class ProblemsPanel(QListView):
         self.doc = doc
         self.setObjectName("problems")
         self.problems_model = ProblemsModel(self)
-        self.setModel(self.problems_model)
-        self.setUniformItemSizes(True)    # one row measured, not every one
+        list_table(self, self.problems_model)
         self.activated.connect(self._chosen)
         self.clicked.connect(self._chosen)
         doc.problems_changed.connect(self.refresh)

@@ -27,6 +27,9 @@ class RecordPage(QWidget):
         self.view.setSelectionMode(QAbstractItemView.SingleSelection)
         self.view.setAlternatingRowColors(True)
         self.view.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
+        # widths from the first rows (and the header), not every row: 10^5 records stay
+        # instant (Qt measures 1000 rows of every column by default, at each change)
+        self.view.horizontalHeader().setResizeContentsPrecision(100)
         self.view.horizontalHeader().setMinimumSectionSize(46)
         if kind.columns[-1].kind == rk.INTS:
             self.view.horizontalHeader().setStretchLastSection(True)

@@ -1,13 +1,16 @@
 """A list of names to tick, for any number of entries: a Qt list model with check states
-shown in a ``QListView`` (:func:`check_list_view`), not one widget item per entry.
+shown in a one-column ``QTableView`` dressed as a list (:func:`list_table`), not one
+widget item per entry.
 
-A model of 10^5 freedoms lists 10^5 curves: the view asks only for the rows it paints
-(uniform row heights: it measures one), and the names are one Python list.
+A model of 10^5 freedoms lists 10^5 curves (and its extras 10^6 columns): the names
+are one Python list, and the view asks only for the rows it paints.  A table, not a
+``QListView``: that one lays out every row (calling the model twice a row) at each
+reset, 12 s for 4 * 10^5 rows here, where the table's fixed row heights take 0.05 s.
 """
 from __future__ import annotations
 
 from PySide6.QtCore import QAbstractListModel, QModelIndex, Qt, Signal
-from PySide6.QtWidgets import QAbstractItemView, QListView
+from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QTableView
 
 # full enum names, looked up once: ``data`` runs for every row painted, and PySide6
 # resolves a short name (``Qt.DisplayRole``) through a slow compatibility lookup
@@ -84,10 +87,24 @@ class CheckListModel(QAbstractListModel):
         return True
 
 
-def check_list_view(model: CheckListModel) -> QListView:
-    """A view of the model that stays fast for any number of rows."""
-    view = QListView()
+def list_table(view: QTableView, model) -> QTableView:
+    """Dress a table view of a list model (one column) as a list: no headers or grid,
+    the column as wide as the view, one fixed row height, whole rows selected."""
     view.setModel(model)
-    view.setUniformItemSizes(True)     # one row measured, not every one
+    view.horizontalHeader().hide()
+    view.horizontalHeader().setStretchLastSection(True)
+    rows = view.verticalHeader()
+    rows.hide()
+    rows.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+    rows.setDefaultSectionSize(view.fontMetrics().height() + 6)
+    view.setShowGrid(False)
+    view.setWordWrap(False)
+    view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
     view.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+    view.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
     return view
+
+
+def check_list_view(model: CheckListModel) -> QTableView:
+    """A view of the model that stays fast for any number of rows."""
+    return list_table(QTableView(), model)

@@ -177,10 +177,9 @@ def _choices(results, model, key: str, assembly=None) -> list[str]:
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
     if key == "driving":
-        return [label for _, label, _ in _extra_columns(results, _driving(results))]
+        return _extra_columns(results, _driving(results)).names(with_extra=False)
     if key == "extras":
-        return [f"{name}: {label}" for name, label, _ in
-                _extra_columns(results, exclude=DRIVING_EXTRAS)]
+        return _extra_columns(results, exclude=DRIVING_EXTRAS).names(with_extra=True)
     raise KeyError(key)
 
 
@@ -414,21 +413,54 @@ def _driving_dimensions(results, model, assembly=None) -> list[str]:
     return out
 
 
-def _extra_columns(results, only=None, exclude=()):
+def _extra_columns(results, only=None, exclude=()) -> "_ExtraColumns":
     """(extra name, column label, values) of every column of every extra (of those named
-    in ``only`` when given, in that order; but those in ``exclude``)."""
-    cols = []
+    in ``only`` when given, in that order; but those in ``exclude``), as a sequence."""
     names = list(results.extras) if only is None else [n for n in only if n in results.extras]
+    blocks = []
     for name in names:
         if name in exclude:
             continue
-        values = results.extras[name]
-        v = np.asarray(values, dtype=float)
+        v = np.asarray(results.extras[name], dtype=float)
         if v.ndim == 0 or not v.size:
             continue
-        v = v.reshape(v.shape[0], -1)
-        labels = list(results.extra_labels.get(name, []))
-        for j in range(v.shape[1]):
-            label = str(labels[j]) if j < len(labels) else str(j + 1)
-            cols.append((name, label, v[:, j]))
-    return cols
+        blocks.append((name, list(results.extra_labels.get(name, [])),
+                       v.reshape(v.shape[0], -1)))
+    return _ExtraColumns(blocks)
+
+
+class _ExtraColumns:
+    """The columns of some extras, each (extra name, column label, values), found by
+    position: a static frame's reactions and loads are 10^5 columns, read here without
+    a tuple (or a label) built for each until it is asked for."""
+
+    def __init__(self, blocks):
+        self.blocks = blocks          # (extra name, labels, values (n, k))
+        self.starts = np.cumsum([0] + [v.shape[1] for _, _, v in blocks])
+
+    def __len__(self):
+        return int(self.starts[-1])
+
+    def __getitem__(self, i):
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        b = int(np.searchsorted(self.starts, i, side="right")) - 1
+        name, labels, v = self.blocks[b]
+        j = i - int(self.starts[b])
+        return name, self._label(labels, j), v[:, j]
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+    @staticmethod
+    def _label(labels, j) -> str:
+        return str(labels[j]) if j < len(labels) else str(j + 1)
+
+    def names(self, with_extra: bool) -> list[str]:
+        """Every column's label ("loads: P1" when ``with_extra``), in order."""
+        out = []
+        for name, labels, v in self.blocks:
+            k = v.shape[1]
+            own = [str(x) for x in labels[:k]] + [str(j + 1) for j in range(len(labels), k)]
+            out += [f"{name}: {x}" for x in own] if with_extra else own
+        return out
