@@ -226,7 +226,8 @@ class MechanismView(pg.PlotWidget):
                 label.setVisible(bool(ok))
                 if ok:
                     label.setPos(*((pos[a] + pos[b]) / 2))
-        self.joints.setData(pos=pos)
+        # joint dots smaller when there are many (a grid frame's would touch)
+        self.joints.setData(pos=pos, size=8 if len(pos) <= LABEL_LIMIT else 4)
         m = self._mass[:len(pos)]
         heavy = m > 0
         if heavy.any():
@@ -262,9 +263,16 @@ class MechanismView(pg.PlotWidget):
                                                             (-2.0 + 0.9 * k, -2.2))])
 
     def _ground_segments(self, pos):
-        """A small hatched base under every fixed joint."""
+        """A small hatched base under every fixed joint: 4 % of the drawing, but no
+        larger than a third of the shortest elastic element (a large frame's bays are
+        far smaller than 4 % of it: the marks would cover the structure)."""
         span = float(np.ptp(pos, axis=0).max()) if len(pos) > 1 else 1.0
         s = 0.04 * (span or 1.0)
+        ends = self.element_segments(pos, ~self._is_virtual).reshape(-1, 2, 2)
+        lengths = np.hypot(*(ends[:, 1] - ends[:, 0]).T)
+        lengths = lengths[lengths > 0]
+        if lengths.size:
+            s = min(s, float(lengths.min()) / 3.0)
         fixed = np.asarray(self.fixed, dtype=bool)[:len(pos)]
         at = pos[:len(fixed)][fixed]
         return (at[:, None, :] + s * self.GROUND_MARK[None]).reshape(-1, 2)
