@@ -394,8 +394,12 @@ def case_7_large(cfg, env):
             peak = 0.0
             for name, s, mb in steps:
                 peak = max(peak, mb)
-                timed = name != "run"     # the run is the analysis: compared, not held
-                out.append(row(7, f"large model: {name}", size, "DAMES GUI",
+                # the run is the analysis, the core's read and check are the core's:
+                # compared, not held to the GUI's limits
+                core = name.startswith("open: the core")
+                timed = name != "run" and not core
+                out.append(row(7, f"large model: {name}", size,
+                               "DAMES core" if core else "DAMES GUI",
                                dict(min=s, median=s), per="x core solve",
                                per_value=s / solve["median"],
                                target=f"< {limit:g} s" if timed else "",

@@ -6,8 +6,9 @@ plot synchronously (``viewport().repaint()``: the view's own widget, where the i
 drawn), the work of one animation frame.  Prints JSON seconds.
 
 ``large PROJECT``: what a user does with a large model in the desktop program, each step
-timed to its end (the widgets painted synchronously): opening the project (read, check,
-the data editor and its picture), the main window's first paint, every data page, the
+timed to its end (the widgets painted synchronously): the core's own reading and check
+of the file (the part of the opening that is not the GUI's), opening the project (read,
+check, the data editor and its picture), the main window's first paint, every data page, the
 run (the analysis thread and the results handed back), the results window's opening
 and first paint, switching to each of its presentations (each painted), and the
 simulation window's opening.  Prints one JSON line per step as it ends
@@ -73,6 +74,11 @@ def large(path):
                           "rss_mb": peak_rss_mb()}), flush=True)
         return value
 
+    from dames_core import api, prepare
+    # the core's part of opening, alone (the file read, the check), to read "open" by
+    model = step("open: the core reads the file", lambda: api.load(path))
+    step("open: the core checks the model", lambda: prepare(model))
+    del model
     window = MainWindow()
     window.resize(1280, 800)
     ok = step("open", lambda: window.project.open_path(path, ask=False))
