@@ -155,8 +155,18 @@ def _joint_names(results, model) -> list[str]:
 
 
 # -- the curves one can choose, per presentation --------------------------------------
-def choices(results, model, key: str, assembly=None) -> list[str]:
-    """Names of the curves of a presentation (what the chooser lists)."""
+def choices(results, model, key: str, assembly=None, cache: dict | None = None) -> list[str]:
+    """Names of the curves of a presentation (what the chooser lists), each built once
+    in linear time; ``cache`` (as in ``element_forces``) keeps them per presentation."""
+    if cache is not None:
+        names = cache.get(("names", key))
+        if names is None:
+            names = cache[("names", key)] = _choices(results, model, key, assembly)
+        return names
+    return _choices(results, model, key, assembly)
+
+
+def _choices(results, model, key: str, assembly=None) -> list[str]:
     if key in ("positions", "velocities", "accelerations"):
         if getattr(model, "mechanism", None) is not None and \
                 len(results.coordinate_names) == results.q.shape[1]:
@@ -166,8 +176,7 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
         return [f"element {ne}" for ne, e in zip(results.element_numbers, model.elements)
                 if not e.is_virtual]
     if key == "deflections":
-        roles = _roles(model, assembly)
-        return [_freedom_name(roles, n) for n in _x_freedoms(results, model, assembly)]
+        return freedom_names(_roles(model, assembly), _x_freedoms(results, model, assembly))
     if key == "joints":
         return [f"{name} {c}" for name in _joint_names(results, model) for c in ("x", "y")]
     if key == "paths":
@@ -177,16 +186,16 @@ def choices(results, model, key: str, assembly=None) -> list[str]:
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
     if key == "driving":
-        return [label for _, label, _ in _extra_columns(results, _driving(results))]
+        return _extra_columns(results, _driving(results)).names(with_extra=False)
     if key == "extras":
-        return [f"{name}: {label}" for name, label, _ in
-                _extra_columns(results, exclude=DRIVING_EXTRAS)]
+        return _extra_columns(results, exclude=DRIVING_EXTRAS).names(with_extra=True)
     raise KeyError(key)
 
 
-def default_choice(results, model, key: str, assembly=None) -> list[int]:
+def default_choice(results, model, key: str, assembly=None,
+                   cache: dict | None = None) -> list[int]:
     """The curves shown first: a few, so a large model still gives a readable chart."""
-    n = len(choices(results, model, key, assembly))
+    n = len(choices(results, model, key, assembly, cache))
     if key == "configurations":
         return list(range(n))
     if key in ("joints", "paths"):   # the joints that move farthest, not the ground ones
@@ -203,7 +212,7 @@ def series(results, model, key: str, chosen, component: str = "axial",
     ``element_forces``; ``assembly`` as in the module docstring."""
     units = model.settings.units
     chosen = list(chosen)
-    names = choices(results, model, key, assembly)
+    names = choices(results, model, key, assembly, cache)
     tl = time_axis(results, units)
     t = results.t
     if key in ("positions", "velocities", "accelerations"):
@@ -368,12 +377,14 @@ def _x_freedoms(results, model, assembly=None) -> list[int]:
     return list(_roles(model, assembly).active)[:results.X.shape[1]]
 
 
-def _freedom_name(roles, n: int) -> str:
-    kinds = roles.kinds_of(n)
-    what = {"rotation": "rotation", "x": "x'", "y": "y'"}
-    joints = roles.joints_of(n)
-    where = f" at joint {', '.join(map(str, joints))}" if joints else ""
-    return f"X{n} ({'/'.join(what[k] for k in kinds)}{where})"
+def freedom_names(roles, numbers) -> list[str]:
+    """The name of each freedom number, e.g. "X4 (rotation at joint 2)", "X7 (x'/y' at
+    joint 3, 5)": the kinds it is used in and the joints it sits at, sorted
+    (:meth:`FreedomRoles.places <dames_core.freedoms.FreedomRoles.places>`, one pass over
+    the uses: linear in the model's size)."""
+    kinds, joints = roles.places(numbers)
+    return [f"X{n} ({k}{' at joint ' + j if j else ''})"
+            for n, k, j in zip(np.asarray(numbers, dtype=int).tolist(), kinds, joints)]
 
 
 def _driving_dimensions(results, model, assembly=None) -> list[str]:
@@ -398,21 +409,54 @@ def _driving_dimensions(results, model, assembly=None) -> list[str]:
     return out
 
 
-def _extra_columns(results, only=None, exclude=()):
+def _extra_columns(results, only=None, exclude=()) -> "_ExtraColumns":
     """(extra name, column label, values) of every column of every extra (of those named
-    in ``only`` when given, in that order; but those in ``exclude``)."""
-    cols = []
+    in ``only`` when given, in that order; but those in ``exclude``), as a sequence."""
     names = list(results.extras) if only is None else [n for n in only if n in results.extras]
+    blocks = []
     for name in names:
         if name in exclude:
             continue
-        values = results.extras[name]
-        v = np.asarray(values, dtype=float)
+        v = np.asarray(results.extras[name], dtype=float)
         if v.ndim == 0 or not v.size:
             continue
-        v = v.reshape(v.shape[0], -1)
-        labels = list(results.extra_labels.get(name, []))
-        for j in range(v.shape[1]):
-            label = str(labels[j]) if j < len(labels) else str(j + 1)
-            cols.append((name, label, v[:, j]))
-    return cols
+        blocks.append((name, list(results.extra_labels.get(name, [])),
+                       v.reshape(v.shape[0], -1)))
+    return _ExtraColumns(blocks)
+
+
+class _ExtraColumns:
+    """The columns of some extras, each (extra name, column label, values), found by
+    position: a static frame's reactions and loads are 10^5 columns, read here without
+    a tuple (or a label) built for each until it is asked for."""
+
+    def __init__(self, blocks):
+        self.blocks = blocks          # (extra name, labels, values (n, k))
+        self.starts = np.cumsum([0] + [v.shape[1] for _, _, v in blocks])
+
+    def __len__(self):
+        return int(self.starts[-1])
+
+    def __getitem__(self, i):
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        b = int(np.searchsorted(self.starts, i, side="right")) - 1
+        name, labels, v = self.blocks[b]
+        j = i - int(self.starts[b])
+        return name, self._label(labels, j), v[:, j]
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+    @staticmethod
+    def _label(labels, j) -> str:
+        return str(labels[j]) if j < len(labels) else str(j + 1)
+
+    def names(self, with_extra: bool) -> list[str]:
+        """Every column's label ("loads: P1" when ``with_extra``), in order."""
+        out = []
+        for name, labels, v in self.blocks:
+            k = v.shape[1]
+            own = [str(x) for x in labels[:k]] + [str(j + 1) for j in range(len(labels), k)]
+            out += [f"{name}: {x}" for x in own] if with_extra else own
+        return out
