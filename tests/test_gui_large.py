@@ -100,7 +100,8 @@ def test_a_frame_of_ten_thousand_freedoms_opens_runs_and_shows_everything(main_w
         assert len(set(names)) == len(names), key       # unique
         if key in expected_counts:
             assert len(names) == expected_counts[key], key
-        assert len(r.plot.curves) == len(r.chosen[key]) <= 4   # a few, not all
+        if key not in ("tables", "structure"):    # pages of their own, without curves
+            assert len(r.plot.curves) == len(r.chosen[key]) <= 4   # a few, not all
         assert not r.grab().isNull()
     # the freedom names: the generator's own (every active freedom: 3 a joint above the
     # base, restrained one apart)

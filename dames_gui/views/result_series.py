@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dames_core.internal_forces import element_angles, internal_force
-from dames_core.model import UNIT_SYSTEMS, unit_text
+from dames_core.model import UNIT_SYSTEMS, unit_text  # noqa: F401 (rs.UNIT_SYSTEMS)
 
 _RATE = {0: "", 1: "/s", 2: "/s²"}
 
@@ -146,6 +146,12 @@ def time_axis(results, units: str):
     return labelled("t", unit(units, "time"))
 
 
+def joint_rows(results, model) -> list[int]:
+    """The results' joint axis position of each joint of ``model.joints``, in order."""
+    row = {jn: i for i, jn in enumerate(results.joint_numbers)}
+    return [row[j.jn] for j in model.joints]
+
+
 def _joint_names(results, model) -> list[str]:
     """A mechanism file's point names, else 'joint N'."""
     if getattr(model, "mechanism", None) is not None and \
@@ -181,7 +187,7 @@ def _choices(results, model, key: str, assembly=None) -> list[str]:
         return [f"{name} {c}" for name in _joint_names(results, model) for c in ("x", "y")]
     if key == "paths":
         return _joint_names(results, model)
-    if key == "tables":      # a page of tables (views/tables_view), no curves
+    if key in ("tables", "structure"):   # pages of their own: no curves
         return []
     if key == "configurations":
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]

@@ -93,7 +93,7 @@ class ConfigurationPair(QWidget):
             self.captions.append(caption)
 
     def set_results(self, results, model):
-        order = [results.joint_numbers.index(j.jn) for j in model.joints]
+        order = rs.joint_rows(results, model)
         last = results.n - 1
         for view, caption, row, text in (
                 (self.views[0], self.captions[0], 0, "initial guess (iteration 0)"),
@@ -229,7 +229,7 @@ class ResultsWindow(QMainWindow):
             self.presentation_box.setCurrentIndex(i)   # comes back here
             return
         if key == STRUCTURE:            # the page has its own controls: no curves
-            self.curve_list.clear()
+            self.curve_model.set_items([], [])
             self.component_box.setVisible(False)
             self.component_label.setVisible(False)
             self.refresh()

@@ -28,7 +28,7 @@ from dames_core.errors import DamesError
 from .. import exporting, messages
 from .mechanism_view import Configuration, MechanismView
 from .plots import colour
-from .result_series import document_assembly, joint_deflections
+from .result_series import document_assembly, joint_deflections, joint_rows
 from .structure_view import KINDS, StructureDrawing, nice_scale
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
@@ -69,7 +69,7 @@ class SimulationWindow(QMainWindow):
         self.setObjectName("DAMESSimulationWindow")
         self.results, self.model, self.document = results, model, document
         # results rows -> model.joints order (the drawing's order)
-        self.order = [results.joint_numbers.index(j.jn) for j in model.joints]
+        self.order = joint_rows(results, model)
         self.pos = results.joint_pos[:, self.order]
         defl = joint_deflections(results, model, document_assembly(document, model))
         self.defl = None if defl is None or _rigid(model) else defl[:, self.order]
@@ -328,7 +328,8 @@ class SimulationWindow(QMainWindow):
     # -- traces -----------------------------------------------------------------------------------
     def set_traces(self, joint_numbers):
         """Trace the paths of these joints (replacing the traces shown)."""
-        wanted = {[j.jn for j in self.model.joints].index(jn) for jn in joint_numbers}
+        where = {j.jn: i for i, j in enumerate(self.model.joints)}
+        wanted = {where[jn] for jn in joint_numbers}
         for j in list(self.traces):
             if j not in wanted:
                 self.view.removeItem(self.traces.pop(j))
