@@ -4,6 +4,7 @@ from __future__ import annotations
 import re
 import time
 
+import numpy as np
 import pytest
 
 from conftest import THESIS_DECKS
@@ -269,3 +270,83 @@ def test_crlf_bom_and_latin1_decks_read(tmp_path):
     assert_at(deck_error(text.replace("1 0 0 0\n", "1 0 0 0 \x0c\n")), 7, col,
               "primary coordinate 1", "ti")
     assert read_model(p).comments == "Pendel f\u00fcr Tests"
+
+
+# -- the numbers read at once (issue 23) ------------------------------------------------------
+
+def in_order(text: str, monkeypatch):
+    """``parse_deck`` with the arrays' reading turned off: every number one by one, as the
+    reference reading the arrays must agree with."""
+    from dames_core.io import deck as deck_module
+
+    def irregular(*_):
+        raise deck_module._Irregular
+    with monkeypatch.context() as m:
+        m.setattr(deck_module, "_values", irregular)
+        return parse_deck(text)
+
+
+def frame_deck(freedoms: int = 300) -> str:
+    from bench import frames
+    return format_deck(frames.frame_model(*frames.frame_size(freedoms)))
+
+
+@pytest.mark.parametrize("path", DECKS + [None], ids=lambda p: p.stem if p else "frame")
+def test_the_arrays_read_what_the_numbers_one_by_one_read(path, monkeypatch):
+    text = path.read_text(encoding="latin-1") if path else frame_deck()
+    fast, slow = parse_deck(text), in_order(text, monkeypatch)
+    assert fast == slow
+    assert dict(fast.locations.items()) == dict(slow.locations.items())
+    for a, b in zip(fast.elements, slow.elements):       # ints stay ints, reals floats
+        assert [type(v) for v in a.values()] == [type(v) for v in b.values()]
+
+
+def test_the_separators_are_the_white_space_of_str_split():
+    from dames_core.io.deck import _SEPARATOR
+    white = [c for c in range(0x110000) if chr(c).isspace()]
+    assert max(white) < _SEPARATOR.size - 1
+    assert sorted(np.flatnonzero(_SEPARATOR).tolist()) == sorted(white + [ord(",")])
+
+
+def test_unicode_separators_and_comments_keep_lines_and_columns(monkeypatch):
+    """A deck that is not Latin-1 (an em space, a comment with an arrow) reads as the
+    plain one, every token where it stands."""
+    text = GOOD.replace("; a pendulum", "; a pendulum → swings").replace(
+        "1 1.0 0 0.0", "1\u20031.0\u00a00\u30000.0")
+    m = parse_deck(text)
+    plain = parse_deck(GOOD)
+    plain.comments = m.comments
+    assert m == plain
+    assert dict(m.locations.items()) == dict(in_order(text, monkeypatch).locations.items())
+    assert m.locations[("element", 1, "alc")] == (3, 9)     # '1 1.0 0 0.0': the 4th token
+
+
+def test_long_integers_keep_every_digit():
+    big = 2 ** 63 + 1                        # beyond a float's exact integers and int64
+    m = parse_deck(GOOD.replace("2 1 0 1 1", f"{big} 1 0 1 1"))
+    assert m.joints[1].jn == big and type(m.joints[1].jn) is int
+
+
+@pytest.mark.parametrize("where", ["an element's cl", "a joint's path", "a path's count"])
+def test_an_error_deep_in_a_large_deck_is_placed(where):
+    """The first bad number of a large deck, found after the arrays gave up, at its line
+    and column."""
+    lines = frame_deck(3000).splitlines()
+    if where == "an element's cl":
+        i = len(lines) // 3                               # an element record's line
+        ne, cl, *rest = lines[i].split()
+        lines[i] = " ".join([ne, "1.0.0", *rest])
+        want = (i + 1, len(ne) + 2, f"element {ne}", "cl", "expected a number, got '1.0.0'")
+    else:
+        i = lines.index(next(ln for ln in lines if ln.startswith("; --- joint records"))) + 40
+        jn, xma, xmoi, npe, p1 = lines[i].split()         # joint 40: 'jn xma xmoi 1 path'
+        if where == "a joint's path":
+            lines[i] = " ".join([jn, xma, xmoi, npe, "x"])
+            want = (i + 1, len(" ".join([jn, xma, xmoi, npe])) + 2, "joint 40", "p1",
+                    "expected an integer, got 'x'")
+        else:
+            lines[i] = " ".join([jn, xma, xmoi, "-1", p1])
+            want = (i + 1, len(" ".join([jn, xma, xmoi])) + 2, "joint 40", "npe",
+                    "npe = -1 cannot be negative")
+    err = deck_error("\n".join(lines) + "\n")
+    assert (err.line, err.column, err.record, err.field, err.message) == want

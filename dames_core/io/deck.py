@@ -24,15 +24,14 @@ import math
 import numbers
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
 from ..errors import FileFormatError, ModelError, Problem
-from ..model import (COUNT, ESTIMATE, INT, INTS, RECORD_LISTS, SECTION_NAMES, Characteristic,
-                     CodeSections, Model, from_fields)
+from ..model import (COUNT, ESTIMATE, INT, INTS, REAL, RECORD_LISTS, SECTION_NAMES,
+                     Characteristic, CodeSections, Model, from_fields)
 from .atomic import atomic_open
 
 #: larger counts are refused before anything is allocated
@@ -42,7 +41,6 @@ COUNT_FIELDS = tuple(n.name for n in Characteristic.SCHEMA if n.kind == COUNT)
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
-_TOKEN = re.compile(r"[^\s,]+")
 _HEADERS = {f"#{name}": name for name in SECTION_NAMES}
 _TITLE = "title:"
 _CHAR_HEADER = "--- characteristic record"
@@ -65,62 +63,119 @@ _LABELS = {"elements": "element", "loops": "loop", "joints": "joint",
 _ENTRY = {"lpe": "e", "mpe": "p", "nedec": "e"}
 
 
-@dataclass
-class _Token:
-    text: str
-    line: int
-    col: int
-
-
 class _Numbers:
-    """The numeric tokens, consumed by count; every error says where and which field."""
+    """The numeric tokens (their texts, and each one's line and column), consumed by
+    count; every error says where and which field."""
 
-    def __init__(self, tokens: list, path, end_line: int, end_what: str):
-        self.tokens, self.path = tokens, path
+    def __init__(self, texts: list, lines, cols, path, end_line: int, end_what: str):
+        self.texts, self.lines, self.cols, self.path = texts, lines, cols, path
         self.pos = 0
         self.end_line, self.end_what = end_line, end_what
-        self.last: _Token | None = None   # the token of the number taken last
+        self.last: int | None = None   # the index of the number taken last
 
-    def error(self, message: str, tok: _Token | None, record: str, field: str | None):
-        line, col = (tok.line, tok.col) if tok else (self.end_line, 1)
+    def error(self, message: str, k: int | None, record: str, field: str | None):
+        """A FileFormatError at token ``k`` (None: at the end of the numeric data)."""
+        line, col = (int(self.lines[k]), int(self.cols[k])) if k is not None else \
+            (self.end_line, 1)
         return FileFormatError(message, path=self.path, line=line, column=col,
                                record=record, field=field)
 
     def take(self, record: str, field: str, kind: str = "real"):
         """The next number as ``kind`` (a schema kind): 'real', 'int' (integral) or 'count'
         (0..MAX_COUNT)."""
-        if self.pos >= len(self.tokens):
+        if self.pos >= len(self.texts):
             raise self.error(f"unexpected end of the numeric data ({self.end_what}): "
                              f"expected {record}, field {field}", None, record, field)
-        tok = self.last = self.tokens[self.pos]
+        k = self.last = self.pos
         self.pos += 1
+        return self.value(k, record, field, kind)
+
+    def value(self, k: int, record: str, field: str, kind: str):
+        """Token ``k`` as ``kind``: the one home of what a number of the deck may be."""
         want = "a number" if kind == "real" else "an integer"
-        text = tok.text
+        text = self.texts[k]
         if _NON_FINITE.fullmatch(text):
-            raise self.error(f"expected a finite number, got '{text}'", tok, record, field)
+            raise self.error(f"expected a finite number, got '{text}'", k, record, field)
         if not _NUMBER.fullmatch(text):
-            raise self.error(f"expected {want}, got '{text}'", tok, record, field)
+            raise self.error(f"expected {want}, got '{text}'", k, record, field)
         value = float(text)
         if not math.isfinite(value):
-            raise self.error(f"the number '{text}' is too large", tok, record, field)
+            raise self.error(f"the number '{text}' is too large", k, record, field)
         if kind == "real":
             return value
         if not value.is_integer():
-            raise self.error(f"expected an integer, got '{text}'", tok, record, field)
+            raise self.error(f"expected an integer, got '{text}'", k, record, field)
         # int(text) keeps every digit of a long integer; float() would round it
         n = int(text) if re.fullmatch(r"[+-]?\d+", text) else int(value)
         if kind == "count" and not 0 <= n <= MAX_COUNT:
             why = "cannot be negative" if n < 0 else f"is more than DAMES can hold ({MAX_COUNT})"
-            raise self.error(f"{field} = {n} {why}", tok, record, field)
+            raise self.error(f"{field} = {n} {why}", k, record, field)
         return n
 
     def check_done(self, counts: str):
-        if self.pos < len(self.tokens):
-            tok = self.tokens[self.pos]
-            extra = len(self.tokens) - self.pos
+        if self.pos < len(self.texts):
+            extra = len(self.texts) - self.pos
             raise self.error(f"{extra} extra number(s) after the last record, starting with "
-                             f"'{tok.text}' (the counts {counts} are used up; check them)",
-                             tok, "end of the numeric data", None)
+                             f"'{self.texts[self.pos]}' (the counts {counts} are used up; "
+                             f"check them)", self.pos, "end of the numeric data", None)
+
+
+# -- the numeric part at once -------------------------------------------------------------
+# A deck's numbers are read as arrays (issue 23: a 10^5-freedom frame's 2 million numbers
+# took 8.5 s one by one).  The separators are what str.split() and the regex \s take for
+# white space (one definition: Py_UNICODE_ISSPACE) and the comma.
+_WHITE = (0x9, 0xA, 0xB, 0xC, 0xD, 0x1C, 0x1D, 0x1E, 0x1F, 0x20, 0x85, 0xA0, 0x1680,
+          *range(0x2000, 0x200B), 0x2028, 0x2029, 0x202F, 0x205F, 0x3000)
+_SEPARATOR = np.zeros(0x3002, bool)      # code point -> a separator? (0x3001 on: no)
+_SEPARATOR[list(_WHITE) + [ord(",")]] = True
+#: the characters a number's token may hold (besides the digits other scripts have,
+#: which _NUMBER's \d takes: a deck with such characters is read token by token)
+_NUMBER_CHARS = np.zeros(256, bool)
+_NUMBER_CHARS[list(b"0123456789+-.eE")] = True
+
+
+def _tokens(numeric: str):
+    """(texts, lines, cols) of the numeric part's tokens (its lines joined by newlines,
+    comments cut off); line and column 1-based, as int32 arrays."""
+    texts = numeric.replace(",", " ").split()
+    try:
+        buf = np.frombuffer(numeric.encode("latin-1"), np.uint8)
+    except UnicodeEncodeError:
+        buf = np.frombuffer(numeric.encode("utf-32-le"), np.uint32)
+    sep = _SEPARATOR[buf] if buf.dtype == np.uint8 else \
+        _SEPARATOR[np.minimum(buf, _SEPARATOR.size - 1)]
+    first = ~sep
+    first[1:] &= sep[:-1]
+    starts = np.flatnonzero(first)
+    assert starts.size == len(texts)   # the same tokens, two ways
+    newlines = np.flatnonzero(buf == 10)
+    line0 = np.searchsorted(newlines, starts)            # newlines before each token
+    line_start = np.concatenate([[-1], newlines])[line0] + 1
+    plain = buf.dtype == np.uint8 and bool(np.all(_NUMBER_CHARS[buf] | sep))
+    return texts, (line0 + 1).astype(np.int32), (starts - line_start + 1).astype(np.int32), plain
+
+
+class _Irregular(Exception):
+    """The deck is not one the arrays read: the numbers are read one by one (which
+    finds and names its first error)."""
+
+
+def _values(texts: list, plain: bool) -> np.ndarray:
+    """Every token's value, or _Irregular if one is not a finite number.
+
+    ``plain``: every token is made of 0-9 + - . e E only; then float() accepts exactly
+    the tokens _NUMBER does (float's own grammar with these characters), and one call
+    per token is all the checking.
+    """
+    if not plain and not all(map(_NUMBER.fullmatch, texts)):
+        raise _Irregular
+    try:
+        values = np.fromiter(map(float, texts), np.float64, len(texts))
+    except ValueError:
+        raise _Irregular from None
+    if not np.all(np.isfinite(values)):
+        raise _Irregular
+    return values
 
 
 #: the standard gravity in each unit system a deck may be written in (m/s², in/s²)
@@ -167,22 +222,26 @@ def parse_deck(text: str, path: str | None = None) -> Model:
     lines = re.split(r"\r\n|\r|\n", text)
     if lines and lines[-1] == "":
         lines.pop()
-    code_start = next((i for i, ln in enumerate(lines) if _first_word(ln).lower() in _HEADERS),
-                      len(lines))
-    tokens = [_Token(m.group(), i + 1, m.start() + 1)
-              for i, ln in enumerate(lines[:code_start])
-              for m in _TOKEN.finditer(ln.split(";", 1)[0])]
+    code_start = next((i for i, ln in enumerate(lines)
+                       if "#" in ln and _first_word(ln).lower() in _HEADERS), len(lines))
+    texts, tok_lines, tok_cols, plain = _tokens(
+        "\n".join([ln.split(";", 1)[0] for ln in lines[:code_start]]))
     end_what = (f"the code part starts at line {code_start + 1}" if code_start < len(lines)
                 else "the file ends")
-    nums = _Numbers(tokens, path, min(code_start + 1, max(len(lines), 1)), end_what)
-    model = _read_records(nums)
-    first_data = tokens[0].line - 1 if tokens else code_start
+    nums = _Numbers(texts, tok_lines, tok_cols, path,
+                    min(code_start + 1, max(len(lines), 1)), end_what)
+    model = _read_records(nums, plain)
+    first_data = int(tok_lines[0]) - 1 if texts else code_start
     model.title, model.comments = _leading_comments(lines[:first_data])
     model.code = _read_code(lines, code_start, path)
     return apply_inferred_units(model)
 
 
-def _read_records(nums: _Numbers) -> Model:
+def _read_records(nums: _Numbers, plain: bool) -> Model:
+    """The records and estimates after the characteristic record: all at once as arrays
+    (:func:`_lists_at_once`), or, in a deck the arrays do not read (a token that is not a
+    finite number, a count or an integer that is not one, too few numbers), one by one
+    (:func:`_lists_in_order`), which raises the first error where it stands."""
     model = Model()
     rec = "characteristic record"
     char = model.char = _read_record(nums, Characteristic, rec)
@@ -191,21 +250,123 @@ def _read_records(nums: _Numbers) -> Model:
                          f"coordinates are among the nco coordinates)",
                          nums.last, rec, "npc")
     kinds = [_Kind(Characteristic.RECORD, Characteristic, [0], nums.pos, None)]
+    after_char = nums.pos
+    try:
+        kinds += _lists_at_once(nums, _values(nums.texts, plain), model)
+    except _Irregular:
+        nums.pos = after_char
+        kinds += _lists_in_order(nums, model)
+    nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
+                    f"npc={char.npc} nco-npc={char.nco - char.npc}")
+    model.locations = DeckLocations(nums.lines[:nums.pos], nums.cols[:nums.pos], kinds)
+    return model
+
+
+def _lists_in_order(nums: _Numbers, model: Model) -> list:
+    """The record lists and the estimates read number by number (the reference reading:
+    :func:`_lists_at_once` reads the same decks to the same model); their _Kinds."""
+    char, kinds = model.char, []
     for key, (cls, count) in RECORD_LISTS.items():
-        records, starts = getattr(model, key), []
+        records, starts = [], []
         for i in range(1, getattr(char, count) + 1):
             starts.append(nums.pos)
             records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}"))
+        setattr(model, key, records)
         numbers = [getattr(r, cls.NUMBER) for r in records] if cls.NUMBER else None
         kinds.append(_Kind(cls.RECORD, cls, starts, nums.pos, numbers))
     start = nums.pos
-    for j in range(1, char.nco - char.npc + 1):
-        model.estimates.append(nums.take("initial estimates", f"{ESTIMATE.name}{j}"))
+    model.estimates = [nums.take("initial estimates", f"{ESTIMATE.name}{j}")
+                       for j in range(1, char.nco - char.npc + 1)]
     kinds.append(_Kind("estimates", None, [start] if model.estimates else [], nums.pos, None))
-    nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
-                    f"npc={char.npc} nco-npc={char.nco - char.npc}")
-    model.locations = DeckLocations(nums.tokens[:nums.pos], kinds)
-    return model
+    return kinds
+
+
+def _lists_at_once(nums: _Numbers, values: np.ndarray, model: Model) -> list:
+    """The record lists and the estimates from the tokens' ``values``, a field of all the
+    records of a kind at a time; their _Kinds.  _Irregular when a number is not what
+    its field takes or the numbers run out: :func:`_lists_in_order` then says which."""
+    char, kinds, pos, total = model.char, [], nums.pos, len(values)
+    for key, (cls, count) in RECORD_LISTS.items():
+        n = getattr(char, count)
+        starts, sizes, end = _layout(cls, values, pos, n)
+        columns = []       # per SCHEMA field: its values, one per record
+        for j, f in enumerate(cls.SCHEMA):
+            if f.kind == INTS:
+                columns.append(_lists(nums, values, starts + j + 1, sizes))
+            else:
+                at = starts + j + (sizes if j > _list_at(cls) else 0)
+                columns.append(_column(nums, values, at, f.kind))
+        args, j = [], 0    # the dataclass's fields in order (SCHEMA flattens the tuples)
+        for a in cls.ATTRIBUTES:
+            width = len(a.parts) or 1
+            args.append(list(zip(*columns[j:j + width])) if a.parts else columns[j])
+            j += width
+        setattr(model, key, list(map(cls, *args)) if n else [])
+        numbers = columns[cls.FIELDS.index(cls.NUMBER)] if cls.NUMBER else None
+        kinds.append(_Kind(cls.RECORD, cls, starts, end, numbers))
+        pos = end
+    m = char.nco - char.npc
+    if pos + m > total:
+        raise _Irregular
+    model.estimates = values[pos:pos + m].tolist()
+    kinds.append(_Kind("estimates", None, [pos] if m else [], pos + m, None))
+    nums.pos = pos + m
+    return kinds
+
+
+def _list_at(cls) -> int:
+    """The SCHEMA index of the record's list (its count's token offset), or len(SCHEMA)."""
+    return next((j for j, f in enumerate(cls.SCHEMA) if f.kind == INTS), len(cls.SCHEMA))
+
+
+def _layout(cls, values, pos: int, n: int):
+    """(starts, sizes, end) of ``n`` records of ``cls`` from token ``pos``: the token each
+    record starts at, its list's length (0 without one), the token after the last."""
+    span = len(cls.SCHEMA)     # the tokens of a record besides its list's entries
+    c = _list_at(cls)
+    if c == span:              # no list: every record has the same length
+        starts = pos + span * np.arange(n, dtype=np.int64)
+        sizes = np.zeros(n, np.int64)
+        end = pos + span * n
+    else:                      # a list: each record's count tells where the next starts
+        starts, sizes = np.empty(n, np.int64), np.empty(n, np.int64)
+        total, p = len(values), pos
+        for i in range(n):
+            if p + c >= total:
+                raise _Irregular
+            size = values[p + c]
+            if not 0 <= size <= MAX_COUNT or not size.is_integer():
+                raise _Irregular
+            starts[i], sizes[i] = p, size
+            p += span + int(size)
+        end = p
+    if end > len(values):
+        raise _Irregular
+    return starts, sizes, end
+
+
+#: integers below this are exact in a float, so the float's value is the token's
+_EXACT_INT = 2.0 ** 53
+
+
+def _column(nums: _Numbers, values, at, kind: str) -> list:
+    """The values at tokens ``at`` as ``kind`` (Python floats or ints)."""
+    v = values[at]
+    if kind == REAL:
+        return v.tolist()
+    if not np.all(np.trunc(v) == v) or kind == COUNT and not np.all((v >= 0) & (v <= MAX_COUNT)):
+        raise _Irregular
+    if np.all(np.abs(v) < _EXACT_INT):
+        return v.astype(np.int64).tolist()
+    return [nums.value(int(k), "", "", kind) for k in at]   # long integers, every digit
+
+
+def _lists(nums: _Numbers, values, first, sizes) -> list:
+    """The lists (of integers) of records whose entries start at tokens ``first``."""
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    within = np.arange(bounds[-1]) - np.repeat(bounds[:-1], sizes)
+    flat = _column(nums, values, np.repeat(first, sizes) + within, INT)
+    return [flat[a:b] for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist())]
 
 
 def _read_record(nums: _Numbers, cls, label: str):
@@ -231,7 +392,7 @@ class _Kind:
 
     def __init__(self, record, cls, starts, end, numbers):
         self.record = record
-        self.starts = np.array(list(starts) + [end], np.int32)
+        self.starts = np.append(np.asarray(starts, np.int64), end).astype(np.int32)
         self.rows = _first_rows(numbers) if numbers is not None else None
         #: field -> its token's offset in the record; a list's entries follow its count
         #: (the fields after a list are offset by its length: ``after``)
@@ -336,9 +497,9 @@ class DeckLocations(Mapping):
     field is found by its offset in the schema's order (a list's entries by their
     count).  Immutable, so a copy of a model shares it."""
 
-    def __init__(self, tokens, kinds):
-        self._line = np.fromiter((t.line for t in tokens), np.int32, len(tokens))
-        self._col = np.fromiter((t.col for t in tokens), np.int32, len(tokens))
+    def __init__(self, lines, cols, kinds):
+        self._line = np.asarray(lines, np.int32)
+        self._col = np.asarray(cols, np.int32)
         self._kinds = {k.record: k for k in kinds}
 
     def __getitem__(self, key):
