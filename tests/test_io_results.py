@@ -199,3 +199,78 @@ def test_an_extra_named_like_a_results_array_is_refused(tmp_path):
     res.extras["q"] = res.extras.pop("reactions")
     with pytest.raises(ValueError, match="extra.s. q have the name of a Results array"):
         write_results(res, tmp_path, "bad", formats=("npz",))
+
+
+# -- the texts, value by value (issue 23: the writers format whole tables at once) -----------
+
+def expected_files(res, model=None) -> dict:
+    """file name -> the text the writers must produce, built value by value (repr of
+    every float, the csv module for every CSV row) from the shared column layout."""
+    import io
+
+    from dames_core.io.results_files import QUANTITIES, tables
+    tabs = tables(res, model)
+    note = [f"PARTIAL results: {res.message or 'the run stopped early'}"] if res.partial else []
+
+    def rows(data):
+        for row in data.tolist():
+            first = (str(int(row[0])) if res.time_label == "iteration" and
+                     float(row[0]).is_integer() else repr(row[0]))
+            yield [first] + [repr(x) for x in row[1:]]
+    out = {}
+    for name, number, what in QUANTITIES:
+        if name not in tabs:
+            continue
+        labels, data = tabs[name]
+        text = "".join(f"; {n}\n" for n in note)
+        text += f"; DAMES {res.kind} analysis, file {number}: {what}\n"
+        if number == 6 and res.kind == "static":
+            text += "; element P1 P2 P3 P4 P5 P6\n"
+            for row in data:
+                text += f"; t = {float(row[0])!r}\n"
+                for k, lab in enumerate(labels[1::6]):
+                    text += lab.split("_e", 1)[1] + " " + " ".join(
+                        repr(float(x)) for x in row[1 + 6 * k: 7 + 6 * k]) + "\n"
+        else:
+            text += "; " + " ".join(labels) + "\n"
+            text += "".join(" ".join(r) + "\n" for r in rows(data))
+        out[f"F.BK{number}"] = text
+    for name, (labels, data) in tabs.items():
+        buf = io.StringIO()
+        buf.write("".join(f"# {n}\n" for n in note))
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(labels)
+        w.writerows(rows(data))
+        out[f"F_{name}.csv"] = buf.getvalue()
+    return out
+
+
+def _variants():
+    res = made()[0].build()
+    res.coordinate_names = ['phi "a", b', "phi2"]        # a header the csv module quotes
+    yield "inverse", res, None
+    b, _ = made(kind="kinematic", with_X=False)           # NaN columns left out
+    yield "kinematic", b.build(partial=True, message="stopped at t = 0.01"), None
+    yield "equilibrium", made(kind="equilibrium")[0].build(), None
+    b, _ = made(kind="static", n=2, nel=5)
+    yield "static", b.build(), read_model(__import__("conftest").thesis_deck("ex6"))
+
+
+@pytest.mark.parametrize("name, res, model", list(_variants()), ids=lambda v: v
+                         if isinstance(v, str) else "")
+def test_every_file_is_byte_identical_to_formatting_value_by_value(name, res, model, tmp_path):
+    want = expected_files(res, model)
+    written = write_results(res, tmp_path, "F", formats=("bk", "csv"), model=model)
+    assert sorted(p.name for p in written) == sorted(want)
+    for p in written:
+        assert p.read_bytes() == want[p.name].encode(), p.name
+
+
+def test_a_static_frame_run_writes_what_value_by_value_gives(tmp_path):
+    from bench import frames
+    from dames_core import api
+    model = frames.frame_model(*frames.frame_size(300))
+    res = api.run(model)
+    want = expected_files(res, model)
+    for p in write_results(res, tmp_path, "F", formats=("bk", "csv"), model=model):
+        assert p.read_bytes() == want[p.name].encode(), p.name

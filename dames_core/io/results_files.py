@@ -49,10 +49,11 @@ def write_results(results: Results, out_dir, fname: str, formats=FORMATS, model=
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
+    tabs = tables(results, model) if {"bk", "csv"} & set(formats) else {}
     if "bk" in formats:
-        paths += write_bk(results, out, fname, model)
+        paths += _write_bk(results, tabs, out, fname)
     if "csv" in formats:
-        paths += write_csv(results, out, fname, model)
+        paths += _write_csv(results, tabs, out, fname)
     if "npz" in formats:
         paths.append(write_npz(results, out / f"{fname}.npz"))
     return paths
@@ -99,61 +100,73 @@ def tables(results: Results, model=None) -> dict:
     result = {}
     for name, (labels, data) in out.items():
         data = np.asarray(data, dtype=float).reshape(n, -1)
-        cols = [i for i in range(data.shape[1]) if not np.all(np.isnan(data[:, i]))]
-        if cols:
-            result[name] = ([time] + [labels[i] for i in cols],
-                            np.column_stack([r.t, data[:, cols]]))
+        cols = np.flatnonzero(~np.all(np.isnan(data), axis=0))
+        if cols.size:
+            kept = labels if cols.size == len(labels) else [labels[i] for i in cols.tolist()]
+            result[name] = ([time] + list(kept), np.column_stack([r.t, data[:, cols]]))
     return result
 
 
 def write_bk(results: Results, out_dir, fname: str, model=None) -> list:
     """FNAME.BK1..BK6 as in thesis 4.3 (only the files that have data)."""
-    tabs = tables(results, model)
+    return _write_bk(results, tables(results, model), out_dir, fname)
+
+
+def _write_bk(results: Results, tabs: dict, out_dir, fname: str) -> list:
     paths = []
     for name, number, what in QUANTITIES:
         if name not in tabs:
             continue
         path = Path(out_dir) / f"{fname}.BK{number}"
         labels, data = tabs[name]
-        with atomic_open(path) as f:
-            for line in _partial_note(results):
-                f.write(f"; {line}\n")
-            f.write(f"; DAMES {results.kind} analysis, file {number}: {what}\n")
-            if number == 6 and results.kind == "static":
-                _write_static_table(f, labels, data)
-            else:
-                f.write("; " + " ".join(labels) + "\n")
-                for row in _texts(data, results):
-                    f.write(" ".join(row) + "\n")
+        lines = [f"; {line}" for line in _partial_note(results)]
+        lines.append(f"; DAMES {results.kind} analysis, file {number}: {what}")
+        if number == 6 and results.kind == "static":
+            lines += _static_table(labels, data)
+        else:
+            lines.append("; " + " ".join(labels))
+            lines += _rows(data, results, " ")
+        _write_lines(path, lines)
         paths.append(path)
     return paths
 
 
-def _write_static_table(f, labels, data):
+def _static_table(labels, data) -> list:
     """Static analysis: one line per element (number and its six loads), a block per step."""
     elements = [lab.split("_e", 1)[1] for lab in labels[1::6]]
-    f.write("; element P1 P2 P3 P4 P5 P6\n")
-    for row in data:
-        f.write(f"; t = {float(row[0])!r}\n")
-        for k, e in enumerate(elements):
-            f.write(e + " " + " ".join(map(repr, row[1 + 6 * k: 7 + 6 * k].tolist())) + "\n")
+    lines = ["; element P1 P2 P3 P4 P5 P6"]
+    for row in data.tolist():
+        lines.append(f"; t = {float(row[0])!r}")
+        texts = list(map(repr, row[1:]))
+        lines += [" ".join([e, *texts[6 * k: 6 * k + 6]]) for k, e in enumerate(elements)]
+    return lines
 
 
 def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
     """One CSV per quantity (and per extra): FNAME_<quantity>.csv with a header row."""
+    return _write_csv(results, tables(results, model), out_dir, fname)
+
+
+def _write_csv(results: Results, tabs: dict, out_dir, fname: str) -> list:
     paths = []
-    for name, (labels, data) in tables(results, model).items():
+    for name, (labels, data) in tabs.items():
         path = Path(out_dir) / f"{fname}_{name}.csv"
-        buf = io.StringIO()
-        for line in _partial_note(results):
-            buf.write(f"# {line}\n")
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(labels)
-        w.writerows(_texts(data, results))
-        with atomic_open(path) as f:
-            f.write(buf.getvalue())
+        lines = [f"# {line}" for line in _partial_note(results)]
+        head = io.StringIO()   # (labels are names: the csv module quotes where it must)
+        csv.writer(head, lineterminator="").writerow(labels)
+        lines.append(head.getvalue())
+        # the numbers' texts (repr, an integer) hold no comma, quote or line end: the csv
+        # module would write them as they are
+        lines += _rows(data, results, ",")
+        _write_lines(path, lines)
         paths.append(path)
     return paths
+
+
+def _write_lines(path: Path, lines: list) -> None:
+    with atomic_open(path) as f:
+        f.write("\n".join(lines))
+        f.write("\n")
 
 
 #: NPZ keys that are not extras: the Results' arrays and the metadata
@@ -197,12 +210,15 @@ def read_npz(path) -> Results:
                        joint_deflection=joint_deflection, **meta)
 
 
-def _texts(data: np.ndarray, results: Results):
-    """Rows as exact texts (repr); the iteration numbers of kd = 3 as integers."""
+def _rows(data: np.ndarray, results: Results, sep: str) -> list:
+    """Rows as exact texts (repr), joined by ``sep``; the iteration numbers of kd = 3 as
+    integers."""
     count = results.time_label == "iteration"
+    out = []
     for row in data.tolist():
         first = str(int(row[0])) if count and float(row[0]).is_integer() else repr(row[0])
-        yield [first] + [repr(x) for x in row[1:]]
+        out.append(sep.join([first, *map(repr, row[1:])]))
+    return out
 
 
 def _partial_note(results: Results) -> list:
