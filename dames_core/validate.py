@@ -802,7 +802,9 @@ def _restrained_number(model, roles, grouped, r):
         return
     R, R2 = roles.restrained, int(number[heads[-2]])
     ntf, n_primary = model.char.ntf, len(roles.primary)
-    joints = roles.joints_of(R2)
+    # roles.joints_of(R2) from R2's run of the grouped table (joints_of would build the
+    # use lists of every freedom: 0.7 s for a 10^5-freedom frame)
+    joints = sorted(set(roles.table.joint[order[heads[-2]:heads[-1]]].tolist()))
     if len(joints) > 1:
         why = (f"it is used at joints {_listing(joints)}, but a freedom of the stiffness "
                "matrix sits at one joint")
@@ -903,19 +905,20 @@ def _loose_elements(model, geometry, q0, r):
     size = max(np.abs(pos).max(initial=0.0), np.abs(g.lengths_angles(q0)[0]).max(initial=0.0))
     if not size > 0:
         return
-    for i in loose:
-        end, joint = pos[g.nii[i]] + v[i], pos[g.nti[i]]
-        d = float(np.hypot(*(end - joint)))
-        if d > _LOOSE_RTOL * size:
-            e = model.elements[i]
-            ne, nii, nti = int(e.ne), int(e.nii), int(e.nti)
-            r.warn("element", ne, None,
-                   f"element {ne} ends at ({end[0]:.4g}, {end[1]:.4g}), {d:.3g} from joint "
-                   f"{nti} at ({joint[0]:.4g}, {joint[1]:.4g}), where its path puts it "
-                   f"({100 * d / size:.2g} % of the model's size {size:.3g}, at the initial "
-                   f"estimates): check its cl, alc (ivl, ialv) and the paths of joints "
-                   f"{nii} and {nti}; it is in no loop and no joint path, so nothing else "
-                   "ties it to its joints")
+    at = np.asarray(loose, np.int64)
+    ends, joints = pos[g.nii[at]] + v[at], pos[g.nti[at]]
+    gaps = np.hypot(*(ends - joints).T)
+    for k in np.flatnonzero(gaps > _LOOSE_RTOL * size).tolist():
+        i, end, joint, d = loose[k], ends[k], joints[k], float(gaps[k])
+        e = model.elements[i]
+        ne, nii, nti = int(e.ne), int(e.nii), int(e.nti)
+        r.warn("element", ne, None,
+               f"element {ne} ends at ({end[0]:.4g}, {end[1]:.4g}), {d:.3g} from joint "
+               f"{nti} at ({joint[0]:.4g}, {joint[1]:.4g}), where its path puts it "
+               f"({100 * d / size:.2g} % of the model's size {size:.3g}, at the initial "
+               f"estimates): check its cl, alc (ivl, ialv) and the paths of joints "
+               f"{nii} and {nti}; it is in no loop and no joint path, so nothing else "
+               "ties it to its joints")
 
 
 def _freedom_axes(model, roles, grouped, geometry, q0, r):
