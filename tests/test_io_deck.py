@@ -350,3 +350,24 @@ def test_an_error_deep_in_a_large_deck_is_placed(where):
                     "npe = -1 cannot be negative")
     err = deck_error("\n".join(lines) + "\n")
     assert (err.line, err.column, err.record, err.field, err.message) == want
+
+
+def test_the_writer_takes_numpy_numbers_and_integral_floats_as_before():
+    """Numbers that are not Python's own (numpy's, 3.0 in an integral field) take the
+    writer's number-by-number check, and are written as the plain ones are."""
+    m = parse_deck(GOOD)
+    plain = format_deck(m)
+    m.elements[0].N = (np.int64(4), 5, 5.0, 1, 2, 3)
+    m.joints[1].xma = np.float64(m.joints[1].xma)
+    m.joints[1].path = [np.int32(1)]
+    assert format_deck(m) == plain
+
+
+def test_the_writer_writes_a_large_deck_as_record_by_record():
+    from bench import frames
+    from dames_core.io.deck import _record_line
+    from dames_core.model import RECORD_LISTS
+    m = frames.frame_model(*frames.frame_size(300))
+    lines = format_deck(m).splitlines()
+    want = [_record_line(r) for key in RECORD_LISTS for r in getattr(m, key)]
+    assert [ln for ln in lines if ln in set(want)] == want

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+from operator import attrgetter
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Iterator
@@ -621,8 +622,7 @@ def write_deck(model: Model, path) -> None:
     """Write ``model`` as a deck, atomically; it reads back to an equal model."""
     _check_writable(model)
     with atomic_open(path, "w") as f:
-        for line in deck_lines(model):
-            f.write(line + "\n")
+        f.write("".join(line + "\n" for line in deck_lines(model)))
 
 
 def format_deck(model: Model) -> str:
@@ -640,11 +640,11 @@ def deck_lines(model: Model) -> Iterator[str]:
             yield f"; {text}".rstrip()
     yield HEADERS["characteristic"]
     yield _record_line(c)
-    for key in RECORD_LISTS:
+    for key, (cls, _) in RECORD_LISTS.items():
         records = getattr(model, key)
         # (the joints' header never says none: a mechanism has joints)
         yield HEADERS[key] + ("" if records or key == "joints" else " -- none")
-        yield from map(_record_line, records)
+        yield from _record_lines(cls, records)
     yield HEADERS["estimates"] + ("" if model.estimates else " -- none")
     if model.estimates:
         yield " ".join(repr(float(x)) for x in model.estimates)
@@ -658,14 +658,26 @@ def deck_lines(model: Model) -> Iterator[str]:
 
 def _record_line(rec) -> str:
     """A record's numbers in SCHEMA order, a list after its count."""
-    out = []
-    for n in rec.SCHEMA:
-        v = n.get(rec)
-        if n.kind == INTS:
-            out += [_as_int(len(v)), *map(_as_int, v)]
+    return _record_lines(type(rec), [rec])[0]
+
+
+def _record_lines(cls, records) -> list:
+    """The lines of ``records`` of ``cls`` (:func:`_record_line` each), formatted a field
+    of all the records at a time."""
+    columns = []
+    for a in cls.ATTRIBUTES:
+        values = list(map(attrgetter(a.attr), records))
+        if a.kind == INTS:
+            columns.append([" ".join([str(len(v)), *map(_as_int, v)]) for v in values])
+        elif a.parts:
+            columns += [_texts(list(place), a.integral) for place in zip(*values)]
         else:
-            out.append(_as_int(v) if n.integral else repr(float(v)))
-    return " ".join(out)
+            columns.append(_texts(values, a.integral))
+    return list(map(" ".join, zip(*columns)))
+
+
+def _texts(values: list, integral: bool) -> list:
+    return list(map(_as_int, values)) if integral else list(map(repr, map(float, values)))
 
 
 def _as_int(v) -> str:
@@ -692,13 +704,43 @@ def _check_writable(model: Model) -> None:
         problems.append(Problem("estimates", None, None,
                                 f"{len(model.estimates)} initial estimate(s) but nco - npc = "
                                 f"{c.nco - c.npc}; a deck would not read back"))
-    for rec, number, name, v, integral in _fields(model):
+    for rec, number, name, v, integral in ([] if _plain_numbers(model) else _fields(model)):
         if integral and not _is_integral(v):
             problems.append(Problem(rec, number, name, f"must be an integer, not {v!r}"))
         elif not integral and not _is_finite(v):
             problems.append(Problem(rec, number, name, f"must be a finite number, not {v!r}"))
     if problems:
         raise ModelError(problems)
+
+
+def _plain_numbers(model: Model) -> bool:
+    """Every number of the deck a Python int in an integral field, an int or finite float in
+    a real one: nothing for :func:`_fields` to find (which looks number by number)."""
+    records = [(Characteristic, [model.char])] + \
+        [(cls, getattr(model, key)) for key, (cls, _) in RECORD_LISTS.items()]
+    columns = [(n, list(map(attrgetter(n.attr), recs))) for cls, recs in records
+               for n in cls.ATTRIBUTES]
+    columns.append((ESTIMATE, model.estimates))
+    for n, values in columns:
+        if n.parts:   # a tuple of places (N1..N6): each of its length
+            if not all(type(v) is tuple and len(v) == len(n.parts) for v in values):
+                return False
+        if n.kind == INTS and not all(type(v) is list for v in values):
+            return False
+        if n.parts or n.kind == INTS:
+            values = [x for v in values for x in v]
+        if n.integral:
+            if not all(type(v) is int for v in values):
+                return False
+        elif not {type(v) for v in values} <= {float, int}:
+            return False
+        else:
+            try:
+                if not np.all(np.isfinite(np.asarray(values, np.float64))):
+                    return False
+            except OverflowError:     # an int beyond a float
+                return False
+    return True
 
 
 def _fields(model: Model):
