@@ -136,8 +136,9 @@ def _check(model, topology) -> Checked:
         before = len(r.problems)
         out.roles, out.grouped = _topology(model, columns, r)
         out.topology_warnings = tuple(r.problems[before:])
-    if not 0 <= model.char.nco <= MAX_COUNT:
-        return out   # reported; there is no geometry to look at
+    if not 0 <= model.char.nco <= MAX_COUNT or model.char.npc > MAX_COUNT:
+        return out   # reported; there is no geometry to look at (nor user code to run:
+        # it would allocate npc drives)
     q0 = np.asarray(model.initial_coordinates(), dtype=float)
     out.geometry = geometry = Geometry(
         model, columns, topology.geometry_index if topology is not None else None)
