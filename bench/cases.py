@@ -20,7 +20,7 @@ import numpy as np
 
 from dames_core import api, prepare
 
-from . import chain, first_run, frames, peer_exudyn, peer_sympy
+from . import chain, files, first_run, frames, peer_exudyn, peer_sympy
 from .timing import interleaved, measure
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -396,5 +396,27 @@ def case_9(cfg):
     return out
 
 
+# -- case 10 --------------------------------------------------------------------------------
+def case_10(cfg):
+    """``dames run``'s stages on case 5's grid-frame deck (bench/files.py): read, check,
+    solve, write BK / CSV / NPZ, wall (min_s, median_s) and CPU (per, the median).  The
+    target (issue 23): reading and each writer within the solve's own time (CPU)."""
+    sizes = [1000] if cfg.smoke else cfg.sizes.get(10, list(files.SIZES))
+    out = []
+    for f in sizes:
+        r = files.time_stages(f, cfg.repeats)
+        cpu = {s: float(np.median(v["cpu"])) for s, v in r["stages"].items()}
+        for stage, v in r["stages"].items():
+            checked = stage == "read" or stage.startswith("write")
+            out.append(row(10, "dames run's stages, grid frame", r["freedoms"], stage,
+                           dict(min=min(v["wall"]), median=float(np.median(v["wall"]))),
+                           per="s CPU", per_value=cpu[stage],
+                           setting=f"deck {r['deck_bytes'] / 1e6:.2g} MB",
+                           ratios={"solve (CPU)": cpu[stage] / cpu["solve"]},
+                           target="<= solve (CPU)" if checked else "",
+                           met=bool(cpu[stage] <= cpu["solve"]) if checked else None))
+    return out
+
+
 CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
-         9: case_9}
+         9: case_9, 10: case_10}

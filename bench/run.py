@@ -27,7 +27,7 @@ class Config:
     points_max: int = 64       # Exudyn's redundant-coordinate chain
 
 
-SMOKE_SIZES = {2: [2], 4: [1000], 5: [1000]}
+SMOKE_SIZES = {2: [2], 4: [1000], 5: [1000], 10: [1000]}
 #: the cases of a full run (case 9, fresh processes with cold caches, runs when named)
 DEFAULT_CASES = "1,2,3,4,5,6,7"
 
@@ -47,9 +47,10 @@ def build_parser():
     p = argparse.ArgumentParser(prog="python3 -m bench", description=__doc__.split("\n\n")[1])
     p.add_argument("--cases", default=DEFAULT_CASES,
                    help="comma-separated case numbers (9: the first run, fresh processes "
-                        "with cold and warm caches; not in the default)")
+                        "with cold and warm caches; 10: dames run's stages on a large deck, "
+                        "read, check, solve, write; neither in the default)")
     p.add_argument("--sizes", nargs="*", metavar="CASE=N,...",
-                   help="sizes per case: 2 = chain links, 4 = steps, 5 = freedoms")
+                   help="sizes per case: 2 = chain links, 4 = steps, 5 and 10 = freedoms")
     p.add_argument("--repeats", type=int, default=11)
     p.add_argument("--smoke", action="store_true",
                    help="each case once at its smallest size (the CI smoke run)")
