@@ -10,9 +10,11 @@ comment lines before the first number become ``Model.comments`` (the writer's
 own ``; --- characteristic record`` header excepted), and a first comment line
 ``; title: ...`` carries ``Model.title``.
 
-Every record is read and written field by field from its class's ``SCHEMA``
-(:mod:`dames_core.model`); where each field stood goes to ``Model.locations``
-(a :class:`DeckLocations`).
+Every record is read and written from its class's ``SCHEMA`` (:mod:`dames_core.model`),
+a field of all the records of a kind at a time (a 10^5-freedom frame's deck holds 2
+million numbers); a deck with a number that is not one is read number by number, which
+names the first such number as the message says (line, column, record, field).  Where
+each field stood goes to ``Model.locations`` (a :class:`DeckLocations`).
 
 A deck names no unit system (DAMES never converts values, the user keeps them
 consistent): it is inferred from gr, inch-pound-second near 386.09 in/s² and SI
@@ -129,15 +131,16 @@ _WHITE = (0x9, 0xA, 0xB, 0xC, 0xD, 0x1C, 0x1D, 0x1E, 0x1F, 0x20, 0x85, 0xA0, 0x1
           *range(0x2000, 0x200B), 0x2028, 0x2029, 0x202F, 0x205F, 0x3000)
 _SEPARATOR = np.zeros(0x3002, bool)      # code point -> a separator? (0x3001 on: no)
 _SEPARATOR[list(_WHITE) + [ord(",")]] = True
-#: the characters a number's token may hold (besides the digits other scripts have,
-#: which _NUMBER's \d takes: a deck with such characters is read token by token)
+#: the characters of a number's token in a Latin-1 numeric part (_NUMBER's \d also takes
+#: other scripts' digits: a numeric part with other characters is matched token by token)
 _NUMBER_CHARS = np.zeros(256, bool)
 _NUMBER_CHARS[list(b"0123456789+-.eE")] = True
 
 
 def _tokens(numeric: str):
-    """(texts, lines, cols) of the numeric part's tokens (its lines joined by newlines,
-    comments cut off); line and column 1-based, as int32 arrays."""
+    """(texts, lines, cols, plain) of the numeric part's tokens (its lines joined by
+    newlines, comments cut off): line and column 1-based, as int32 arrays; ``plain``:
+    every token is made of the characters 0-9 + - . e E only (see :func:`_values`)."""
     texts = numeric.replace(",", " ").split()
     try:
         buf = np.frombuffer(numeric.encode("latin-1"), np.uint8)
@@ -165,8 +168,8 @@ def _values(texts: list, plain: bool) -> np.ndarray:
     """Every token's value, or _Irregular if one is not a finite number.
 
     ``plain``: every token is made of 0-9 + - . e E only; then float() accepts exactly
-    the tokens _NUMBER does (float's own grammar with these characters), and one call
-    per token is all the checking.
+    the tokens _NUMBER does (float's grammar with these characters: no 'nan', 'inf' or
+    '_'), and one call per token is all the checking.
     """
     if not plain and not all(map(_NUMBER.fullmatch, texts)):
         raise _Irregular
