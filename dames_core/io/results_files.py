@@ -49,11 +49,11 @@ def write_results(results: Results, out_dir, fname: str, formats=FORMATS, model=
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    tabs = tables(results, model) if {"bk", "csv"} & set(formats) else {}
+    texts = _Texts(results, model) if {"bk", "csv"} & set(formats) else None
     if "bk" in formats:
-        paths += _write_bk(results, tabs, out, fname)
+        paths += _write_bk(texts, out, fname)
     if "csv" in formats:
-        paths += _write_csv(results, tabs, out, fname)
+        paths += _write_csv(texts, out, fname)
     if "npz" in formats:
         paths.append(write_npz(results, out / f"{fname}.npz"))
     return paths
@@ -109,11 +109,32 @@ def tables(results: Results, model=None) -> dict:
 
 def write_bk(results: Results, out_dir, fname: str, model=None) -> list:
     """FNAME.BK1..BK6 as in thesis 4.3 (only the files that have data)."""
-    return _write_bk(results, tables(results, model), out_dir, fname)
+    return _write_bk(_Texts(results, model), out_dir, fname)
 
 
-def _write_bk(results: Results, tabs: dict, out_dir, fname: str) -> list:
-    paths = []
+class _Texts:
+    """The tables of :func:`tables` and their numbers' texts, each table's formatted once
+    for both the BK and the CSV files (the CSV writer, last, lets them go)."""
+
+    def __init__(self, results: Results, model=None):
+        self.results, self.tables, self._cells = results, tables(results, model), {}
+
+    def cells(self, name: str, keep: bool = True) -> list:
+        """Each row of table ``name`` as texts: repr of every number (exact), the
+        iteration numbers of kd = 3 as integers."""
+        cells = self._cells.pop(name, None)
+        if cells is None:
+            count = self.results.time_label == "iteration"
+            cells = [[str(int(row[0])) if count and float(row[0]).is_integer()
+                      else repr(row[0]), *map(repr, row[1:])]
+                     for row in self.tables[name][1].tolist()]
+        if keep:
+            self._cells[name] = cells
+        return cells
+
+
+def _write_bk(texts: _Texts, out_dir, fname: str) -> list:
+    results, tabs, paths = texts.results, texts.tables, []
     for name, number, what in QUANTITIES:
         if name not in tabs:
             continue
@@ -122,34 +143,33 @@ def _write_bk(results: Results, tabs: dict, out_dir, fname: str) -> list:
         lines = [f"; {line}" for line in _partial_note(results)]
         lines.append(f"; DAMES {results.kind} analysis, file {number}: {what}")
         if number == 6 and results.kind == "static":
-            lines += _static_table(labels, data)
+            lines += _static_table(labels, data, texts.cells(name))
         else:
             lines.append("; " + " ".join(labels))
-            lines += _rows(data, results, " ")
+            lines += map(" ".join, texts.cells(name))
         _write_lines(path, lines)
         paths.append(path)
     return paths
 
 
-def _static_table(labels, data) -> list:
+def _static_table(labels, data, cells) -> list:
     """Static analysis: one line per element (number and its six loads), a block per step."""
     elements = [lab.split("_e", 1)[1] for lab in labels[1::6]]
     lines = ["; element P1 P2 P3 P4 P5 P6"]
-    for row in data.tolist():
-        lines.append(f"; t = {float(row[0])!r}")
-        texts = list(map(repr, row[1:]))
-        lines += [" ".join([e, *texts[6 * k: 6 * k + 6]]) for k, e in enumerate(elements)]
+    for t, row in zip(data[:, 0].tolist(), cells):
+        lines.append(f"; t = {float(t)!r}")
+        lines += [" ".join([e, *row[1 + 6 * k: 7 + 6 * k]]) for k, e in enumerate(elements)]
     return lines
 
 
 def write_csv(results: Results, out_dir, fname: str, model=None) -> list:
     """One CSV per quantity (and per extra): FNAME_<quantity>.csv with a header row."""
-    return _write_csv(results, tables(results, model), out_dir, fname)
+    return _write_csv(_Texts(results, model), out_dir, fname)
 
 
-def _write_csv(results: Results, tabs: dict, out_dir, fname: str) -> list:
-    paths = []
-    for name, (labels, data) in tabs.items():
+def _write_csv(texts: _Texts, out_dir, fname: str) -> list:
+    results, paths = texts.results, []
+    for name, (labels, _) in texts.tables.items():
         path = Path(out_dir) / f"{fname}_{name}.csv"
         lines = [f"# {line}" for line in _partial_note(results)]
         head = io.StringIO()   # (labels are names: the csv module quotes where it must)
@@ -157,7 +177,7 @@ def _write_csv(results: Results, tabs: dict, out_dir, fname: str) -> list:
         lines.append(head.getvalue())
         # the numbers' texts (repr, an integer) hold no comma, quote or line end: the csv
         # module would write them as they are
-        lines += _rows(data, results, ",")
+        lines += map(",".join, texts.cells(name, keep=False))
         _write_lines(path, lines)
         paths.append(path)
     return paths
@@ -208,17 +228,6 @@ def read_npz(path) -> Results:
         joint_deflection = z["joint_deflection"] if "joint_deflection" in z.files else None
         return Results(**{k: z[k] for k in ARRAYS}, extras=extras,
                        joint_deflection=joint_deflection, **meta)
-
-
-def _rows(data: np.ndarray, results: Results, sep: str) -> list:
-    """Rows as exact texts (repr), joined by ``sep``; the iteration numbers of kd = 3 as
-    integers."""
-    count = results.time_label == "iteration"
-    out = []
-    for row in data.tolist():
-        first = str(int(row[0])) if count and float(row[0]).is_integer() else repr(row[0])
-        out.append(sep.join([first, *map(repr, row[1:])]))
-    return out
 
 
 def _partial_note(results: Results) -> list:
