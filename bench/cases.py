@@ -399,15 +399,16 @@ def case_9(cfg):
 # -- case 10 --------------------------------------------------------------------------------
 def case_10(cfg):
     """``dames run``'s stages on case 5's grid-frame deck (bench/files.py): read, check,
-    solve, write BK / CSV / NPZ, wall (min_s, median_s) and CPU (per, the median).  The
-    target (issue 23): reading and each writer within the solve's own time (CPU)."""
+    solve, write BK / CSV / NPZ (and all three in one call), wall (min_s, median_s) and CPU
+    (per, the median).  The target (issue 23): reading and each writer within the solve's
+    own time (CPU)."""
     sizes = [1000] if cfg.smoke else cfg.sizes.get(10, list(files.SIZES))
     out = []
     for f in sizes:
         r = files.time_stages(f, cfg.repeats)
         cpu = {s: float(np.median(v["cpu"])) for s, v in r["stages"].items()}
         for stage, v in r["stages"].items():
-            checked = stage == "read" or stage.startswith("write")
+            checked = stage == "read" or stage.startswith("write") and stage != "write all"
             out.append(row(10, "dames run's stages, grid frame", r["freedoms"], stage,
                            dict(min=min(v["wall"]), median=float(np.median(v["wall"]))),
                            per="s CPU", per_value=cpu[stage],

@@ -6,7 +6,8 @@ the ones ``dames run`` and ``dames check`` go through, in one process, each time
 alone: *read* (:func:`dames_core.io.deck.read_deck`), *check*
 (:func:`dames_core.validate.validate`), *solve* (:func:`dames_core.api.run` of the
 prepared Assembly: the analysis's own time), and *write* per results format (BK, CSV,
-NPZ).  Every stage reports wall and CPU time (``time.process_time``: this process's
+NPZ) and all three in one call, as ``dames run`` writes them (the BK and CSV files share
+their numbers' texts).  Every stage reports wall and CPU time (``time.process_time``: this process's
 user + sys): on a machine other developers load, the wall time swings while the CPU
 time says what the stage itself cost.
 
@@ -30,7 +31,7 @@ from dames_core.validate import validate
 from . import frames
 
 SIZES = (1000, 10_000, 100_000)
-STAGES = ("read", "check", "solve", "write bk", "write csv", "write npz")
+STAGES = ("read", "check", "solve", "write bk", "write csv", "write npz", "write all")
 
 
 def _timed(fn):
@@ -63,6 +64,8 @@ def time_stages(freedoms: int, repeats: int = 1, work: Path | None = None) -> di
             for fmt in ("bk", "csv", "npz"):
                 _, *t = _timed(lambda: write_results(results, tmp, "frame", (fmt,), m))
                 note(f"write {fmt}", *t)
+            _, *t = _timed(lambda: write_results(results, tmp, "frame", model=m))
+            note("write all", *t)
         out["freedoms"] = int(results.X.shape[1])
     return out
 
