@@ -319,6 +319,13 @@ def test_unicode_separators_and_comments_keep_lines_and_columns(monkeypatch):
     assert m == plain
     assert dict(m.locations.items()) == dict(in_order(text, monkeypatch).locations.items())
     assert m.locations[("element", 1, "alc")] == (3, 9)     # '1 1.0 0 0.0': the 4th token
+    # other scripts' digits are digits to the deck format (its \d), and to float()
+    text = text.replace("1\u20031.0", "1\u2003\u0661.\u0665", 1)
+    m, slow = parse_deck(text), in_order(text, monkeypatch)
+    assert m == slow and m.elements[0].cl == 1.5
+    with pytest.raises(FileFormatError) as info:         # a lone surrogate is a bad token
+        parse_deck(text.replace("2 1 0 1 1", "2 1 0 \ud800 1"))
+    assert (info.value.line, info.value.column, info.value.field) == (6, 7, "npe")
 
 
 def test_long_integers_keep_every_digit():

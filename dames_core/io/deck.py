@@ -145,7 +145,7 @@ def _tokens(numeric: str):
     try:
         buf = np.frombuffer(numeric.encode("latin-1"), np.uint8)
     except UnicodeEncodeError:
-        buf = np.frombuffer(numeric.encode("utf-32-le"), np.uint32)
+        buf = np.frombuffer(numeric.encode("utf-32-le", "surrogatepass"), np.uint32)
     sep = _SEPARATOR[buf] if buf.dtype == np.uint8 else \
         _SEPARATOR[np.minimum(buf, _SEPARATOR.size - 1)]
     first = ~sep
