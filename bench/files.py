@@ -5,11 +5,12 @@ The deck is case 5's grid frame (:mod:`bench.frames`) written to a file; the sta
 the ones ``dames run`` and ``dames check`` go through, in one process, each timed
 alone: *read* (:func:`dames_core.io.deck.read_deck`), *check*
 (:func:`dames_core.validate.validate`), *solve* (:func:`dames_core.api.run` of the
-prepared Assembly: the analysis's own time), and *write* per results format (BK, CSV,
-NPZ) and all three in one call, as ``dames run`` writes them (the BK and CSV files share
-their numbers' texts).  Every stage reports wall and CPU time (``time.process_time``: this process's
-user + sys): on a machine other developers load, the wall time swings while the CPU
-time says what the stage itself cost.
+prepared Assembly: the analysis and the results' annotation, the joint deflections),
+and *write* per results format (BK, CSV, NPZ) and all three in one call, as ``dames run``
+writes them (the BK and CSV files share their numbers' texts).  Every stage reports wall
+and CPU time (``time.process_time``: this process's user + sys): on a machine other
+developers load, the wall time swings while the CPU time says what the stage itself
+cost.
 
 ``python3 -m bench.files [FREEDOMS ...]`` prints one JSON line per size (default 10^3,
 10^4, 10^5), for a quick look without the harness.

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 import numbers
 import re
-from operator import attrgetter
 from collections.abc import Mapping
+from operator import attrgetter
 from pathlib import Path
 from typing import Iterator
 
