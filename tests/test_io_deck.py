@@ -291,14 +291,22 @@ def frame_deck(freedoms: int = 300) -> str:
     return format_deck(frames.frame_model(*frames.frame_size(freedoms)))
 
 
-@pytest.mark.parametrize("path", DECKS + [None], ids=lambda p: p.stem if p else "frame")
+#: GOOD with a variable mass (no thesis deck has one)
+WITH_MASS = GOOD.replace("2.07e8 0 1", "2.07e8 1 1").replace(
+    "2 1 0 1 1\n", "2 1 0 1 1\n2 1 1 0.5\n")
+
+
+@pytest.mark.parametrize("path", DECKS + ["frame", "variable mass"],
+                         ids=lambda p: p if isinstance(p, str) else p.stem)
 def test_the_arrays_read_what_the_numbers_one_by_one_read(path, monkeypatch):
-    text = path.read_text(encoding="latin-1") if path else frame_deck()
+    text = {"frame": frame_deck, "variable mass": lambda: WITH_MASS}[path]() \
+        if isinstance(path, str) else path.read_text(encoding="latin-1")
     fast, slow = parse_deck(text), in_order(text, monkeypatch)
     assert fast == slow
     assert dict(fast.locations.items()) == dict(slow.locations.items())
     for a, b in zip(fast.elements, slow.elements):       # ints stay ints, reals floats
         assert [type(v) for v in a.values()] == [type(v) for v in b.values()]
+    assert len(fast.variable_masses) == (path == "variable mass")
 
 
 def test_the_separators_are_the_white_space_of_str_split():
@@ -378,3 +386,16 @@ def test_the_writer_writes_a_large_deck_as_record_by_record():
     lines = format_deck(m).splitlines()
     want = [_record_line(r) for key in RECORD_LISTS for r in getattr(m, key)]
     assert [ln for ln in lines if ln in set(want)] == want
+
+
+def test_a_good_deck_is_read_at_once(monkeypatch):
+    """No good deck pays for the number-by-number reading (kept for bad ones)."""
+    from dames_core.io import deck as deck_module
+
+    def refused(*_):
+        raise AssertionError("read number by number")
+    monkeypatch.setattr(deck_module, "_lists_in_order", refused)
+    for text in [p.read_text(encoding="latin-1") for p in DECKS] + [frame_deck(), WITH_MASS]:
+        parse_deck(text)
+    with pytest.raises(AssertionError):
+        parse_deck(GOOD.replace("1.0", "x", 1))
