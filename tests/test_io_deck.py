@@ -343,9 +343,14 @@ def test_long_integers_keep_every_digit():
 
 
 @pytest.mark.parametrize("where", ["an element's cl", "a joint's path", "a path's count"])
-def test_an_error_deep_in_a_large_deck_is_placed(where):
-    """The first bad number of a large deck, found after the arrays gave up, at its line
-    and column."""
+def test_an_error_deep_in_a_large_deck_is_placed(where, monkeypatch):
+    """The first bad number of a large deck at its line and column, read number by
+    number from its record only (the records before it are good: the arrays say so)."""
+    from dames_core.io import deck as deck_module
+    read = []
+    original = deck_module._read_record
+    monkeypatch.setattr(deck_module, "_read_record",
+                        lambda nums, cls, label: read.append(label) or original(nums, cls, label))
     lines = frame_deck(3000).splitlines()
     if where == "an element's cl":
         i = len(lines) // 3                               # an element record's line
@@ -365,6 +370,7 @@ def test_an_error_deep_in_a_large_deck_is_placed(where):
                     "npe = -1 cannot be negative")
     err = deck_error("\n".join(lines) + "\n")
     assert (err.line, err.column, err.record, err.field, err.message) == want
+    assert read == ["characteristic record", want[2]]
 
 
 def test_the_writer_takes_numpy_numbers_and_integral_floats_as_before():

@@ -12,8 +12,8 @@ own ``; --- characteristic record`` header excepted), and a first comment line
 
 Every record is read and written from its class's ``SCHEMA`` (:mod:`dames_core.model`),
 a field of all the records of a kind at a time (a 10^5-freedom frame's deck holds 2
-million numbers); a deck with a number that is not one is read number by number, which
-names the first such number as the message says (line, column, record, field).  Where
+million numbers); from the first record with a number its field does not take, the deck
+is read number by number, which names that number (line, column, record, field).  Where
 each field stood goes to ``Model.locations`` (a :class:`DeckLocations`).
 
 A deck names no unit system (DAMES never converts values, the user keeps them
@@ -160,25 +160,33 @@ def _tokens(numeric: str):
 
 
 class _Irregular(Exception):
-    """The deck is not one the arrays read: the numbers are read one by one (which
-    finds and names its first error)."""
+    """The arrays do not read the deck from record ``row`` of list ``key`` (a key of
+    RECORD_LISTS, or 'estimates') on, at token ``pos``: every record before it is good,
+    and the number-by-number reading from there finds and names the first error.  Key
+    None: read the whole deck number by number."""
+
+    def __init__(self, key=None, row=0, pos=None):
+        super().__init__(key, row, pos)
+        self.key, self.row, self.pos = key, row, pos
 
 
 def _values(texts: list, plain: bool) -> np.ndarray:
-    """Every token's value, or _Irregular if one is not a finite number.
+    """Every token's value; NaN for a token that is not a finite number.
 
     ``plain``: every token is made of 0-9 + - . e E only; then float() accepts exactly
     the tokens _NUMBER does (float's grammar with these characters: no 'nan', 'inf' or
     '_'), and one call per token is all the checking.
     """
-    if not plain and not all(map(_NUMBER.fullmatch, texts)):
-        raise _Irregular
-    try:
-        values = np.fromiter(map(float, texts), np.float64, len(texts))
-    except ValueError:
-        raise _Irregular from None
-    if not np.all(np.isfinite(values)):
-        raise _Irregular
+    values = None
+    if plain:
+        try:
+            values = np.fromiter(map(float, texts), np.float64, len(texts))
+        except ValueError:   # a token that is not a number: look at each
+            pass
+    if values is None:
+        values = np.array([float(t) if _NUMBER.fullmatch(t) else math.nan for t in texts],
+                          np.float64).reshape(-1)
+    values[~np.isfinite(values)] = np.nan    # ('1e999': too large)
     return values
 
 
@@ -243,9 +251,10 @@ def parse_deck(text: str, path: str | None = None) -> Model:
 
 def _read_records(nums: _Numbers, plain: bool) -> Model:
     """The records and estimates after the characteristic record: all at once as arrays
-    (:func:`_lists_at_once`), or, in a deck the arrays do not read (a token that is not a
-    finite number, a count or an integer that is not one, too few numbers), one by one
-    (:func:`_lists_in_order`), which raises the first error where it stands."""
+    (:func:`_lists_at_once`); in a deck the arrays do not read (a token that is not a
+    finite number, a count or an integer that is not one, too few numbers) number by
+    number from the first record that is not good (:func:`_lists_in_order`), which raises
+    the first error where it stands."""
     model = Model()
     rec = "characteristic record"
     char = model.char = _read_record(nums, Characteristic, rec)
@@ -257,7 +266,11 @@ def _read_records(nums: _Numbers, plain: bool) -> Model:
     after_char = nums.pos
     try:
         kinds += _lists_at_once(nums, _values(nums.texts, plain), model)
-    except _Irregular:
+    except _Irregular as stop:
+        if stop.key is not None:
+            nums.pos = stop.pos
+            _lists_in_order(nums, model, stop)   # raises at the first error
+        # (not raised: the arrays were wrong about the deck; read it all number by number)
         nums.pos = after_char
         kinds += _lists_in_order(nums, model)
     nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
@@ -266,13 +279,21 @@ def _read_records(nums: _Numbers, plain: bool) -> Model:
     return model
 
 
-def _lists_in_order(nums: _Numbers, model: Model) -> list:
-    """The record lists and the estimates read number by number (the reference reading:
-    :func:`_lists_at_once` reads the same decks to the same model); their _Kinds."""
+def _lists_in_order(nums: _Numbers, model: Model, resume: _Irregular | None = None) -> list:
+    """The record lists and the estimates read number by number from ``nums.pos`` (the
+    reference reading: :func:`_lists_at_once` reads the same decks to the same model);
+    their _Kinds.  ``resume`` (an _Irregular): start at its record, to raise the first
+    error (the records and _Kinds so read are incomplete)."""
     char, kinds = model.char, []
-    for key, (cls, count) in RECORD_LISTS.items():
+    keys = list(RECORD_LISTS)
+    skip = 0 if resume is None else \
+        keys.index(resume.key) if resume.key in keys else len(keys)
+    for k, (key, (cls, count)) in enumerate(RECORD_LISTS.items()):
+        if k < skip:
+            continue
+        first = resume.row if resume is not None and k == skip else 0
         records, starts = [], []
-        for i in range(1, getattr(char, count) + 1):
+        for i in range(first + 1, getattr(char, count) + 1):
             starts.append(nums.pos)
             records.append(_read_record(nums, cls, f"{_LABELS[key]} {i}"))
         setattr(model, key, records)
@@ -282,24 +303,37 @@ def _lists_in_order(nums: _Numbers, model: Model) -> list:
     model.estimates = [nums.take("initial estimates", f"{ESTIMATE.name}{j}")
                        for j in range(1, char.nco - char.npc + 1)]
     kinds.append(_Kind("estimates", None, [start] if model.estimates else [], nums.pos, None))
+    if resume is not None:
+        nums.check_done(f"nel={char.nel} nl={char.nl} nj={char.nj} nvm={char.nvm} "
+                        f"npc={char.npc} nco-npc={char.nco - char.npc}")
     return kinds
 
 
 def _lists_at_once(nums: _Numbers, values: np.ndarray, model: Model) -> list:
-    """The record lists and the estimates from the tokens' ``values``, a field of all the
-    records of a kind at a time; their _Kinds.  _Irregular when a number is not what
-    its field takes or the numbers run out: :func:`_lists_in_order` then says which."""
+    """The record lists and the estimates from the tokens' ``values`` (NaN: not a finite
+    number), a field of all the records of a kind at a time; their _Kinds.  _Irregular
+    at the first record with a number that is not what its field takes, or where the
+    numbers run out: :func:`_lists_in_order` then says which."""
     char, kinds, pos, total = model.char, [], nums.pos, len(values)
     for key, (cls, count) in RECORD_LISTS.items():
         n = getattr(char, count)
-        starts, sizes, end = _layout(cls, values, pos, n)
-        columns = []       # per SCHEMA field: its values, one per record
+        starts, sizes, complete = _layout(cls, values, pos, n)
+        c = _list_at(cls)
+        fields = []        # per SCHEMA field: its tokens (a list: its entries' and their rows)
         for j, f in enumerate(cls.SCHEMA):
             if f.kind == INTS:
-                columns.append(_lists(nums, values, starts + j + 1, sizes))
+                fields.append(_entries(starts[:complete] + j + 1, sizes[:complete]))
             else:
-                at = starts + j + (sizes if j > _list_at(cls) else 0)
-                columns.append(_column(nums, values, at, f.kind))
+                fields.append((starts[:complete] + j + (sizes[:complete] if j > c else 0),
+                               None))
+        bad = [_bad_rows(values, at, INT if f.kind == INTS else f.kind, rows)
+               for f, (at, rows) in zip(cls.SCHEMA, fields)]
+        row = min([complete] + [int(b[0]) for b in bad if b.size])
+        if row < n:
+            raise _Irregular(key, row, int(starts[row]))
+        columns = [_lists(nums, values, at, sizes) if f.kind == INTS else
+                   _column(nums, values, at, f.kind)
+                   for f, (at, _) in zip(cls.SCHEMA, fields)]
         args, j = [], 0    # the dataclass's fields in order (SCHEMA flattens the tuples)
         for a in cls.ATTRIBUTES:
             width = len(a.parts) or 1
@@ -307,11 +341,12 @@ def _lists_at_once(nums: _Numbers, values: np.ndarray, model: Model) -> list:
             j += width
         setattr(model, key, list(map(cls, *args)) if n else [])
         numbers = columns[cls.FIELDS.index(cls.NUMBER)] if cls.NUMBER else None
-        kinds.append(_Kind(cls.RECORD, cls, starts, end, numbers))
+        end = int(starts[n])
+        kinds.append(_Kind(cls.RECORD, cls, starts[:n], end, numbers))
         pos = end
     m = char.nco - char.npc
-    if pos + m > total:
-        raise _Irregular
+    if pos + m > total or np.isnan(values[pos:pos + m]).any():
+        raise _Irregular("estimates", 0, pos)
     model.estimates = values[pos:pos + m].tolist()
     kinds.append(_Kind("estimates", None, [pos] if m else [], pos + m, None))
     nums.pos = pos + m
@@ -324,29 +359,49 @@ def _list_at(cls) -> int:
 
 
 def _layout(cls, values, pos: int, n: int):
-    """(starts, sizes, end) of ``n`` records of ``cls`` from token ``pos``: the token each
-    record starts at, its list's length (0 without one), the token after the last."""
+    """(starts, sizes, complete) of ``n`` records of ``cls`` from token ``pos``: the token
+    each record starts at (and the token after the last: n + 1 of them), its list's
+    length (0 without one), and how many records are laid out: n, or the first record
+    whose count is not one or that the numbers do not hold (starts are good up to it)."""
     span = len(cls.SCHEMA)     # the tokens of a record besides its list's entries
     c = _list_at(cls)
+    total = len(values)
     if c == span:              # no list: every record has the same length
-        starts = pos + span * np.arange(n, dtype=np.int64)
+        starts = pos + span * np.arange(n + 1, dtype=np.int64)
         sizes = np.zeros(n, np.int64)
-        end = pos + span * n
-    else:                      # a list: each record's count tells where the next starts
-        starts, sizes = np.empty(n, np.int64), np.empty(n, np.int64)
-        total, p = len(values), pos
-        for i in range(n):
-            if p + c >= total:
-                raise _Irregular
-            size = values[p + c]
-            if not 0 <= size <= MAX_COUNT or not size.is_integer():
-                raise _Irregular
-            starts[i], sizes[i] = p, size
-            p += span + int(size)
-        end = p
-    if end > len(values):
-        raise _Irregular
-    return starts, sizes, end
+        complete = min(n, max(total - pos, 0) // span)
+        return starts, sizes, complete
+    starts, sizes = np.empty(n + 1, np.int64), np.zeros(n, np.int64)
+    p = starts[0] = pos        # a list: each record's count tells where the next starts
+    for i in range(n):
+        size = values[p + c] if p + c < total else math.nan
+        if not 0 <= size <= MAX_COUNT or not size.is_integer() or p + span + size > total:
+            return starts, sizes, i
+        sizes[i] = size
+        p = starts[i + 1] = p + span + int(size)
+    return starts, sizes, n
+
+
+def _entries(first, sizes):
+    """(tokens, rows) of the lists' entries of records whose entries start at tokens
+    ``first``: each entry's token and its record's row."""
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    within = np.arange(bounds[-1]) - np.repeat(bounds[:-1], sizes)
+    return np.repeat(first, sizes) + within, np.repeat(np.arange(sizes.size), sizes)
+
+
+def _bad_rows(values, at, kind: str, rows=None) -> np.ndarray:
+    """The rows (ascending; ``rows``: of each token, else one a token) whose token at
+    ``at`` the field of ``kind`` does not take: not a finite number; for an integral
+    field, not an integer; for a count, beyond 0..MAX_COUNT."""
+    v = values[at]
+    bad = np.isnan(v)
+    if kind != REAL:
+        bad |= np.trunc(v) != v
+    if kind == COUNT:
+        bad |= (v < 0) | (v > MAX_COUNT)
+    found = np.flatnonzero(bad)
+    return found if rows is None else rows[found]
 
 
 #: integers below this are exact in a float, so the float's value is the token's
@@ -354,23 +409,21 @@ _EXACT_INT = 2.0 ** 53
 
 
 def _column(nums: _Numbers, values, at, kind: str) -> list:
-    """The values at tokens ``at`` as ``kind`` (Python floats or ints)."""
+    """The values at tokens ``at`` (the field takes them: :func:`_bad_rows`) as ``kind``
+    (Python floats or ints)."""
     v = values[at]
     if kind == REAL:
         return v.tolist()
-    if not np.all(np.trunc(v) == v) or kind == COUNT and not np.all((v >= 0) & (v <= MAX_COUNT)):
-        raise _Irregular
     if np.all(np.abs(v) < _EXACT_INT):
         return v.astype(np.int64).tolist()
     return [nums.value(int(k), "", "", kind) for k in at]   # long integers, every digit
 
 
-def _lists(nums: _Numbers, values, first, sizes) -> list:
-    """The lists (of integers) of records whose entries start at tokens ``first``."""
-    bounds = np.concatenate([[0], np.cumsum(sizes)])
-    within = np.arange(bounds[-1]) - np.repeat(bounds[:-1], sizes)
-    flat = _column(nums, values, np.repeat(first, sizes) + within, INT)
-    return [flat[a:b] for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist())]
+def _lists(nums: _Numbers, values, at, sizes) -> list:
+    """The lists (of integers) of the records, from their entries' tokens ``at``."""
+    bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+    flat = _column(nums, values, at, INT)
+    return [flat[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def _read_record(nums: _Numbers, cls, label: str):
