@@ -4,6 +4,7 @@ from __future__ import annotations
 import re
 import time
 
+import numpy as np
 import pytest
 
 from conftest import THESIS_DECKS
@@ -269,3 +270,138 @@ def test_crlf_bom_and_latin1_decks_read(tmp_path):
     assert_at(deck_error(text.replace("1 0 0 0\n", "1 0 0 0 \x0c\n")), 7, col,
               "primary coordinate 1", "ti")
     assert read_model(p).comments == "Pendel f\u00fcr Tests"
+
+
+# -- the numbers read at once (issue 23) ------------------------------------------------------
+
+def in_order(text: str, monkeypatch):
+    """``parse_deck`` with the arrays' reading turned off: every number one by one, as the
+    reference reading the arrays must agree with."""
+    from dames_core.io import deck as deck_module
+
+    def irregular(*_):
+        raise deck_module._Irregular
+    with monkeypatch.context() as m:
+        m.setattr(deck_module, "_values", irregular)
+        return parse_deck(text)
+
+
+def frame_deck(freedoms: int = 300) -> str:
+    from bench import frames
+    return format_deck(frames.frame_model(*frames.frame_size(freedoms)))
+
+
+#: GOOD with a variable mass (no thesis deck has one)
+WITH_MASS = GOOD.replace("2.07e8 0 1", "2.07e8 1 1").replace(
+    "2 1 0 1 1\n", "2 1 0 1 1\n2 1 1 0.5\n")
+
+
+@pytest.mark.parametrize("path", DECKS + ["frame", "variable mass"],
+                         ids=lambda p: p if isinstance(p, str) else p.stem)
+def test_the_arrays_read_what_the_numbers_one_by_one_read(path, monkeypatch):
+    text = {"frame": frame_deck, "variable mass": lambda: WITH_MASS}[path]() \
+        if isinstance(path, str) else path.read_text(encoding="latin-1")
+    fast, slow = parse_deck(text), in_order(text, monkeypatch)
+    assert fast == slow
+    assert dict(fast.locations.items()) == dict(slow.locations.items())
+    for a, b in zip(fast.elements, slow.elements):       # ints stay ints, reals floats
+        assert [type(v) for v in a.values()] == [type(v) for v in b.values()]
+    assert len(fast.variable_masses) == (path == "variable mass")
+
+
+def test_the_separators_are_the_white_space_of_str_split():
+    from dames_core.io.deck import _SEPARATOR
+    white = [c for c in range(0x110000) if chr(c).isspace()]
+    assert max(white) < _SEPARATOR.size - 1
+    assert sorted(np.flatnonzero(_SEPARATOR).tolist()) == sorted(white + [ord(",")])
+
+
+def test_unicode_separators_and_comments_keep_lines_and_columns(monkeypatch):
+    """A deck that is not Latin-1 (an em space, a comment with an arrow) reads as the
+    plain one, every token where it stands."""
+    text = GOOD.replace("; a pendulum", "; a pendulum → swings").replace(
+        "1 1.0 0 0.0", "1\u20031.0\u00a00\u30000.0")
+    m = parse_deck(text)
+    plain = parse_deck(GOOD)
+    plain.comments = m.comments
+    assert m == plain
+    assert dict(m.locations.items()) == dict(in_order(text, monkeypatch).locations.items())
+    assert m.locations[("element", 1, "alc")] == (3, 9)     # '1 1.0 0 0.0': the 4th token
+    # other scripts' digits are digits to the deck format (its \d), and to float()
+    text = text.replace("1\u20031.0", "1\u2003\u0661.\u0665", 1)
+    m, slow = parse_deck(text), in_order(text, monkeypatch)
+    assert m == slow and m.elements[0].cl == 1.5
+    with pytest.raises(FileFormatError) as info:         # a lone surrogate is a bad token
+        parse_deck(text.replace("2 1 0 1 1", "2 1 0 \ud800 1"))
+    assert (info.value.line, info.value.column, info.value.field) == (6, 7, "npe")
+
+
+def test_long_integers_keep_every_digit():
+    big = 2 ** 63 + 1                        # beyond a float's exact integers and int64
+    m = parse_deck(GOOD.replace("2 1 0 1 1", f"{big} 1 0 1 1"))
+    assert m.joints[1].jn == big and type(m.joints[1].jn) is int
+
+
+@pytest.mark.parametrize("where", ["an element's cl", "a joint's path", "a path's count"])
+def test_an_error_deep_in_a_large_deck_is_placed(where, monkeypatch):
+    """The first bad number of a large deck at its line and column, read number by
+    number from its record only (the records before it are good: the arrays say so)."""
+    from dames_core.io import deck as deck_module
+    read = []
+    original = deck_module._read_record
+    monkeypatch.setattr(deck_module, "_read_record",
+                        lambda nums, cls, label: read.append(label) or original(nums, cls, label))
+    lines = frame_deck(3000).splitlines()
+    if where == "an element's cl":
+        i = len(lines) // 3                               # an element record's line
+        ne, cl, *rest = lines[i].split()
+        lines[i] = " ".join([ne, "1.0.0", *rest])
+        want = (i + 1, len(ne) + 2, f"element {ne}", "cl", "expected a number, got '1.0.0'")
+    else:
+        i = lines.index(next(ln for ln in lines if ln.startswith("; --- joint records"))) + 40
+        jn, xma, xmoi, npe, p1 = lines[i].split()         # joint 40: 'jn xma xmoi 1 path'
+        if where == "a joint's path":
+            lines[i] = " ".join([jn, xma, xmoi, npe, "x"])
+            want = (i + 1, len(" ".join([jn, xma, xmoi, npe])) + 2, "joint 40", "p1",
+                    "expected an integer, got 'x'")
+        else:
+            lines[i] = " ".join([jn, xma, xmoi, "-1", p1])
+            want = (i + 1, len(" ".join([jn, xma, xmoi])) + 2, "joint 40", "npe",
+                    "npe = -1 cannot be negative")
+    err = deck_error("\n".join(lines) + "\n")
+    assert (err.line, err.column, err.record, err.field, err.message) == want
+    assert read == ["characteristic record", want[2]]
+
+
+def test_the_writer_takes_numpy_numbers_and_integral_floats_as_before():
+    """Numbers that are not Python's own (numpy's, 3.0 in an integral field) take the
+    writer's number-by-number check, and are written as the plain ones are."""
+    m = parse_deck(GOOD)
+    plain = format_deck(m)
+    m.elements[0].N = (np.int64(4), 5, 5.0, 1, 2, 3)
+    m.joints[1].xma = np.float64(m.joints[1].xma)
+    m.joints[1].path = [np.int32(1)]
+    assert format_deck(m) == plain
+
+
+def test_the_writer_writes_a_large_deck_as_record_by_record():
+    from bench import frames
+    from dames_core.io.deck import _record_line
+    from dames_core.model import RECORD_LISTS
+    m = frames.frame_model(*frames.frame_size(300))
+    lines = format_deck(m).splitlines()
+    want = [_record_line(r) for key in RECORD_LISTS for r in getattr(m, key)]
+    assert [ln for ln in lines if ln in set(want)] == want
+
+
+def test_a_good_deck_is_read_at_once(monkeypatch):
+    """No good deck pays for the number-by-number reading (kept for bad ones)."""
+    from dames_core.io import deck as deck_module
+
+    def refused(*_):
+        raise AssertionError("read number by number")
+    monkeypatch.setattr(deck_module, "_lists_in_order", refused)
+    for text in [p.read_text(encoding="latin-1") for p in DECKS] + [frame_deck(), WITH_MASS]:
+        parse_deck(text)
+    with pytest.raises(AssertionError):
+        parse_deck(GOOD.replace("1.0", "x", 1))
