@@ -23,27 +23,33 @@ def joint_deflection(results, assembly) -> np.ndarray:
     labels = results.extra_labels.get("X")     # the freedom of each column, when labelled
     freedoms = ([int(n) for n in labels] if labels is not None and len(labels) == X.shape[1]
                 else list(assembly.roles.active))
-    column = {f: i for i, f in enumerate(freedoms)}
+    # every elastic element end: its joint's row, its x' and y' columns of X (the extra
+    # zero column when held or primary) and its axis angle gamma
+    elastic = np.flatnonzero(~np.asarray(geom.virtual, bool))
+    els = [model.elements[i] for i in elastic.tolist()]
+    N = np.array([e.N for e in els], dtype=np.int64).reshape(-1, 6)
+    jrow = {jn: i for i, jn in enumerate(results.joint_numbers)}
+    joints = np.array([[jrow.get(int(e.nii), -1), jrow.get(int(e.nti), -1)] for e in els],
+                      dtype=np.int64).reshape(-1, 2)
+    zero = X.shape[1]
+    lookup = np.full(int(N.max(initial=0)) + 1, zero, dtype=np.int64)
+    lookup[np.array(freedoms, dtype=np.int64)] = np.arange(len(freedoms))
+    cx = lookup[np.stack([N[:, 1], N[:, 4]], axis=1)]     # (ne, 2): x' column per end
+    cy = lookup[np.stack([N[:, 2], N[:, 5]], axis=1)]
     q = results.q[rows]
-    gi, gt = geom.freedom_angles(q)                        # (K, nel) each
-    Xz = np.concatenate([X[rows], np.zeros((int(rows.sum()), 1))], axis=1)   # col -1: held
-    zero = Xz.shape[1] - 1
-    jindex = {jn: i for i, jn in enumerate(results.joint_numbers)}
-    sums = np.zeros((int(rows.sum()), nj, 2))
-    count = np.zeros(nj)
-    for ei, e in enumerate(model.elements):
-        if e.is_virtual:
-            continue
-        for jn, nx, ny, g in ((e.nii, e.N[1], e.N[2], gi[:, ei]),
-                              (e.nti, e.N[4], e.N[5], gt[:, ei])):
-            j = jindex.get(int(jn))
-            if j is None:
-                continue
-            ux = Xz[:, column.get(int(nx), zero)]
-            uy = Xz[:, column.get(int(ny), zero)]
-            sums[:, j, 0] += ux * np.cos(g) - uy * np.sin(g)
-            sums[:, j, 1] += ux * np.sin(g) + uy * np.cos(g)
-            count[j] += 1
+    gi, gt = geom.freedom_angles(q)                       # (K, nel) each
+    g = np.stack([gi[:, elastic], gt[:, elastic]], axis=2)  # (K, ne, 2)
+    Xz = np.concatenate([X[rows], np.zeros((int(rows.sum()), 1))], axis=1)
+    ux, uy = Xz[:, cx], Xz[:, cy]                         # (K, ne, 2)
+    c, s = np.cos(g), np.sin(g)
+    dx, dy = ux * c - uy * s, ux * s + uy * c
+    keep = joints.ravel() >= 0
+    at = joints.ravel()[keep]
+    K = q.shape[0]
+    sums = np.zeros((K, nj, 2))
+    for k, d in enumerate((dx, dy)):
+        np.add.at(sums[:, :, k], (slice(None), at), d.reshape(K, -1)[:, keep])
+    count = np.bincount(at, minlength=nj)
     reached = count > 0
     sums[:, reached] /= count[reached, None]
     sums[:, ~reached] = np.nan
