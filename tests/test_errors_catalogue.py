@@ -37,27 +37,7 @@ FOURBAR = json.loads((EXAMPLES / "fourbar.dames").read_text())
 CHAR_LINE = "3 0 0 4 0 0 2 8 9.81 2.1e11 0 0"
 
 
-FOURBAR_TOML = """title = "four-bar"
-[analysis]
-kind = "kinematic"
-[points]
-A = [0.0, 0.0]
-B = [0.08775825618903728, 0.04794255386042030]
-C = [0.33729, 0.29337]
-D = [0.4, 0.0]
-[ground]
-pins = ["A", "D"]
-[links.crank]
-points = ["A", "B"]
-[links.coupler]
-points = ["B", "C"]
-[links.rocker]
-points = ["D", "C"]
-[[drivers]]
-from = "A"
-to = "B"
-angle = "0.5 + 2*pi*tm"
-"""
+FOURBAR_TOML = (EXAMPLES / "fourbar.toml").read_text()   # a shipped mechanism file
 
 
 def deck(tmp, text, name="bad.dat"):
@@ -136,13 +116,14 @@ TRIGGERS = {
     "MECHANISM-UNKNOWN-NAME": lambda t: ["check", str(deck(t, FOURBAR_TOML.replace(
         'points = ["D", "C"]', 'points = ["D", "Q"]'), "bad.toml"))],
     "MECHANISM-DEGREES-OF-FREEDOM": lambda t: ["check", str(deck(t, FOURBAR_TOML.replace(
-        'points = ["B", "C"]', 'points = ["B", "E"]\n[links.coupler2]\npoints = ["E", "C"]')
+        'points = ["B", "C", "P"]', 'points = ["B", "E", "P"]\n[links.coupler2]\n'
+        'points = ["E", "C"]')
         .replace('D = [0.4, 0.0]', 'D = [0.4, 0.0]\nE = [0.2, 0.25]'), "bad.toml"))],
     "MECHANISM-DISCONNECTED": lambda t: ["check", str(deck(t, FOURBAR_TOML.replace(
         'D = [0.4, 0.0]', 'D = [0.4, 0.0]\nE = [1.0, 1.0]\nF = [1.2, 1.0]') +
         '[links.loose]\npoints = ["E", "F"]\n', "bad.toml"))],
     "MECHANISM-EXPRESSION": lambda t: ["check", str(deck(t, FOURBAR_TOML.replace(
-        '"0.5 + 2*pi*tm"', '"0.5 + 2*pi*tm + 0*angle(rod)"'), "bad.toml"))],
+        '"2*pi*tm + 0.5"', '"2*pi*tm + 0.5 + 0*angle(rod)"'), "bad.toml"))],
     "FILE-MISSING": lambda t: ["check", str(t / "missing.dat")],
     "DECK-END": lambda t: ["check", str(deck(t, PORTAL.split("2 4.0 0")[0]))],
     "DECK-NOT-A-NUMBER": lambda t: ["check", str(deck(t, char(gr="abc")))],

@@ -7,32 +7,13 @@ from dames_core import api
 from dames_gui import messages
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
 
+from conftest import EXAMPLES
+
 pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints")]
 
-FOURBAR = """
-title = "Crank-rocker four-bar"
-[analysis]
-kind = "kinematic"
-duration = 0.1
-[points]
-A = [0.0, 0.0]
-B = [0.08775825618903728, 0.479425538604203e-1]
-C = [0.33729, 0.29337]
-D = [0.4, 0.0]
-[ground]
-pins = ["A", "D"]
-[links.crank]
-points = ["A", "B"]
-[links.coupler]
-points = ["B", "C"]
-[links.rocker]
-points = ["D", "C"]
-[[drivers]]
-from = "A"
-to = "B"
-angle = "0.5 + 2*pi*tm"
-"""
+#: the shipped four-bar mechanism file, run for a tenth of a second
+FOURBAR = (EXAMPLES / "fourbar.toml").read_text().replace("duration = 1.0", "duration = 0.1")
 
 
 def test_mechanism_records_are_read_only_until_detached(main_window, tmp_path):
