@@ -118,7 +118,7 @@ def test_traces_follow_the_chosen_joints_up_to_now(sim):
         x, y = w.traces[j].getData()
         np.testing.assert_array_equal(x, results.joint_pos[:41, j, 0])
         np.testing.assert_array_equal(y, results.joint_pos[:41, j, 1])
-    assert w.trace_list.item(len(model.joints) - 1).checkState().name == "Checked"
+    assert w.trace_model.is_checked(len(model.joints) - 1)
     w.set_traces([])
     assert not w.traces
 

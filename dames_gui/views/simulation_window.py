@@ -18,7 +18,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QElapsedTimer, Qt, QTimer
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFileDialog,
-                               QHBoxLayout, QLabel, QListWidget, QListWidgetItem,
+                               QHBoxLayout, QLabel,
                                QMainWindow, QSlider, QSplitter, QToolButton, QVBoxLayout,
                                QWidget)
 
@@ -26,6 +26,7 @@ from dames_core.diagrams import StructureDiagrams, has_diagrams
 from dames_core.errors import DamesError
 
 from .. import exporting, messages
+from .check_list import CheckListModel, check_list_view
 from .mechanism_view import Configuration, MechanismView
 from .plots import colour
 from .result_series import document_assembly, joint_deflections, joint_rows
@@ -118,16 +119,13 @@ class SimulationWindow(QMainWindow):
         side = QWidget()
         col = QVBoxLayout(side)
         col.addWidget(QLabel("Trace the paths of joints:"))
-        self.trace_list = QListWidget()
         mech = self.model.mechanism
         names = (mech.joint_names if mech is not None else
                  [f"joint {j.jn}" for j in self.model.joints])
-        for name in names:
-            item = QListWidgetItem(name)
-            item.setFlags(item.flags() | Qt.ItemIsUserCheckable)
-            item.setCheckState(Qt.Unchecked)
-            self.trace_list.addItem(item)
-        self.trace_list.itemChanged.connect(self._traces_ticked)
+        self.trace_model = CheckListModel(self)      # one row a joint, any number of them
+        self.trace_model.set_items(names)
+        self.trace_list = check_list_view(self.trace_model)
+        self.trace_model.checked_changed.connect(self._traces_ticked)
         col.addWidget(self.trace_list, 1)
         self.deflection_box = QCheckBox("Show elastic deflections, scale")
         self.scale_box = QDoubleSpinBox(decimals=2, minimum=0.01, maximum=1e12,
@@ -338,15 +336,11 @@ class SimulationWindow(QMainWindow):
             curve.setZValue(-1)
             self.view.addItem(curve)
             self.traces[j] = curve
-        self.trace_list.blockSignals(True)
-        for k in range(self.trace_list.count()):
-            self.trace_list.item(k).setCheckState(Qt.Checked if k in wanted else Qt.Unchecked)
-        self.trace_list.blockSignals(False)
+        self.trace_model.set_checked(wanted)       # (no signal)
         self.set_frame(self.frame)
 
-    def _traces_ticked(self, _item):
-        self.set_traces([self.model.joints[k].jn for k in range(self.trace_list.count())
-                         if self.trace_list.item(k).checkState() == Qt.Checked])
+    def _traces_ticked(self, rows):
+        self.set_traces([self.model.joints[k].jn for k in rows])
 
     # -- export ----------------------------------------------------------------------------------
     def export_stride(self) -> int:
