@@ -804,7 +804,7 @@ def _restrained_number(model, roles, grouped, r):
     R, R2 = roles.restrained, int(number[heads[-2]])
     ntf, n_primary = model.char.ntf, len(roles.primary)
     # roles.joints_of(R2) from R2's run of the grouped table (joints_of would build the
-    # use lists of every freedom: 0.7 s for a 10^5-freedom frame)
+    # use lists of every freedom, linear in the model for one number)
     joints = sorted(set(roles.table.joint[order[heads[-2]:heads[-1]]].tolist()))
     if len(joints) > 1:
         why = (f"it is used at joints {_listing(joints)}, but a freedom of the stiffness "

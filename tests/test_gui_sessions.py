@@ -20,7 +20,7 @@ pytestmark = [pytest.mark.qt_log_level_fail("WARNING"),
               pytest.mark.qt_log_ignore("propagateSizeHints", "raise")]
 
 EX5 = EXAMPLES / "ex5-3r-robot.dames"
-RUNS = 6     # each builds two windows (about 0.3 s): enough to see a count that grows
+RUNS = 6     # each builds two windows: enough to see a count that grows
 
 
 def _open_ex5(win, steps=6):

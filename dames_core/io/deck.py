@@ -124,8 +124,8 @@ class _Numbers:
 
 
 # -- the numeric part at once -------------------------------------------------------------
-# A deck's numbers are read as arrays (issue 23: a 10^5-freedom frame's 2 million numbers
-# took 8.5 s one by one).  The separators are what str.split() and the regex \s take for
+# A deck's numbers are read as arrays, not one by one (a frame's millions of numbers;
+# docs/performance.md, "Issue 23").  The separators are what str.split() and the regex \s take for
 # white space (one definition: Py_UNICODE_ISSPACE) and the comma.
 _WHITE = (0x9, 0xA, 0xB, 0xC, 0xD, 0x1C, 0x1D, 0x1E, 0x1F, 0x20, 0x85, 0xA0, 0x1680,
           *range(0x2000, 0x200B), 0x2028, 0x2029, 0x202F, 0x205F, 0x3000)

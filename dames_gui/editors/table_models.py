@@ -15,7 +15,7 @@ WARNING_COLOUR = QColor(255, 240, 200)
 
 # the roles and flags by their full names, looked up once: ``data`` runs for every cell
 # a view measures or paints (10^5 rows: millions of calls), and PySide6 resolves a short
-# name such as ``Qt.DisplayRole`` through a compatibility lookup of about 25 us a time
+# name such as ``Qt.DisplayRole`` through a slow compatibility lookup each time
 DISPLAY, EDIT = Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.EditRole
 BACKGROUND, TOOLTIP = Qt.ItemDataRole.BackgroundRole, Qt.ItemDataRole.ToolTipRole
 ALIGNMENT = Qt.ItemDataRole.TextAlignmentRole
