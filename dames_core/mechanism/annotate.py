@@ -47,21 +47,20 @@ def driver_loads(assembly, results, drivers) -> np.ndarray:
     """(n, number of drivers): each driver's load (NaN where the run has none)."""
     n = results.n
     out = np.full((n, len(drivers)), np.nan)
-    structure = None
+    R = results.extras.get("reactions")    # none in a kinematic run: nothing to build
+    slot_group = None      # the structure's reaction group of each elastic element slot
     for c, d in enumerate(drivers):
         if d.how == "given":
             out[:, c] = _given(assembly.model, results, d.expression)
-            continue
-        if structure is None:
-            structure = assembly.structure()
-            elastic = {int(e): i for i, e in enumerate(structure.elastic)}
-        if d.how == "reaction":
-            R = results.extras.get("reactions")
+        elif d.how == "reaction":
             if R is None:
                 continue
+            if slot_group is None:
+                structure = assembly.structure()
+                row = {int(e): i for i, e in enumerate(structure.elastic)}
+                slot_group = structure.slot_group
             k, slot = d.slots[0]
-            group = structure.slot_group[elastic[k], slot]
-            out[:, c] = d.sign * R[:, group]
+            out[:, c] = d.sign * R[:, slot_group[row[k], slot]]
         else:
             Pe = results.element_loads
             out[:, c] = d.sign * sum(Pe[:, k, slot] for k, slot in d.slots)
