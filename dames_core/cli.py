@@ -79,9 +79,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="keep every N-th output step (and the last): long runs, small files")
     r.set_defaults(command=_run)
 
-    v = sub.add_parser("convert", help="convert a deck to a project or back (by extension)")
-    v.add_argument("source", help="the model to read (.dat or .dames)")
-    v.add_argument("target", help="the file to write (.dat or .dames)")
+    v = sub.add_parser("convert", help="convert between decks, projects and mechanism files "
+                                           "(by extension)")
+    v.add_argument("source", help="the model to read (.dat, .dames or .toml)")
+    v.add_argument("target", help="the file to write (.dat, .dames or .toml: a mechanism "
+                                  "file, from a mechanism description)")
     v.set_defaults(command=_convert)
     return p
 
@@ -326,9 +328,24 @@ def _convert(args) -> int:
     if Path(args.source).resolve() == Path(args.target).resolve():
         raise UsageError("the source and the target are the same file")
     model = api.load(args.source)
-    api.save(model, args.target)
+    if model_format(args.target) == "mechanism":
+        _write_mechanism(model, args.source, args.target)
+    else:
+        api.save(model, args.target)
     print(f"converted {args.source} -> {args.target}")
     return EXIT_OK
+
+
+def _write_mechanism(model, source, target) -> None:
+    """The model's mechanism description as a TOML mechanism file (atomically): a
+    deck, or a project of records only, has none to write."""
+    from .io.atomic import atomic_write_text
+    from .mechanism.write import to_toml
+    if model.mechanism is None:
+        raise UsageError(f"{source} holds records only, no mechanism description: it "
+                         f"cannot be written as a mechanism file (.toml); convert it to a "
+                         f"project (.dames) or a deck (.dat)")
+    atomic_write_text(target, to_toml(model.mechanism.data))
 
 
 def _error(message: str) -> None:
