@@ -39,7 +39,7 @@ MAX_JUMP = 0.5            # radians (or sizes) a coordinate may move in one sub-
 #: the smallest singular value (of the row- and column-equilibrated Jacobian, its
 #: largest 1) below which a stop is a toggle: at MIN_STEP from a fold it is ~1e-5
 SINGULAR = 1e-3
-NEWTON_ITERATIONS = 15    # per sub-step: a sub-step that needs more is halved
+NEWTON_ITERATIONS = 10    # per sub-step: a sub-step that needs more is halved
 
 
 @dataclass(frozen=True)
@@ -137,7 +137,8 @@ class Poser:
         self.kin = Kinematics(self.system, tolerance=s.tolerance,
                               max_iterations=NEWTON_ITERATIONS)
         self.square = self.system.m == self.M and bool(handles)
-        self._sign = self._det_sign(self._jacobian(self.q)) if self.square else 1.0
+        self._J = self._jacobian(self.q)
+        self._sign = self._det_sign(self._J) if self.square else 1.0
         self._stop = None      # (handle, direction, message) of the last stop
 
     # -- the handles --------------------------------------------------------------------------
@@ -234,6 +235,18 @@ class Poser:
     def _det_sign(J) -> float:
         return float(np.linalg.slogdet(J)[0])
 
+    def _predict(self, q, J, e, dv):
+        """The tangent predictor q + (dq/dvalue) dv from the last solved position (q
+        itself where the tangent is steep: near a toggle)."""
+        try:
+            dq = np.linalg.solve(J, e * dv)
+        except np.linalg.LinAlgError:
+            return q
+        if not np.all(np.isfinite(dq)) or \
+                float(np.max(np.abs(dq) * self._weights, initial=0.0)) > 0.5 * MAX_JUMP:
+            return q
+        return q + dq
+
     def _try(self, values, q):
         """The solved q at these handle values from q, or None (Newton failed)."""
         saved = self.rows.values
@@ -265,34 +278,62 @@ class Poser:
             return self._pose(True, "", n)
         if self._stop is not None and self._stop[:2] == (n, direction):
             return self._pose(False, self._stop[2], n)
+        q, J = self.q, self._J
+        if self._stop is not None and self._stop[0] == n:
+            # back from a stop at a fold, where both branches meet: from the last
+            # position of the way in, which is on the drawn branch
+            v, q, J = self._stop[3]
+            direction = math.copysign(1.0, value - v)
         self._stop = None
         travel = self._spec[n][0] == "travel"
         hmax = MAX_STEP_TRAVEL * self.size if travel else math.radians(MAX_STEP_DEG)
         hmin = MIN_STEP * (self.size if travel else 1.0)
         h = hmax
-        q = self.q
+        way_in = (v, q, J)    # the last position before the bisection began
+        # bisection: ``bad`` is the nearest value known to fail from ``bad_step`` away; a
+        # failure of a large step is tried again from nearer (it may have failed by
+        # its size alone), one of a small step stands
+        bad = bad_step = None
         values = self.rows.values.copy()
+        e = np.zeros(self.M)
+        e[self.system.n_loop + n] = 1.0
         while v != value:
-            step = min(h, abs(value - v))
-            trial = value if step == abs(value - v) else v + direction * step
+            if bad is None:
+                step = min(h, abs(value - v))
+                trial = value if step == abs(value - v) else v + direction * step
+            else:
+                gap = abs(bad - v)
+                if gap < hmin:
+                    break
+                if gap <= 0.5 * bad_step and bad_step >= hmax / 64:
+                    trial, step = bad, gap
+                else:
+                    step = 0.5 * gap
+                    trial = v + direction * step
             values[n] = trial
-            qn, J = self._try(values, q)
-            if qn is not None and self._det_sign(J) == self._sign and \
+            qn, Jn = self._try(values, self._predict(q, J, e, trial - v))
+            if qn is not None and self._det_sign(Jn) == self._sign and \
                     float(np.max(np.abs(qn - q) * self._weights, initial=0.0)) <= MAX_JUMP:
-                v, q = trial, qn
-                h = min(hmax, 2.0 * h)
+                v, q, J = trial, qn, Jn
+                if bad is None:
+                    way_in = (v, q, J)
+                if trial == bad:
+                    bad, h = None, step
+                elif bad is None:
+                    h = min(hmax, 2.0 * h)
                 continue
-            h = 0.5 * step
-            if h < hmin:
-                values[n] = v
-                break
-        self.q = q
+            if trial == bad:
+                bad_step = step
+            else:
+                bad, bad_step = trial, step
+        values[n] = v
+        self.q, self._J = q, J
         values[n] = v
         self.rows.values = values
         if v == value:
             return self._pose(True, "", n)
         message = self._why(n, v, value)
-        self._stop = (n, direction, message)
+        self._stop = (n, direction, message, way_in)
         return self._pose(False, message, n)
 
     def drag_point(self, name: str, x: float, y: float) -> Pose:
