@@ -20,7 +20,7 @@ import numpy as np
 
 from dames_core import api, prepare
 
-from . import chain, files, first_run, frames, peer_exudyn, peer_sympy
+from . import chain, files, first_run, frames, peer_exudyn, peer_sympy, sketch_drag
 from .timing import interleaved, measure
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -488,4 +488,4 @@ def case_10(cfg):
 
 
 CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
-         9: case_9, 10: case_10}
+         9: case_9, 10: case_10, 12: sketch_drag.case_12}

@@ -92,3 +92,28 @@ def time_frames(n_links: int, repeats: int, frames: int = 360, step_deg: float =
                 move_ms=(1e3 * min(per_frame), 1e3 * sorted(per_frame)[len(per_frame) // 2]),
                 poser_ms=1e3 * sorted(build)[len(build) // 2],
                 status_ms=1e3 * sorted(stat)[len(stat) // 2])
+
+
+FRAME_TARGET_MS = 16.0    # a drag frame: solve (and repaint, the GUI's part) at 60 Hz
+
+
+def case_12(cfg):
+    """Move mode's drag frame on the ladder (``--sizes 12=20,40``: links): ms per frame
+    of ``Poser.move`` by 1 degree over a crank turn (min_s and median_s: the frame's
+    seconds), and the status line's ms after a gesture."""
+    from .cases import row
+    sizes = [20] if cfg.smoke else cfg.sizes.get(12, [20])
+    out = []
+    for n in sizes:
+        r = time_frames(n, max(cfg.repeats, 1), frames=36 if cfg.smoke else 360)
+        lo, med = r["move_ms"]
+        out.append(row(12, "move mode: one drag frame (Poser.move by 1 deg)", r["links"],
+                       "DAMES", dict(min=lo / 1e3, median=med / 1e3), per="ms per frame",
+                       per_value=med, setting=f"{r['frames']} frames, Poser built in "
+                                              f"{r['poser_ms']:.1f} ms",
+                       accuracy=None if r["ok"] else "a frame failed",
+                       target=f"< {FRAME_TARGET_MS:g} ms", met=bool(med < FRAME_TARGET_MS)))
+        out.append(row(12, "sketch status line after a gesture", r["links"], "DAMES",
+                       dict(min=r["status_ms"] / 1e3, median=r["status_ms"] / 1e3),
+                       per="ms", per_value=r["status_ms"]))
+    return out

@@ -5,8 +5,8 @@ whether it is ready to run, and what to fix (docs/mechanism.md, "Move mode").
 on nothing, a link of one point) is a status with its problems.  The degrees of freedom
 are the builder's own count (coordinates - 2 loops, :mod:`.build`), so the line and the
 build's messages agree; the verdict follows the analysis kind as the build's checks
-do.  It costs one build of the description (a few milliseconds for 20 links, bench
-case 12): cheap enough after every gesture.
+do.  It costs one build of the description (about 5 ms for 20 links, bench case 12):
+cheap enough after every gesture.
 """
 from __future__ import annotations
 
@@ -56,18 +56,18 @@ def _status(data) -> Status:
         problems = _pairs(exc.problems)
         desc = _counting_part(data)
     dof, grounded = None, True
-    if desc is not None:
-        n_drivers = sum(1 for x in desc.drivers if x.kinematic)
-        dof, grounded, more = _count(desc)
-        if not problems:
-            problems = more
     if desc is not None and not problems:
         try:
-            build(desc)
+            dof = build(desc).mechanism.dof
         except MechanismFileError as exc:
             problems = _pairs(exc.problems)
         except DamesError as exc:        # (a code section the language refuses)
             problems = [((), str(exc))]
+    if desc is not None:
+        n_drivers = sum(1 for x in desc.drivers if x.kinematic)
+        if dof is None:
+            dof, grounded, more = _count(desc)
+            problems = problems or more
     kind = (data.get("analysis") or {}).get("kind", "kinematic") \
         if isinstance(data.get("analysis"), dict) else "kinematic"
     return Status(dof, n_drivers, not problems,
