@@ -401,7 +401,7 @@ def test_readme_line_counts_are_the_files(tmp_path):
         assert (_lines(EXAMPLES / mech, "#"), _lines(tmp_path / "deck.dat", ";")) == \
             (int(n_mech), int(n_deck)), mech
     new = re.findall(r"^\| `([\w.-]+\.toml)` \| (\d+) \| ", section, re.M)
-    assert len(new) == 4
+    assert len(new) == 5
     for mech, n in new:
         assert _lines(EXAMPLES / mech, "#") == int(n), mech
     isc = re.search(r"`inverted-slider-crank.toml` \((\d+) lines; the deck (\d+)\)",
