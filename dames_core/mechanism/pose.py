@@ -373,8 +373,10 @@ class Poser:
     def _why(self, n, v, value) -> str:
         kind, name, _, _, _ = self._spec[n]
         if kind == "angle":
-            what = f"the {name} cannot turn past {_degrees(v)}°"
-            unreachable = f"the {name} cannot reach {_degrees(value)}°"
+            # "the crank" for a word, "link L1" for a code
+            link = f"the {name}" if name.isalpha() and name.islower() else f"link {name}"
+            what = f"{link} cannot turn past {_degrees(v)}°"
+            unreachable = f"{link} cannot reach {_degrees(value)}°"
         else:
             what = f"slider {name} cannot travel past {v:.6g}"
             unreachable = f"slider {name} cannot reach {value:.6g}"
@@ -393,20 +395,34 @@ class Poser:
                    f"freedom there)"
         return f"{unreachable}: the loop {self._loop_of(name)} does not close"
 
+    def _touch(self, a, b) -> bool:
+        """Whether links a and b share a point or a slider joins them."""
+        d = self.desc
+        pa, pb = set(d.links[a].points), set(d.links[b].points)
+        return bool(pa & pb) or any((s.on == a and s.point in pb) or
+                                    (s.on == b and s.point in pa) for s in d.sliders)
+
     def _loop_of(self, name) -> str:
-        """The links of the first loop through ``name`` (a link or a slider), joined
-        by dashes."""
-        mech, links = self.model.mechanism, self.desc.links
+        """The links of the first loop through ``name`` (a link, or a slider's point:
+        the links through it), from it, joined by dashes."""
+        mech, d = self.model.mechanism, self.desc
+        mine = [name] if name in d.links else [L.name for L in d.links_at(name)]
         for lp in self.model.loops:
             bodies = []
             for e in lp.elements:
-                b = mech.element_names[abs(e) - 1].split(".")[0]
-                if b in links and b not in bodies:
-                    bodies.append(b)
-            slider_links = [L.name for L in self.desc.links_at(name)] if name not in links \
-                else [name]
-            if any(b in bodies for b in slider_links):
-                return "–".join(bodies)
+                element = mech.element_names[abs(e) - 1]
+                body = element.split(".")[0]
+                if element.endswith(".slot"):       # a slot: the slotted link's
+                    body = d.slider_at(body).on
+                if body in d.links and body not in bodies:
+                    bodies.append(body)
+            first = next((i for i, b in enumerate(bodies) if b in mine), None)
+            if first is not None:
+                ring = bodies[first:] + bodies[:first]
+                if len(ring) > 2 and not self._touch(ring[0], ring[1]) and \
+                        self._touch(ring[0], ring[-1]):
+                    ring = ring[:1] + ring[:0:-1]    # round the way the links join
+                return "–".join(ring)
         return name
 
 
