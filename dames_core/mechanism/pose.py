@@ -72,9 +72,9 @@ class _HandleRows:
     #uscons): row i is a_i . q + c_i - value_i, linear, so G = A and its derivatives
     vanish."""
 
-    def __init__(self, A, c):
+    def __init__(self, A, c, q):
         self.A, self.c = A, c
-        self.values = A @ np.zeros(A.shape[1]) + c
+        self.values = A @ q + c         # the handles' values at q
         self.ntc, self.nsc = len(A), 0
 
     def position(self, t, q, qd):
@@ -130,8 +130,7 @@ class Poser:
             self._add(handles, rows, offsets, x, i, k)
         self._spec = handles
         A = np.array(rows, float).reshape(len(rows), self.M)
-        self.rows = _HandleRows(A, np.array(offsets, float))
-        self.rows.values = A @ self.q + self.rows.c
+        self.rows = _HandleRows(A, np.array(offsets, float), self.q)
         self.system = ConstraintSystem(model, self.rows, self.geometry)
         s = model.settings
         self.kin = Kinematics(self.system, tolerance=s.tolerance,
@@ -139,7 +138,8 @@ class Poser:
         self.square = self.system.m == self.M and bool(handles)
         self._J = self._jacobian(self.q)
         self._sign = self._det_sign(self._J) if self.square else 1.0
-        self._stop = None      # (handle, direction, message) of the last stop
+        #: the last stop: (handle, direction, message, (value, q, J) of the way in)
+        self._stop = None
 
     # -- the handles --------------------------------------------------------------------------
     def _driver_on(self, k):
