@@ -77,6 +77,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--tolerance", type=float, help="Newton tolerance")
     r.add_argument("--output-every", dest="output_every", type=int, metavar="N",
                    help="keep every N-th output step (and the last): long runs, small files")
+    r.add_argument("--modes", type=int, metavar="K",
+                   help="the K lowest natural frequencies and mode shapes at every output "
+                        "step (FNAME_frequencies.csv) and the quasi-static check")
+    r.add_argument("--quasi-static-ratio", dest="quasi_static_ratio", type=float,
+                   metavar="R", help="warn when f1 is below R times the motion's highest "
+                                     "frequency (default 5)")
     r.set_defaults(command=_run)
 
     v = sub.add_parser("convert", help="convert a deck to a project or back (by extension)")
@@ -162,7 +168,8 @@ def _run(args) -> int:
         print(f"dames: {problem_line(p, args.model)}", file=sys.stderr)
     out_dir = Path(args.out) if args.out else path.parent
     options = {k: getattr(args, k) for k in ("integrator", "method", "formulation", "rtol",
-                                             "atol", "tolerance", "output_every")
+                                             "atol", "tolerance", "output_every", "modes",
+                                             "quasi_static_ratio")
                if getattr(args, k) is not None}
     bar = _ProgressBar(disabled=args.quiet)
     met = []

@@ -344,6 +344,10 @@ class Settings:
                                                        "converge")
     output_every: int = option(INT, 1, "keep every N-th output step (and the last) in the "
                                        "results: long runs in little memory")
+    modes: int = option(INT, 0, "natural frequencies and mode shapes at every output step: "
+                                "how many (0: none; issue 19)")
+    quasi_static_ratio: float = option(REAL, 5.0, "warn when the first natural frequency is "
+                                                  "below this times the motion's highest")
     gui: dict = option(OBJECT, dict, "window layout, chosen curves ...")
 
 

@@ -6,6 +6,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from .. import modes
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
@@ -76,6 +77,7 @@ class Setup:
         return Progress(step=step, total=total, time=t)
 
     def finish(self, b, message=""):
+        modes.add_to_run(self, b)     # the natural frequencies (option modes), issue 19
         b.warnings.extend(self.uc.warnings)
         return b.build(message=message, last=True)
 

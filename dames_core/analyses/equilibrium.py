@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .. import modes
+from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, EvaluationError, UsageError
 from ..geometry import dense
 from ..virtual_work import GeneralizedForces, element_hessian
@@ -137,6 +139,26 @@ class Equilibrium:
                 "asymmetry": float(np.abs(K - K.T).max(initial=0.0) / scale)}
 
 
+    def oscillations(self, pt: Point, b, k: int) -> None:
+        """The small oscillations about the equilibrium (issue 19): H v = w^2 M_red v,
+        H the reduced stiffness of :meth:`stability`, M_red = B^T Mq B; their
+        frequencies in ``info['small_oscillation_frequencies']`` (Hz, NaN: unstable)
+        and, with ``modes = k``, the first k as ``extras['frequencies']`` at the last
+        iteration."""
+        H = np.asarray(b.info["stiffness"], float).reshape(pt.B.shape[1], pt.B.shape[1])
+        eom = EquationsOfMotion(self.geom, self.forces.masses, self.forces, self.kin,
+                                self.independent)
+        M_red = pt.B.T @ eom.mass_matrix(pt.q) @ pt.B
+        f, V = modes.small_oscillations(H, M_red)
+        b.info["small_oscillation_frequencies"] = [float(x) for x in f]
+        b.info["small_oscillation_modes"] = V.tolist()
+        if k:
+            row = np.full((b.capacity, k), np.nan)
+            row[b.count + b.pending - 1, :min(k, f.size)] = f[:k]
+            b.extras["frequencies"] = row
+            b.extra_labels["frequencies"] = [f"f{j}" for j in range(1, k + 1)]
+
+
 def _newton_step(Jd, D, it):
     """Solve Jd p = -D; least squares when Jd is singular."""
     if Jd.size == 0:
@@ -233,6 +255,7 @@ def solve(assembly, opts):
                 or pt.norm == 0.0
     b.info.update({"converged": True, "iterations": it, "residual": pt.norm})
     b.info.update(eq.stability(pt))
+    eq.oscillations(pt, b, modes.requested(opts))
     if not b.info["stable"]:
         b.warnings.append("the equilibrium found is not stable: the reduced stiffness has "
                           f"eigenvalues {', '.join(f'{e:.4g}' for e in b.info['eigenvalues'])}"
