@@ -218,29 +218,56 @@ class StructureModes:
 
 
 class Continuation:
-    """Mode shapes followed from step to step: each step's modes matched to the previous
-    step's by the modal assurance criterion (MAC, the best assignment), signs by their
-    M-product with the previous shapes; the first step's ascending, each shape's
-    largest component positive."""
+    """Mode shapes followed from step to step.  Each step is given one mode more than it
+    keeps (a mode from above may cross into the K followed).  Shapes of (nearly) equal
+    frequencies span one eigenspace: they are first turned within it to the previous
+    shapes they overlap most (the orthogonal Procrustes rotation); then the previous
+    step's K modes are matched to this step's by the modal assurance criterion (MAC,
+    the best assignment) and each sign follows its M-product with the previous shape.
+    The first step keeps the K lowest, ascending, each shape's largest component
+    positive."""
 
-    def __init__(self):
+    #: frequencies within this relative distance make one eigenspace
+    CLUSTER = 1e-6
+
+    def __init__(self, k: int):
+        self.k = k
         self.prev = None
 
     def follow(self, f, U, d):
-        if self.prev is None or self.prev.shape != U.shape:
+        """(f (k',), U (k', Np)) kept of the modes found (f ascending, k + 1 of them
+        where the structure has them)."""
+        k = min(self.k, f.size)
+        P = self.prev
+        if P is None or P.shape[0] != k:
+            f, U = f[:k], U[:k]
             big = np.argmax(np.abs(U), axis=1)
             U = U * np.sign(U[np.arange(len(U)), big])[:, None]
         else:
-            P = self.prev
+            U = self._turned(f, U.copy(), d, P)
             C = P @ (d * U).T
             norm = np.outer(np.einsum("ij,j,ij->i", P, d, P), np.einsum("ij,j,ij->i", U, d, U))
-            mac = C ** 2 / np.maximum(norm, 1e-300)
-            _, col = linear_sum_assignment(-mac)
+            _, col = linear_sum_assignment(-(C ** 2 / np.maximum(norm, 1e-300)))
             f, U = f[col], U[col]
             s = np.sign(np.einsum("ij,j,ij->i", P, d, U))
             U = U * np.where(s == 0, 1.0, s)[:, None]
         self.prev = U
         return f, U
+
+    def _turned(self, f, U, d, P):
+        start = 0
+        while start < f.size:
+            end = start + 1
+            while end < f.size and f[end] - f[start] <= self.CLUSTER * max(f[start], 1e-300):
+                end += 1
+            c = end - start
+            if c > 1:
+                W = U[start:end] @ (d * P).T                     # (c, K) overlaps
+                near = np.argsort(-np.linalg.norm(W, axis=0))[:c]
+                A, _, Bt = np.linalg.svd(W[:, near])
+                U[start:end] = (A @ Bt).T @ U[start:end]
+            start = end
+        return U
 
 
 # -- along a run -------------------------------------------------------------------------------
@@ -264,13 +291,13 @@ def add_to_run(setup, b) -> None:
     keep_shapes = n * k * Np <= MAX_SHAPE_VALUES
     freqs = np.full((cap, k), np.nan)
     shapes = np.full((cap, k, Np), np.nan) if keep_shapes else None
-    cont, failed = Continuation(), None
+    cont, failed = Continuation(k), None
     for i in range(n):
         q, t = b.q[i], float(b.t[i])
         if not np.all(np.isfinite(q)):
             continue
         try:
-            f, U, d = model.at(q, k, t)
+            f, U, d = model.at(q, k + 1, t)
         except AnalysisFailure as exc:
             failed = failed or f"no natural frequencies at t = {t:g}: {exc}"
             cont.prev = None
