@@ -389,7 +389,8 @@ def motion_spectrum(t, q, names, angles):
                 source=("spectrum", names[where], 0))
 
 
-def _ordinal(k: int) -> str:
+def ordinal(k: int) -> str:
+    """'1st', '2nd', '3rd', '11th' ..."""
     suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
     return f"{k}{suffix}"
 
@@ -410,7 +411,7 @@ def quasi_static_warning(t, freqs, motion, ratio=DEFAULT_RATIO):
         return None
     kind, name, order = motion["source"]
     if kind == "crank":
-        what = f"the {name}'s speed" if order == 1 else f"the {name}'s {_ordinal(order)} harmonic"
+        what = f"the {name}'s speed" if order == 1 else f"the {name}'s {ordinal(order)} harmonic"
         excites = f"the {fm:.3g} Hz {what} excites"
     else:
         excites = f"the {fm:.3g} Hz in the motion of {name}"

@@ -56,6 +56,12 @@ _LOAD_EXTRAS = {"loads", "reactions", "driving_loads", "natural_loads", "primary
 DRIVING_EXTRAS = ("driver_loads", "driving_loads", "drives")
 
 
+#: the extras of the "Natural frequencies" presentation and the simulation window's modes
+MODE_EXTRAS = ("frequencies", "mode_shapes")
+#: the extras "Other results" leaves to their own presentations
+_NOT_OTHER = DRIVING_EXTRAS + MODE_EXTRAS
+
+
 def _driving(results) -> tuple:
     """The extras of the "Driving loads" page: a mechanism file's ``driver_loads`` (one
     per driver, named by it) when the run has them, else the motors' ``driving_loads``
@@ -135,7 +141,9 @@ def presentations(results, model) -> list[Presentation]:
                    Presentation("tables", "Tables: largest first"))
     if results.kind == "equilibrium" and results.n:
         out.append(Presentation("configurations", "Initial guess and equilibrium"))
-    if _extra_columns(results, exclude=DRIVING_EXTRAS):
+    if has(np.asarray(results.extras.get("frequencies", np.zeros(0)), dtype=float)):
+        out.append(Presentation("frequencies", "Natural frequencies"))
+    if _extra_columns(results, exclude=_NOT_OTHER):
         out.append(Presentation("extras", "Other results"))
     return out
 
@@ -193,8 +201,10 @@ def _choices(results, model, key: str, assembly=None) -> list[str]:
         return ["initial guess x", "initial guess y", "equilibrium x", "equilibrium y"]
     if key == "driving":
         return _extra_columns(results, _driving(results)).names(with_extra=False)
+    if key == "frequencies":
+        return _frequency_names(results)
     if key == "extras":
-        return _extra_columns(results, exclude=DRIVING_EXTRAS).names(with_extra=True)
+        return _extra_columns(results, exclude=_NOT_OTHER).names(with_extra=True)
     raise KeyError(key)
 
 
@@ -202,7 +212,7 @@ def default_choice(results, model, key: str, assembly=None,
                    cache: dict | None = None) -> list[int]:
     """The curves shown first: a few, so a large model still gives a readable chart."""
     n = len(choices(results, model, key, assembly, cache))
-    if key == "configurations":
+    if key in ("configurations", "frequencies"):
         return list(range(n))
     if key in ("joints", "paths"):   # the joints that move farthest, not the ground ones
         pos = results.joint_pos
@@ -261,6 +271,13 @@ def series(results, model, key: str, chosen, component: str = "axial",
                 2: results.joint_pos[-1, :, 0], 3: results.joint_pos[-1, :, 1]}
         return [Series(names[i], jn, rows[i], "joint", labelled("position", u))
                 for i in chosen]
+    if key == "frequencies":
+        f = np.asarray(results.extras["frequencies"], dtype=float)
+        lines = results.info.get("motion_frequencies", [])
+        u = labelled("frequency", "Hz")
+        return [Series(names[i], t, f[:, i] if i < f.shape[1] else
+                       np.full(results.n, float(lines[i - f.shape[1]])), tl, u)
+                for i in chosen]
     if key == "driving":
         cols = _extra_columns(results, _driving(results))
         dims = _driving_dimensions(results, model, assembly)
@@ -271,7 +288,7 @@ def series(results, model, key: str, chosen, component: str = "axial",
             out.append(Series(names[i], t, cols[i][2], tl, labelled(name, unit(units, dim))))
         return out
     if key == "extras":
-        cols = _extra_columns(results, exclude=DRIVING_EXTRAS)
+        cols = _extra_columns(results, exclude=_NOT_OTHER)
         out = []
         for i in chosen:
             name, _label, y = cols[i]
@@ -391,6 +408,21 @@ def freedom_names(roles, numbers) -> list[str]:
     kinds, joints = roles.places(numbers)
     return [f"X{n} ({k}{' at joint ' + j if j else ''})"
             for n, k, j in zip(np.asarray(numbers, dtype=int).tolist(), kinds, joints)]
+
+
+def _frequency_names(results) -> list[str]:
+    """f1..fK (the run's extras['frequencies'], continued modes), then each harmonic of
+    the motion (``info['motion_frequencies']``) as a line: "motion 2nd harmonic
+    (16 Hz)"."""
+    k = np.asarray(results.extras["frequencies"]).shape[1]
+    labels = list(results.extra_labels.get("frequencies", []))
+    names = labels if len(labels) == k else [f"f{j}" for j in range(1, k + 1)]
+    lines = results.info.get("motion_frequencies", [])
+    if len(lines) == 1:
+        return names + [f"motion ({float(lines[0]):.3g} Hz)"]
+    from dames_core.modes import ordinal
+    return names + [f"motion {ordinal(j)} harmonic ({float(h):.3g} Hz)"
+                    for j, h in enumerate(lines, start=1)]
 
 
 def _driving_dimensions(results, model, assembly=None) -> list[str]:

@@ -7,8 +7,10 @@ second), with loop, single steps and a time slider.  Traces draw the chosen join
 paths up to the current time; the view is fitted once to the whole motion.  Where
 the analysis computed elastic deflections, they can be drawn exaggerated by a scale
 factor over the rigid drawing, and the diagrams on the structure (normal force, shear,
-bending moment, the deflected shape: ``structure_view``) at the frame shown.  The
-animation exports to GIF or MP4, a frame to PNG.
+bending moment, the deflected shape: ``structure_view``) at the frame shown.  A run with
+natural frequencies (option ``modes``) can show mode k: its shape at the frame shown,
+swinging on its own timer, scaled to a tenth of the motion's size.  The animation exports
+to GIF or MP4, a frame to PNG.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QElapsedTimer, Qt, QTimer
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFileDialog,
-                               QHBoxLayout, QLabel,
+                               QHBoxLayout, QLabel, QSpinBox,
                                QMainWindow, QSlider, QSplitter, QToolButton, QVBoxLayout,
                                QWidget)
 
@@ -157,6 +159,7 @@ class SimulationWindow(QMainWindow):
         col.addWidget(self.diagrams_box)
         col.addWidget(self.diagram_kind)
         self.structure = None           # (StructureDiagrams, StructureDrawing) once shown
+        self._build_modes(col)
 
         centre = QWidget()
         lay = QVBoxLayout(centre)
@@ -173,6 +176,74 @@ class SimulationWindow(QMainWindow):
         bar.setObjectName("simulationToolbar")
         bar.addAction("Export animation...", self.export_animation_dialog)
         bar.addAction("Save frame as PNG...", self.save_frame_dialog)
+
+    # -- mode shapes (issue 19) ------------------------------------------------------------
+    def _build_modes(self, col):
+        shapes = self.results.extras.get("mode_shapes")
+        k = 0 if shapes is None else int(np.asarray(shapes).shape[1])
+        self.mode_box = QCheckBox("Show mode")
+        self.mode_number = QSpinBox(minimum=1, maximum=max(k, 1))
+        self.mode_box.setEnabled(k > 0)
+        self.mode_number.setEnabled(k > 0)
+        if not k:
+            self.mode_box.setToolTip("run with natural frequencies (the modes setting) to "
+                                     "see the mode shapes")
+        self.mode_phase = 0.0
+        self.mode_timer = QTimer(self, interval=FRAME_MS)
+        self.mode_timer.timeout.connect(self._mode_tick)
+        self._mode_cache: dict = {}
+        self.mode_box.toggled.connect(self._mode_toggled)
+        self.mode_number.valueChanged.connect(lambda _: self.set_frame(self.frame))
+        row = QHBoxLayout()
+        row.addWidget(self.mode_box)
+        row.addWidget(self.mode_number)
+        col.addLayout(row)
+
+    def _mode_toggled(self, on: bool):
+        if on:
+            self.mode_timer.start()
+        else:
+            self.mode_timer.stop()
+        self.set_frame(self.frame)
+
+    def _mode_tick(self):
+        self.mode_phase = (self.mode_phase + 2 * np.pi * FRAME_MS / 1000.0) % (2 * np.pi)
+        self.set_frame(self.frame)
+
+    def mode_translations(self, i: int, k: int) -> np.ndarray | None:
+        """(nj, 2) the joint translations of mode k (1-based) at output step i, scaled so
+        the largest is a tenth of the motion's size (None: no shape there)."""
+        key = (i, k)
+        if key not in self._mode_cache:
+            from types import SimpleNamespace
+            from dames_core.assembly import prepare
+            from dames_core.deflection import joint_deflection
+            shape = np.asarray(self.results.extras["mode_shapes"][i, k - 1], dtype=float)
+            assembly = document_assembly(self.document, self.model) or prepare(self.model)[1]
+            u = None
+            if assembly is not None and np.isfinite(shape).all():
+                r = self.results
+                one = SimpleNamespace(n=1, X=shape[None], joint_pos=r.joint_pos[i:i + 1],
+                                      q=r.q[i:i + 1], joint_numbers=r.joint_numbers,
+                                      extra_labels={"X": r.extra_labels.get("X")})
+                u = np.nan_to_num(joint_deflection(one, assembly)[0][self.order])
+                biggest = float(np.hypot(u[:, 0], u[:, 1]).max(initial=0.0))
+                extent = float(np.nanmax(np.ptp(self.pos.reshape(-1, 2), axis=0)))
+                u = u * (0.1 * extent / biggest) if biggest > 0 else u
+            self._mode_cache[key] = u
+        return self._mode_cache[key]
+
+    def mode_positions(self, i: int) -> np.ndarray | None:
+        """The joints of frame i moved by the mode shown at its phase (None: none)."""
+        if not self.mode_box.isChecked():
+            return None
+        u = self.mode_translations(i, self.mode_number.value())
+        return None if u is None else self.pos[i] + np.cos(self.mode_phase) * u
+
+    def mode_text(self, i: int) -> str:
+        k = self.mode_number.value()
+        f = np.asarray(self.results.extras["frequencies"], dtype=float)[i, k - 1]
+        return f"\nmode {k}: {f:.4g} Hz"
 
     def default_scale(self) -> float:
         """A 1-2-5 scale that shows the largest deflection as a tenth of the motion's size."""
@@ -206,13 +277,16 @@ class SimulationWindow(QMainWindow):
         i = int(np.clip(i, 0, n - 1))
         self.frame = i
         self.view.set_positions(self.pos[i])
-        self.view.set_overlay(self.deflected_positions(i))
+        moded = self.mode_positions(i)
+        self.view.set_overlay(moded if moded is not None else self.deflected_positions(i))
         self._draw_diagrams(i)
         for j, curve in self.traces.items():
             curve.setData(self.pos[: i + 1, j, 0], self.pos[: i + 1, j, 1])
         text = self.time_text_of(i)
         self.time_label.setText(text)
-        if self.deflected_positions(i) is not None:   # exported frames say it too
+        if moded is not None:
+            text += self.mode_text(i)
+        elif self.deflected_positions(i) is not None:   # exported frames say it too
             text += f"\ndeflections x {self.scale_box.value():g}"
         self.time_text.setText(text)
         if self.slider.value() != i:
@@ -427,6 +501,7 @@ class SimulationWindow(QMainWindow):
 
     def closeEvent(self, event):
         self.timer.stop()
+        self.mode_timer.stop()
         super().closeEvent(event)
 
 
