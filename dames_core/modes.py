@@ -49,6 +49,9 @@ MOVES = 1e-6
 STEADY = 1e-6
 #: mode shapes along a run are kept up to this many numbers (n * K * Np)
 MAX_SHAPE_VALUES = 5 * 10**7
+#: the Lanczos iteration's relative accuracy of the eigenvalues (the shapes' residuals
+#: |K u - w^2 M u| / |K u| come out near 1e-10 on a 10^4-freedom frame)
+EIGSH_TOL = 1e-10
 #: the default ratio f1 / (highest motion frequency) below which the check warns
 DEFAULT_RATIO = 5.0
 
@@ -113,9 +116,17 @@ def eigenpairs(K, M, k, sparse=False, singular=None):
 
 
 def _shift_invert(K, d, k, singular):
+    K = sp.csc_array(K)
     try:
-        w2, V = spla.eigsh(sp.csc_array(K), k=k, M=sp.diags_array(d).tocsc(), sigma=0.0,
-                           which="LM")
+        # K^-1 by SuperLU in its symmetric mode (a symmetric ordering, diagonal pivots:
+        # K is positive definite unless a mechanism, which fails here or shows as a
+        # rigid-body mode); about half the time of eigsh's own general LU
+        lu = spla.splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+        op = spla.LinearOperator(K.shape, matvec=lambda x: lu.solve(np.asarray(x, float)),
+                                 dtype=float)
+        w2, V = spla.eigsh(K, k=k, M=sp.diags_array(d).tocsc(), sigma=0.0, which="LM",
+                           OPinv=op, tol=EIGSH_TOL)
     except RuntimeError:   # splu: K is exactly singular
         if singular is not None:
             singular()
@@ -135,9 +146,9 @@ def _dense(K, M, massive, k, singular):
     diagonal = M.ndim == 1
     Kmm = K[np.ix_(m, m)]
     if s.size:
-        try:
-            X = sla.solve(K[np.ix_(s, s)], K[np.ix_(s, m)], assume_a="sym")
-        except (np.linalg.LinAlgError, ValueError):
+        try:        # (numpy's solvers: scipy's wrappers cost more than a small solve)
+            X = np.linalg.solve(K[np.ix_(s, s)], K[np.ix_(s, m)])
+        except np.linalg.LinAlgError:
             X = None
         if X is None or not np.all(np.isfinite(X)):
             if singular is not None:
@@ -150,8 +161,8 @@ def _dense(K, M, massive, k, singular):
     Kr = 0.5 * (Kr + Kr.T)
     if diagonal:    # M_mm diagonal: the standard problem of D^-1/2 K_r D^-1/2
         r = 1.0 / np.sqrt(M[m])
-        w2, V = sla.eigh(r[:, None] * Kr * r, subset_by_index=[0, k - 1])
-        Um = r[:, None] * V
+        w2, V = np.linalg.eigh(r[:, None] * Kr * r)
+        w2, Um = w2[:k], r[:, None] * V[:, :k]
     else:
         Mmm = M[np.ix_(m, m)]
         w2, Um = sla.eigh(Kr, 0.5 * (Mmm + Mmm.T), subset_by_index=[0, k - 1])
