@@ -217,3 +217,32 @@ def test_cli_modes_option(tmp_path):
     assert cli.main(["run", str(tmp_path / "beam.dames"), "--modes", "2", "--format", "csv",
                      "--quiet"]) == 0
     assert (tmp_path / "beam_frequencies.csv").exists()
+
+
+def test_sparse_shift_invert_agrees_with_the_dense_condensation():
+    """Above 200 freedoms K is sparse and the shift-invert Lanczos iteration (the massless
+    rotations condensed implicitly) gives the dense Guyan condensation's modes."""
+    from assemblies import assembly_of
+    from dames_core.modes import StructureModes
+    asm = assembly_of(simply_supported(80))
+    st = asm.structure()
+    assert st.sparse
+    modes = StructureModes(st, asm.masses())
+    f, U, d = modes.at(np.zeros(0), 4)
+    K = st.stiffness(st.element_matrices(np.zeros(0))[0]).toarray()
+    w2, V = eigenpairs(K, d, 4)
+    np.testing.assert_allclose(f, np.sqrt(w2) / (2 * np.pi), rtol=1e-9)
+    for u, v in zip(U, V):
+        assert abs(u @ (d * v)) == pytest.approx(1.0, abs=1e-8)   # the same shape
+
+
+def test_a_mechanism_gets_the_static_solves_diagnosis():
+    """A beam on a pin alone turns freely: no frequencies, the structure's own message."""
+    model = static(beam_model(n=2, base="pinned"))
+    model.joints[-1].xma = 1.0
+    from assemblies import assembly_of
+    from dames_core.errors import AnalysisFailure
+    from dames_core.modes import StructureModes
+    asm = assembly_of(model)
+    with pytest.raises(AnalysisFailure, match="not restrained: the structure is a mechanism"):
+        StructureModes(asm.structure(), asm.masses()).at(np.zeros(0), 2)
