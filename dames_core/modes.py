@@ -25,6 +25,7 @@ and mode shapes").
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import scipy.linalg as sla
@@ -422,7 +423,9 @@ def quasi_static_warning(t, freqs, motion, ratio=DEFAULT_RATIO):
         return None
     kind, name, order = motion["source"]
     if kind == "crank":
-        what = f"the {name}'s speed" if order == 1 else f"the {name}'s {ordinal(order)} harmonic"
+        if not re.fullmatch(r"phi\d+", name):     # a mechanism's link: "the crank's"
+            name = f"the {name}"
+        what = f"{name}'s speed" if order == 1 else f"{name}'s {ordinal(order)} harmonic"
         excites = f"the {fm:.3g} Hz {what} excites"
     else:
         excites = f"the {fm:.3g} Hz in the motion of {name}"

@@ -204,6 +204,8 @@ TRIGGERS = {
         t, lambda m: [setattr(e, "ami", 0.0) for e in m.elements], "portal-frame.dat"))],
     "RUN-STATE-NOT-FINITE": failing_run(lambda: _runaway_pendulum()),
     "RUN-PRIMARY-MASS": failing_run(lambda: _massless_pendulum()),
+    "RUN-QUASI-STATIC": lambda t: ["run", "--quiet", "--out", str(t), "--modes", "2",
+                                   str(model_file(t, _limp_fourbar))],
     # usage
     "USAGE-FORMAT": lambda t: ["run", str(EXAMPLES / "fourbar.dames"), "--format", "xls"],
     "USAGE-SAME-FILE": lambda t: ["convert", str(deck(t, PORTAL)), str(t / "bad.dat")],
@@ -227,6 +229,13 @@ def _loose_brace(m):
     brace.ne, brace.alc = 6, 45.0
     m.elements.append(brace)
     m.char.nel = 6
+
+
+def _limp_fourbar(m):
+    """The four-bar's links 1000 times more slender in bending, 0.5 kg at B and C."""
+    for e in m.elements[:3]:
+        e.ami *= 1e-3
+    m.joints[1].xma = m.joints[2].xma = 0.5
 
 
 def _runaway_pendulum():

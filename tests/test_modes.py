@@ -171,7 +171,8 @@ def test_quasi_static_warning_names_time_frequency_and_ratio():
     t = np.linspace(0.0, 1.0, 201)
     crank = 2 * np.pi * 8 * t
     follower = 0.2 * np.sin(crank) + 0.05 * np.sin(2 * crank)
-    motion = motion_spectrum(t, np.column_stack([crank, follower]), ["crank", "phi2"], {0})
+    motion = motion_spectrum(t, np.column_stack([crank, follower]), ["crank.angle", "phi2"],
+                             {0})
     assert motion["highest"] == pytest.approx(16.0)
     assert list(motion["harmonics"]) == [pytest.approx(8.0), pytest.approx(16.0)]
     f = np.full((201, 2), 100.0)
