@@ -28,10 +28,6 @@ import math
 import re
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.optimize import linear_sum_assignment
 
 from .errors import AnalysisFailure, UsageError
 
@@ -106,6 +102,7 @@ def eigenpairs(K, M, k, sparse=False, singular=None):
     kd = K.diagonal()
     scale = max(float(np.max(np.abs(kd[massive]) / np.where(massive, d, 1.0)[massive])),
                 1e-300)
+    import scipy.sparse as sp      # (scipy's modules: only runs that ask for modes)
     if sparse and diagonal and k < nm - 1 and nm > 1:
         w2, U = _shift_invert(K, d, k, singular)
     else:
@@ -117,6 +114,8 @@ def eigenpairs(K, M, k, sparse=False, singular=None):
 
 
 def _shift_invert(K, d, k, singular):
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
     K = sp.csc_array(K)
     try:
         # K^-1 by SuperLU in its symmetric mode (a symmetric ordering, diagonal pivots:
@@ -165,6 +164,7 @@ def _dense(K, M, massive, k, singular):
         w2, V = np.linalg.eigh(r[:, None] * Kr * r)
         w2, Um = w2[:k], r[:, None] * V[:, :k]
     else:
+        import scipy.linalg as sla
         Mmm = M[np.ix_(m, m)]
         w2, Um = sla.eigh(Kr, 0.5 * (Mmm + Mmm.T), subset_by_index=[0, k - 1])
     U = np.zeros((K.shape[0], k))
@@ -256,6 +256,7 @@ class Continuation:
             big = np.argmax(np.abs(U), axis=1)
             U = U * np.sign(U[np.arange(len(U)), big])[:, None]
         else:
+            from scipy.optimize import linear_sum_assignment   # (only a run with modes)
             U = self._turned(f, U.copy(), d, P)
             C = P @ (d * U).T
             norm = np.outer(np.einsum("ij,j,ij->i", P, d, P), np.einsum("ij,j,ij->i", U, d, U))
@@ -320,6 +321,9 @@ def add_to_run(setup, b) -> None:
             shapes[i, :f.size] = U
     if failed:
         b.warnings.append(failed)
+    if not np.isfinite(freqs[:n]).any() and not failed:
+        b.warnings.append("no natural frequencies: no freedom of the structure carries a "
+                          "mass (give the joints masses xma or moments of inertia xmoi)")
     b.extras["frequencies"] = freqs
     b.extra_labels["frequencies"] = [f"f{j}" for j in range(1, k + 1)]
     if keep_shapes:

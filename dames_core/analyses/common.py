@@ -45,6 +45,7 @@ class Setup:
         self.roles = assembly.roles
         self.system = ConstraintSystem(self.model, self.uc, self.geom)
         self.n_free = n_free   # number of elastic freedoms in X (0 for kinematics)
+        modes.requested(opts), modes.ratio_setting(opts)   # bad options: before the run
 
     def kinematics(self, unknown=None) -> Kinematics:
         return Kinematics(self.system, unknown, tolerance=self.opts.get("tolerance", 1e-10),
