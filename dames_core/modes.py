@@ -202,7 +202,8 @@ class StructureModes:
         at_t = (p >= 0) & (st.end_joint[np.maximum(p, 0), 1] == joints)
         own = np.where(at_i, st.rows[np.maximum(p, 0), 0],
                        np.where(at_t, st.rows[np.maximum(p, 0), 3], -1))
-        self.rot = np.where(own >= 0, own, rot)
+        # (held there, the inertia turns with the support: it takes no freedom)
+        self.rot = np.where(at_i | at_t, own, rot)
 
     def mass(self, q) -> np.ndarray:
         """(Np,) the diagonal of M at q (variable masses included)."""

@@ -51,6 +51,18 @@ def test_cantilever_tip_mass(n):
     assert r.extra_labels["frequencies"] == ["f1", "f2", "f3"]
 
 
+def test_cantilever_tip_inertia_turns_with_its_element():
+    """A moment of inertia J alone at the tip (it turns with the last element of its
+    path): the tip's translations are massless and condensed, and under a pure moment
+    the tip turns by M L / EI, so f = sqrt(EI / (L J)) / 2 pi."""
+    J = 0.2
+    model = static(beam_model(n=4))
+    model.joints[-1].xmoi = J
+    f = api.run(model, modes=2).extras["frequencies"][0]
+    assert f[0] == pytest.approx(math.sqrt(E * I / (L * J)) / (2 * math.pi), rel=1e-9)
+    assert np.isnan(f[1])
+
+
 # -- the simply supported beam with lumped masses ------------------------------------------------
 def simply_supported(n, rho_a=7.85):
     """Pinned at joint 1, a roller at joint n + 1; rho A L / n at every interior joint,
