@@ -176,7 +176,10 @@ def run(model: Model | Assembly, *, progress: Callable[[Progress], None] | None 
     to the end.
 
     ``progress(p)`` is called at every step; when ``cancel()`` turns true the run
-    stops and :class:`Cancelled` carries the partial results.
+    stops and :class:`Cancelled` carries the partial results.  ``options`` are the run
+    settings (:func:`options_for`), e.g. ``modes=3``: the three lowest natural
+    frequencies and mode shapes at every output step and the quasi-static check
+    (:mod:`dames_core.modes`, with ``quasi_static_ratio``).
     """
     if isinstance(model, (str, Path)):
         model = load(model)
