@@ -6,6 +6,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from .. import modes
 from ..constraints import ConstraintSystem
 from ..errors import AnalysisFailure, Cancelled, EvaluationError, ModelError, Problem, \
     UsageError
@@ -44,6 +45,7 @@ class Setup:
         self.roles = assembly.roles
         self.system = ConstraintSystem(self.model, self.uc, self.geom)
         self.n_free = n_free   # number of elastic freedoms in X (0 for kinematics)
+        modes.requested(opts), modes.ratio_setting(opts)   # bad options: before the run
 
     def kinematics(self, unknown=None) -> Kinematics:
         return Kinematics(self.system, unknown, tolerance=self.opts.get("tolerance", 1e-10),
@@ -76,6 +78,7 @@ class Setup:
         return Progress(step=step, total=total, time=t)
 
     def finish(self, b, message=""):
+        modes.add_to_run(self, b)     # the natural frequencies (option modes), issue 19
         b.warnings.extend(self.uc.warnings)
         return b.build(message=message, last=True)
 
