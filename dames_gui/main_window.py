@@ -1,5 +1,7 @@
-"""The main window: the thesis's seven-button toolbar (thesis 4.3, Figure 11.A),
-the menus, the two editors as pages, the problems panel and the run status.
+"""The main window: the thesis's seven-button toolbar (thesis 4.3, Figure 11.A) after
+the sketch, the menus, the sketch and the two editors as pages, the problems panel and
+the run status.  A mechanism (a model built from a description, or File > New) opens
+on the sketch page; a model of records on the numerical data editor.
 
 File handling lives in ``project_actions``; the editors, the run and the picture
 each have their own module; this one lays them out and wires them together.
@@ -27,11 +29,12 @@ from .guide import GuideDialog
 from .problems_panel import ProblemsPanel
 from .project_actions import ProjectActions
 from .run_worker import RunPanel, RunWorker
+from .sketch.page import SketchPage
 
 #: the toolbar's icons: package data of dames_gui (installed with it, editable or from a
 #: wheel); an installed package is a folder, so this is a plain path
 ICONS = Path(str(files("dames_gui") / "resources" / "icons"))
-DATA_PAGE, CODE_PAGE = 0, 1
+DATA_PAGE, CODE_PAGE, SKETCH_PAGE = 0, 1, 2
 
 
 def icon(name: str) -> QIcon:
@@ -72,6 +75,9 @@ class MainWindow(QMainWindow):
         self.code_editor = ExpressionEditor(self.doc)
         self.pages.addWidget(self.data_editor)
         self.pages.addWidget(self.code_editor)
+        self.sketch_page = SketchPage(self.doc)
+        self.pages.addWidget(self.sketch_page)
+        self.sketch_page.sketch.opened.connect(self._first_page)
         self.setCentralWidget(self.pages)
         self.problems = ProblemsPanel(self.doc)
         self.problems.chosen.connect(self.show_problem)
@@ -125,9 +131,14 @@ class MainWindow(QMainWindow):
                                        "read a thesis deck (.dat) into a new project")
         self.act_export = self._action("&Export deck...", p.export_dialog, None,
                                        "write the model as a deck (.dat)")
+        self.act_export_mechanism = self._action(
+            "Export &mechanism file...", p.export_mechanism_dialog, None,
+            "write the sketch's mechanism description as a mechanism file (.toml)")
         self.act_print = self._action("&Print...", p.print_picture, QKeySequence.Print,
                                       "print the picture of the mechanism")
         self.act_quit = self._action("&Quit", self.close, QKeySequence.Quit)
+        self.act_sketch = self._action("S&ketch", self.show_sketch, "Ctrl+0",
+                                       "draw, drag and move the mechanism", "sketch")
         self.act_data = self._action("&Numerical data editor", self.show_data_editor,
                                      "Ctrl+1", "edit the numerical data (thesis 4.1)", "data")
         self.act_code = self._action("&Expression editor", self.show_code_editor, "Ctrl+2",
@@ -154,7 +165,7 @@ class MainWindow(QMainWindow):
         bar = self.addToolBar("Main")
         bar.setObjectName("mainToolBar")
         bar.setToolButtonStyle(Qt.ToolButtonTextUnderIcon)
-        for a in (self.act_open, self.act_save, self.act_data, self.act_code, self.act_run,
+        for a in (self.act_open, self.act_save, self.act_sketch, self.act_data, self.act_code, self.act_run,
                   self.act_results, self.act_simulation):
             bar.addAction(a)
         self.toolbar = bar
@@ -162,7 +173,10 @@ class MainWindow(QMainWindow):
     def _build_menus(self):
         mb = self.menuBar()
         f = mb.addMenu("&File")
-        f.addActions([self.act_new, self.act_open])
+        f.addActions([self.act_new])
+        self.templates_menu = f.addMenu("New from &template")
+        self.project.fill_templates(self.templates_menu)
+        f.addActions([self.act_open])
         self.examples_menu = f.addMenu("Open e&xample")
         self.project.fill_examples(self.examples_menu)
         self.recent_menu = f.addMenu("&Recent files")
@@ -171,7 +185,7 @@ class MainWindow(QMainWindow):
         f.addSeparator()
         f.addActions([self.act_save, self.act_save_as])
         f.addSeparator()
-        f.addActions([self.act_import, self.act_export])
+        f.addActions([self.act_import, self.act_export, self.act_export_mechanism])
         f.addSeparator()
         f.addActions([self.act_print])
         f.addSeparator()
@@ -179,7 +193,7 @@ class MainWindow(QMainWindow):
         e = mb.addMenu("&Edit")
         e.addActions([self.act_undo, self.act_redo])
         v = mb.addMenu("&View")
-        v.addActions([self.act_data, self.act_code])
+        v.addActions([self.act_sketch, self.act_data, self.act_code])
         v.addSeparator()
         v.addAction(self.problems_dock.toggleViewAction())
         v.addAction(self.toolbar.toggleViewAction())
@@ -191,6 +205,16 @@ class MainWindow(QMainWindow):
         h.addActions([self.act_guide, self.act_about])
 
     # -- pages ---------------------------------------------------------------------
+    def show_sketch(self):
+        self.pages.setCurrentIndex(SKETCH_PAGE)
+
+    def _first_page(self):
+        """Another model: a mechanism opens on the sketch, records on the data editor."""
+        if self.sketch_page.sketch.is_mechanism:
+            self.show_sketch()
+        elif self.pages.currentIndex() == SKETCH_PAGE:
+            self.show_data_editor()
+
     def show_data_editor(self):
         self.pages.setCurrentIndex(DATA_PAGE)
 
@@ -199,7 +223,9 @@ class MainWindow(QMainWindow):
 
     def show_page(self, key: str):
         """A records.KINDS key opens that table page; 'code:<section>' a code section."""
-        if key.startswith("code:"):
+        if key == "sketch":
+            self.show_sketch()
+        elif key.startswith("code:"):
             self.show_code_editor()
             self.code_editor.show_section(key[5:])
         elif key in rk.KIND:

@@ -22,6 +22,7 @@ EXAMPLES = Path(str(files("dames_core") / "examples"))
 PROJECT_FILTER = ("DAMES projects (*.dames);;Mechanism files (*.toml);;Decks (*.dat);;"
                   "All files (*)")
 DECK_FILTER = "Decks (*.dat);;All files (*)"
+MECHANISM_FILTER = "Mechanism files (*.toml);;All files (*)"
 MAX_RECENT = 10
 RECENT_KEY = "recentFiles"
 
@@ -30,6 +31,15 @@ def shipped_examples() -> list[Path]:
     """The *.dames, *.dat and *.toml files shipped in the dames_core package."""
     return sorted(list(EXAMPLES.glob("*.dames")) + list(EXAMPLES.glob("*.dat"))
                   + list(EXAMPLES.glob("*.toml")))
+
+
+def mechanism_templates() -> dict:
+    """Template name -> its mechanism file (the core's list; none in a core without)."""
+    try:
+        from dames_core.mechanism.templates import templates
+    except ImportError:
+        return {}
+    return dict(templates())
 
 
 def recent_files() -> list[str]:
@@ -126,6 +136,40 @@ class ProjectActions:
         self.window.code_editor.commit_all()
         return self._attempt("Cannot export the deck", lambda: self.doc.export_deck(path))
 
+    def new_from_template(self, path) -> bool:
+        """A new, untitled mechanism drawn as the template file ``path`` is: saving it
+        asks for a name (the template is not overwritten)."""
+        if not self.open_path(path):
+            return False
+        self.doc.model.source = None
+        self.doc.state_changed.emit()
+        self.window.notify(f"new mechanism from the template {Path(path).stem}")
+        return True
+
+    def export_mechanism_dialog(self):
+        start = str((self.doc.path or Path(self._folder()) / "untitled").with_suffix(".toml"))
+        path, _ = QFileDialog.getSaveFileName(self.window, "Export the mechanism file", start,
+                                              MECHANISM_FILTER)
+        if path:
+            self.export_mechanism_to(path)
+
+    def export_mechanism_to(self, path) -> bool:
+        """Write the sketch's description as a mechanism file (TOML)."""
+        data = self.window.sketch_page.sketch.data
+        if data is None:
+            messages.show_error(self.window, "Cannot export the mechanism file", DamesError(
+                "this model is records (a deck or a detached mechanism), not a mechanism "
+                "description: export it as a deck"))
+            return False
+
+        def write():
+            from dames_core.mechanism.write import to_toml
+            Path(path).write_text(to_toml(data), encoding="utf-8")
+        if not self._attempt("Cannot export the mechanism file", write):
+            return False
+        self.window.notify(f"exported {Path(path).name}")
+        return True
+
     def _attempt(self, title: str, action) -> bool:
         """Run a file action; a failure is a message that says what and where."""
         try:
@@ -147,6 +191,13 @@ class ProjectActions:
             menu.addAction(path.name, lambda p=path: self.open_path(p))
         if not examples:
             menu.addAction("(no examples installed)").setEnabled(False)
+
+    def fill_templates(self, menu):
+        menu.clear()
+        for name, path in mechanism_templates().items():
+            menu.addAction(name, lambda p=path: self.new_from_template(p))
+        if menu.isEmpty():
+            menu.addAction("(no templates installed)").setEnabled(False)
 
     def fill_recent(self, menu):
         menu.clear()

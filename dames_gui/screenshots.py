@@ -1,8 +1,11 @@
 """PNG pictures of every window and page, for the docs and for headless checks."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
+from PySide6.QtCore import Qt
+from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
 from . import records as rk
@@ -29,7 +32,7 @@ def save_screenshots(window, folder, *, expression_section: str | None = None) -
     window.resize(1280, 800)
     window.show()
     window.data_editor.redraw()
-    shots = []
+    shots = save_sketch_screenshots(window, folder)
     window.show_page("char")
     shots.append(grab(window, folder / "main-window.png"))
     for kind in rk.KINDS:
@@ -49,6 +52,47 @@ def save_screenshots(window, folder, *, expression_section: str | None = None) -
             child.resize(1100, 750)
             shots.append(grab(child, folder / f"{name}.png"))
             shots.extend(child.save_screenshots(folder))   # every presentation
+    return shots
+
+
+def save_sketch_screenshots(window, folder) -> list[Path]:
+    """For a mechanism: ``sketch.png`` (the sketch page) and ``sketch-moving.png`` (move
+    mode in the middle of a drag of its first handle, the traced paths drawn)."""
+    page = window.sketch_page
+    if not page.sketch.is_mechanism or not (page.sketch.data or {}).get("points"):
+        return []
+    folder = Path(folder)
+    window.show_sketch()
+    page.set_tool("select")
+    _settle()
+    page.canvas.fit_all()
+    shots = [grab(window, folder / "sketch.png")]
+    poser = page.poser()
+    handle = poser.drivers[0] if poser is not None and poser.drivers else None
+    if handle is None:
+        return shots
+    page.set_tool("move")
+    canvas = page.canvas
+    pts = poser.points()
+    name = next((p for p in handle.points if p != handle.pivot), handle.points[0])
+    x0, y0 = pts[name]
+    if handle.kind == "angle":     # round the pivot, most of a turn
+        px, py = pts[handle.pivot]
+        r, a0 = math.hypot(x0 - px, y0 - py), math.atan2(y0 - py, x0 - px)
+        path = [(px + r * math.cos(a0 + k * math.radians(10)),
+                 py + r * math.sin(a0 + k * math.radians(10))) for k in range(1, 25)]
+    else:                          # along the slot, a fifth of the drawing
+        ex, ey = poser._slot_direction(name)
+        step = 0.2 * poser.size / 12
+        path = [(x0 + k * step * ex, y0 + k * step * ey) for k in range(1, 13)]
+    viewport = canvas.viewport()
+    QTest.mousePress(viewport, Qt.LeftButton, Qt.NoModifier, canvas.to_pixel(x0, y0))
+    for x, y in path:
+        QTest.mouseMove(viewport, canvas.to_pixel(x, y))
+    shots.append(grab(window, folder / "sketch-moving.png"))
+    x, y = path[-1]
+    QTest.mouseRelease(viewport, Qt.LeftButton, Qt.NoModifier, canvas.to_pixel(x, y))
+    page.set_tool("select")
     return shots
 
 

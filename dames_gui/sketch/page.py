@@ -165,7 +165,9 @@ class SketchPage(QWidget):
         self.status_label.setStyleSheet("" if st.ready else "color: #b04000")
         self.problem_list.clear()
         for path, msg in st.problems:
-            self.problem_list.addItem(f"{path}: {msg}" if path else msg)
+            where = path if isinstance(path, str) else ".".join(
+                f"[{p}]" if isinstance(p, int) else str(p) for p in path).replace(".[", "[")
+            self.problem_list.addItem(f"{where}: {msg}" if where else msg)
 
     def menu_at(self, x: float, y: float):
         return tl.context_menu(self, self.canvas, (x, y))

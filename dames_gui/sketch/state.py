@@ -69,6 +69,7 @@ class Sketch(QObject):
 
     changed = Signal()          # data replaced (a gesture, undo, redo, another file)
     message = Signal(str)       # a gesture refused, or what it did
+    opened = Signal()           # the document is another model (not a gesture's)
 
     def __init__(self, doc, parent=None):
         super().__init__(parent)
@@ -100,6 +101,7 @@ class Sketch(QObject):
             self.data = None
         self._restatus(m if m.mechanism is not None else None, None)
         self.changed.emit()
+        self.opened.emit()
 
     def _document_changed(self, key, _row):
         # the records detached from the description: the sketch no longer draws them

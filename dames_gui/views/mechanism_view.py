@@ -2,7 +2,9 @@
 
 Elements are lines between their joints (virtual ones dashed), joints are numbered
 dots, lumped masses filled discs sized by mass, and joints that no coordinate
-moves (the fixed frame) carry a ground symbol.  ``set_model`` builds the items once;
+moves (the fixed frame) carry a ground symbol.  A model built from a mechanism
+description is drawn as the sketch draws it (:mod:`dames_gui.sketch.drawing`: plates
+filled, sliders, zigzag springs, hatched ground), at its joints' positions.  ``set_model`` builds the items once;
 ``set_positions`` only moves them, so an animation can call it every frame.
 """
 from __future__ import annotations
@@ -15,6 +17,8 @@ from PySide6.QtCore import Qt
 
 from dames_core.assembly import prepare
 from dames_core.errors import DamesError
+
+from ..sketch.drawing import GROUND_MARK, MechanismDrawing
 
 ELEMENT_PEN = pg.mkPen((30, 60, 140), width=3)
 VIRTUAL_PEN = pg.mkPen((120, 120, 120), width=1.5, style=Qt.DashLine)
@@ -154,6 +158,9 @@ class MechanismView(pg.PlotWidget):
         for item in (self.ground, self.virtual, self.real, self.hilite, self.masses,
                      self.joints, self.joint_hilite):
             self.addItem(item)
+        self.drawing = MechanismDrawing(self.plotItem, labels=False)
+        self.drawing.set_visible(False)
+        self._points_at = None   # a description's drawn points: name -> joint row
         self.labels: list[pg.TextItem] = []
         self.element_labels: list[pg.TextItem] = []
         self._selected = (None, None, ())
@@ -192,6 +199,7 @@ class MechanismView(pg.PlotWidget):
             if len(model.elements) <= LABEL_LIMIT else []
         for item in self.labels + self.element_labels:
             self.addItem(item)
+        self._described(model, names)
         self.note = config.note
         self.fixed = (config.fixed if config.fixed is not None
                       else np.array([not j.path for j in model.joints]))
@@ -205,6 +213,26 @@ class MechanismView(pg.PlotWidget):
             return
         self.set_positions(config.positions)
         self.autoRange(padding=0.15)
+
+    def _described(self, model, names) -> None:
+        """A model of a mechanism description is drawn by the sketch's drawing; the
+        records' own lines (slots, arms, the ground's virtual elements) are hidden."""
+        mech = getattr(model, "mechanism", None)
+        data = mech.data if mech is not None else None
+        if data is None or len(names) != len(model.joints):
+            self._points_at = None
+        else:
+            row = {n: i for i, n in enumerate(names)}
+            self._points_at = {n: row[n] for n in data.get("points", {}) if n in row}
+            self.drawing.set_data(data)
+        on = self._points_at is not None
+        self.drawing.set_visible(on)
+        for item in (self.real, self.virtual, self.ground, self.joints):
+            item.setVisible(not on)
+        for name, label in zip(names, self.labels):
+            label.setVisible(not on or name in self._points_at)
+        for label in self.element_labels:
+            label.setVisible(not on)
 
     def element_segments(self, positions, mask=None) -> np.ndarray:
         """(2k, 2): the ends of the elements (those of ``mask`` when given) that have
@@ -220,7 +248,7 @@ class MechanismView(pg.PlotWidget):
         self.positions = pos
         self._lines(self.real, self.element_segments(pos, ~self._is_virtual))
         self._lines(self.virtual, self.element_segments(pos, self._is_virtual))
-        if self.element_labels:
+        if self.element_labels and self._points_at is None:
             drawn = ((self._ends_at >= 0) & (self._ends_at < len(pos))).all(axis=1)
             for label, ok, (a, b) in zip(self.element_labels, drawn, self._ends_at):
                 label.setVisible(bool(ok))
@@ -237,6 +265,9 @@ class MechanismView(pg.PlotWidget):
             self.masses.setData([], [])
         for p, label in zip(pos, self.labels):
             label.setPos(*p)
+        if self._points_at is not None:
+            self.drawing.set_positions({n: (float(pos[i, 0]), float(pos[i, 1]))
+                                        for n, i in self._points_at.items() if i < len(pos)})
         self._lines(self.ground, self._ground_segments(pos))
         element, joint, several = self._selected
         self.highlight(element, joint, several)
@@ -256,11 +287,7 @@ class MechanismView(pg.PlotWidget):
         else:
             item.setData([], [])
 
-    #: the ground mark of a joint at (0, 0), in units of its size s: two legs, the
-    #: base, four hatches (pairs of points, as ``connect="pairs"`` draws them)
-    GROUND_MARK = np.array([(0, 0), (-1, -1.5), (0, 0), (1, -1.5), (-1.6, -1.5), (1.6, -1.5)]
-                           + [p for k in range(4) for p in ((-1.4 + 0.9 * k, -1.5),
-                                                            (-2.0 + 0.9 * k, -2.2))])
+    GROUND_MARK = GROUND_MARK    # (one home: the sketch's drawing)
 
     def _ground_segments(self, pos):
         """A small hatched base under every fixed joint: 4 % of the drawing, but no
