@@ -165,10 +165,16 @@ class MainWindow(QMainWindow):
         bar = self.addToolBar("Main")
         bar.setObjectName("mainToolBar")
         bar.setToolButtonStyle(Qt.ToolButtonTextUnderIcon)
-        for a in (self.act_open, self.act_save, self.act_sketch, self.act_data, self.act_code, self.act_run,
+        for a in (self.act_open, self.act_save, self.act_data, self.act_code, self.act_run,
                   self.act_results, self.act_simulation):
             bar.addAction(a)
         self.toolbar = bar
+        # the thesis's seven stay the main bar; the sketch (issue 17) has a bar of its own
+        sketch = self.addToolBar("Sketch")
+        sketch.setObjectName("sketchToolBar")
+        sketch.setToolButtonStyle(Qt.ToolButtonTextUnderIcon)
+        sketch.addAction(self.act_sketch)
+        self.sketch_toolbar = sketch
 
     def _build_menus(self):
         mb = self.menuBar()
