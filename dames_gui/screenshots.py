@@ -62,6 +62,7 @@ def save_sketch_screenshots(window, folder) -> list[Path]:
     if not page.sketch.is_mechanism or not (page.sketch.data or {}).get("points"):
         return []
     folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
     window.show_sketch()
     page.set_tool("select")
     _settle()

@@ -13,6 +13,7 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QFormLayout
 
 from dames_gui import messages
+from dames_core.mechanism.templates import explicit, templates
 from dames_gui.sketch import edits
 from dames_gui.sketch.tools import find_action
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
@@ -319,19 +320,27 @@ def test_move_mode_stops_at_a_toggle_and_says_why(main_window, tmp_path):
     assert c_.traces.getData()[0] is not None and len(c_.traces.getData()[0]) > 5
 
 
-@pytest.mark.parametrize("name", ["fourbar.toml", "slider-crank.toml"])
-def test_sketch_screenshots_of_the_mechanisms(main_window, tmp_path, name):
+@pytest.mark.parametrize("name", list(templates()))
+def test_sketch_screenshots_of_the_templates(main_window, tmp_path, name):
+    """File > New from template, then the two pictures (a structure has nothing to
+    move: the sketch only); each was looked at when this test was written."""
     from dames_gui.screenshots import save_sketch_screenshots
     from gui_support import ink
     from PySide6.QtGui import QImage
     win = main_window
-    assert win.project.open_path(EXAMPLES / name, ask=False), messages.last_error
+    action = find_action(win.templates_menu, name)
+    action.trigger()
+    assert win.pages.currentWidget() is win.sketch_page
+    assert win.doc.model.mechanism is not None and win.doc.path is None
+    assert win.sketch_page.sketch.status.ready, win.sketch_page.sketch.status
     shots = save_sketch_screenshots(win, tmp_path)
-    assert [p.name for p in shots] == ["sketch.png", "sketch-moving.png"]
+    moving = win.sketch_page.sketch.status.dof != 0
+    assert [p.name for p in shots] == ["sketch.png"] + ["sketch-moving.png"] * moving
     for p in shots:
         img = QImage(str(p))
         assert not img.isNull() and ink(img) > 0.01
-    assert win.sketch_page.sketch.data == win.doc.model.mechanism.data   # unchanged
+    # moving changed nothing (a Pyslvs expression is edited as the points it draws)
+    assert win.sketch_page.sketch.data == explicit(win.doc.model.mechanism.data)
 
 
 def test_new_is_an_empty_sketch_and_export_writes_the_description(main_window, tmp_path):

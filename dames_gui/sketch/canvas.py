@@ -154,7 +154,7 @@ class SketchCanvas(pg.PlotWidget):
                 if _inside(xy, ring):
                     return name
             else:
-                segs = [(pts[0], pts[1])]
+                segs = [(pts[0], p) for p in pts[1:]]
             for a, b in segs:
                 d = _segment_distance(xy, a, b)
                 if d <= best:

@@ -46,11 +46,15 @@ def pen(color, width=2.0, style=Qt.SolidLine) -> QPen:
 
 # -- the shapes (numpy, model units) ---------------------------------------------------
 
+#: the size of the ground marks, blocks and arrows, a share of the drawing's size
+SYMBOL_SHARE = 0.03
+
+
 def symbol_size(data) -> float:
-    """The size of the ground marks, blocks and arrows: 3 % of the drawing."""
+    """The size of the ground marks, blocks and arrows (SYMBOL_SHARE of the drawing)."""
     pts = np.array(list(data.get("points", {}).values()), dtype=float).reshape(-1, 2)
     span = float(np.ptp(pts, axis=0).max()) if len(pts) > 1 else 1.0
-    return 0.03 * (span or 1.0)
+    return SYMBOL_SHARE * (span or 1.0)
 
 
 def ground_mark(at, s) -> np.ndarray:
@@ -170,9 +174,11 @@ class MechanismDrawing:
     def set_data(self, data: dict, xy: dict | None = None) -> None:
         """Draw a description: at its drawn points unless ``xy`` gives others."""
         self.data = data
+        # a rigid link of three or more points is a plate; an elastic one is the star
+        # of beams from its first point that the build makes of it (a welded frame)
         self._plates = {n: plate_order(data["points"], L["points"])
                         for n, L in data.get("links", {}).items()
-                        if len(L.get("points", [])) >= 3
+                        if len(L.get("points", [])) >= 3 and "EA" not in L
                         and all(p in data.get("points", {}) for p in L["points"])}
         self.s = symbol_size(data)
         names = list(data.get("points", {}))
@@ -199,8 +205,9 @@ class MechanismDrawing:
                 poly = QPolygonF([QPointF(*xy[p]) for p in self._plates[name]])
                 plates.addPolygon(poly)
                 plates.closeSubpath()
-            elif len(pts) >= 2:
-                _polyline(bars, [xy[p] for p in pts[:2]])
+            else:
+                for p in pts[1:]:
+                    _polyline(bars, [xy[pts[0]], xy[p]])
         self.bars.setPath(bars)
         self.plates.setPath(plates)
         gnd = QPainterPath()
@@ -223,9 +230,11 @@ class MechanismDrawing:
                 base = np.asarray(d["points"].get(p, xy[p]), dtype=float)
                 nu = np.array([-u[1], u[0]])
                 under = base - 0.7 * s * nu          # the guide, under the block
-                _polyline(gnd, [under - 6 * s * u, under + 6 * s * u])
-                for k in range(9):     # the hatches under the guide
-                    q = under + (-5.5 + 1.3 * k) * s * u
+                half = 0.5 * s / SYMBOL_SHARE        # half the drawing's size each way
+                _polyline(gnd, [under - half * u, under + half * u])
+                k = int(half / (1.3 * s))
+                for j in range(-k, k + 1):     # the hatches under the guide
+                    q = under + 1.3 * j * s * u
                     _polyline(gnd, [q, q - 0.7 * s * u - 0.9 * s * nu])
             else:
                 at = np.asarray(xy[p], dtype=float)

@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, Signal
 
 from dames_core.errors import DamesError
 from dames_core.mechanism import MechanismFileError, model_of
+from dames_core.mechanism.templates import explicit
 from dames_core.model import Model
 
 from . import edits
@@ -93,8 +94,8 @@ class Sketch(QObject):
         if self._applying:
             return
         m = self.doc.model
-        if m.mechanism is not None:
-            self.data = copy.deepcopy(m.mechanism.data)
+        if m.mechanism is not None:   # (a Pyslvs expression drawn as its points)
+            self.data = explicit(m.mechanism.data)
         elif not m.elements and not m.joints:
             self.data = edits.empty(m.settings.units)
         else:
