@@ -120,6 +120,14 @@ class ProjectActions:
 
     def save_to(self, path: Path) -> bool:
         self.window.code_editor.commit_all()
+        sketch = self.window.sketch_page.sketch
+        if sketch.is_mechanism and sketch.build_error is not None:
+            # (a project stores a mechanism as the model built from it: an unbuilt
+            # sketch would be saved as an empty model, its drawing lost)
+            messages.show_error(self.window, "Cannot save the project", DamesError(
+                f"the sketch does not build yet ({sketch.status.text}): fix what the "
+                f"sketch lists, or keep the drawing with File > Export mechanism file"))
+            return False
         if not self._attempt("Cannot save the project", lambda: self.doc.save(path)):
             return False
         remember(self.doc.path)

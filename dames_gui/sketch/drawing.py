@@ -123,19 +123,19 @@ def _path_item(stroke: QPen, fill=None, z=0.0) -> QGraphicsPathItem:
 
 
 def _polyline(path: QPainterPath, pts) -> None:
-    pts = np.asarray(pts, dtype=float)
+    pts = np.asarray(pts, dtype=float).tolist()   # (plain floats: numpy's are slow here)
     if len(pts) < 2:
         return
-    path.moveTo(QPointF(*pts[0]))
-    for p in pts[1:]:
-        path.lineTo(QPointF(*p))
+    path.moveTo(*pts[0])
+    for x, y in pts[1:]:
+        path.lineTo(x, y)
 
 
 def _pairs(path: QPainterPath, pts) -> None:
-    pts = np.asarray(pts, dtype=float).reshape(-1, 2, 2)
-    for a, b in pts:
-        path.moveTo(QPointF(*a))
-        path.lineTo(QPointF(*b))
+    flat = np.asarray(pts, dtype=float).reshape(-1, 4).tolist()
+    for xa, ya, xb, yb in flat:
+        path.moveTo(xa, ya)
+        path.lineTo(xb, yb)
 
 
 class MechanismDrawing:
@@ -151,14 +151,20 @@ class MechanismDrawing:
         self.loads = _path_item(pen(LOAD_COLOR, 2), z=4)
         self.drivers = _path_item(pen(DRIVER_COLOR, 2.5), z=4)
         self.hilite = _path_item(pen(HIGHLIGHT_COLOR, 7), z=1.5)
+        # the free points and the fixed ones apart: one brush each, so a frame only
+        # moves them (a brush per point makes the scatter render its symbols again)
         self.points = pg.ScatterPlotItem(size=9, brush=pg.mkBrush("w"),
                                          pen=pg.mkPen((20, 20, 20), width=1.5))
         self.points.setZValue(5)
+        self.fixed_points = pg.ScatterPlotItem(size=9, brush=pg.mkBrush((90, 90, 90)),
+                                               pen=pg.mkPen((20, 20, 20), width=1.5))
+        self.fixed_points.setZValue(5)
         self.point_hilite = pg.ScatterPlotItem(size=18, brush=None,
                                                pen=pg.mkPen(HIGHLIGHT_COLOR, width=3))
         self.point_hilite.setZValue(6)
         self.items = [self.ground, self.plates, self.hilite, self.bars, self.springs,
-                      self.sliders, self.loads, self.drivers, self.points, self.point_hilite]
+                      self.sliders, self.loads, self.drivers, self.points, self.fixed_points,
+                      self.point_hilite]
         for item in self.items:
             view.addItem(item)
         self.with_labels = labels
@@ -281,11 +287,11 @@ class MechanismDrawing:
             dr.moveTo(ex, ey)
             dr.lineTo(ex + 0.7 * s * math.cos(a - 2.6), ey + 0.7 * s * math.sin(a - 2.6))
         self.drivers.setPath(dr)
-        names = [n for n in d.get("points", {}) if n in xy]
-        pos = np.array([xy[n] for n in names], dtype=float).reshape(-1, 2)
         fixed = set(g.get("pins", [])) | set(g.get("clamps", []))
-        brushes = [pg.mkBrush((90, 90, 90)) if n in fixed else pg.mkBrush("w") for n in names]
-        self.points.setData(pos=pos, brush=brushes, data=names)
+        for item, names in ((self.points, [n for n in d.get("points", {})
+                                           if n in xy and n not in fixed]),
+                            (self.fixed_points, [n for n in fixed if n in xy])):
+            item.setData(pos=np.array([xy[n] for n in names], dtype=float).reshape(-1, 2))
         for n, label in self.labels.items():
             if n in xy:
                 label.setPos(*xy[n])
