@@ -1,7 +1,8 @@
 """Case 12 on the desktop: one frame of a drag in the sketch's move mode on the 21-link
 ladder (bench/sketch_drag.py), as the user sees it: the mouse move given to the canvas
 (QTest on its viewport), ``Poser.drag_point`` solving the pose, the drawing moved, the
-traced paths extended, and the canvas repainted (``viewport().repaint()``).
+traced paths extended, and the canvas painted: the events Qt then runs (it paints what
+changed), and apart a forced repaint of the whole canvas (axes and grid too).
 
 ``QT_QPA_PLATFORM=offscreen python3 bench/sketch_canvas_frame.py``: the median and the
 worst of the frames of one turn of the crank, in milliseconds (the issue's budget is
@@ -40,17 +41,21 @@ def main(frames: int = 120) -> dict:
     (x0, y0), (px, py) = page.sketch.data["points"]["U0"], page.sketch.data["points"]["X0"]
     r, a0 = math.hypot(x0 - px, y0 - py), math.atan2(y0 - py, x0 - px)
     QTest.mousePress(vp, Qt.LeftButton, Qt.NoModifier, canvas.to_pixel(x0, y0))
-    times = []
+    times, full = [], []
     for k in range(1, frames + 1):
         a = a0 + 2 * math.pi * k / frames
         pixel = canvas.to_pixel(px + r * math.cos(a), py + r * math.sin(a))
         t = time.perf_counter()
         QTest.mouseMove(vp, pixel)
-        vp.repaint()
+        app.processEvents()
         times.append(1e3 * (time.perf_counter() - t))
+        t = time.perf_counter()
+        vp.repaint()
+        full.append(1e3 * (time.perf_counter() - t))
     QTest.mouseRelease(vp, Qt.LeftButton, Qt.NoModifier, pixel)
     out = {"links": len(page.sketch.data["links"]), "frames": frames,
            "median_ms": statistics.median(times), "worst_ms": max(times),
+           "full_repaint_median_ms": statistics.median(full),
            "stopped": page.tools["move"].stopped, "message": page.message.text()}
     return out
 

@@ -77,11 +77,11 @@ def save_sketch_screenshots(window, folder) -> list[Path]:
     pts = poser.points()
     name = next((p for p in handle.points if p != handle.pivot), handle.points[0])
     x0, y0 = pts[name]
-    if handle.kind == "angle":     # round the pivot, most of a turn
+    if handle.kind == "angle":     # round the pivot, half a turn
         px, py = pts[handle.pivot]
         r, a0 = math.hypot(x0 - px, y0 - py), math.atan2(y0 - py, x0 - px)
         path = [(px + r * math.cos(a0 + k * math.radians(10)),
-                 py + r * math.sin(a0 + k * math.radians(10))) for k in range(1, 25)]
+                 py + r * math.sin(a0 + k * math.radians(10))) for k in range(1, 19)]
     else:                          # along the slot, a fifth of the drawing
         ex, ey = poser._slot_direction(name)
         step = 0.2 * poser.size / 12
@@ -90,6 +90,7 @@ def save_sketch_screenshots(window, folder) -> list[Path]:
     QTest.mousePress(viewport, Qt.LeftButton, Qt.NoModifier, canvas.to_pixel(x0, y0))
     for x, y in path:
         QTest.mouseMove(viewport, canvas.to_pixel(x, y))
+    canvas.fit_all()           # the mechanism where the drag took it, and its paths
     shots.append(grab(window, folder / "sketch-moving.png"))
     x, y = path[-1]
     QTest.mouseRelease(viewport, Qt.LeftButton, Qt.NoModifier, canvas.to_pixel(x, y))

@@ -66,6 +66,9 @@ class SketchCanvas(pg.PlotWidget):
         self.setMouseTracking(True)
         sketch.changed.connect(self.redraw)
         self.setRange(xRange=(-1, 1), yRange=(-1, 1), padding=0)
+        # the range is the user's (pan, zoom, fit all), never the items': a moving item
+        # then does not make the view box recompute every item's bounds each frame
+        self.disableAutoRange()
         self.redraw()
 
     # -- drawing ------------------------------------------------------------------------
@@ -95,7 +98,12 @@ class SketchCanvas(pg.PlotWidget):
             self.preview.setData([a[0], b[0]], [a[1], b[1]])
 
     def fit_all(self) -> None:
+        """Show the whole drawing (as it is drawn now) and the traced paths."""
         pts = np.array(list(self.drawing.xy.values()), dtype=float).reshape(-1, 2)
+        tx, ty = self.traces.getData()
+        if tx is not None and len(tx):
+            traced = np.column_stack([tx, ty])
+            pts = np.vstack([pts, traced[np.isfinite(traced).all(axis=1)]])
         if not len(pts):
             return
         lo, hi = pts.min(axis=0), pts.max(axis=0)

@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, Qt
+from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen, QPolygonF
-from PySide6.QtWidgets import QGraphicsPathItem
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem
 
 GROUND = "ground"
 
@@ -138,6 +138,42 @@ def _pairs(path: QPainterPath, pts) -> None:
         path.lineTo(xb, yb)
 
 
+class PointLabels(QGraphicsItem):
+    """The points' names, one item painting them all in pixels beside their points
+    (a text item per point costs a transform and a bounds update each frame)."""
+
+    def __init__(self):
+        super().__init__()
+        self.xy: dict = {}
+        self._rect = QRectF()
+
+    def set_positions(self, xy: dict) -> None:
+        self.prepareGeometryChange()
+        self.xy = xy
+        if xy:
+            pts = np.array(list(xy.values()), dtype=float)
+            lo, hi = pts.min(axis=0), pts.max(axis=0)
+            pad = 0.2 * max(float((hi - lo).max()), 1e-9)   # (room for the text)
+            self._rect = QRectF(lo[0] - pad, lo[1] - pad, hi[0] - lo[0] + 2 * pad,
+                                hi[1] - lo[1] + 2 * pad)
+        else:
+            self._rect = QRectF()
+        self.update()
+
+    def boundingRect(self):
+        return self._rect
+
+    def paint(self, painter, option, widget=None):
+        to_pixels = painter.transform()
+        painter.save()
+        painter.resetTransform()
+        painter.setPen(QColor(0, 0, 0))
+        for name, (x, y) in self.xy.items():
+            p = to_pixels.map(QPointF(x, y))
+            painter.drawText(QPointF(p.x() + 6, p.y() - 6), name)
+        painter.restore()
+
+
 class MechanismDrawing:
     """The items of one drawn description in a pyqtgraph ViewBox (``view.addItem``)."""
 
@@ -168,14 +204,18 @@ class MechanismDrawing:
         for item in self.items:
             view.addItem(item)
         self.with_labels = labels
-        self.labels: dict = {}
+        self.labels = PointLabels()
+        self.labels.setZValue(7)
+        self.labels.setVisible(labels)
+        view.addItem(self.labels)
         self.data: dict = {}
         self.xy: dict = {}
         self.selected = (None, None)
 
     def set_visible(self, on: bool) -> None:
-        for item in self.items + list(self.labels.values()):
+        for item in self.items:
             item.setVisible(on)
+        self.labels.setVisible(on and self.with_labels)
 
     def set_data(self, data: dict, xy: dict | None = None) -> None:
         """Draw a description: at its drawn points unless ``xy`` gives others."""
@@ -187,16 +227,6 @@ class MechanismDrawing:
                         if len(L.get("points", [])) >= 3 and "EA" not in L
                         and all(p in data.get("points", {}) for p in L["points"])}
         self.s = symbol_size(data)
-        names = list(data.get("points", {}))
-        if self.with_labels:
-            for name in [n for n in self.labels if n not in names]:
-                self.view.removeItem(self.labels.pop(name))
-            for name in names:
-                if name not in self.labels:
-                    label = pg.TextItem(name, color=(0, 0, 0), anchor=(-0.3, 1.2))
-                    label.setZValue(7)
-                    self.labels[name] = label
-                    self.view.addItem(label)
         self.set_positions(xy if xy is not None else
                            {n: tuple(p) for n, p in data.get("points", {}).items()})
 
@@ -292,9 +322,8 @@ class MechanismDrawing:
                                            if n in xy and n not in fixed]),
                             (self.fixed_points, [n for n in fixed if n in xy])):
             item.setData(pos=np.array([xy[n] for n in names], dtype=float).reshape(-1, 2))
-        for n, label in self.labels.items():
-            if n in xy:
-                label.setPos(*xy[n])
+        if self.with_labels:
+            self.labels.set_positions({n: xy[n] for n in d.get("points", {}) if n in xy})
         self.select(*self.selected)
 
     def select(self, kind=None, key=None) -> None:
