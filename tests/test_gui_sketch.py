@@ -206,6 +206,18 @@ def test_slider_crank_with_the_slider_from_the_menu(main_window):
     assert "C x (m)" in labels and "slider angle (degrees)" in labels
     step(set_field, page, "slider angle", "10")
     assert sk.data["sliders"][0]["angle"] == 10.0
+    n = win.doc.undo_stack.count()
+    set_field(page, "slider angle", "ten")          # refused, with what and which value
+    assert win.doc.undo_stack.count() == n
+    assert page.message.text() == "slider angle: 'ten' is not a number"
+    # the units of the fields follow the project's unit system
+    page.select(None)
+    step(page.properties.editors["units"].setCurrentText, "IPS")
+    QTest.qWait(0)
+    page.select("point", "C")
+    labels = [page.properties.form.itemAt(i, QFormLayout.LabelRole).widget().text()
+              for i in range(page.properties.form.rowCount())]
+    assert "C x (in)" in labels and "slider mass (lbf·s²/in)" in labels
     # a drag of a point is one step; the lengths follow
     step(drag, page, (0.1, 0.1), (0.1, 0.15))
     assert sk.data["points"]["B"] == pytest.approx([0.1, 0.15])
@@ -241,6 +253,19 @@ def test_plate_merge_split_and_refusals(main_window):
     drag(page, (0.0, 0.0), (0.3, 0.0))            # A and B are already on L1: refused
     assert win.doc.undo_stack.count() == n
     assert page.message.text() == "link L1 already holds A and B"
+    # a lone point is a problem; the problem selects it; the Delete key's action
+    # removes it (one step)
+    page.set_tool("point")
+    step(click, page, -0.1, 0.35)
+    lone = page.selection[1]
+    page.select(None)
+    texts = [page.problem_list.item(i).text() for i in range(page.problem_list.count())]
+    assert any(t.startswith(f"points.{lone}: point {lone} is on no link") for t in texts), texts
+    page.show_problem(page.problem_list.item(next(
+        i for i, t in enumerate(texts) if t.startswith(f"points.{lone}"))))
+    assert page.selection == ("point", lone)
+    step(page.delete_selection)
+    assert lone not in sk.data["points"]
     assert sk.status.problems            # nothing is pinned: the list says so
     assert page.problem_list.count() == len(sk.status.problems)
     step.check(built=False)

@@ -10,16 +10,18 @@ API (for the main window, the screenshots and the tests):
 * ``page.select(kind, key)`` / ``page.selection``: ('point', name), ('link', name),
   ('spring', index) or None;
 * ``page.menu_at(x, y)``: the context menu at a model point (not shown);
+* ``page.delete_selection()`` (the Delete key), ``page.set_traced(name, on)``;
 * ``page.poser()``: the live kinematics of the description (``Poser``), None when the
   core has none or the description cannot move; ``page.traced`` the traced points.
 """
 from __future__ import annotations
 
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtGui import QAction, QActionGroup
-from PySide6.QtWidgets import (QHBoxLayout, QLabel, QListWidget, QSplitter, QToolBar,
-                               QVBoxLayout, QWidget)
+from PySide6.QtGui import QAction, QActionGroup, QKeySequence, QShortcut
+from PySide6.QtWidgets import (QHBoxLayout, QLabel, QListWidget, QListWidgetItem, QSplitter,
+                               QToolBar, QVBoxLayout, QWidget)
 
+from . import edits
 from . import tools as tl
 from .canvas import SketchCanvas
 from .properties import PropertiesPanel
@@ -41,6 +43,8 @@ class SketchPage(QWidget):
         self.message.setWordWrap(True)
         self.problem_list = QListWidget()
         self.problem_list.setMaximumHeight(110)
+        self.problem_list.itemActivated.connect(self.show_problem)
+        self.problem_list.itemClicked.connect(self.show_problem)
         self.selection = None
         self.traced: set = set()
         self._poser = None
@@ -83,6 +87,8 @@ class SketchPage(QWidget):
         self.sketch.changed.connect(self._changed)
         self.sketch.message.connect(self.say)
         self.canvas.context_requested.connect(self._context_menu)
+        delete = QShortcut(QKeySequence.Delete, self.canvas)
+        delete.activated.connect(self.delete_selection)
         self.set_tool("select")
         self.refresh()
 
@@ -109,11 +115,35 @@ class SketchPage(QWidget):
     def say(self, text: str) -> None:
         self.message.setText(text or "")
 
+    def set_traced(self, name: str, on: bool = True) -> None:
+        """Choose the points whose paths a move traces (a view setting: no undo step)."""
+        chosen = self.traced_points()
+        chosen = chosen | {name} if on else chosen - {name}
+        self.traced = chosen
+        self.say(f"tracing {', '.join(sorted(chosen)) or 'nothing'} in move mode")
+
+    def delete_selection(self) -> None:
+        """Delete the selected point, link or spring (one undo step)."""
+        kind, key = self.selection or (None, None)
+        change = {"point": edits.delete_point, "link": edits.delete_link}.get(kind)
+        if change is not None:
+            self.sketch.edit(f"delete {kind} {key}", change, key)
+        elif kind == "spring":
+            self.sketch.edit(f"delete spring {key + 1}", edits.delete_item, "springs", key)
+        self.select(None)
+
+    def show_problem(self, item) -> None:
+        """Select the point or link a problem's key names (``links.L2.points`` -> L2)."""
+        path = item.data(Qt.UserRole) or ()
+        data = self.sketch.data or {}
+        if len(path) >= 2 and path[0] in ("points", "links") and path[1] in data.get(path[0], {}):
+            self.select(path[0][:-1], path[1])
+
     def traced_points(self) -> set:
         """The points whose paths a move traces: those chosen, else the points on one
         link only that are not fixed (coupler and tracer points)."""
         if self.traced:
-            return set(self.traced)
+            return set(self.traced) & set(data_points(self.sketch.data))
         data = self.sketch.data or {}
         g = data.get("ground", {})
         fixed = set(g.get("pins", [])) | set(g.get("clamps", []))
@@ -167,10 +197,17 @@ class SketchPage(QWidget):
         for path, msg in st.problems:
             where = path if isinstance(path, str) else ".".join(
                 f"[{p}]" if isinstance(p, int) else str(p) for p in path).replace(".[", "[")
-            self.problem_list.addItem(f"{where}: {msg}" if where else msg)
+            item = QListWidgetItem(f"{where}: {msg}" if where else msg)
+            item.setData(Qt.UserRole, tuple(path) if not isinstance(path, str) else
+                         tuple(path.split(".")))
+            self.problem_list.addItem(item)
 
     def menu_at(self, x: float, y: float):
         return tl.context_menu(self, self.canvas, (x, y))
 
     def _context_menu(self, xy, global_pos):
         self.menu_at(*xy).popup(global_pos)
+
+
+def data_points(data) -> dict:
+    return (data or {}).get("points", {})

@@ -175,6 +175,17 @@ def fields_of(data: dict, selection) -> list:
                 k = "angle" if "angle" in dr else "torque"
                 out.append(_key(("drivers", i), k, f"driver {k}",
                                 "angle" if k == "angle" else "moment", text=True))
+                # the actuator's reference body: the ground, or a link it turns against
+                others = tuple(n for n in data.get("links", {}) if n != key)
+
+                def put_ref(d, s, i=i):
+                    if s == "ground":
+                        d["drivers"][i].pop("relative_to", None)
+                    else:
+                        d["drivers"][i]["relative_to"] = s
+                out.append(Field("driver relative to", None,
+                                 lambda d, i=i: d["drivers"][i].get("relative_to", "ground"),
+                                 put_ref, ("ground",) + others))
     elif kind == "spring" and isinstance(key, int) and key < len(data.get("springs", [])):
         out.append(_key(("springs", key), "k", "stiffness k", "stiffness"))
         out.append(_key(("springs", key), "c", "damping c", "damping", optional=True))

@@ -332,6 +332,9 @@ def context_menu(page, canvas, xy) -> QMenu:
             add(f"Remove the slider at {name}", edits.remove_slider, name)
             add(f"Drive the slider at {name}", edits.add_slider_driver, name)
         add(f"Load at {name}", edits.add_load, name, select=("point", name))
+        traced = name in page.traced_points()
+        menu.addAction(f"{'Stop tracing' if traced else 'Trace'} the path of {name} (move mode)",
+                       lambda: page.set_traced(name, not traced))
         if len(edits.links_at(data, name)) > 1:
             add(f"Split {name} (one point per link)", edits.split_point, name)
         other = canvas.point_at(xy, exclude=(name,))
