@@ -114,8 +114,19 @@ def _number(v):
 
 # -- the items --------------------------------------------------------------------------
 
+class _PathItem(QGraphicsPathItem):
+    """A path whose data bounds (what a view box's auto-range fits) are its path's: a
+    cosmetic pen's width is pixels, not the model units its bounding rect counts."""
+
+    def dataBounds(self, ax, frac=1.0, orthoRange=None):
+        r = self.path().boundingRect()
+        if self.path().isEmpty():
+            return None, None
+        return (r.left(), r.right()) if ax == 0 else (r.top(), r.bottom())
+
+
 def _path_item(stroke: QPen, fill=None, z=0.0) -> QGraphicsPathItem:
-    item = QGraphicsPathItem()
+    item = _PathItem()
     item.setPen(stroke)
     item.setBrush(QBrush(fill) if fill is not None else QBrush(Qt.NoBrush))
     item.setZValue(z)

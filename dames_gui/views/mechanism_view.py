@@ -227,7 +227,7 @@ class MechanismView(pg.PlotWidget):
             self.drawing.set_data(data)
         on = self._points_at is not None
         self.drawing.set_visible(on)
-        for item in (self.real, self.virtual, self.ground, self.joints):
+        for item in (self.real, self.virtual, self.ground, self.joints, self.masses):
             item.setVisible(not on)
         for name, label in zip(names, self.labels):
             label.setVisible(not on or name in self._points_at)
