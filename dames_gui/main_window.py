@@ -292,6 +292,12 @@ class MainWindow(QMainWindow):
     def start_run(self):
         if self.worker is not None:
             return
+        sketch = self.sketch_page.sketch
+        if sketch.is_mechanism and sketch.build_error is not None:
+            # (the document's model stands empty for a sketch that does not build)
+            messages.show_error(self, "The sketch cannot run yet",
+                                f"{sketch.status.text}: fix what the sketch lists")
+            return
         self.code_editor.commit_all()
         self.last_run_error = None
         # the live check's Assembly when it is of the model as it is now (equal, field by

@@ -379,3 +379,19 @@ def test_new_is_an_empty_sketch_and_export_writes_the_description(main_window, t
     assert win.pages.currentWidget() is win.sketch_page
     assert win.sketch_page.sketch.data == edits.empty()
     assert win.sketch_page.status_label.text() == "empty: click to place a point"
+
+
+def test_a_sketch_that_does_not_build_neither_runs_nor_saves(main_window, tmp_path):
+    win = main_window
+    page = _view(win)
+    page.set_tool("link")
+    drag(page, (0.0, 0.0), (0.1, 0.1))         # a link, nothing pinned
+    text = page.sketch.status.text
+    assert not page.sketch.status.ready
+    win.start_run()
+    assert win.worker is None
+    assert messages.last_error == ("The sketch cannot run yet",
+                                   f"{text}: fix what the sketch lists")
+    assert not win.project.save_to(tmp_path / "half.dames")
+    assert not (tmp_path / "half.dames").exists()
+    assert "File > Export mechanism file" in messages.last_error[1]
