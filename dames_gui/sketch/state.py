@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, Signal
 
 from dames_core.errors import DamesError
 from dames_core.mechanism import MechanismFileError, model_of
+from dames_core.mechanism.status import status
 from dames_core.mechanism.templates import explicit
 from dames_core.model import Model
 
@@ -31,38 +32,16 @@ class SketchStatus:
     text: str
     ready: bool = False
     dof: int | None = None
-    problems: list = field(default_factory=list)   # (key path, message)
+    problems: list = field(default_factory=list)   # (key path tuple, message)
 
 
-def _problems_of(exc) -> list:
-    found = getattr(exc, "problems", None)
-    if found:
-        return [(p.field or "", p.message) for p in found]
-    return [("", str(exc))]
-
-
-def describe(data: dict, model=None, error=None) -> SketchStatus:
+def describe(data: dict) -> SketchStatus:
     """The status of a description: the core's ``status(data)`` (degrees of freedom,
-    drivers, what to add); where the core has none, what the build said."""
+    drivers, whether it is ready, what to fix; it never raises)."""
     if not data.get("points"):
         return SketchStatus("empty: click to place a point", False)
-    try:
-        from dames_core.mechanism.status import status
-    except ImportError:
-        status = None
-    if status is not None:
-        try:
-            s = status(data)
-            return SketchStatus(s.text, bool(s.ready), s.dof, list(s.problems))
-        except Exception as exc:  # noqa: BLE001 - the status line must survive a core bug
-            return SketchStatus(f"the status failed ({type(exc).__name__}: {exc})")
-    if model is not None:
-        mech = model.mechanism
-        return SketchStatus(f"{mech.dof} degree{'s' * (mech.dof != 1)} of freedom "
-                            f"({mech.explanation})", True, mech.dof)
-    probs = _problems_of(error) if error is not None else []
-    return SketchStatus(f"not built yet: {probs[0][1]}" if probs else "not built", False,
-                        None, probs)
+    s = status(data)
+    return SketchStatus(s.text, bool(s.ready), s.dof, list(s.problems))
 
 
 class Sketch(QObject):
@@ -113,7 +92,7 @@ class Sketch(QObject):
 
     def _restatus(self, model, error):
         self.build_error = error
-        self.status = describe(self.data, model, error) if self.data is not None else \
+        self.status = describe(self.data) if self.data is not None else \
             SketchStatus("this model is records (a deck or a detached mechanism): "
                          "edit it in the numerical data editor")
 
