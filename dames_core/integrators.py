@@ -107,8 +107,9 @@ def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rt
 
 def _adaptive(f, grid, y0, method, rtol, atol, max_step):
     # scipy.integrate is heavy (scipy.optimize comes with it) and only a forward run on
-    # the numpy path uses it: imported here, not when dames_core is
-    from scipy import integrate
+    # the numpy path uses it: imported here, not when dames_core is; and only its
+    # solver classes (scipy_ode: the rest of the package costs a new process 0.7 s)
+    from . import scipy_ode as integrate
     solver = getattr(integrate, method)(f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
                                       max_step=max_step)
     if not (np.all(np.isfinite(solver.f)) and np.isfinite(solver.h_abs)):

@@ -23,10 +23,19 @@ background process and says no: the run takes the reference path, and the next r
 the kernels.  The accelerator's ``while_compiling`` sentence goes to the run's
 progress (``Progress.note``) and its name to ``Results.info["compiling"]``
 (:func:`deferring` collects them for :func:`dames_core.api.iterate`).
+
+Nor does a short one-shot run pay for loading compiled kernels (issue 20, "the first
+run"): importing numba and loading a kernel module from its cache costs a new process
+about a second, more than the reference path takes for a small model over a short
+span.  An accelerator's ``one_shot`` (on the same arguments as ``applies``) says when a
+run is that short; such a run takes the reference path, imports no numba and starts
+no compilation, unless the kernels are already loaded in this process (then they cost
+nothing more: a desktop session, a benchmark's repeats).
 """
 from __future__ import annotations
 
 import os
+import sys
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -45,6 +54,27 @@ class Accelerator:
     compiled: bool            #: needs numba
     #: what a run's progress says while the kernels compile (compiled ones)
     while_compiling: str = ""
+    #: (compiled ones) a test on ``applies``' arguments: the run is too short to pay for
+    #: loading the kernels into a process that has not loaded them (module docstring)
+    one_shot: Callable[..., bool] | None = None
+
+
+#: a forward run is *short* (``short_forward_run``) up to this many output steps, this
+#: simulated span (time units of the deck: seconds in every shipped example) and this
+#: many elements.  What it weighs: the reference path spends ~0.1-0.3 ms per evaluation
+#: of a small model's equations of motion, the compiled path ~1 s loading numba and the
+#: kernels into a new process (docs/performance.md, "First run"); the integrator's step
+#: count is not known before the run, so the span stands in for it
+SHORT_ROWS, SHORT_SPAN, SHORT_ELEMENTS = 2000, 10.0, 12
+
+
+def short_forward_run(assembly, opts=None, eom=None) -> bool:
+    """Whether a forward run of ``assembly`` is short (SHORT_ROWS, SHORT_SPAN,
+    SHORT_ELEMENTS), from its characteristic data."""
+    c = assembly.model.char
+    dt, tt = float(c.dt), float(c.tt)
+    rows = tt / dt + 1 if dt > 0 and tt > 0 else 1
+    return rows <= SHORT_ROWS and tt <= SHORT_SPAN and int(c.nel) <= SHORT_ELEMENTS
 
 
 ACCELERATORS = {a.name: a for a in (
@@ -59,7 +89,8 @@ ACCELERATORS = {a.name: a for a in (
                 "DOP853 compiled together",
                 tree.applies, compiled=True,
                 while_compiling="compiling the fast integrator in the background; this "
-                                "run uses the numpy path"),
+                                "run uses the numpy path",
+                one_shot=short_forward_run),
     Accelerator("sparse-cholesky",
                 "K X = P of a large positive definite structure (structure.Structure's "
                 "SuperLU): nested dissection and a multifrontal Cholesky",
@@ -94,18 +125,27 @@ def _numba_imports() -> bool:
     return _numba
 
 
+def loaded(name: str) -> bool:
+    """Whether compiled accelerator ``name``'s kernel module is loaded in this process."""
+    return background.KERNELS[name] in sys.modules
+
+
 def choose(name: str, *args, **kwargs) -> bool:
     """Whether the analysis should take accelerator ``name`` here: it is enabled and
     its ``applies(*args, **kwargs)``.  numba is imported here, for a compiled
     accelerator that applies and whose kernels are ready, and not before: loading it
     is the largest start-up cost of a run, and a run that cannot use a compiled
-    kernel should not pay it.  One that applies but is not ready starts compiling in
-    the background (:mod:`~dames_core.accel.background`) and is noted (:func:`deferring`)."""
+    kernel should not pay it.  A short one-shot run (the accelerator's ``one_shot``,
+    its kernels not loaded here) takes the reference path and starts nothing.  One
+    that applies but is not ready starts compiling in the background
+    (:mod:`~dames_core.accel.background`) and is noted (:func:`deferring`)."""
     acc = ACCELERATORS[name]
     if _switched_off() or not acc.applies(*args, **kwargs):
         return False
     if not acc.compiled:
         return True
+    if acc.one_shot is not None and not loaded(name) and acc.one_shot(*args, **kwargs):
+        return False
     if background.ready(name):
         return _numba_imports()
     if _numba is not False and background.numba_available() and background.start(name):
@@ -143,4 +183,4 @@ def record(info: dict, name: str) -> None:
 
 
 __all__ = ["ACCELERATORS", "Accelerator", "choose", "enabled", "record", "deferring",
-           "while_compiling"]
+           "while_compiling", "loaded", "short_forward_run"]
