@@ -294,12 +294,15 @@ class Structure:
                 raise self._mechanism(self._null_space(Ks), t)
             return lu.solve(Ps) * s
         Ks = K * np.outer(s, s)
-        lu, piv = sla.lu_factor(Ks, check_finite=False)
+        # LAPACK directly (what lu_factor and lu_solve call): their wrappers cost more
+        # than the factorisation of a small K, once per output row; info > 0 is an
+        # exactly singular U
+        lu, piv, info = sla.lapack.dgetrf(Ks)
         anorm = np.abs(Ks).sum(axis=0).max()
         rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0]
-        if not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
+        if info != 0 or not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
             raise self._mechanism(self._null_space(Ks), t)
-        return sla.lu_solve((lu, piv), Ps, check_finite=False) * s
+        return sla.lapack.dgetrs(lu, piv, Ps)[0] * s
 
     def _freedom_positions(self, q):
         """(Np, 2): the mean position of the joints where each active freedom is used."""
