@@ -48,6 +48,7 @@ if background.numba_available():
     for _name in background.KERNELS:
         if not background.ready(_name):
             background.compile_now(_name)
+        accel.load(_name)     # loaded: the small models' short runs take them too
 COMPILED = accel.enabled("tree-dop853")
 needs_numba = pytest.mark.skipif(not COMPILED, reason="numba is not importable")
 

@@ -10,6 +10,11 @@ sections, and a forward run that does not wait for numba to compile.
 * With numba's cache folder empty, a forward run of a chain takes the numpy path at
   once (``Results.info``), says so in its progress, starts the compilation in the
   background, and gives the reference results.
+* A short one-shot forward run (ex1a) takes the numpy path even where the kernels are
+  ready, imports neither numba nor scipy.integrate and starts no compilation; a long
+  one, or one in a process that has loaded the kernels, takes the compiled path.
+* scipy_ode's DOP853 (scipy's files without scipy.integrate's package) steps as
+  scipy.integrate.DOP853 does, bit for bit.
 """
 from __future__ import annotations
 
@@ -66,6 +71,75 @@ def test_a_run_of_ex1a_with_a_warm_derive_cache_does_not_import_sympy(tmp_path):
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
     assert first.stdout.split()[0] == "501" and _entries(tmp_path)
     assert second.stdout.split() == ["501", "False"]
+
+
+def test_a_run_of_ex1a_imports_neither_numba_nor_scipy_integrate(tmp_path):
+    """The command itself, in a fresh process whose kernel cache is empty: the short run
+    starts no background compilation either (no lock, no stamp in the cache folder)."""
+    code = ("import sys; from dames_core.cli import main; rc = main(sys.argv[1:]); "
+            "print(rc, *(m in sys.modules for m in ('numba', 'scipy.integrate', "
+            "'scipy.optimize', 'sympy', 'tqdm')))")
+    env = dict(os.environ, DAMES_CACHE_DIR=str(tmp_path / "dames"),
+               NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    for k in ("DAMES_CACHE", "DAMES_JIT"):
+        env.pop(k, None)
+    for _ in range(2):     # the second with the derive cache warm
+        p = subprocess.run([sys.executable, "-c", code, "run", str(EX1A), "--out",
+                            str(tmp_path / "out")], cwd=ROOT, env=env, capture_output=True,
+                           text=True, timeout=120)
+        assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-6:] == ["0", "False", "False", "False", "False", "False"]
+    assert not (tmp_path / "dames" / "kernels").exists()
+    assert "in the background" not in p.stderr
+    assert (tmp_path / "out" / "ex1a-pendulum-free.BK1").exists()
+
+
+def test_the_one_shot_rule_keeps_short_runs_on_the_numpy_path(monkeypatch):
+    """With the kernels ready but not loaded: ex1a (501 steps over 2.5 s) is short and
+    takes the numpy path without importing numba; the same over 20 s is not; once the
+    kernels are loaded, ex1a takes them too."""
+    from dames_core.analyses.forward import Forward
+    from dames_core.analyses.common import Setup
+    model = api.load(EX1A)
+    monkeypatch.delenv("DAMES_JIT", raising=False)
+    monkeypatch.setattr(background, "ready", lambda name: True)
+    imports = []
+    monkeypatch.setattr(accel, "_numba_imports", lambda: imports.append(1) or True)
+    monkeypatch.setattr(background, "start", lambda name: pytest.fail("compiles"))
+
+    def chosen(m, loaded):
+        monkeypatch.setattr(accel, "loaded", lambda name: loaded)
+        fwd = Forward(Setup(api.prepare(m)[1], {}, kind="forward"))
+        return accel.choose("tree-dop853", fwd.setup.assembly, fwd.setup.opts, fwd.eom)
+    assert accel.short_forward_run(api.prepare(model)[1])
+    assert not chosen(model, loaded=False) and not imports
+    assert chosen(model, loaded=True) and imports
+    longer = api.load(EX1A)
+    longer.char.tt = 20.0
+    assert not accel.short_forward_run(api.prepare(longer)[1])
+    assert chosen(longer, loaded=False)
+
+
+def test_scipy_ode_steps_as_scipy_integrate_does():
+    from scipy import integrate
+    from dames_core import scipy_ode
+    rk = scipy_ode._explicit_module()
+    assert rk is not None and rk.__name__ == "_dames_scipy_ivp.rk"
+
+    def f(t, y):
+        return np.array([y[1], -np.sin(y[0]) - 0.1 * y[1]])
+    for name in scipy_ode.EXPLICIT:
+        a = getattr(rk, name)(f, 0.0, np.array([1.2, 0.0]), 10.0, rtol=1e-9, atol=1e-9)
+        b = getattr(integrate, name)(f, 0.0, np.array([1.2, 0.0]), 10.0, rtol=1e-9, atol=1e-9)
+        while b.status == "running":
+            a.step(), b.step()
+            assert a.t == b.t and np.array_equal(a.y, b.y)
+            assert np.array_equal(a.dense_output()(0.5 * (a.t_old + a.t)),
+                                  b.dense_output()(0.5 * (b.t_old + b.t)))
+        assert a.status == "finished"
+    # scipy.integrate imported already: its own classes
+    assert scipy_ode.solver("DOP853") is integrate.DOP853
+    assert scipy_ode.Radau is integrate.Radau
 
 
 # -- the cache of derived sections ---------------------------------------------------------
@@ -164,6 +238,7 @@ def test_a_forward_run_with_an_empty_kernel_cache_takes_the_numpy_path_at_once(
     monkeypatch.setenv("DAMES_CACHE_DIR", str(tmp_path / "dames"))
     monkeypatch.delenv("DAMES_JIT", raising=False)
     monkeypatch.setattr(accel, "_numba", None)
+    monkeypatch.setattr(accel, "SHORT_SPAN", 0.5)   # a run of 1 s is not a short one here
     model = chain_model(3, tt=1.0, dt=0.1)
     notes = []
     try:

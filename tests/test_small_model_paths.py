@@ -168,6 +168,7 @@ def test_chain_warns_that_it_has_no_structure(jit, monkeypatch):
     """The same warning with the tree integrator and on the reference path."""
     from dames_core import accel
     monkeypatch.setenv("DAMES_JIT", jit)
+    accel.load("tree-dop853")     # (where enabled: a short run takes it once loaded)
     r = api.run(chain_model(3), rtol=1e-6, atol=1e-6)
     assert r.warnings == [
         "no structure output from t = 0 on: t = 0: every element is virtual (ar = ami = 0): "

@@ -130,6 +130,16 @@ def loaded(name: str) -> bool:
     return background.KERNELS[name] in sys.modules
 
 
+def load(name: str) -> bool:
+    """Load compiled accelerator ``name``'s kernel module (and numba) into this process
+    where it is enabled: from then on short runs take it too (a long session that
+    wants it, the accelerator tests on small models).  Whether it is loaded now."""
+    if enabled(name) and not loaded(name):
+        import importlib
+        importlib.import_module(background.KERNELS[name])
+    return loaded(name)
+
+
 def choose(name: str, *args, **kwargs) -> bool:
     """Whether the analysis should take accelerator ``name`` here: it is enabled and
     its ``applies(*args, **kwargs)``.  numba is imported here, for a compiled
@@ -183,4 +193,4 @@ def record(info: dict, name: str) -> None:
 
 
 __all__ = ["ACCELERATORS", "Accelerator", "choose", "enabled", "record", "deferring",
-           "while_compiling", "loaded", "short_forward_run"]
+           "while_compiling", "load", "loaded", "short_forward_run"]
