@@ -3,6 +3,10 @@ example, wall and CPU (user + sys) time, with cold and with warm caches.
 
 *Cold* is the first run after installing: numba's kernel cache (``NUMBA_CACHE_DIR``)
 and DAMES's cache of derived sections (``DAMES_CACHE_DIR``) are empty directories.
+Python's bytecode is cached in both (as after ``pip install``, which compiles it):
+the runs write and read it under a folder of their own (``PYTHONPYCACHEPREFIX``, so
+the source tree stays clean, and ``PYTHONDONTWRITEBYTECODE`` is dropped), filled by one
+untimed run with other caches before the cold one.
 *Warm* is every later run: both were filled by one run before the timed ones (and by
 the background compilation that run started, waited for).  The CPU time is the
 child's own (``os.wait4``): on a machine other developers load, the wall time swings
@@ -30,12 +34,15 @@ def shipped_examples() -> list:
     return sorted(EXAMPLES.glob("*.dames")) + sorted(EXAMPLES.glob("*.dat"))
 
 
-def caches_env(numba_dir, dames_dir) -> dict:
+def caches_env(numba_dir, dames_dir, pycache_dir=None) -> dict:
     """The environment of a run with these cache directories (and one BLAS thread, as
-    the ``dames`` command sets)."""
+    the ``dames`` command sets); bytecode under ``pycache_dir`` when given."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(numba_dir), DAMES_CACHE_DIR=str(dames_dir))
     env.pop("DAMES_CACHE", None)
     env.pop("DAMES_JIT", None)
+    if pycache_dir is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(pycache_dir)
     return env
 
 
@@ -69,9 +76,13 @@ def wait_for_background(env: dict, timeout: float = 600.0) -> None:
 def time_example(model: Path, repeats: int, work: Path) -> dict:
     """{cold: {wall, cpu}, warm: {wall: [...], cpu: [...]}} of one example."""
     cold_dir = Path(tempfile.mkdtemp(prefix="cold-", dir=work))
-    env = caches_env(cold_dir / "numba", cold_dir / "dames")
+    env = caches_env(cold_dir / "numba", cold_dir / "dames", work / "pycache")
     out = work / "out"
     out.mkdir(exist_ok=True)
+    # the bytecode, as an installed copy has it (other caches: the cold run's stay empty)
+    # (and no compiled path: it would start compiling, with these caches, meanwhile)
+    fresh_run(model, dict(caches_env(cold_dir / "numba-pyc", cold_dir / "dames-pyc",
+                                     work / "pycache"), DAMES_JIT="0"), out)
     cold = fresh_run(model, env, out)
     wait_for_background(env)       # the kernels the cold run compiles, now warm
     fresh_run(model, env, out)     # (a run that used nothing new; it also warms the OS)
