@@ -153,6 +153,9 @@ class Structure:
         ci = np.tile(r, (1, 6)).ravel()[self._k_sel]
         self._k_rows, self._k_cols = ri, ci
         self._k_flat = ri * self.n_active + ci
+        # and those of solve(): where X lands in Xe, the held slots' reaction groups
+        self._x_act, self._x_take = r >= 0, np.maximum(r, 0)
+        self._held_groups = self.slot_group.ravel()[self._held]
 
     def _reaction_groups(self, els, N, rows, elastic):
         """Held slots (restrained or primary) grouped by freedom, joint, kind and axes:
@@ -243,14 +246,16 @@ class Structure:
                                   f"are not finite numbers: the loads (or the displacements "
                                   f"they cause) overflowed; check the loads' magnitudes",
                                   time=t, details={"freedoms": bad})
-        Xe = np.where(self.rows >= 0, X[np.maximum(self.rows, 0)] if X.size else 0.0, 0.0)
+        Xe = np.where(self._x_act, X[self._x_take] if X.size else 0.0, 0.0)
         Pe = np.einsum("nij,nj->ni", Ke, Xe)
         nat = (S @ (A.transpose(0, 2, 1) @ Xe[..., None]))[..., 0]
-        R = np.bincount(self.slot_group.ravel()[self._held], weights=Pe.ravel()[self._held],
+        R = np.bincount(self._held_groups, weights=Pe.ravel()[self._held],
                         minlength=self.n_reactions)
         if P_held is not None:
             R = R - P_held
         nel = self.geom.nel
+        if self.elastic.size == nel:     # every element elastic: the arrays as they are
+            return Solution(X=X, Xe=Xe, Pe=Pe, natural=nat, reactions=R)
         Xe_all, Pe_all, nat_all = (np.full((nel, w), np.nan) for w in (6, 6, 3))
         Xe_all[self.elastic], Pe_all[self.elastic], nat_all[self.elastic] = Xe, Pe, nat
         return Solution(X=X, Xe=Xe_all, Pe=Pe_all, natural=nat_all, reactions=R)
