@@ -48,6 +48,17 @@ def _explicit_module():
         return None
 
 
+def ivp_module(name: str):
+    """scipy's module ``scipy.integrate._ivp.<name>`` (e.g. ``dop853_coefficients``)
+    under the private package, or imported as usual where the layout is not found."""
+    if _explicit_module() is not None:
+        try:
+            return importlib.import_module(f"{_ALIAS}.{name}")
+        except ImportError:
+            pass
+    return importlib.import_module(f"scipy.integrate._ivp.{name}")
+
+
 def solver(method: str):
     """scipy's OdeSolver class ``method`` (one of integrators.ADAPTIVE_METHODS)."""
     if method in EXPLICIT and "scipy.integrate" not in sys.modules:

@@ -48,29 +48,12 @@ RUNNING, DONE, NOT_POSITIVE, TOO_SMALL, CRAWLING, NOT_FINITE = 0, 1, 2, 3, 4, 5
 def coefficients():
     """DOP853's tableau from scipy (A, B, C, E3, E5, D), as contiguous arrays.
 
-    Read from scipy's own file without importing ``scipy.integrate`` (a compiled run
-    never needs the rest of it, and importing it costs a new process a third of a
-    second); by import where the file is not found."""
-    co = _scipy_file("scipy.integrate._ivp.dop853_coefficients")
+    Read as :mod:`dames_core.scipy_ode` reads scipy's solver files: without importing
+    the rest of ``scipy.integrate``, which a compiled run never needs."""
+    from ..scipy_ode import ivp_module
+    co = ivp_module("dop853_coefficients")
     return tuple(np.ascontiguousarray(a, dtype=float)
                  for a in (co.A, co.B, co.C, co.E3, co.E5, co.D))
-
-
-def _scipy_file(name):
-    """Module ``name`` of scipy run from its file alone (it imports numpy only), or
-    imported as usual when its file is not there."""
-    import importlib
-    import importlib.util
-    from pathlib import Path
-    top = importlib.util.find_spec("scipy")
-    path = Path(top.origin).parent.joinpath(*name.split(".")[1:]).with_suffix(".py") \
-        if top is not None and top.origin else None
-    if path is None or not path.is_file():
-        return importlib.import_module(name)
-    spec = importlib.util.spec_from_file_location(f"_dames_{name.replace('.', '_')}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 #: rows of the element scratch array: cos th, sin th, L, L cos, L sin, the acceleration
