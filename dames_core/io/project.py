@@ -25,10 +25,16 @@ class's attributes (``ATTRIBUTES`` in :mod:`dames_core.model`), in order.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import gc
 import json
 import math
+from itertools import chain
+from operator import itemgetter
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import FileFormatError, ModelError, Problem
 from ..model import (BOOL, INT, INTS, OBJECT, REAL, RECORD_LISTS, SECTION_NAMES, TEXT,
@@ -128,12 +134,27 @@ def read_project(path) -> Model:
 
 
 def parse_project(text: str, path: str | None = None) -> Model:
+    with _collector_paused():
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
+                                  column=exc.colno) from None
+        return _Reader(path).model(data)
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused: reading a large project makes millions of
+    objects and no cycles, and each collection the allocations trigger walks all of them
+    (a third of the reading time of a 10^5-freedom frame).  Restored as it was."""
+    was = gc.isenabled()
+    gc.disable()
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
-                              column=exc.colno) from None
-    return _Reader(path).model(data)
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 class _Reader:
@@ -166,10 +187,16 @@ class _Reader:
             m.char = Characteristic(**self.record(data["characteristic"], "characteristic", _CHAR))
         for key, (cls, layout) in _LISTS.items():
             items = self.array(data.get(key, []), key)
-            setattr(m, key, [self.build(cls, self.record(r, f"{key}[{i}]", layout))
-                             for i, r in enumerate(items)])
+            records = _records_at_once(cls, layout, items)
+            if records is None:   # the reference reading, record by record: names the error
+                records = [self.build(cls, self.record(r, f"{key}[{i}]", layout))
+                           for i, r in enumerate(items)]
+            setattr(m, key, records)
         est = self.array(data.get("estimates", []), "estimates")
-        m.estimates = [self.value(x, f"estimates[{i}]", (REAL, None)) for i, x in enumerate(est)]
+        m.estimates = _column(REAL, None, est)
+        if m.estimates is None:
+            m.estimates = [self.value(x, f"estimates[{i}]", (REAL, None))
+                           for i, x in enumerate(est)]
         code = data.get("code", {})
         self.keys(code, "code", SECTION_NAMES, required=())
         m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
@@ -225,7 +252,7 @@ class _Reader:
             if not _integral(v):
                 raise self.fail(where, f"expected an integer, got {_show(v)}")
             return int(v)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
             raise self.fail(where, f"expected a finite number, got {_show(v)}")
         return float(v)
 
@@ -258,8 +285,63 @@ _KIND_TYPES = {TEXT: str, OBJECT: dict}
 
 
 def _integral(v) -> bool:
-    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and _finite(v)
             and float(v).is_integer())
+
+
+def _finite(v) -> bool:
+    """A number (int or float) a float holds, finite (an integer of 400 digits is not)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+# -- the record lists at once ------------------------------------------------------------------
+# A list section is read a field of all its records at a time (a 10^5-freedom frame's
+# project holds 1.5 million values; docs/performance.md, "Opening large models"), as the
+# deck reader does.  These read only what the writer writes (each record an object with
+# its keys in order, integers as JSON integers): anything else, good or bad, is left to the
+# record-by-record reading (_Reader.record), the reference, which reads the same records
+# to the same values and names the first error.  The JSON types: int, float, bool, str,
+# list, dict, None (bool is not an int here: type() is exact).
+
+def _records_at_once(cls, layout: dict, items: list):
+    """The records of ``cls`` of a list section's ``items``, or None where the columns do
+    not read them all (the reference reading then does)."""
+    if not items:
+        return []
+    keys = tuple(layout)
+    if set(map(type, items)) != {dict} or set(map(tuple, items)) != {keys}:
+        return None
+    columns = []
+    for key, (kind, size) in layout.items():
+        column = _column(kind, size, list(map(itemgetter(key), items)))
+        if column is None:
+            return None
+        columns.append(column)
+    return list(map(cls, *columns))
+
+
+def _column(kind, size, values):
+    """A field's ``values`` of all the records as the reference reading gives them (floats,
+    ints, tuples of ``size`` ints, lists of ints), or None if one is not plainly good."""
+    types = set(map(type, values))
+    if kind == REAL:
+        if not types <= {int, float}:
+            return None
+        try:
+            out = list(map(float, values))
+        except OverflowError:       # (an integer too large for a float)
+            return None
+        return out if np.isfinite(np.array(out, np.float64)).all() else None
+    if kind == INT:
+        return list(values) if types <= {int} else None
+    if not types <= {list} or (size is not None and set(map(len, values)) != {size}):
+        return None
+    if not set(map(type, chain.from_iterable(values))) <= {int}:
+        return None
+    return list(map(tuple, values)) if size is not None else list(map(list, values))
 
 
 def _show(v) -> str:
