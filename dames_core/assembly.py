@@ -22,10 +22,14 @@ from __future__ import annotations
 
 import copy
 import functools
+from collections import deque
 from dataclasses import dataclass, fields
+from itertools import chain, repeat
+from operator import itemgetter
 
 import numpy as np
 
+from . import collector
 from .constraints import ConstraintSystem
 from .errors import ModelError, Problem
 from .freedoms import FreedomRoles
@@ -106,19 +110,43 @@ def snapshot(model: Model) -> Model:
 
 
 def _copied(rec):
-    """A record with its own attributes (a list attribute copied): the records' fields
-    are data only, so no constructor or __reduce__ is needed (a frame's 1e5 records)."""
-    new = object.__new__(type(rec))
-    attrs = rec.__dict__.copy()
-    for name, value in attrs.items():
-        if type(value) is list:
-            attrs[name] = value.copy()
-    new.__dict__ = attrs
-    return new
+    """A record with its own attributes (a list attribute copied)."""
+    return _records([rec])[0]
 
 
 def _records(records) -> list:
-    return [_copied(rec) for rec in records]
+    """Each record copied with its own attributes (a list attribute copied too), an
+    attribute of all the records at a time: the records' fields are data only, so no
+    constructor or __reduce__ is needed (a frame's 1e5 records)."""
+    if not records:
+        return []
+    with collector.paused():   # (1e5 objects, no cycles)
+        attrs = list(map(dict.copy, map(vars, records)))
+        if list in set(map(type, chain.from_iterable(map(dict.values, attrs)))):
+            _copy_lists(attrs)
+        new = list(map(object.__new__, map(type, records)))
+        deque(map(setattr, new, repeat("__dict__"), attrs), 0)
+    return new
+
+
+def _copy_lists(attrs: list) -> None:
+    """Each list among the values of the records' attribute dicts ``attrs`` replaced by
+    a copy: an attribute of all the records at a time when they have the same ones."""
+    names = list(attrs[0])
+    if set(map(len, attrs)) == {len(names)}:
+        try:
+            for name in names:
+                column = list(map(itemgetter(name), attrs))
+                if list in set(map(type, column)):
+                    copies = [v.copy() if type(v) is list else v for v in column]
+                    deque(map(dict.__setitem__, attrs, repeat(name), copies), 0)
+            return
+        except KeyError:   # records with other attributes: one by one (copies again)
+            pass
+    for d in attrs:
+        for name, value in d.items():
+            if type(value) is list:
+                d[name] = value.copy()
 
 
 class Topology:

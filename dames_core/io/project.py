@@ -25,9 +25,7 @@ class's attributes (``ATTRIBUTES`` in :mod:`dames_core.model`), in order.
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import gc
 import json
 import math
 from itertools import chain
@@ -36,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import collector
 from ..errors import FileFormatError, ModelError, Problem
 from ..model import (BOOL, INT, INTS, OBJECT, REAL, RECORD_LISTS, SECTION_NAMES, TEXT,
                      Characteristic, CodeSections, Model, Settings)
@@ -134,27 +133,13 @@ def read_project(path) -> Model:
 
 
 def parse_project(text: str, path: str | None = None) -> Model:
-    with _collector_paused():
+    with collector.paused():   # (millions of objects, no cycles)
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
                                   column=exc.colno) from None
         return _Reader(path).model(data)
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector paused: reading a large project makes millions of
-    objects and no cycles, and each collection the allocations trigger walks all of them
-    (a third of the reading time of a 10^5-freedom frame).  Restored as it was."""
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
 
 
 class _Reader:
