@@ -28,7 +28,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from itertools import chain
+from collections import deque
+from itertools import chain, repeat
 from operator import itemgetter
 from pathlib import Path
 
@@ -293,40 +294,53 @@ def _finite(v) -> bool:
 
 def _records_at_once(cls, layout: dict, items: list):
     """The records of ``cls`` of a list section's ``items``, or None where the columns do
-    not read them all (the reference reading then does)."""
+    not read them all (the reference reading then does).
+
+    Each record's JSON object, its keys the class's attributes in order, becomes the
+    record's attribute dict (the parsed JSON is the reader's own, and a record's fields
+    are data only, as :func:`dames_core.assembly.snapshot` copies them), a field
+    converted where the reference reading converts it (an integer of a real field to a
+    float, a tuple attribute's list to a tuple)."""
     if not items:
         return []
     keys = tuple(layout)
     if set(map(type, items)) != {dict} or set(map(tuple, items)) != {keys}:
         return None
-    columns = []
+    converted = []
     for key, (kind, size) in layout.items():
-        column = _column(kind, size, list(map(itemgetter(key), items)))
+        values = list(map(itemgetter(key), items))
+        column = _column(kind, size, values)
         if column is None:
             return None
-        columns.append(column)
-    return list(map(cls, *columns))
+        if column is not values:
+            converted.append((key, column))
+    for key, column in converted:
+        deque(map(dict.__setitem__, items, repeat(key), column), 0)
+    records = list(map(object.__new__, repeat(cls, len(items))))
+    deque(map(setattr, records, repeat("__dict__"), items), 0)
+    return records
 
 
-def _column(kind, size, values):
+def _column(kind, size, values: list):
     """A field's ``values`` of all the records as the reference reading gives them (floats,
-    ints, tuples of ``size`` ints, lists of ints), or None if one is not plainly good."""
+    ints, tuples of ``size`` ints, lists of ints: ``values`` itself when they are so
+    already), or None if one is not plainly good."""
     types = set(map(type, values))
     if kind == REAL:
         if not types <= {int, float}:
             return None
         try:
-            out = list(map(float, values))
+            out = values if types <= {float} else list(map(float, values))
         except OverflowError:       # (an integer too large for a float)
             return None
         return out if np.isfinite(np.array(out, np.float64)).all() else None
     if kind == INT:
-        return list(values) if types <= {int} else None
+        return values if types <= {int} else None
     if not types <= {list} or (size is not None and set(map(len, values)) != {size}):
         return None
     if not set(map(type, chain.from_iterable(values))) <= {int}:
         return None
-    return list(map(tuple, values)) if size is not None else list(map(list, values))
+    return list(map(tuple, values)) if size is not None else values
 
 
 def _show(v) -> str:
