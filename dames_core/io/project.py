@@ -30,7 +30,7 @@ import json
 import math
 from collections import deque
 from itertools import chain, repeat
-from operator import itemgetter
+from operator import attrgetter, itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -64,11 +64,19 @@ _TOP = ("format_version", "title", "comments", "characteristic", *_LISTS, "estim
 
 def model_to_dict(model: Model) -> dict:
     """The project's JSON object (plain Python values, in the documented key order)."""
+    d = _document(model)
+    for key in _LISTS:
+        d[key] = d[key].records()
+    return d
+
+
+def _document(model: Model) -> dict:
+    """:func:`model_to_dict` with each list section as its :class:`_Columns`."""
     d = {"format_version": FORMAT_VERSION, "title": model.title,
          "comments": _text_out(model.comments),
          "characteristic": {f: getattr(model.char, f) for f in _CHAR}}
     for key, (_, layout) in _LISTS.items():
-        d[key] = [_record_out(r, layout) for r in getattr(model, key)]
+        d[key] = _Columns(getattr(model, key), layout)
     d["estimates"] = [float(x) for x in model.estimates]
     d["code"] = {name: _text_out(model.code.get(name)) for name in SECTION_NAMES}
     d["settings"] = dataclasses.asdict(model.settings)
@@ -79,13 +87,16 @@ def model_to_dict(model: Model) -> dict:
 
 def format_project(model: Model) -> str:
     """JSON text with one record per line, so a project reads like a deck."""
-    d = model_to_dict(model)
+    with collector.paused():   # (millions of objects, no cycles)
+        return _formatted(_document(model))
+
+
+def _formatted(d: dict) -> str:
     try:
         parts = []
         for key, value in d.items():
-            if key in _LISTS and value:
-                body = ",\n".join("    " + json.dumps(r, allow_nan=False) for r in value)
-                text = f"[\n{body}\n  ]"
+            if key in _LISTS:
+                text = "[\n" + ",\n".join(value.lines()) + "\n  ]" if value.n else "[]"
             elif isinstance(value, dict) or (value and isinstance(value, list)
                                              and isinstance(value[0], str)):
                 text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")
@@ -102,13 +113,44 @@ def write_project(model: Model, path) -> None:
     atomic_write_text(path, format_project(model))
 
 
-def _record_out(rec, layout: dict) -> dict:
-    out = {}
-    for key, (kind, _) in layout.items():
-        v = getattr(rec, key)
-        out[key] = ([int(x) for x in v] if kind == INTS else
-                    int(v) if kind == INT else float(v))
-    return out
+class _Columns:
+    """A list section's records as columns: per key of the layout, the JSON values of
+    all the records (ints, floats, lists of ints), converted a column at a time (a
+    10^5-freedom frame's 1.5 million values)."""
+
+    def __init__(self, records: list, layout: dict):
+        self.keys, self.n = tuple(layout), len(records)
+        self.columns = [_column_out(kind, list(map(attrgetter(key), records)))
+                        for key, (kind, _) in layout.items()]
+
+    def records(self) -> list:
+        """The records as JSON objects."""
+        return [dict(zip(self.keys, row)) for row in zip(*self.columns)]
+
+    def lines(self) -> list:
+        """Each record's line, as ``"    " + json.dumps(record)`` writes it: a number's
+        text is its repr (json's), a list of ints' its repr too.  ValueError for a
+        number that is NaN or infinite (json.dumps's allow_nan=False)."""
+        texts = []
+        for column in self.columns:
+            if column and type(column[0]) is float and \
+                    not np.isfinite(np.array(column, np.float64)).all():
+                raise ValueError("a number is NaN or infinite")
+            texts.append(list(map(repr, column)))
+        template = "    {" + ", ".join(f"{json.dumps(k)}: %s" for k in self.keys) + "}"
+        return list(map(template.__mod__, zip(*texts)))
+
+
+def _column_out(kind, values: list) -> list:
+    """A field's values of all the records as the project writes them: ints (INT), floats
+    (REAL), lists of ints (INTS: a list or a tuple attribute)."""
+    if kind == REAL:
+        return list(map(float, values))
+    if kind == INT:
+        return values if set(map(type, values)) <= {int} else list(map(int, values))
+    if set(map(type, chain.from_iterable(values))) <= {int}:
+        return list(map(list, values))
+    return [[int(x) for x in v] for v in values]
 
 
 def _text_out(text: str):
