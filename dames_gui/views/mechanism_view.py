@@ -8,6 +8,8 @@ moves (the fixed frame) carry a ground symbol.  ``set_model`` builds the items o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import repeat
+from operator import attrgetter
 
 import numpy as np
 import pyqtgraph as pg
@@ -164,13 +166,16 @@ class MechanismView(pg.PlotWidget):
         its number; each joint's number and mass."""
         elements = model.elements if model is not None else []
         joints = model.joints if model is not None else []
-        row = {j.jn: i for i, j in enumerate(joints)}
-        self._jn = np.array([j.jn for j in joints], dtype=np.int64)
-        self._ne = np.array([e.ne for e in elements], dtype=np.int64)
-        self._ends_at = np.array([(row.get(e.nii, -1), row.get(e.nti, -1)) for e in elements],
-                                 dtype=np.int64).reshape(-1, 2)
-        self._is_virtual = np.array([e.is_virtual for e in elements], dtype=bool)
-        self._mass = np.array([_mass(j.xma) for j in joints], dtype=float)
+        # (an attribute of all the records at a time: a frame's 10^5 elements)
+        jn = list(map(attrgetter("jn"), joints))
+        row = dict(zip(jn, range(len(jn))))
+        self._jn = np.array(jn, dtype=np.int64)
+        self._ne = np.array(list(map(attrgetter("ne"), elements)), dtype=np.int64)
+        self._ends_at = np.stack([np.array(list(map(row.get, map(attrgetter(end), elements),
+                                                    repeat(-1))), dtype=np.int64)
+                                  for end in ("nii", "nti")], axis=1)
+        self._is_virtual = np.array(list(map(attrgetter("is_virtual"), elements)), dtype=bool)
+        self._mass = np.array(list(map(_mass, map(attrgetter("xma"), joints))), dtype=float)
 
     # -- building ------------------------------------------------------------------
     def set_model(self, model, config: Configuration | None = None) -> None:
