@@ -358,8 +358,9 @@ GUI_LARGE_TIMEOUT = 900             # s: a step that hangs ends the model's rows
 
 
 def gui_large_steps(project, env, timeout=GUI_LARGE_TIMEOUT):
-    """[(step, seconds, peak MB)] of ``bench.gui_redraw large`` (its docstring) on a
-    project file, and None or the reason it stopped early (a hang: the steps done)."""
+    """[(step, seconds, peak MB, CPU seconds)] of ``bench.gui_redraw large`` (its
+    docstring) on a project file, and None or the reason it stopped early (a hang: the
+    steps done)."""
     try:
         p = subprocess.run([sys.executable, "-m", "bench.gui_redraw", "large", str(project)],
                            env=env, capture_output=True, text=True, cwd=ROOT, timeout=timeout)
@@ -369,7 +370,8 @@ def gui_large_steps(project, env, timeout=GUI_LARGE_TIMEOUT):
         out = exc.stdout.decode() if isinstance(exc.stdout, bytes) else (exc.stdout or "")
         stopped = f"killed after {timeout} s"
     steps = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
-    return [(s["step"], s["s"], s["rss_mb"]) for s in steps], stopped
+    return [(s["step"], s["s"], s["rss_mb"], s.get("cpu_s", math.nan)) for s in steps], \
+        stopped
 
 
 def case_7_large(cfg, env):
@@ -392,7 +394,7 @@ def case_7_large(cfg, env):
                            per="s", per_value=solve["median"]))
             steps, stopped = gui_large_steps(project, env)
             peak = 0.0
-            for name, s, mb in steps:
+            for name, s, mb, cpu in steps:
                 peak = max(peak, mb)
                 # the run is the analysis, the core's read and check are the core's:
                 # compared, not held to the GUI's limits
@@ -401,11 +403,11 @@ def case_7_large(cfg, env):
                 out.append(row(7, f"large model: {name}", size,
                                "DAMES core" if core else "DAMES GUI",
                                dict(min=s, median=s), per="x core solve",
-                               per_value=s / solve["median"],
+                               per_value=s / solve["median"], setting=f"CPU {cpu:.3g} s",
                                target=f"< {limit:g} s" if timed else "",
                                met=bool(s < limit) if timed else None))
             # the session's rows: min/median s are the whole session's, its steps summed
-            total = sum(s for _, s, _ in steps) or math.nan
+            total = sum(s for _, s, _, _ in steps) or math.nan
             session = dict(min=total, median=total)
             if stopped:
                 out.append(row(7, "large model: stopped", size, "DAMES GUI", session,

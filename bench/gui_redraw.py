@@ -12,8 +12,10 @@ check, the data editor and its picture), the main window's first paint, every da
 run (the analysis thread and the results handed back), the results window's opening
 and first paint, switching to each of its presentations (each painted), and the
 simulation window's opening.  Prints one JSON line per step as it ends
-(``{"step": ..., "s": ..., "rss_mb": ...}``, the peak resident memory so far), so a
-step that hangs leaves the ones before it to read.
+(``{"step": ..., "s": ..., "cpu_s": ..., "rss_mb": ...}``: wall and CPU seconds, the
+CPU time the process's, all its threads'; the peak resident memory so far), so a step
+that hangs leaves the ones before it to read.  On a machine shared with other work the
+wall time of a step grows and its CPU time much less: both are reported.
 """
 from __future__ import annotations
 
@@ -68,10 +70,11 @@ def large(path):
         return widget
 
     def step(name, fn):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         value = fn()
         print(json.dumps({"step": name, "s": time.perf_counter() - t0,
-                          "rss_mb": peak_rss_mb()}), flush=True)
+                          "cpu_s": time.process_time() - c0, "rss_mb": peak_rss_mb()}),
+              flush=True)
         return value
 
     from dames_core import api, prepare
