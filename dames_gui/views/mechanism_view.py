@@ -19,7 +19,9 @@ from dames_core.assembly import prepare
 from dames_core.errors import DamesError
 
 ELEMENT_PEN = pg.mkPen((30, 60, 140), width=3)
-VIRTUAL_PEN = pg.mkPen((120, 120, 120), width=1.5, style=Qt.DashLine)
+#: one pixel wide: Qt dashes a cosmetic pen's lines fast, a wider one's three times slower
+#: (a grid frame's 10^4 virtual elements, each as long as the frame)
+VIRTUAL_PEN = pg.mkPen((120, 120, 120), width=1, style=Qt.DashLine)
 HIGHLIGHT_PEN = pg.mkPen((230, 90, 0), width=6)
 GROUND_PEN = pg.mkPen((60, 60, 60), width=1.5)
 
