@@ -233,11 +233,14 @@ class Assembly:
         estimates, the primary ones held at their ti (AnalysisFailure or
         EvaluationError when the mechanism cannot be assembled there)."""
         s = self.model.settings
-        uc = self.usercode(derive=s.derive, check=False)
-        system = ConstraintSystem(self.model, uc, self.geometry)
+        system = ConstraintSystem(self.model, self.usercode(derive=False, check=False),
+                                  self.geometry)
         q0 = np.array(self.model.initial_coordinates(), dtype=float)
-        if not system.m:
-            return q0
+        if not system.m:   # nothing to solve (a frame): no derivatives either (sympy's
+            return q0      # import, the desktop program's first picture of a model)
+        if s.derive:
+            system = ConstraintSystem(self.model, self.usercode(derive=True, check=False),
+                                      self.geometry)
         primary = {int(p.k) - 1 for p in self.model.primaries}
         kin = Kinematics(system, [k for k in range(self.geometry.M) if k not in primary],
                          tolerance=s.tolerance, max_iterations=s.max_iterations)
