@@ -77,6 +77,10 @@ def test_other_layouts_than_the_writers_are_read_as_the_records_are():
     (lambda d: d["elements"][25].update(cl=10 ** 400), "elements[25].cl",
      "expected a finite number"),
     (lambda d: d["joints"][12].pop("xma"), "joints[12]", "missing field(s) xma"),
+    (lambda d: d["elements"][31].update(nii=10 ** 400), "elements[31].nii",
+     "expected an integer"),
+    (lambda d: d["elements"][8].update(N=[1, 2, 3, 4, 5, -10 ** 400]), "elements[8].N",
+     "expected 6 integers"),
 ])
 def test_an_error_deep_in_a_large_list_names_its_record(edit, where, message):
     d = model_to_dict(grid())

@@ -377,12 +377,24 @@ def _column(kind, size, values: list):
             return None
         return out if np.isfinite(np.array(out, np.float64)).all() else None
     if kind == INT:
-        return values if types <= {int} else None
+        return values if types <= {int} and _float_sized(values) else None
     if not types <= {list} or (size is not None and set(map(len, values)) != {size}):
         return None
-    if not set(map(type, chain.from_iterable(values))) <= {int}:
+    entries = list(chain.from_iterable(values))
+    if not set(map(type, entries)) <= {int} or not _float_sized(entries):
         return None
     return list(map(tuple, values)) if size is not None else values
+
+
+def _float_sized(ints: list) -> bool:
+    """Whether a float holds every one of these integers (:func:`_integral` refuses one
+    of 400 digits)."""
+    try:
+        if ints:
+            float(max(ints)), float(min(ints))
+    except OverflowError:
+        return False
+    return True
 
 
 def _show(v) -> str:
