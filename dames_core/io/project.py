@@ -28,8 +28,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections import deque
+from itertools import chain, repeat
+from operator import attrgetter, itemgetter
 from pathlib import Path
 
+import numpy as np
+
+from .. import collector
 from ..errors import FileFormatError, ModelError, Problem
 from ..model import (BOOL, INT, INTS, OBJECT, REAL, RECORD_LISTS, SECTION_NAMES, TEXT,
                      Characteristic, CodeSections, Model, Settings)
@@ -58,11 +64,19 @@ _TOP = ("format_version", "title", "comments", "characteristic", *_LISTS, "estim
 
 def model_to_dict(model: Model) -> dict:
     """The project's JSON object (plain Python values, in the documented key order)."""
+    d = _document(model)
+    for key in _LISTS:
+        d[key] = d[key].records()
+    return d
+
+
+def _document(model: Model) -> dict:
+    """:func:`model_to_dict` with each list section as its :class:`_Columns`."""
     d = {"format_version": FORMAT_VERSION, "title": model.title,
          "comments": _text_out(model.comments),
          "characteristic": {f: getattr(model.char, f) for f in _CHAR}}
     for key, (_, layout) in _LISTS.items():
-        d[key] = [_record_out(r, layout) for r in getattr(model, key)]
+        d[key] = _Columns(getattr(model, key), layout)
     d["estimates"] = [float(x) for x in model.estimates]
     d["code"] = {name: _text_out(model.code.get(name)) for name in SECTION_NAMES}
     d["settings"] = dataclasses.asdict(model.settings)
@@ -73,13 +87,16 @@ def model_to_dict(model: Model) -> dict:
 
 def format_project(model: Model) -> str:
     """JSON text with one record per line, so a project reads like a deck."""
-    d = model_to_dict(model)
+    with collector.paused():   # (millions of objects, no cycles)
+        return _formatted(_document(model))
+
+
+def _formatted(d: dict) -> str:
     try:
         parts = []
         for key, value in d.items():
-            if key in _LISTS and value:
-                body = ",\n".join("    " + json.dumps(r, allow_nan=False) for r in value)
-                text = f"[\n{body}\n  ]"
+            if key in _LISTS:
+                text = "[\n" + ",\n".join(value.lines()) + "\n  ]" if value.n else "[]"
             elif isinstance(value, dict) or (value and isinstance(value, list)
                                              and isinstance(value[0], str)):
                 text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")
@@ -96,13 +113,44 @@ def write_project(model: Model, path) -> None:
     atomic_write_text(path, format_project(model))
 
 
-def _record_out(rec, layout: dict) -> dict:
-    out = {}
-    for key, (kind, _) in layout.items():
-        v = getattr(rec, key)
-        out[key] = ([int(x) for x in v] if kind == INTS else
-                    int(v) if kind == INT else float(v))
-    return out
+class _Columns:
+    """A list section's records as columns: per key of the layout, the JSON values of
+    all the records (ints, floats, lists of ints), converted a column at a time (a
+    10^5-freedom frame's 1.5 million values)."""
+
+    def __init__(self, records: list, layout: dict):
+        self.keys, self.n = tuple(layout), len(records)
+        self.columns = [_column_out(kind, list(map(attrgetter(key), records)))
+                        for key, (kind, _) in layout.items()]
+
+    def records(self) -> list:
+        """The records as JSON objects."""
+        return [dict(zip(self.keys, row)) for row in zip(*self.columns)]
+
+    def lines(self) -> list:
+        """Each record's line, as ``"    " + json.dumps(record)`` writes it: a number's
+        text is its repr (json's), a list of ints' its repr too.  ValueError for a
+        number that is NaN or infinite (json.dumps's allow_nan=False)."""
+        texts = []
+        for column in self.columns:
+            if column and type(column[0]) is float and \
+                    not np.isfinite(np.array(column, np.float64)).all():
+                raise ValueError("a number is NaN or infinite")
+            texts.append(list(map(repr, column)))
+        template = "    {" + ", ".join(f"{json.dumps(k)}: %s" for k in self.keys) + "}"
+        return list(map(template.__mod__, zip(*texts)))
+
+
+def _column_out(kind, values: list) -> list:
+    """A field's values of all the records as the project writes them: ints (INT), floats
+    (REAL), lists of ints (INTS: a list or a tuple attribute)."""
+    if kind == REAL:
+        return list(map(float, values))
+    if kind == INT:
+        return values if set(map(type, values)) <= {int} else list(map(int, values))
+    if set(map(type, chain.from_iterable(values))) <= {int}:
+        return list(map(list, values))
+    return [[int(x) for x in v] for v in values]
 
 
 def _text_out(text: str):
@@ -128,12 +176,13 @@ def read_project(path) -> Model:
 
 
 def parse_project(text: str, path: str | None = None) -> Model:
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
-                              column=exc.colno) from None
-    return _Reader(path).model(data)
+    with collector.paused():   # (millions of objects, no cycles)
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FileFormatError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno,
+                                  column=exc.colno) from None
+        return _Reader(path).model(data)
 
 
 class _Reader:
@@ -166,10 +215,16 @@ class _Reader:
             m.char = Characteristic(**self.record(data["characteristic"], "characteristic", _CHAR))
         for key, (cls, layout) in _LISTS.items():
             items = self.array(data.get(key, []), key)
-            setattr(m, key, [self.build(cls, self.record(r, f"{key}[{i}]", layout))
-                             for i, r in enumerate(items)])
+            records = _records_at_once(cls, layout, items)
+            if records is None:   # the reference reading, record by record: names the error
+                records = [self.build(cls, self.record(r, f"{key}[{i}]", layout))
+                           for i, r in enumerate(items)]
+            setattr(m, key, records)
         est = self.array(data.get("estimates", []), "estimates")
-        m.estimates = [self.value(x, f"estimates[{i}]", (REAL, None)) for i, x in enumerate(est)]
+        m.estimates = _column(REAL, None, est)
+        if m.estimates is None:
+            m.estimates = [self.value(x, f"estimates[{i}]", (REAL, None))
+                           for i, x in enumerate(est)]
         code = data.get("code", {})
         self.keys(code, "code", SECTION_NAMES, required=())
         m.code = CodeSections(**{k: self.text(v, f"code.{k}") for k, v in code.items()})
@@ -225,7 +280,7 @@ class _Reader:
             if not _integral(v):
                 raise self.fail(where, f"expected an integer, got {_show(v)}")
             return int(v)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
             raise self.fail(where, f"expected a finite number, got {_show(v)}")
         return float(v)
 
@@ -258,8 +313,88 @@ _KIND_TYPES = {TEXT: str, OBJECT: dict}
 
 
 def _integral(v) -> bool:
-    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and _finite(v)
             and float(v).is_integer())
+
+
+def _finite(v) -> bool:
+    """A number (int or float) a float holds, finite (an integer of 400 digits is not)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+# -- the record lists at once ------------------------------------------------------------------
+# A list section is read a field of all its records at a time (a 10^5-freedom frame's
+# project holds 1.5 million values; docs/performance.md, "Opening large models"), as the
+# deck reader does.  These read only what the writer writes (each record an object with
+# its keys in order, integers as JSON integers): anything else, good or bad, is left to the
+# record-by-record reading (_Reader.record), the reference, which reads the same records
+# to the same values and names the first error.  The JSON types: int, float, bool, str,
+# list, dict, None (bool is not an int here: type() is exact).
+
+def _records_at_once(cls, layout: dict, items: list):
+    """The records of ``cls`` of a list section's ``items``, or None where the columns do
+    not read them all (the reference reading then does).
+
+    Each record's JSON object, its keys the class's attributes in order, becomes the
+    record's attribute dict (the parsed JSON is the reader's own, and a record's fields
+    are data only, as :func:`dames_core.assembly.snapshot` copies them), a field
+    converted where the reference reading converts it (an integer of a real field to a
+    float, a tuple attribute's list to a tuple)."""
+    if not items:
+        return []
+    keys = tuple(layout)
+    if set(map(type, items)) != {dict} or set(map(tuple, items)) != {keys}:
+        return None
+    converted = []
+    for key, (kind, size) in layout.items():
+        values = list(map(itemgetter(key), items))
+        column = _column(kind, size, values)
+        if column is None:
+            return None
+        if column is not values:
+            converted.append((key, column))
+    for key, column in converted:
+        deque(map(dict.__setitem__, items, repeat(key), column), 0)
+    records = list(map(object.__new__, repeat(cls, len(items))))
+    deque(map(setattr, records, repeat("__dict__"), items), 0)
+    return records
+
+
+def _column(kind, size, values: list):
+    """A field's ``values`` of all the records as the reference reading gives them (floats,
+    ints, tuples of ``size`` ints, lists of ints: ``values`` itself when they are so
+    already), or None if one is not plainly good."""
+    types = set(map(type, values))
+    if kind == REAL:
+        if not types <= {int, float}:
+            return None
+        try:
+            out = values if types <= {float} else list(map(float, values))
+        except OverflowError:       # (an integer too large for a float)
+            return None
+        return out if np.isfinite(np.array(out, np.float64)).all() else None
+    if kind == INT:
+        return values if types <= {int} and _float_sized(values) else None
+    if not types <= {list} or (size is not None and set(map(len, values)) != {size}):
+        return None
+    entries = list(chain.from_iterable(values))
+    if not set(map(type, entries)) <= {int} or not _float_sized(entries):
+        return None
+    return list(map(tuple, values)) if size is not None else values
+
+
+def _float_sized(ints: list) -> bool:
+    """Whether a float holds every one of these integers (:func:`_integral` refuses one
+    of 400 digits)."""
+    try:
+        if ints:
+            float(max(ints)), float(min(ints))
+    except OverflowError:
+        return False
+    return True
 
 
 def _show(v) -> str:
