@@ -28,6 +28,7 @@ from .editors.data_editor import DataEditor
 from .guide import GuideDialog
 from .problems_panel import ProblemsPanel
 from .project_actions import ProjectActions
+from .run_settings import show_run_settings
 from .run_worker import RunPanel, RunWorker
 from .sketch.page import SketchPage
 
@@ -146,6 +147,9 @@ class MainWindow(QMainWindow):
                                      "(thesis 4.2)", "expressions")
         self.act_run = self._action("&Run analysis", self.start_run, "F5",
                                     "run the analysis chosen by kd", "run")
+        self.act_run_settings = self._action("Run &settings...", self.show_run_settings, None,
+                                             "integrator, tolerances, natural frequencies "
+                                             "and the other settings of the next runs")
         self.act_cancel = self._action("&Cancel analysis", self.cancel_run, "Esc",
                                        "stop the running analysis")
         self.act_results = self._action("Re&sults", self.show_results, "Ctrl+R",
@@ -204,7 +208,7 @@ class MainWindow(QMainWindow):
         v.addAction(self.problems_dock.toggleViewAction())
         v.addAction(self.toolbar.toggleViewAction())
         r = mb.addMenu("&Analysis")
-        r.addActions([self.act_run, self.act_cancel])
+        r.addActions([self.act_run, self.act_cancel, self.act_run_settings])
         r.addSeparator()
         r.addActions([self.act_results, self.act_simulation])
         h = mb.addMenu("&Help")
@@ -350,6 +354,9 @@ class MainWindow(QMainWindow):
     # page, a curve list, a cached array) can be left showing old numbers.
 
     # the views are imported on first use: pyqtgraph would slow the start-up
+    def show_run_settings(self):
+        return show_run_settings(self)
+
     def show_results(self):
         from .views.results_window import ResultsWindow
         return self._open_child(ResultsWindow)

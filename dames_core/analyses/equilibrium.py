@@ -185,10 +185,14 @@ def _try(eq: Equilibrium, pt: Point, dq):
         return None, str(exc)
 
 
+#: the values of the setting ``equilibrium_derivatives``
+DERIVATIVES = ("exact", "thesis")
+
+
 def solve(assembly, opts):
     model = assembly.model
     mode = opts.get("equilibrium_derivatives", "exact")
-    if mode not in ("exact", "thesis"):
+    if mode not in DERIVATIVES:
         raise UsageError(f"equilibrium_derivatives must be 'exact' or 'thesis', not '{mode}'")
     search = bool(opts.get("equilibrium_line_search", True))
     setup = Setup(assembly, opts, kind="equilibrium")
