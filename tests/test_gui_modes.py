@@ -47,17 +47,6 @@ def test_frequencies_presentation_draws_the_modes_and_the_harmonics(qtbot, run):
                        for s in w.current_series())
 
 
-def test_the_modes_setting_is_the_projects(qtbot, run):
-    model, results = run
-    w = ResultsWindow(results, model)
-    qtbot.addWidget(w)
-    assert w.modes_box.value() == 3
-    w.modes_box.setValue(5)
-    assert model.settings.modes == 5
-    w.set_modes(3)
-    assert model.settings.modes == 3 and w.modes_box.value() == 3
-
-
 def test_show_mode_k_swings_the_shape_at_the_frame(qtbot, run):
     model, results = run
     w = SimulationWindow(results, model)

@@ -14,7 +14,6 @@ import numpy as np
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (QAbstractItemView, QApplication, QComboBox, QFileDialog,
-                               QSpinBox,
                                QFormLayout, QHBoxLayout, QLabel, QMainWindow, QSplitter,
                                QStackedWidget, QTableView, QTabWidget, QVBoxLayout, QWidget)
 
@@ -159,13 +158,6 @@ class ResultsWindow(QMainWindow):
         self.component_label = QLabel("Component")
         form.addRow(self.component_label, self.component_box)
         form.addRow("Units", self.units_box)
-        # the run setting "modes" (issue 19): natural frequencies of the next runs
-        self.modes_box = QSpinBox(minimum=0, maximum=50)
-        self.modes_box.setToolTip("natural frequencies and mode shapes at every output step "
-                                  "of the next runs (0: none); the project's settings.modes")
-        self._show_modes()
-        self.modes_box.valueChanged.connect(self.set_modes)
-        form.addRow("Natural frequencies", self.modes_box)
         form.addRow(QLabel("Curves (tick to show):"))
         form.addRow(self.curve_list)
 
@@ -334,24 +326,8 @@ class ResultsWindow(QMainWindow):
         self.units_box.setCurrentIndex(max(i, 0))
         self.units_box.blockSignals(False)
 
-    def set_modes(self, k: int):
-        """The project's run setting ``modes`` (undoable with a document)."""
-        if int(k) != int(self.model.settings.modes):
-            if self.document is not None:
-                from ..commands import SetAttribute
-                self.document.push(SetAttribute(self.document, "settings", "modes", int(k)))
-            else:
-                self.model.settings.modes = int(k)
-        self._show_modes()
-
-    def _show_modes(self):
-        self.modes_box.blockSignals(True)
-        self.modes_box.setValue(int(self.model.settings.modes))
-        self.modes_box.blockSignals(False)
-
     def _document_changed(self, key, _row):
         if key == "settings":   # an undo of the units, or the data editor changed them
-            self._show_modes()
             self._show_units()
             self.refresh()
 
