@@ -142,7 +142,7 @@ class EquationsOfMotion:
         self.identity = self.free and self.primary.tolist() == list(range(self.M))
         self._fixed = None     # (loads, drives) parts of C when #usload/#drive are constant
         self.q_last = None     # the last solution: the next Newton's starting point
-        self._last = None      # (t, q, qd, B) of the last evaluation, for predict()
+        self._last = None      # (t, q, qd, qdd, B) of the last evaluation, for predict()
 
     def _constant_part(self, name, build):
         """A part of constant masses (None with variable masses), built once."""
@@ -253,8 +253,8 @@ class EquationsOfMotion:
         if self._all_primary:
             return (np.array(q_guess, float), qd_full, np.zeros(M), self._full_identity())
         kin = self.kin
-        q, _ = kin.solve_position(t, q_guess, qd_full)
-        _, J, Ft = kin.sys.evaluate(t, q, qd_full.copy())
+        # J and F_t of Newton's confirming evaluation: no second pass of the constraints
+        q, J, Ft = kin.solve_configuration(t, q_guess, qd_full)
         qd = kin.solve_velocity(t, q, qd_full, J=J, Ft=Ft)     # factors J_o once
         qdd0 = kin.solve_acceleration(t, q, qd, None, J=J)
         B = kin.variation_matrix(t, q, qd, J=J)
@@ -301,14 +301,19 @@ class EquationsOfMotion:
         return B
 
     def predict(self, t, y_q):
-        """Newton's starting point: the last solution moved along B and the rheonomic
-        velocity (first order), so one or two corrections suffice."""
+        """Newton's starting point: the last state's second-order Taylor step to ``t``
+        (q0 + h qd0 + h^2/2 qdd0: on the motion, the constraints hold to O(h^3)),
+        moved along B0 to the primaries asked for (first order in the distance of
+        ``y_q`` from that step: an integrator's stages lie close to the motion), so one
+        correction usually suffices."""
         if self._last is None:   # the first call: the caller's q_last (the estimates)
             guess = np.zeros(self.M) if self.q_last is None else np.array(self.q_last, float)
         else:
-            t0, q0, qd0, B0 = self._last
+            t0, q0, qd0, qdd0, B0 = self._last
             p = self.primary
-            guess = q0 + B0 @ (y_q - q0[p]) + (qd0 - B0 @ qd0[p]) * (t - t0)
+            h = t - t0
+            step = q0 + h * qd0 + (0.5 * h * h) * qdd0
+            guess = step + B0 @ (y_q - step[p])
         guess[self.primary] = y_q
         return guess
 
@@ -322,7 +327,6 @@ class EquationsOfMotion:
             guess[self.primary] = y_q
         q, qd, qdd0, B = self.kinematic_state(t, guess, y_qd)
         self.q_last = q.copy()
-        self._last = (t, self.q_last, qd, B)
         parts = self.forces.load_parts(t, q, qd.copy())
         C = parts["weights"] + parts["loads"] + parts["drives"]
         f0 = self.inertial_force(q, qd, qdd0)
@@ -335,6 +339,7 @@ class EquationsOfMotion:
             dqdd = B @ qdd_p
             f_in = self.inertial_force(q, qd, qdd0 + dqdd)
         qdd = qdd0 + dqdd
+        self._last = (t, self.q_last, qd, qdd, B)
         # the rheonomic constraints work only through the velocity they prescribe
         qd_rheo = qd - B @ qd[self.primary]
         p_cons = float(qd_rheo @ (f_in - C)) if np.any(qd_rheo) else 0.0
