@@ -10,7 +10,10 @@ velocities (so f gives ``(v, a, p)``) and any number of quadrature states ``w``
 * ``adaptive``: scipy's error-controlled ``OdeSolver`` classes (DOP853 by default,
   Radau/BDF/LSODA for stiff models), stepped one step at a time so that every
   output time is reported as soon as it is passed (dense output), which keeps
-  the caller's generator able to show progress and to be cancelled.
+  the caller's generator able to show progress and to be cancelled;
+* ``radau``, ``bdf``: ``adaptive`` with scipy's implicit Radau IIA (order 5) or BDF
+  (orders 1-5) for stiff models (a stiff spring, the car's tyres), given the
+  Jacobian of the state's structure (:func:`state_jacobian`).
 
 ``integrate`` is a generator of ``(t, y)`` at the grid times, the first one being
 ``(grid[0], y0)``.
@@ -21,7 +24,9 @@ import numpy as np
 
 from .errors import UsageError
 
-INTEGRATORS = ("adaptive", "rk4", "thesis")
+INTEGRATORS = ("adaptive", "rk4", "thesis", "radau", "bdf")
+#: the implicit integrators: their scipy method (``adaptive`` with it and the Jacobian)
+IMPLICIT = {"radau": "Radau", "bdf": "BDF"}
 #: an adaptive step below this fraction of the output interval is a failure
 MIN_STEP_FRACTION = 1e-10
 #: solve_ivp's methods, by their scipy.integrate class names
@@ -79,12 +84,39 @@ def check_choice(integrator: str, method: str = "DOP853"):
                          f"{', '.join(ADAPTIVE_METHODS)}")
 
 
+def state_jacobian(f, n):
+    """``jac(t, y)``: df/dy of a forward state ``y = (x, v, w)`` (n positions, n
+    velocities, quadratures w), for the implicit integrators.
+
+    Its structure is exact: d(x')/dv = I, d(x')/dx = 0, and nothing depends on w (the
+    work integrals are read by nobody), so only the acceleration and power rows'
+    x and v columns are differenced (forward differences, step sqrt(eps) max(1, |y_j|)):
+    2n evaluations of f, where scipy's own difference Jacobian takes 2n + len(w) and
+    its step-size search."""
+    eps = np.sqrt(np.finfo(float).eps)
+
+    def jac(t, y):
+        y = np.asarray(y, dtype=float)
+        size = y.size
+        J = np.zeros((size, size))
+        J[:n, n:2 * n] = np.eye(n)
+        f0 = np.asarray(f(t, y), dtype=float)
+        for j in range(2 * n):
+            h = eps * max(1.0, abs(y[j]))
+            yj = y.copy()
+            yj[j] += h
+            h = yj[j] - y[j]               # the step as represented
+            J[n:, j] = (np.asarray(f(t, yj), dtype=float)[n:] - f0[n:]) / h
+        return J
+    return jac
+
+
 def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rtol=1e-10,
               atol=1e-10, max_step=np.inf):
     """Yield ``(t, y)`` at every time of ``grid``, starting with ``(grid[0], y0)``.
 
-    ``n`` (the number of positions) is needed by ``thesis`` only.  Fixed-step
-    methods take the grid spacing as their step.
+    ``n`` (the number of positions) is needed by ``thesis``, ``radau`` and ``bdf``
+    (``method`` is then theirs).  Fixed-step methods take the grid spacing as their step.
     """
     check_choice(integrator, method)
     grid = np.asarray(grid, dtype=float)
@@ -94,6 +126,12 @@ def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rt
         return
     if integrator == "adaptive":
         yield from _adaptive(f, grid, y, method, rtol, atol, max_step)
+        return
+    if integrator in IMPLICIT:
+        if n is None:
+            raise UsageError(f"the {integrator} integrator needs the number of positions n")
+        yield from _adaptive(f, grid, y, IMPLICIT[integrator], rtol, atol, max_step,
+                             jac=state_jacobian(f, n))
         return
     if integrator == "thesis" and n is None:
         raise UsageError("the thesis integrator needs the number of positions n")
@@ -105,13 +143,15 @@ def integrate(f, grid, y0, *, integrator="adaptive", n=None, method="DOP853", rt
         yield float(t1), y.copy()
 
 
-def _adaptive(f, grid, y0, method, rtol, atol, max_step):
+def _adaptive(f, grid, y0, method, rtol, atol, max_step, jac=None):
     # scipy.integrate is heavy (scipy.optimize comes with it) and only a forward run on
     # the numpy path uses it: imported here, not when dames_core is
     from scipy import integrate
+    extra = {} if jac is None else {"jac": jac}   # (the explicit methods take none)
     solver = getattr(integrate, method)(f, grid[0], y0, grid[-1], rtol=rtol, atol=atol,
-                                      max_step=max_step)
-    if not (np.all(np.isfinite(solver.f)) and np.isfinite(solver.h_abs)):
+                                      max_step=max_step, **extra)
+    # (BDF keeps no f: its first step h_abs, from f, is NaN then)
+    if not (np.all(np.isfinite(getattr(solver, "f", 0.0))) and np.isfinite(solver.h_abs)):
         # a NaN first step would make solve_ivp's step loop spin for ever
         raise not_finite(method, float(grid[0]))
     i = 1

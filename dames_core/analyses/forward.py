@@ -12,7 +12,8 @@ The primary accelerations come from
   element loads at the primary freedoms equated to fpc(k) (eq. 37-38).
 
 ``integrator`` 'adaptive' (solve_ivp's ``method``, rtol, atol; dt is then the output
-interval only), 'rk4' or 'thesis' (eq. 40-41) at the step dt (:mod:`dames_core.integrators`).
+interval only), 'radau' or 'bdf' (implicit, for stiff springs: rtol, atol), 'rk4' or
+'thesis' (eq. 40-41) at the step dt (:mod:`dames_core.integrators`).
 At every output step the structure is solved as in inverse dynamics with the
 accelerations found (X, Pe, reactions); the rows also carry ``drives`` (fpc),
 ``primary_loads`` (the element loads at the primary freedoms, eq. 37 with the
@@ -29,7 +30,7 @@ from .. import accel
 from ..accel import tree
 from ..dynamics import EquationsOfMotion
 from ..errors import AnalysisFailure, ModelError, Problem, UsageError
-from ..integrators import IntegrationError, check_choice, integrate
+from ..integrators import IMPLICIT, IntegrationError, check_choice, integrate
 from ..virtual_work import GeneralizedForces
 from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
@@ -283,7 +284,8 @@ def solve(assembly, opts):
     fwd.eom.q_last = q0
     integrator = opts.get("integrator", "adaptive")
     b.info.update(integrator=integrator, formulation=fwd.formulation,
-                  method=opts.get("method") if integrator == "adaptive" else None)
+                  method=opts.get("method") if integrator == "adaptive"
+                  else IMPLICIT.get(integrator))
     residual = 0.0
     every, last = b.every, len(times) - 1
     method = opts.get("method", "DOP853")
