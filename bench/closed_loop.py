@@ -1,0 +1,153 @@
+"""Bench case 11 (issue 21): closed-loop forward dynamics, DAMES against Exudyn.
+
+The four-bar of ``examples/fourbar-spring-equilibrium.toml`` (crank A-B 0.10 m, coupler
+B-C 0.35 m, rocker D-C 0.30 m, ground A-D 0.40 m, drawn with the crank at 1.4 rad) made
+heavy (0.5, 1.0, 0.8 kg at the links' midpoints, 0.001, 0.01, 0.006 kg m^2 about them),
+under gravity, a spring (100 N/m, free length 0.25 m) from the ground anchor S to C, and
+a motor law on the crank, torque 0.3 - 0.03 omega (N m), from rest for 10 s.
+
+* DAMES: the mechanism file below (``kind = "forward"``): one primary coordinate (the
+  crank angle), the coupler and rocker angles ordinary (Newton at every evaluation);
+  scipy's DOP853 at rtol = atol on the numpy path (no accelerator applies to loops).
+* Exudyn: redundant coordinates, one ObjectRigidBody2D a link, ObjectJointRevolute2D at
+  the four pins, ObjectConnectorSpringDamper for the spring, LoadTorqueVector plus an
+  ObjectConnectorCoordinateSpringDamper (damping 0.03 on the crank's rotation) for the
+  motor law, implicit generalized-alpha (no numerical damping) at a fixed step count:
+  its explicit solvers take no constraints.
+
+Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-12 (Exudyn's finest
+step count lands within 1e-8 of it: the two models are the same physics).
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+TT = 10.0
+POINTS = dict(A=[0.0, 0.0], B=[0.016996714290024105, 0.09854497299884601],
+              C=[0.3120452851669125, 0.2868169592939551], D=[0.4, 0.0], S=[0.1, 0.6])
+#: name: (points, mass kg, inertia about the centre of mass kg m^2)
+LINKS = dict(crank=(("A", "B"), 0.5, 0.001), coupler=(("B", "C"), 1.0, 0.01),
+             rocker=(("D", "C"), 0.8, 0.006))
+SPRING = dict(between=("S", "C"), k=100.0, length=0.25)
+TORQUE, DAMPING = 0.3, 0.03        # the crank's motor law: TORQUE - DAMPING * omega
+CRANK0 = float(np.arctan2(POINTS["B"][1], POINTS["B"][0]))     # 1.4 rad as drawn
+
+
+def fourbar_toml(tt=TT, dt=0.05) -> str:
+    """The DAMES mechanism file of the four-bar (output every ``dt``)."""
+    pts = "\n".join(f"{k} = [{v[0]!r}, {v[1]!r}]" for k, v in POINTS.items())
+    links = "\n".join(f'[links.{n}]\npoints = ["{p[0]}", "{p[1]}"]\nmass = {m}\ninertia = {J}'
+                      for n, (p, m, J) in LINKS.items())
+    a, b = SPRING["between"]
+    return f'''title = "four-bar under gravity, a motor law on the crank and a spring"
+gravity = 9.81
+
+[analysis]
+kind = "forward"
+dt = {dt}
+duration = {tt}
+
+[points]
+{pts}
+
+[ground]
+pins = ["A", "D", "S"]
+
+{links}
+
+[[springs]]
+between = ["{a}", "{b}"]
+k = {SPRING["k"]}
+length = {SPRING["length"]}
+
+[[drivers]]
+from = "A"
+to = "B"
+torque = "{TORQUE} - {DAMPING}*omega(crank)"
+'''
+
+
+def dames_model(tt=TT):
+    """The loaded DAMES model of the four-bar."""
+    from dames_core import api
+    with tempfile.TemporaryDirectory(prefix="dames-bench-11-") as d:
+        path = Path(d) / "fourbar-forward.toml"
+        path.write_text(fourbar_toml(tt))
+        return api.load(path)
+
+
+def dames_simulate(model, tol):
+    """(crank angle at the end, wall s, CPU s, evaluations) of ``api.run`` at rtol = atol
+    = ``tol``."""
+    from dames_core import api
+    w0, c0 = time.perf_counter(), time.process_time()
+    res = api.run(model, rtol=tol, atol=tol)
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    return float(res.q[-1, 0]), w, c, int(res.info["evaluations"])
+
+
+def exudyn_simulate(steps, tt=TT):
+    """(crank angle at tt, wall s of build + solve, CPU s) of Exudyn's redundant-coordinate
+    four-bar at ``steps`` generalized-alpha steps."""
+    import exudyn as exu
+    import exudyn.itemInterface as ii
+    w0, c0 = time.perf_counter(), time.process_time()
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ground = mbs.AddObject(ii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
+    pin = {k: mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=ground,
+                                                  localPosition=POINTS[k] + [0.0]))
+           for k in ("A", "D", "S")}
+    at, nodes = {}, {}
+    for name, (pts, mass, inertia) in LINKS.items():
+        com = np.mean([POINTS[p] for p in pts], axis=0)
+        nd = mbs.AddNode(ii.NodeRigidBody2D(referenceCoordinates=[com[0], com[1], 0.0],
+                                            initialVelocities=[0.0, 0.0, 0.0]))
+        body = mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=nd, mass=mass, inertia=inertia,
+                                                  visualization=ii.VObjectRigidBody2D(
+                                                      show=False)))
+        nodes[name] = nd
+        mbs.AddLoad(ii.LoadMassProportional(
+            markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)),
+            loadVector=[0.0, -9.81, 0.0]))
+        for p in pts:
+            at[name, p] = mbs.AddMarker(ii.MarkerBodyPosition(
+                bodyNumber=body, localPosition=list(np.array(POINTS[p]) - com) + [0.0]))
+        if name == "crank":
+            mbs.AddLoad(ii.LoadTorqueVector(
+                markerNumber=mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=body)),
+                loadVector=[0.0, 0.0, TORQUE]))
+            fixed = mbs.AddMarker(ii.MarkerNodeCoordinate(
+                nodeNumber=mbs.AddNode(ii.NodePointGround()), coordinate=0))
+            turn = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nd, coordinate=2))
+            mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(
+                markerNumbers=[fixed, turn], stiffness=0.0, damping=DAMPING,
+                visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
+    for a, b in ((pin["A"], at["crank", "A"]), (at["crank", "B"], at["coupler", "B"]),
+                 (at["coupler", "C"], at["rocker", "C"]), (pin["D"], at["rocker", "D"])):
+        mbs.AddObject(ii.ObjectJointRevolute2D(markerNumbers=[a, b],
+                                               visualization=ii.VObjectJointRevolute2D(
+                                                   show=False)))
+    mbs.AddObject(ii.ObjectConnectorSpringDamper(
+        markerNumbers=[pin["S"], at["coupler", "C"]], stiffness=SPRING["k"], damping=0.0,
+        referenceLength=SPRING["length"],
+        visualization=ii.VObjectConnectorSpringDamper(show=False)))
+    mbs.Assemble()
+    s = exu.SimulationSettings()
+    ti = s.timeIntegration
+    ti.endTime = tt
+    ti.numberOfSteps = int(steps)
+    ti.verboseMode = 0
+    ti.generalizedAlpha.spectralRadius = 1.0       # no numerical damping
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = tt
+    s.show.computationTime = False
+    s.show.statistics = False
+    s.parallel.numberOfThreads = 1
+    exu.SolveDynamic(mbs, s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    phi = float(np.ravel(mbs.GetNodeOutput(nodes["crank"], exu.OutputVariableType.Rotation))[-1])
+    return CRANK0 + phi, time.perf_counter() - w0, time.process_time() - c0
