@@ -500,15 +500,16 @@ def case_11(cfg):
     tt = 1.0 if cfg.smoke else closed_loop.TT
     repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
     model = closed_loop.dames_model(tt)
-    ref = closed_loop.dames_simulate(model, 1e-12 if not cfg.smoke else 1e-10)[0]
+    ref = closed_loop.dames_simulate(model, 1e-11 if not cfg.smoke else 1e-10)[0]
     codes = {"DAMES": (lambda tol: closed_loop.dames_simulate(model, tol),
                        TOLERANCES[:9], lambda tol: f"DOP853 rtol=atol={tol:g}")}
     if peer_exudyn.available():
         codes["Exudyn gen-alpha"] = (lambda k: closed_loop.exudyn_simulate(k, tt),
-                                     [250, 500, 1000, 2000, 4000, 8000, 16000],
+                                     [500, 1000, 2000, 4000, 8000, 16000],
                                      lambda k: f"{k} steps")
     out = []
     for code, (run, ladder, label) in codes.items():
+        # (a failed rung, NaN, is no match: abs(nan - ref) <= limit is False)
         setting, err = tune(run, lambda r: abs(r[0] - ref), LOOP_LIMIT, ladder)
         if setting is None:
             out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,

@@ -15,7 +15,7 @@ a motor law on the crank, torque 0.3 - 0.03 omega (N m), from rest for 10 s.
   motor law, implicit generalized-alpha (no numerical damping) at a fixed step count:
   its explicit solvers take no constraints.
 
-Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-12 (Exudyn's finest
+Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-11 (Exudyn's finest
 step count lands within 1e-8 of it: the two models are the same physics).
 """
 from __future__ import annotations
@@ -92,7 +92,7 @@ def dames_simulate(model, tol):
 
 def exudyn_simulate(steps, tt=TT):
     """(crank angle at tt, wall s of build + solve, CPU s) of Exudyn's redundant-coordinate
-    four-bar at ``steps`` generalized-alpha steps."""
+    four-bar at ``steps`` generalized-alpha steps (the angle NaN where its Newton fails)."""
     import exudyn as exu
     import exudyn.itemInterface as ii
     w0, c0 = time.perf_counter(), time.process_time()
@@ -143,11 +143,17 @@ def exudyn_simulate(steps, tt=TT):
     ti.numberOfSteps = int(steps)
     ti.verboseMode = 0
     ti.generalizedAlpha.spectralRadius = 1.0       # no numerical damping
+    # a step count too small fails at once: Exudyn's step reduction would crawl for
+    # minutes into the motion (the ladder's next rung is the answer)
+    ti.adaptiveStep = False
     s.solution.file.write = False
     s.solution.sensors.writePeriod = tt
     s.show.computationTime = False
     s.show.statistics = False
     s.parallel.numberOfThreads = 1
-    exu.SolveDynamic(mbs, s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    try:
+        exu.SolveDynamic(mbs, s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    except exu.SolverError:        # too few steps: Newton fails (a ladder's rung, no result)
+        return float("nan"), time.perf_counter() - w0, time.process_time() - c0
     phi = float(np.ravel(mbs.GetNodeOutput(nodes["crank"], exu.OutputVariableType.Rotation))[-1])
     return CRANK0 + phi, time.perf_counter() - w0, time.process_time() - c0
