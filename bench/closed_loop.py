@@ -15,8 +15,8 @@ a motor law on the crank, torque 0.3 - 0.03 omega (N m), from rest for 10 s.
   motor law, implicit generalized-alpha (no numerical damping) at a fixed step count:
   its explicit solvers take no constraints.
 
-Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-11 (Exudyn's finest
-step count lands within 1e-8 of it: the two models are the same physics).
+Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-11 (Exudyn at 16,000
+steps agrees with DAMES at 1e-8 to 8 digits: the two models are the same physics).
 """
 from __future__ import annotations
 
