@@ -487,51 +487,5 @@ def case_10(cfg):
     return out
 
 
-# -- case 11 --------------------------------------------------------------------------------
-LOOP_LIMIT = 1e-6          # rad, the crank angle at the end
-
-
-def case_11(cfg):
-    """Closed-loop forward dynamics at equal accuracy (issue 21, bench/closed_loop.py): the
-    four-bar under gravity, a spring and a crank motor law, DAMES (DOP853, rtol = atol on a
-    ladder) against Exudyn (generalized-alpha, steps on a ladder); each the loosest setting
-    within LOOP_LIMIT of the reference, timed (wall; ``per``: CPU s and, for DAMES, the
-    cost per evaluation).  At most 3 repeats: a DAMES run is seconds."""
-    tt = 1.0 if cfg.smoke else closed_loop.TT
-    repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
-    model = closed_loop.dames_model(tt)
-    ref = closed_loop.dames_simulate(model, 1e-11 if not cfg.smoke else 1e-10)[0]
-    codes = {"DAMES": (lambda tol: closed_loop.dames_simulate(model, tol),
-                       TOLERANCES[:9], lambda tol: f"DOP853 rtol=atol={tol:g}")}
-    if peer_exudyn.available():
-        codes["Exudyn gen-alpha"] = (lambda k: closed_loop.exudyn_simulate(k, tt),
-                                     [500, 1000, 2000, 4000, 8000, 16000],
-                                     lambda k: f"{k} steps")
-    out = []
-    for code, (run, ladder, label) in codes.items():
-        # (a failed rung, NaN, is no match: abs(nan - ref) <= limit is False)
-        setting, err = tune(run, lambda r: abs(r[0] - ref), LOOP_LIMIT, ladder)
-        if setting is None:
-            out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
-                           dict(min=math.nan, median=math.nan), accuracy=err,
-                           setting=f"none within {LOOP_LIMIT:g}"))
-            continue
-        runs = [run(setting) for _ in range(repeats)]
-        walls, cpus = [r[1] for r in runs], [r[2] for r in runs]
-        evals = runs[0][3] if len(runs[0]) > 3 else None
-        per = "s CPU" + (f", {evals} evaluations, {1e3 * float(np.median(cpus)) / evals:.3g} "
-                         "ms CPU each" if evals else "")
-        out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
-                       dict(min=min(walls), median=float(np.median(walls))), per=per,
-                       per_value=float(np.median(cpus)), accuracy=err,
-                       accuracy_what="crank angle at the end, rad", setting=label(setting)))
-    times = {r["code"]: r["median_s"] for r in out}
-    if "DAMES" in times and "Exudyn gen-alpha" in times:
-        out[0]["ratios"] = {"Exudyn gen-alpha": times["DAMES"] / times["Exudyn gen-alpha"]}
-        out[0]["target"] = "<= Exudyn"
-        out[0]["met"] = bool(times["DAMES"] <= times["Exudyn gen-alpha"])
-    return out
-
-
 CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
-         9: case_9, 10: case_10, 11: case_11}
+         9: case_9, 10: case_10, 11: closed_loop.case_11}

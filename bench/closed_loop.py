@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import math
+
 import numpy as np
 
 TT = 10.0
@@ -157,3 +159,50 @@ def exudyn_simulate(steps, tt=TT):
         return float("nan"), time.perf_counter() - w0, time.process_time() - c0
     phi = float(np.ravel(mbs.GetNodeOutput(nodes["crank"], exu.OutputVariableType.Rotation))[-1])
     return CRANK0 + phi, time.perf_counter() - w0, time.process_time() - c0
+
+
+LOOP_LIMIT = 1e-6          # rad, the crank angle at the end
+
+
+def case_11(cfg):
+    """Closed-loop forward dynamics at equal accuracy (issue 21): the
+    four-bar under gravity, a spring and a crank motor law, DAMES (DOP853, rtol = atol on a
+    ladder) against Exudyn (generalized-alpha, steps on a ladder); each the loosest setting
+    within LOOP_LIMIT of the reference, timed (wall; ``per``: CPU s and, for DAMES, the
+    cost per evaluation).  At most 3 repeats: a DAMES run is seconds."""
+    from .cases import TOLERANCES, row, tune     # (cases imports this module)
+    from . import peer_exudyn
+    tt = 1.0 if cfg.smoke else TT
+    repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
+    model = dames_model(tt)
+    ref = dames_simulate(model, 1e-11 if not cfg.smoke else 1e-10)[0]
+    codes = {"DAMES": (lambda tol: dames_simulate(model, tol),
+                       TOLERANCES[:9], lambda tol: f"DOP853 rtol=atol={tol:g}")}
+    if peer_exudyn.available():
+        codes["Exudyn gen-alpha"] = (lambda k: exudyn_simulate(k, tt),
+                                     [500, 1000, 2000, 4000, 8000, 16000],
+                                     lambda k: f"{k} steps")
+    out = []
+    for code, (run, ladder, label) in codes.items():
+        # (a failed rung, NaN, is no match: abs(nan - ref) <= limit is False)
+        setting, err = tune(run, lambda r: abs(r[0] - ref), LOOP_LIMIT, ladder)
+        if setting is None:
+            out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
+                           dict(min=math.nan, median=math.nan), accuracy=err,
+                           setting=f"none within {LOOP_LIMIT:g}"))
+            continue
+        runs = [run(setting) for _ in range(repeats)]
+        walls, cpus = [r[1] for r in runs], [r[2] for r in runs]
+        evals = runs[0][3] if len(runs[0]) > 3 else None
+        per = "s CPU" + (f", {evals} evaluations, {1e3 * float(np.median(cpus)) / evals:.3g} "
+                         "ms CPU each" if evals else "")
+        out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
+                       dict(min=min(walls), median=float(np.median(walls))), per=per,
+                       per_value=float(np.median(cpus)), accuracy=err,
+                       accuracy_what="crank angle at the end, rad", setting=label(setting)))
+    times = {r["code"]: r["median_s"] for r in out}
+    if "DAMES" in times and "Exudyn gen-alpha" in times:
+        out[0]["ratios"] = {"Exudyn gen-alpha": times["DAMES"] / times["Exudyn gen-alpha"]}
+        out[0]["target"] = "<= Exudyn"
+        out[0]["met"] = bool(times["DAMES"] <= times["Exudyn gen-alpha"])
+    return out
