@@ -19,6 +19,8 @@ import numpy as np
 from . import api
 from .errors import AnalysisFailure, Cancelled, DamesError, LanguageError, ModelError, \
     Problem, UsageError
+from .analyses.forward import FORMULATIONS
+from .integrators import ADAPTIVE_METHODS, INTEGRATORS
 from .io import model_format
 from .io.results_files import FORMATS, write_results
 from .lang import derivative_report
@@ -65,11 +67,11 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"comma-separated result formats from {','.join(FORMATS)} "
                         f"(default: all)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--integrator", choices=("adaptive", "rk4", "thesis"),
+    r.add_argument("--integrator", choices=INTEGRATORS,
                    help="forward dynamics: the time integrator (default: the project's)")
-    r.add_argument("--method", help="forward dynamics, adaptive integrator: the solve_ivp "
-                   "method (DOP853, Radau, BDF, RK45, LSODA)")
-    r.add_argument("--formulation", choices=("reduced", "thesis"),
+    r.add_argument("--method", choices=ADAPTIVE_METHODS,
+                   help="forward dynamics, adaptive integrator: the solve_ivp method")
+    r.add_argument("--formulation", choices=FORMULATIONS,
                    help="forward dynamics: reduced equations of motion or the thesis's "
                         "gross-motion procedure")
     r.add_argument("--rtol", type=float, help="relative tolerance of the adaptive integrator")

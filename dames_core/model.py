@@ -332,7 +332,8 @@ class Settings:
                                                  "derived ones")
     tolerance: float = option(REAL, 1e-10, "Newton tolerance on the correction (and residual)")
     max_iterations: int = option(INT, 50, "Newton iteration limit per step")
-    integrator: str = option(TEXT, "adaptive", "forward dynamics: 'adaptive', 'rk4', 'thesis'")
+    integrator: str = option(TEXT, "adaptive", "forward dynamics: 'adaptive', 'rk4', "
+                                                "'thesis', 'radau' or 'bdf' (stiff models)")
     method: str = option(TEXT, "DOP853", "solve_ivp method for 'adaptive'")
     rtol: float = option(REAL, 1e-10, "relative tolerance of the 'adaptive' integrator")
     atol: float = option(REAL, 1e-10, "absolute tolerance of the 'adaptive' integrator")
