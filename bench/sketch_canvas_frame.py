@@ -4,19 +4,17 @@ ladder (bench/sketch_drag.py), as the user sees it: the mouse move given to the 
 traced paths extended, and the canvas painted: the events Qt then runs (it paints what
 changed), and apart a forced repaint of the whole canvas (axes and grid too).
 
-``QT_QPA_PLATFORM=offscreen python3 bench/sketch_canvas_frame.py``: the median and the
-worst of the frames of one turn of the crank, in milliseconds (the issue's budget is
-16 ms a frame).  A benchmark, not a test.
+``QT_QPA_PLATFORM=offscreen python3 -m bench.sketch_canvas_frame``: one JSON line, the
+median and the worst of the frames of one turn of the crank, in milliseconds (the
+issue's budget is 16 ms a frame); bench case 12 runs it in a process of its own.  A
+benchmark, not a test.
 """
 from __future__ import annotations
 
+import json
 import math
 import statistics
-import sys
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def main(frames: int = 120) -> dict:
@@ -26,7 +24,7 @@ def main(frames: int = 120) -> dict:
 
     from dames_gui.document import Document
     from dames_gui.sketch.page import SketchPage
-    from sketch_drag import ladder
+    from bench.sketch_drag import ladder
 
     app = QApplication.instance() or QApplication([])
     doc = Document()
@@ -61,4 +59,4 @@ def main(frames: int = 120) -> dict:
 
 
 if __name__ == "__main__":
-    print(main())
+    print(json.dumps(main()))

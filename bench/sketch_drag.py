@@ -116,4 +116,26 @@ def case_12(cfg):
         out.append(row(12, "sketch status line after a gesture", r["links"], "DAMES",
                        dict(min=r["status_ms"] / 1e3, median=r["status_ms"] / 1e3),
                        per="ms", per_value=r["status_ms"]))
+    f = canvas_frame()
+    out.append(row(12, "sketch canvas: a move-mode drag frame (mouse move, solve, repaint)",
+                   f["links"], "DAMES", dict(min=f["median_ms"] / 1e3,
+                                             median=f["median_ms"] / 1e3),
+                   per="ms per frame", per_value=f["median_ms"],
+                   setting=f"{f['frames']} frames offscreen, worst {f['worst_ms']:.1f} ms, "
+                           f"a whole-canvas repaint {f['full_repaint_median_ms']:.1f} ms",
+                   target=f"< {FRAME_TARGET_MS:g} ms", met=bool(f["median_ms"] < FRAME_TARGET_MS)))
     return out
+
+
+def canvas_frame() -> dict:
+    """bench.sketch_canvas_frame in a process of its own (offscreen Qt)."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    p = subprocess.run([sys.executable, "-m", "bench.sketch_canvas_frame"], env=env,
+                       cwd=Path(__file__).resolve().parent.parent, capture_output=True,
+                       text=True, timeout=600, check=True)
+    return json.loads(p.stdout.strip().splitlines()[-1])
