@@ -13,7 +13,8 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QFormLayout
 
 from dames_gui import messages
-from dames_core.mechanism.templates import explicit, templates
+from dames_core.mechanism.pyslvs import explicit
+from dames_core.mechanism.templates import templates
 from dames_gui.sketch import edits
 from dames_gui.sketch.tools import find_action
 from dames_gui.testing import fresh_settings, main_window, make_window  # noqa: F401
@@ -395,3 +396,19 @@ def test_a_sketch_that_does_not_build_neither_runs_nor_saves(main_window, tmp_pa
     assert not win.project.save_to(tmp_path / "half.dames")
     assert not (tmp_path / "half.dames").exists()
     assert "File > Export mechanism file" in messages.last_error[1]
+
+
+def test_the_animation_draws_a_pyslvs_mechanism_by_its_points(qtbot):
+    """A mechanism file written as a Pyslvs expression (Jansen's leg) is drawn in the
+    animation as the sketch draws it: every point, the plates filled."""
+    from dames_core import api
+    from dames_gui.views.mechanism_view import MechanismView
+    from conftest import EXAMPLES
+    model = api.load(EXAMPLES / "jansen-leg.toml")
+    view = MechanismView()
+    qtbot.addWidget(view)
+    view.set_model(model)
+    drawn = view.drawing
+    assert set(view._points_at) == set(drawn.data["points"]) == \
+        set(model.mechanism.joint_names)
+    assert not drawn.bars.path().isEmpty() and not drawn.plates.path().isEmpty()

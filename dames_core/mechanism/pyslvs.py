@@ -364,3 +364,23 @@ def to_description(joints) -> dict:
             "ground": {"pins": pins, "clamps": []},
             "links": links,
             "sliders": sliders}
+
+
+def explicit(data: dict) -> dict:
+    """``data`` with a ``pyslvs`` expression written out as [points], [ground], the
+    links' points and [[sliders]] (a copy; data without one is returned copied)."""
+    import copy
+
+    data = copy.deepcopy(data)
+    text = data.pop("pyslvs", None)
+    if text is None:
+        return data
+    desc = to_description(parse(text))
+    own = data.get("links", {})
+    links = {n: {**L, **own.get(n, {})} for n, L in desc["links"].items()}
+    ground = {k: v for k, v in desc["ground"].items() if v}
+    out = dict(data)
+    out.update(points=desc["points"], ground=ground, links=links)
+    if desc["sliders"]:
+        out["sliders"] = desc["sliders"]
+    return out

@@ -10,6 +10,8 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
+from . import pyslvs
+
 #: template name -> the example file it is, in the menu's order
 TEMPLATES = {
     "four-bar": "fourbar.toml",
@@ -37,25 +39,4 @@ def template_data(name: str) -> dict:
     if name not in paths:
         raise KeyError(f"no template '{name}'; the templates: {', '.join(paths)}")
     data, _ = parse_toml(paths[name].read_text(encoding="utf-8"), str(paths[name]))
-    return explicit(data)
-
-
-def explicit(data: dict) -> dict:
-    """``data`` with a ``pyslvs`` expression written out as [points], [ground], the
-    links' points and [[sliders]] (a copy; data without one is returned copied)."""
-    import copy
-
-    from . import pyslvs
-    data = copy.deepcopy(data)
-    text = data.pop("pyslvs", None)
-    if text is None:
-        return data
-    desc = pyslvs.to_description(pyslvs.parse(text))
-    own = data.get("links", {})
-    links = {n: {**L, **own.get(n, {})} for n, L in desc["links"].items()}
-    ground = {k: v for k, v in desc["ground"].items() if v}
-    out = dict(data)
-    out.update(points=desc["points"], ground=ground, links=links)
-    if desc["sliders"]:
-        out["sliders"] = desc["sliders"]
-    return out
+    return pyslvs.explicit(data)

@@ -18,7 +18,7 @@ from PySide6.QtCore import QObject, Signal
 from dames_core.errors import DamesError
 from dames_core.mechanism import MechanismFileError, model_of
 from dames_core.mechanism.status import status
-from dames_core.mechanism.templates import explicit
+from dames_core.mechanism.pyslvs import explicit
 from dames_core.model import Model
 
 from . import edits

@@ -19,6 +19,7 @@ from PySide6.QtCore import Qt
 
 from dames_core.assembly import prepare
 from dames_core.errors import DamesError
+from dames_core.mechanism.pyslvs import explicit
 
 from ..sketch.drawing import GROUND_MARK, MechanismDrawing
 
@@ -226,6 +227,8 @@ class MechanismView(pg.PlotWidget):
         records' own lines (slots, arms, the ground's virtual elements) are hidden."""
         mech = getattr(model, "mechanism", None)
         data = mech.data if mech is not None else None
+        if data is not None and "pyslvs" in data:     # drawn by its points, as the sketch
+            data = explicit(data)
         if data is None or len(names) != len(model.joints):
             self._points_at = None
         else:
