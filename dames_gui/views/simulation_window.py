@@ -85,8 +85,10 @@ class SimulationWindow(QMainWindow):
         self._build()
         self.view.set_model(model, Configuration(self.pos[0], "", results.q[0]))
         self.traces: dict[int, pg.PlotCurveItem] = {}
+        # in the view box's own pixels (top left), so no view range or aspect clips it
         self.time_text = pg.TextItem(color=(0, 0, 0), anchor=(0, 0))
-        self.view.addItem(self.time_text, ignoreBounds=True)
+        self.time_text.setParentItem(self.view.getViewBox())
+        self.time_text.setPos(4, 2)
         self.fit_all()
         self.set_frame(0)
         self.setWindowTitle(f"Simulation - {model.title.strip() or 'untitled'} - DAMES")
@@ -353,8 +355,6 @@ class SimulationWindow(QMainWindow):
         (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
         self.view.disableAutoRange()
         self.view.setRange(xRange=(x0, x1), yRange=(y0, y1), padding=0.12)
-        vx, vy = self.view.viewRange()
-        self.time_text.setPos(vx[0], vy[1])
 
     # -- playing -------------------------------------------------------------------------------
     def play(self):
