@@ -332,7 +332,8 @@ def test_run_passes_the_forward_dynamics_options(tmp_path, capsys):
     capsys.readouterr()
     assert main(["run", str(src), "--out", str(tmp_path / "c"), "--quiet",
                  "--method", "Foo"]) == 2
-    assert "unknown adaptive method 'Foo'" in capsys.readouterr().err
+    assert "argument --method: invalid choice: 'Foo' (choose from 'DOP853'" in \
+        capsys.readouterr().err
 
 
 def test_numpy_overflow_warnings_reach_the_user_as_one_line(tmp_path, capsys):
