@@ -52,7 +52,7 @@ def main(argv=None) -> int:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="dames", description="DAMES - Dynamic Analysis of "
                                 "MEchanical Systems (planar mechanisms of elastic line elements)")
-    sub = p.add_subparsers(dest="name", required=True, metavar="{check,run,convert}")
+    sub = p.add_subparsers(dest="name", required=True, metavar="{check,run,convert,study}")
 
     c = sub.add_parser("check", help="load and validate a model, print every problem")
     c.add_argument("model", help="a deck (.dat) or a project (.dames)")
@@ -83,6 +83,9 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("source", help="the model to read (.dat or .dames)")
     v.add_argument("target", help="the file to write (.dat or .dames)")
     v.set_defaults(command=_convert)
+
+    from .study.cli import add_parser as add_study   # (docs/studies.md)
+    add_study(sub)
     return p
 
 

@@ -242,6 +242,7 @@ class _Writer:
         self.w = csv.writer(self.f, lineterminator="\n")
         self.out, self.keep = out, keep
         self.done = self.failed = 0
+        self.sink = None                # a dict: variant -> measures, for the optimiser
 
     def rows(self, rows) -> None:
         for index, values, measures, status, message, wall, res in rows:
@@ -249,6 +250,8 @@ class _Writer:
                              message.replace("\n", " "), f"{wall:.6g}"])
             self.done += 1
             self.failed += status != "ok"
+            if self.sink is not None:
+                self.sink[index] = measures
             if self.keep and res is not None:
                 from ..io.results_files import write_npz
                 (self.out / KEPT).mkdir(exist_ok=True)
@@ -381,6 +384,8 @@ def run_study(study, out=None, workers: int | None = None, scheduler: str | None
     out = Path(out)
     try:
         done = _prepare_out(study, out, resume)
+        if study.mode != "optimize" and len(done) >= study.count():
+            return read_table(out / RESULTS)     # (a resume with nothing left to run)
         own = cluster is None
         cluster = cluster or Cluster(workers, scheduler)
         try:
