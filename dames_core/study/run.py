@@ -289,7 +289,7 @@ class Cluster:
         else:
             self.cluster = LocalCluster(n_workers=workers or default_workers(),
                                         threads_per_worker=1, processes=processes,
-                                        dashboard_address=None,
+                                        dashboard_address=":0",   # (a free port: 8787 may be taken)
                                         silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
 

@@ -116,8 +116,10 @@ class _Checker:
 
     def fail(self, path: tuple, message: str) -> None:
         key = ".".join(str(p) for p in path) or None
+        # key_lines splits a quoted key ("points.D.x") at its dots too
+        parts = tuple(q for p in path for q in str(p).split("."))
         self.problems.append(Problem("study", None, key, message,
-                                     line=_line_of(self.lines, path)))
+                                     line=_line_of(self.lines, parts)))
 
     def number(self, v, path, *, integer=False, positive=False):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
