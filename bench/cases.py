@@ -488,4 +488,5 @@ def case_10(cfg):
 
 
 CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
+         8: lambda cfg: __import__("bench.studies", fromlist=["case_8"]).case_8(cfg, row),
          9: case_9, 10: case_10}
