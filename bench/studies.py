@@ -10,7 +10,8 @@ with 2 workers: the client's peak RSS growth (flat in the number of variants: ro
 streamed to results.csv) and the study machinery's overhead per variant (the workers'
 time outside the variants' own runs, wall x workers - sum of wall_s, over n).
 
-``--sizes 8=F`` scales the three studies' variant counts by F (e.g. 0.1 for a quick look).
+``--sizes 8=N``: N four-bar variants instead of 1,000, the other studies scaled alike
+(``8=100``: a tenth of each, a quick look on a busy machine).
 """
 from __future__ import annotations
 
@@ -118,7 +119,7 @@ def _rows(name, study, loop_s, runs, row):
 
 
 def case_8(cfg, row):
-    scale = cfg.sizes.get(8, [1])[0] if cfg.sizes.get(8) else (0.02 if cfg.smoke else 1)
+    scale = cfg.sizes[8][0] / 1000 if cfg.sizes.get(8) else (0.025 if cfg.smoke else 1)
     tmp = Path(tempfile.mkdtemp(prefix="bench-case8-"))
     (tmp / "tiny.toml").write_text(TINY_MODEL)
     out = []
