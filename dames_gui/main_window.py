@@ -187,6 +187,8 @@ class MainWindow(QMainWindow):
         r.addActions([self.act_run, self.act_cancel])
         r.addSeparator()
         r.addActions([self.act_results, self.act_simulation])
+        from .study.hooks import attach_study   # the Study window (dames_gui/study)
+        attach_study(self, r)
         h = mb.addMenu("&Help")
         h.addActions([self.act_guide, self.act_about])
 

@@ -82,7 +82,7 @@ def optimize(study, cluster, job, writer, out: Path, progress=None, cancel=None)
 def write_best(study, values, path: Path) -> Path:
     """The model of ``values`` as a project (``.dames``)."""
     from ..io import write_model
-    model = study.source.model(study.source.base(), study.parameters, values)
+    model = study.source.model_to_save(study.source.base(), study.parameters, values)
     write_model(model, path)
     return path
 

@@ -85,6 +85,16 @@ class ModelSource:
         return model
 
 
+    def model_to_save(self, base, parameters, values):
+        """:meth:`model` for a file: a project's records varied while a mechanism
+        description built them are detached from it (a project read back builds its
+        records from the description, which would undo the values)."""
+        model = self.model(base, parameters, values)
+        if self.kind != "mechanism" and parameters and model.mechanism is not None:
+            model.mechanism = None
+        return model
+
+
 def _text(content: bytes, name: str) -> str:
     try:
         return content.decode("utf-8-sig")

@@ -4,7 +4,7 @@ document's Assembly: the configuration a run starts from; the element or joint
 selected in a table is highlighted)."""
 from __future__ import annotations
 
-from PySide6.QtCore import QItemSelectionModel, Qt
+from PySide6.QtCore import QItemSelectionModel, Qt, Signal
 from PySide6.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QSplitter, QTableView, QTabWidget, QVBoxLayout,
                                QWidget)
@@ -76,6 +76,8 @@ class RecordPage(QWidget):
 
 
 class DataEditor(QWidget):
+    vary_requested = Signal(str, float)   # "vary in a study": a field's path, its value
+
     def __init__(self, doc, parent=None):
         super().__init__(parent)
         self.doc = doc
@@ -83,6 +85,9 @@ class DataEditor(QWidget):
         self.pages: dict[str, RecordPage] = {}
         for kind in rk.KINDS:
             page = RecordPage(doc, kind)
+            page.view.setContextMenuPolicy(Qt.CustomContextMenu)   # (dames_gui/study)
+            page.view.customContextMenuRequested.connect(
+                lambda pos, p=page: _vary_menu(p, pos, self.vary_requested.emit))
             self.pages[kind.key] = page
             self.tabs.addTab(page, kind.tab)
             self.tabs.setTabToolTip(self.tabs.count() - 1, kind.title)
@@ -186,3 +191,10 @@ class DataEditor(QWidget):
 
     def shutdown(self):
         """Nothing runs on a timer here (the document's check redraws the picture)."""
+
+
+def _vary_menu(page, pos, emit):
+    from ..study.hooks import vary_menu
+    menu = vary_menu(page, pos, emit)
+    if menu is not None:
+        menu.exec(page.view.viewport().mapToGlobal(pos))
