@@ -305,3 +305,40 @@ def test_cli_exit_codes_and_messages(models, tmp_path, capsys):
     assert "bad.toml, line 1: model: cannot read the model" in capsys.readouterr().err
     assert main(["study", str(path), "--out", str(out), "--workers", "1",
                  "--scheduler", "tcp://x:1"]) == 2
+
+
+def test_a_scheduler_and_two_workers_started_as_processes(models, tmp_path):
+    """``dask scheduler`` and two ``dask worker`` processes, as docs/studies.md starts them
+    on several machines, and ``--scheduler``: the table equals the plain loop."""
+    import subprocess
+    import sys
+    import time
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    info = tmp_path / "scheduler.json"
+    started = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                                 "--port", "0", "--no-dashboard", "--scheduler-file",
+                                 str(info)], env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(2):
+            started.append(subprocess.Popen(
+                [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
+                 str(info), "--nthreads", "1", "--no-dashboard"], env=env,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = __import__("json").loads(info.read_text())["address"]
+        from distributed import Client
+        with Client(address) as client:
+            client.wait_for_workers(2, timeout=60)
+        s = study(models, GRID)
+        table = run_study(s, tmp_path / "out", scheduler=address)
+        ref = plain_loop(s)
+        for k, name in enumerate(s.measures):
+            assert np.array_equal(table[name], [r[2][k] for r in ref])
+    finally:
+        for p in reversed(started):
+            p.terminate()
+        for p in started:
+            p.wait(30)
