@@ -342,3 +342,31 @@ def test_a_scheduler_and_two_workers_started_as_processes(models, tmp_path):
             p.terminate()
         for p in started:
             p.wait(30)
+
+
+def test_ctrl_c_stops_cleanly_and_resume_runs_the_rest(models, tmp_path, capsys,
+                                                       monkeypatch):
+    """The first Ctrl+C (SIGINT to the client; the local workers ignore it) stops the
+    study after the chunk in hand: exit code 3, the rows kept, --resume runs the rest."""
+    from dames_core.study import cli as study_cli
+    path = tmp_path / "s.toml"
+    path.write_text(f'model = "{models / "fourbar.toml"}"\n[vary]\n'
+                    '"points.D.x" = { from = 0.38, to = 0.42, num = 40 }\n'
+                    '[measures]\nlift = "range(y_P)"\n')
+    sent = []
+
+    def update(self, done, failed, total=None):
+        if not sent:
+            sent.append(done)
+            os.kill(os.getpid(), signal.SIGINT)
+    monkeypatch.setattr(study_cli._Bar, "update", update)
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == 3
+    err = capsys.readouterr().err
+    assert "dames: error: the study was stopped: " in err and "--resume` runs the rest" in err
+    done = len(read_table(out / "results.csv"))
+    assert sent[0] <= done < 40
+    monkeypatch.undo()
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--resume"]) == 0
+    table = read_table(out / "results.csv")
+    assert list(table["variant"]) == list(range(40))

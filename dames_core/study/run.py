@@ -17,6 +17,7 @@ in ``DIR/study.json`` must match.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -178,6 +179,12 @@ class Stopped(DamesError):
     exit_code = 3
 
 
+class ClusterError(DamesError):
+    """The cluster itself failed (every worker holding the study lost ...)."""
+
+    exit_code = 3
+
+
 def header_of(study) -> list:
     return [*FIXED_HEAD, *study.names, *study.measures, *TAIL]
 
@@ -287,10 +294,11 @@ class Cluster:
                 raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") \
                     from None
         else:
-            self.cluster = LocalCluster(n_workers=workers or default_workers(),
-                                        threads_per_worker=1, processes=processes,
-                                        dashboard_address=":0",   # (a free port: 8787 may be taken)
-                                        silence_logs=logging.ERROR)
+            with _children_ignore_ctrl_c():
+                self.cluster = LocalCluster(n_workers=workers or default_workers(),
+                                            threads_per_worker=1, processes=processes,
+                                            dashboard_address=":0",   # (8787 may be taken)
+                                            silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
 
     def nthreads(self) -> int:
@@ -306,6 +314,23 @@ class Cluster:
 
     def __exit__(self, *exc):
         self.close()
+
+
+@contextlib.contextmanager
+def _children_ignore_ctrl_c():
+    """SIGINT ignored while the local worker processes start, so that they inherit it
+    ignored: a terminal's Ctrl+C reaches every process of its group, and the study's
+    client, not each worker, decides what it means (stop cleanly, keep the rows).  A
+    worker restarted later by its nanny inherits the nanny's (this process's) handler."""
+    import signal
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def chunk_size(count: int, slots: int) -> int:
@@ -348,7 +373,13 @@ def evaluate(cluster: Cluster, job: Job, items, count: int, writer: _Writer,
                 continue
             for fut in finished:
                 pending.discard(fut)
-                writer.rows(fut.result())
+                try:
+                    rows = fut.result()
+                except Exception as exc:     # the cluster's, not a variant's (those are rows)
+                    raise ClusterError(f"the Dask cluster failed a chunk of variants "
+                                       f"({type(exc).__name__}: {exc}); the rows written "
+                                       f"are kept, and a resume runs the rest") from None
+                writer.rows(rows)
                 fut.release()
                 if progress is not None:
                     progress(writer.done, writer.failed)
