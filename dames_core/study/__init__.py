@@ -2,7 +2,7 @@
 machine or a Dask cluster (docs/studies.md).
 
     >>> from dames_core.study import run_study
-    >>> table = run_study("examples/fourbar-study.toml", out="study-out")
+    >>> table = run_study("study.toml", out="study-out")   # docs/studies.md: the file
     >>> table["coupler_lift"]          # one numpy array per column
 
 ``spec`` reads the study file, ``parameters`` resolves its dotted paths into the model,
