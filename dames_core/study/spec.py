@@ -220,8 +220,8 @@ def study_of(data: dict, lines: dict, path: Path, named: str | None = None) -> S
             kinds = [k for k in spec if k in _DISTRIBUTIONS]
             extra = [k for k in spec if k not in _DISTRIBUTIONS]
             if len(kinds) != 1 or extra:
-                c.fail(p, f"give one distribution: normal = [mean, sd] or uniform = [low, "
-                          f"high]" + (f"; unknown: {', '.join(extra)}" if extra else ""))
+                c.fail(p, "give one distribution: normal = [mean, sd] or uniform = [low, "
+                          "high]" + (f"; unknown: {', '.join(extra)}" if extra else ""))
                 continue
             kind = kinds[0]
             ab = spec[kind]
