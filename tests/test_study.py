@@ -189,7 +189,7 @@ def test_bad_measures(fourbar_run, text, message):
 
 def test_grid_equals_a_plain_loop(models, cluster, tmp_path):
     s = study(models, GRID)
-    table = run_study(s, tmp_path / "out", cluster=cluster, chunk=2)
+    table = run_study(s, tmp_path / "out", cluster=cluster, chunk=2, keep_results=True)
     assert list(table["variant"]) == list(range(6))
     assert list(table["points.D.x"]) == [0.38, 0.38, 0.40, 0.40, 0.42, 0.42]
     ref = plain_loop(s)
@@ -198,6 +198,11 @@ def test_grid_equals_a_plain_loop(models, cluster, tmp_path):
     assert set(table["status"]) == {"ok"}
     head = (tmp_path / "out" / "results.csv").read_text().splitlines()[0]
     assert head == "variant,points.D.x,links.coupler.mass,lift,swing,status,message,wall_s"
+    # --keep-results: each variant's NPZ, as a plain run's results
+    from dames_core.io.results_files import read_npz
+    kept = read_npz(tmp_path / "out" / "variants" / "variant_5.npz")
+    plain = api.run(s.source.model(s.source.base(), s.parameters, (0.42, 1.0)))
+    assert np.array_equal(kept.q, plain.q) and np.array_equal(kept.joint_pos, plain.joint_pos)
 
 
 def test_sample_is_reproducible_by_seed(models, cluster, tmp_path):
