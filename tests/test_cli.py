@@ -311,7 +311,7 @@ def test_kinematic_run_of_the_cam_follows_the_cycloidal_rise(deck, tmp_path, cap
 def test_python_dash_m_is_the_same_command():
     proc = subprocess.run([sys.executable, "-m", "dames_core", "--help"], cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0 and "{check,run,convert}" in proc.stdout
+    assert proc.returncode == 0 and "{check,run,convert,study}" in proc.stdout
 
 
 def test_run_passes_the_forward_dynamics_options(tmp_path, capsys):
