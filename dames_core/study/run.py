@@ -105,10 +105,21 @@ def run_variant(job: Job, values, hit=None, measures=None) -> tuple:
     return out, status, message, wall, (results if job.keep else None)
 
 
-def run_chunk(job: Job, chunk: list) -> list:
-    """Run a chunk of variants ((index, values), ...) on this worker: a row each,
-    (index, values, measures, status, message, wall, Results or None)."""
+def pack(chunk: list) -> tuple:
+    """A chunk of variants ((index, values), ...) as two arrays (indices, values): a
+    task's arguments are two objects, not four a variant (the scheduler, in the client's
+    process for a local cluster, holds a task's arguments while it has the task)."""
+    return (np.array([i for i, _ in chunk], dtype=np.int64),
+            np.array([v for _, v in chunk], dtype=float).reshape(len(chunk), -1))
+
+
+def run_chunk(job: Job, chunk) -> list:
+    """Run a chunk of variants (:func:`pack`'s arrays, or ((index, values), ...)) on
+    this worker: a row each, (index, values, measures, status, message, wall, Results
+    or None)."""
     from .measures import Measure
+    if isinstance(chunk, tuple):
+        chunk = [(int(i), tuple(float(x) for x in v)) for i, v in zip(*chunk)]
     hit = _base_of(job.source)
     measures = [Measure(n, t) for n, t in job.measures]
     rows = []
@@ -357,7 +368,7 @@ def evaluate(cluster: Cluster, job: Job, items, count: int, writer: _Writer,
         part = [next(items, None) for _ in range(size)]
         part = [p for p in part if p is not None]
         if part:
-            pending.add(client.submit(run_chunk, job_future, part, pure=False))
+            pending.add(client.submit(run_chunk, job_future, pack(part), pure=False))
         return bool(part)
 
     more = True
