@@ -6,8 +6,8 @@ steps a run; 1,000 variants) and a grid of Example 2's forward dynamics
 ``dames_core.run`` in this process, then through the study driver with 1 and 2 local
 worker processes (each cluster started before the clock: its start-up is a row of its
 own).  Then a tiny model's study (one kinematic step a run; 10^5 variants by default)
-with 2 workers: the client's peak RSS growth (flat in the number of variants: rows are
-streamed to results.csv) and the study machinery's overhead per variant (the workers'
+with 2 workers: the client's peak RSS growth from its first chunk's rows on (flat in the
+number of variants: rows are streamed to results.csv) and the study machinery's overhead per variant (the workers'
 time outside the variants' own runs, wall x workers - sum of wall_s, over n).
 
 ``--sizes 8=N``: N four-bar variants instead of 1,000, the other studies scaled alike
@@ -140,12 +140,15 @@ def case_8(cfg, row):
     proc = psutil.Process()
     for n in sorted({max(100, round(1e4 * scale)), max(1000, round(1e5 * scale))}):
         study = parse_study(TINY.format(n=n), tmp, "tiny-study.toml")
-        rss0 = proc.memory_info().rss
-        peak = [rss0]
+        first, peak = [], [0]
 
         def progress(done, failed, total):
-            peak[0] = max(peak[0], proc.memory_info().rss)
+            # from the first chunk's rows on: the cluster is up, the client's state built
+            rss = proc.memory_info().rss
+            first or first.append(rss)
+            peak[0] = max(peak[0], rss)
         wall, start, table = _through(study, 2, tmp, progress)
+        rss0 = first[0]
         busy = float(table["wall_s"].sum())
         overhead = (2 * wall - busy) / n
         out.append(row(8, "tiny study (one kinematic step a run), 2 workers", n,
