@@ -21,7 +21,7 @@ import numpy as np
 from dames_core import api, prepare
 
 from . import (chain, closed_loop, files, first_run, frames, modes, peer_exudyn, peer_sympy,
-               sketch_drag)
+               sketch_drag, studies)
 from .timing import interleaved, measure
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -491,5 +491,5 @@ def case_10(cfg):
 
 
 CASES = {1: case_1, 2: case_2, 3: case_3, 4: case_4, 5: case_5, 6: case_6, 7: case_7,
-         9: case_9, 10: case_10, 11: closed_loop.case_11, 12: sketch_drag.case_12,
-         13: modes.case_13}
+         8: studies.case_8, 9: case_9, 10: case_10, 11: closed_loop.case_11,
+         12: sketch_drag.case_12, 13: modes.case_13}
