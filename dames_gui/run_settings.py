@@ -1,4 +1,4 @@
-"""Run > Settings: the project's run settings (``dames_core.model.Settings``) as a form.
+"""Analysis > Run settings: the project's run settings (``dames_core.model.Settings``) as a form.
 
 One field a setting, made from the settings' own schema (kind and meaning), so a new
 setting of the core shows here without a change.  A text setting with a fixed set of

@@ -1,4 +1,4 @@
-"""Run > Settings: every run setting of the core in one form, each change one undo step,
+"""Analysis > Run settings: every run setting of the core in one form, each change one undo step,
 and the next run uses it."""
 from __future__ import annotations
 
