@@ -29,10 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
 
 from .errors import AnalysisFailure
+from .lapack import lapack     # (scipy.linalg's routines without its package's import)
 from .geometry import dense
 
 
@@ -83,6 +82,7 @@ class _Selector:
     def matrix_t(self):
         if self._matrix_t is None:
             n = self.rows.size
+            import scipy.sparse as sp   # (only for a large S: scipy's import is 0.3 s)
             m = sp.csr_array((self.signs, (self.cols, np.arange(n))), shape=(self.M, n))
             self._matrix_t = m.toarray() if n * self.M <= 4096 else m  # small: dense is faster
         return self._matrix_t
@@ -358,9 +358,9 @@ class EquationsOfMotion:
     def _cholesky_solve(self, t, Mr, b):
         """Mr x = b by Cholesky; a primary without inertia fails with its coordinates."""
         # LAPACK directly: the scipy wrappers cost more than a small factorisation
-        c, info = sla.lapack.dpotrf(Mr, lower=False, clean=False)
+        c, info = lapack.dpotrf(Mr, lower=False, clean=False)
         if info == 0:
-            x, info = sla.lapack.dpotrs(c, b, lower=False)
+            x, info = lapack.dpotrs(c, b, lower=False)
             if info == 0:
                 return x
         w = np.linalg.eigvalsh(Mr) if np.all(np.isfinite(Mr)) else np.array([np.nan])

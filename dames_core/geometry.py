@@ -26,8 +26,9 @@ import math
 from itertools import chain
 from operator import attrgetter
 
+import sys
+
 import numpy as np
-import scipy.sparse as sp
 
 
 DEG = np.pi / 180.0
@@ -47,6 +48,7 @@ def _matrix(rows, cols, vals, shape, dense, repeats=True):
     """The (rows, cols) -> vals matrix, repeated entries summed: dense or CSR.
     ``repeats=False`` promises that no (row, col) comes twice (a cheaper dense fill)."""
     if not dense:
+        import scipy.sparse as sp   # (a large model only: scipy's import is 0.3 s of CPU)
         return sp.csr_array((vals, (rows, cols)), shape=shape)
     if not len(rows):   # (a model without loops)
         return np.zeros(shape)
@@ -282,9 +284,16 @@ class GeometryIndex:
         return read_only(_incidence(self._paths, self.element_rows, self.nj, self.nel))
 
 
+def is_sparse(m) -> bool:
+    """Whether ``m`` is a scipy.sparse matrix (never, where scipy.sparse was not
+    imported: a small model's run does not load it)."""
+    sp = sys.modules.get("scipy.sparse")
+    return sp is not None and sp.issparse(m)
+
+
 def dense(m):
     """``m`` as a dense array (a scipy.sparse matrix converted, a dense one as it is)."""
-    return m.toarray() if sp.issparse(m) else m
+    return m.toarray() if is_sparse(m) else m
 
 
 def _along(x, S):
@@ -316,7 +325,7 @@ def read_only(*values):
             x.setflags(write=False)
         elif isinstance(x, tuple):
             read_only(*x)
-        elif sp.issparse(x):
+        elif is_sparse(x):
             read_only(*(getattr(x, name, None) for name in ("data", "indices", "indptr")))
     return values[0] if values else None
 

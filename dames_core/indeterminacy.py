@@ -23,10 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .errors import DamesError, Problem
 from .geometry import Geometry
+from .lapack import qr_r_pivoted, solve_upper   # (scipy.linalg's, without its import)
 from .structure import Structure
 
 #: pivots of the QR of the scaled B below this fraction of the largest count as 0
@@ -131,12 +131,12 @@ def _null_basis(Bs):
     n = Bs.shape[1]
     if not Bs.size:
         return 0, np.eye(n)
-    R, piv = sla.qr(Bs, mode="r", pivoting=True)
+    R, piv = qr_r_pivoted(Bs)
     d = np.abs(np.diag(R))
     rank = int(np.count_nonzero(d > RANK_RTOL * d.max(initial=0.0)))
     R11, R12 = R[:rank, :rank], R[:rank, rank:n]
     basis = np.zeros((n, n - rank))
-    basis[piv[:rank]] = -sla.solve_triangular(R11, R12) if rank else 0.0
+    basis[piv[:rank]] = -solve_upper(R11, R12) if rank else 0.0
     basis[piv[rank:], np.arange(n - rank)] = 1.0
     return rank, basis
 

@@ -13,12 +13,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-# the LAPACK routines themselves: scipy.linalg's wrappers cost more than the 3x3 to 30x30
-# solves of a time step
-from scipy.linalg import lapack
 
 from .constraints import ConstraintSystem
 from .errors import AnalysisFailure
+# the LAPACK routines themselves: scipy.linalg's wrappers cost more than the 3x3 to 30x30
+# solves of a time step (and its package import more than a small run)
+from .lapack import lapack
 
 #: reciprocal condition number (of the row- and column-equilibrated Jacobian) below
 #: which a position counts as singular.  1e-8 is a velocity amplification of 1e8: no

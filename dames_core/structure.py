@@ -31,15 +31,13 @@ from dataclasses import dataclass
 from operator import attrgetter
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from . import accel
 from .accel import cholesky
 from .errors import AnalysisFailure
 from .freedoms import KIND_TEXT, SLOTS, freedom_roles
-from .geometry import Geometry, read_only, value_rows
+from .geometry import Geometry, is_sparse, read_only, value_rows
+from .lapack import lapack     # (scipy.linalg's routines without its package's import)
 
 _SECTION = attrgetter("ar", "ami")   # an element's cross-section values
 
@@ -228,6 +226,7 @@ class Structure:
             self._build_assembly()
         data = Ke.ravel()[self._k_sel]
         if self.sparse:
+            import scipy.sparse as sp   # (a large K only: scipy's import is 0.3 s of CPU)
             return sp.csc_array((data, (self._k_rows, self._k_cols)), shape=(n, n))
         return np.bincount(self._k_flat, weights=data, minlength=n * n).reshape(n, n)
 
@@ -288,6 +287,7 @@ class Structure:
                     self.accelerator = "sparse-cholesky"
                     return X * s
             self.accelerator = None
+            import scipy.sparse.linalg as spla   # (a large K only, as stiffness())
             try:
                 # K is symmetric: a symmetric ordering halves the fill; partial pivoting
                 # is kept so a mechanism still shows in U
@@ -302,12 +302,12 @@ class Structure:
         # LAPACK directly (what lu_factor and lu_solve call): their wrappers cost more
         # than the factorisation of a small K, once per output row; info > 0 is an
         # exactly singular U
-        lu, piv, info = sla.lapack.dgetrf(Ks)
+        lu, piv, info = lapack.dgetrf(Ks)
         anorm = np.abs(Ks).sum(axis=0).max()
-        rcond = sla.lapack.dgecon(lu, anorm, norm="1")[0]
+        rcond = lapack.dgecon(lu, anorm, norm="1")[0]
         if info != 0 or not np.isfinite(rcond) or rcond < RCOND_SINGULAR:
             raise self._mechanism(self._null_space(Ks), t)
-        return sla.lapack.dgetrs(lu, piv, Ps)[0] * s
+        return lapack.dgetrs(lu, piv, Ps)[0] * s
 
     def _freedom_positions(self, q):
         """(Np, 2): the mean position of the joints where each active freedom is used."""
@@ -331,12 +331,14 @@ class Structure:
         diagonal is 1), which leaves a random start vector in the near-null space (one
         column: the modes are not told apart there).
         """
-        if not sp.issparse(Ks) or Ks.shape[0] <= 2000:
-            Kd = Ks.toarray() if sp.issparse(Ks) else Ks
+        if not is_sparse(Ks) or Ks.shape[0] <= 2000:
+            Kd = Ks.toarray() if is_sparse(Ks) else Ks
             w, V = np.linalg.eigh(0.5 * (Kd + Kd.T))
             tol = max(RCOND_SINGULAR * 10 * np.abs(w).max(initial=0.0), 1e-300)
             null = V[:, np.abs(w) <= tol]
             return null if null.shape[1] else V[:, :1]
+        import scipy.sparse as sp             # (a large K only, as stiffness())
+        import scipy.sparse.linalg as spla
         n = Ks.shape[0]
         lu = spla.splu((Ks + 1e-10 * sp.eye_array(n)).tocsc())
         v = np.random.default_rng(0).standard_normal(n)

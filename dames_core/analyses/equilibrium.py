@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .. import modes
 from ..dynamics import EquationsOfMotion
@@ -167,6 +166,7 @@ def _newton_step(Jd, D, it):
         raise AnalysisFailure(f"iteration {it + 1}: the generalized forces D or their "
                               f"Jacobian overflowed (not finite numbers); check the loads' "
                               f"magnitudes", time=float(it))
+    import scipy.linalg as sla    # (an equilibrium run only: scipy's import is 0.3 s)
     try:
         lu = sla.lu_factor(Jd, check_finite=True)
         rcond = sla.lapack.dgecon(lu[0], np.abs(Jd).sum(axis=0).max(), norm="1")[0]
