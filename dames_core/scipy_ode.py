@@ -14,6 +14,14 @@ solver, LSODA the whole of scipy.integrate): the same code, so the same steps, t
 bit.  Where that layout is not found (another scipy), where ``scipy.integrate`` is
 imported already, and for Radau, BDF and LSODA, the class comes from
 ``scipy.integrate`` itself.
+
+``common.py`` imports ``find`` and ``coo_matrix`` from scipy.sparse, whose import (scipy's
+array-API layer: numpy.f2py, numpy.testing, ...) costs ~0.25 s of CPU; only its sparse
+finite-difference Jacobian (``num_jac``, the implicit solvers') calls them.  So the
+private ``common`` is scipy's file with that one import line taken out and the two
+names bound to stand-ins that import scipy.sparse when first called (the same code
+otherwise, line for line); where the line is not found as expected, the file runs as
+it is.
 """
 from __future__ import annotations
 
@@ -43,9 +51,43 @@ def _explicit_module():
     package = importlib.util.module_from_spec(spec)    # not executed: see the docstring
     sys.modules.setdefault(_ALIAS, package)
     try:
+        _common_without_sparse(folder)
         return importlib.import_module(_ALIAS + ".rk")
     except Exception:       # another scipy's files: its package import stands in
         return None
+
+
+#: the line of ``common.py`` that :func:`_common_without_sparse` takes out
+_SPARSE_IMPORT = "from scipy.sparse import find, coo_matrix\n"
+
+
+def _sparse_stand_in(name: str):
+    """A function that imports scipy.sparse and calls its ``name``."""
+    def call(*args, **kwargs):
+        import scipy.sparse      # (num_jac's sparse branch only)
+        return getattr(scipy.sparse, name)(*args, **kwargs)
+    call.__name__ = name
+    return call
+
+
+def _common_without_sparse(folder: Path) -> None:
+    """Run scipy's ``_ivp/common.py`` as the private ``common`` without its scipy.sparse
+    import (see the docstring); nothing when the line is not found once."""
+    name = f"{_ALIAS}.common"
+    path = folder / "common.py"
+    text = path.read_text(encoding="utf-8")
+    if name in sys.modules or text.count(_SPARSE_IMPORT) != 1:
+        return
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    module.find, module.coo_matrix = _sparse_stand_in("find"), _sparse_stand_in("coo_matrix")
+    code = compile(text.replace(_SPARSE_IMPORT, "\n"), str(path), "exec")  # (same lines)
+    sys.modules[name] = module
+    try:
+        exec(code, module.__dict__)
+    except BaseException:
+        del sys.modules[name]
+        raise
 
 
 def ivp_module(name: str):
