@@ -53,26 +53,30 @@ def statics_matrix(L, alpha, gamma_i, gamma_t):
     L = np.asarray(L, float)
     ci, si = np.cos(alpha - gamma_i), np.sin(alpha - gamma_i)
     ct, st = np.cos(alpha - gamma_t), np.sin(alpha - gamma_t)
-    A = np.zeros(L.shape + (6, 3))
-    A[..., 1, 0], A[..., 2, 0] = -ci, -si            # d = (u_t - u_i) . e
-    A[..., 4, 0], A[..., 5, 0] = ct, st
-    chord = np.stack([-si / L, ci / L, st / L, -ct / L], axis=-1)   # -psi per X2 X3 X5 X6
-    for col in (1, 2):
-        A[..., [1, 2, 4, 5], col] = chord
-    A[..., 0, 1] = 1.0                               # b_i = X1 - psi
-    A[..., 3, 2] = 1.0                               # b_t = X4 - psi
-    return A
+    # the 18 entries flat, row by row (entry 3 i + j is A[i, j]): plain integer indices
+    # cost a fraction of the list indices and stacks of a (6, 3) fill, once per row
+    A = np.zeros(L.shape + (18,))
+    A[..., 3], A[..., 6] = -ci, -si                  # d = (u_t - u_i) . e
+    A[..., 12], A[..., 15] = ct, st
+    # -psi per X2 X3 X5 X6, in both moment columns
+    A[..., 4] = A[..., 5] = -si / L
+    A[..., 7] = A[..., 8] = ci / L
+    A[..., 13] = A[..., 14] = st / L
+    A[..., 16] = A[..., 17] = -ct / L
+    A[..., 1] = 1.0                                  # b_i = X1 - psi
+    A[..., 11] = 1.0                                 # b_t = X4 - psi
+    return A.reshape(L.shape + (6, 3))
 
 
 def natural_stiffness(E, area, inertia, L):
     """S (n, 3, 3): (N, M_i, M_t) = S (d, b_i, b_t), Euler-Bernoulli with axial stiffness."""
     L = np.asarray(L, float)
-    S = np.zeros(L.shape + (3, 3))
     ea, ei = E * np.asarray(area, float) / L, E * np.asarray(inertia, float) / L
-    S[..., 0, 0] = ea
-    S[..., 1, 1] = S[..., 2, 2] = 4.0 * ei
-    S[..., 1, 2] = S[..., 2, 1] = 2.0 * ei
-    return S
+    S = np.zeros(ea.shape + (9,))                    # flat, as statics_matrix's A
+    S[..., 0] = ea
+    S[..., 4] = S[..., 8] = 4.0 * ei
+    S[..., 5] = S[..., 7] = 2.0 * ei
+    return S.reshape(ea.shape + (3, 3))
 
 
 def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
