@@ -83,7 +83,18 @@ def element_stiffness(L, alpha, gamma_i, gamma_t, E, area, inertia):
     """Ke = A S A^T (n, 6, 6) and A (n, 6, 3), for all elements at once."""
     A = statics_matrix(L, alpha, gamma_i, gamma_t)
     S = natural_stiffness(E, area, inertia, L)
-    return (A @ S) @ A.transpose(0, 2, 1), A, S     # (batched matmul, not a 3-operand einsum)
+    return (A @ S) @ np.swapaxes(A, -1, -2), A, S   # (batched matmul, not a 3-operand einsum)
+
+
+def _apply(M, x):
+    """M x over the last two axes, (..., r, c) by (..., c) -> (..., r): the products
+    summed over c in order, elementwise, so each entry is rounded alike whatever the
+    leading axes and memory layout (einsum's and matmul's loops are not: one state and
+    K states at once would differ in the last bit)."""
+    out = M[..., 0] * x[..., None, 0]
+    for c in range(1, M.shape[-1]):
+        out += M[..., c] * x[..., None, c]
+    return out
 
 
 # -- the solved structure ------------------------------------------------------------------
@@ -211,23 +222,33 @@ class Structure:
 
     # -- per configuration ----------------------------------------------------------------
     def element_matrices(self, q, t=None):
-        """Ke (ne, 6, 6), A (ne, 6, 3), S (ne, 3, 3) of the elastic elements at q."""
+        """Ke (ne, 6, 6), A (ne, 6, 3), S (ne, 3, 3) of the elastic elements at q; for K
+        states q (K, M) (``t`` their K times), each with a leading axis K."""
         L, theta = self.geom.lengths_angles(q)
         gi, gt = self.geom.freedom_angles(q)
         k = self.elastic
-        if np.any(L[k] <= 0):
-            bad = [self.geom.element_numbers[i] for i in k[L[k] <= 0]]
+        Lk = L[..., k]
+        if np.any(Lk <= 0):
+            at = np.flatnonzero((Lk <= 0).reshape(-1, k.size).any(axis=1))[0]
+            bad = [self.geom.element_numbers[i] for i in k[Lk.reshape(-1, k.size)[at] <= 0]]
             raise AnalysisFailure(f"element(s) {', '.join(map(str, bad))} have zero or negative "
                                   f"length: no stiffness can be formed",
-                                  time=t, details={"elements": bad})
-        return element_stiffness(L[k], theta[k], gi[k], gt[k], self.E, self.area,
+                                  time=t if np.ndim(q) == 1 else t[at],
+                                  details={"elements": bad})
+        return element_stiffness(Lk, theta[..., k], gi[..., k], gt[..., k], self.E, self.area,
                                  self.inertia)
 
     def stiffness(self, Ke):
-        """K over the active freedoms: dense (Np, Np) or sparse CSC."""
+        """K over the active freedoms: dense (Np, Np) or sparse CSC; of K states' Ke
+        (K, ne, 6, 6), dense (K, Np, Np)."""
         n = self.n_active
         if self._k_flat is None:
             self._build_assembly()
+        if Ke.ndim == 4:       # K states: each one's entries in bins of its own
+            data = Ke.reshape(Ke.shape[0], -1)[:, self._k_sel]
+            flat = self._k_flat + (n * n) * np.arange(Ke.shape[0])[:, None]
+            return np.bincount(flat.ravel(), weights=data.ravel(),
+                               minlength=Ke.shape[0] * n * n).reshape(Ke.shape[0], n, n)
         data = Ke.ravel()[self._k_sel]
         if self.sparse:
             import scipy.sparse as sp   # (a large K only: scipy's import is 0.3 s of CPU)
@@ -239,33 +260,67 @@ class Structure:
 
         ``P`` (Np,) are the loads on the active freedoms, ``P_held`` (n_reactions,)
         the applied loads that fall on held freedoms (they go to the reactions).
+
+        Of K states at once: q (K, M), P (K, Np), P_held (K, n_reactions) or None and
+        ``t`` their K times; every array of the Solution then has a leading axis K.
+        The same formulas over the states (one numpy call each for all of them, the
+        LAPACK solve state by state): an output row costs a fraction (forward
+        dynamics' rows, docs/performance.md).  A failure names a state that fails, with
+        its time (not always the first: the lengths of all are checked before any
+        solve; a caller that needs the first solves state by state after a failure).
         """
+        many = np.ndim(q) == 2
+        if many and self.sparse:      # (large: state by state; the solve dominates)
+            sols = [self.solve(qi, Pi, None if P_held is None else P_held[i], t=t[i])
+                    for i, (qi, Pi) in enumerate(zip(q, P))]
+            return Solution(*(np.stack([getattr(s, f) for s in sols])
+                              for f in ("X", "Xe", "Pe", "natural", "reactions")))
         Ke, A, S = self.element_matrices(q, t)
         K = self.stiffness(Ke)
-        X = self._solve_linear(K, np.asarray(P, float), t, q)
-        bad = [self.roles.active[i] for i in np.flatnonzero(~np.isfinite(X))]
-        if bad:   # an overflow: the results would be NaN or inf, silently
-            raise AnalysisFailure(f"the displacements of freedoms {', '.join(map(str, bad))} "
-                                  f"are not finite numbers: the loads (or the displacements "
-                                  f"they cause) overflowed; check the loads' magnitudes",
-                                  time=t, details={"freedoms": bad})
-        Xe = np.where(self._x_act, X[self._x_take] if X.size else 0.0, 0.0)
-        Pe = np.einsum("nij,nj->ni", Ke, Xe)
-        nat = (S @ (A.transpose(0, 2, 1) @ Xe[..., None]))[..., 0]
-        R = np.bincount(self._held_groups, weights=Pe.ravel()[self._held],
-                        minlength=self.n_reactions)
+        P = np.asarray(P, float)
+        if many:
+            X = np.empty(P.shape)
+            for i in range(len(X)):
+                X[i] = self._finite(self._solve_linear(K[i], P[i], t[i], q[i]), t[i])
+        else:
+            X = self._finite(self._solve_linear(K, P, t, q), t)
+        Xe = np.where(self._x_act, X[..., self._x_take] if X.size else 0.0, 0.0)
+        Pe = _apply(Ke, Xe)
+        nat = _apply(S, _apply(np.swapaxes(A, -1, -2), Xe))
+        if many:                      # each state's reactions in bins of its own
+            nr, k = self.n_reactions, len(X)
+            groups = self._held_groups + nr * np.arange(k)[:, None]
+            R = np.bincount(groups.ravel(), weights=Pe.reshape(k, -1)[:, self._held].ravel(),
+                            minlength=k * nr).reshape(k, nr)
+        else:
+            R = np.bincount(self._held_groups, weights=Pe.ravel()[self._held],
+                            minlength=self.n_reactions)
         if P_held is not None:
             R = R - P_held
         nel = self.geom.nel
         if self.elastic.size == nel:     # every element elastic: the arrays as they are
             return Solution(X=X, Xe=Xe, Pe=Pe, natural=nat, reactions=R)
-        Xe_all, Pe_all, nat_all = (np.full((nel, w), np.nan) for w in (6, 6, 3))
-        Xe_all[self.elastic], Pe_all[self.elastic], nat_all[self.elastic] = Xe, Pe, nat
+        lead = Xe.shape[:-2]
+        Xe_all, Pe_all, nat_all = (np.full(lead + (nel, w), np.nan) for w in (6, 6, 3))
+        (Xe_all[..., self.elastic, :], Pe_all[..., self.elastic, :],
+         nat_all[..., self.elastic, :]) = Xe, Pe, nat
         return Solution(X=X, Xe=Xe_all, Pe=Pe_all, natural=nat_all, reactions=R)
 
+    def _finite(self, X, t):
+        """X, or the failure of displacements that overflowed (not finite numbers)."""
+        if np.isfinite(X).all():
+            return X
+        bad = [self.roles.active[i] for i in np.flatnonzero(~np.isfinite(X))]
+        # an overflow: the results would be NaN or inf, silently
+        raise AnalysisFailure(f"the displacements of freedoms {', '.join(map(str, bad))} "
+                              f"are not finite numbers: the loads (or the displacements "
+                              f"they cause) overflowed; check the loads' magnitudes",
+                              time=t, details={"freedoms": bad})
+
     def driving_loads(self, reactions):
-        """The torques of the motors at held rotations of elements turned by a coordinate."""
-        return np.asarray(reactions)[self.driving_groups]
+        """The torques of the motors at held rotations of elements turned by a coordinate
+        (of each state's reactions, for K states)."""
+        return np.asarray(reactions)[..., self.driving_groups]
 
     # -- the linear solve and its diagnosis ---------------------------------------------------
     def _solve_linear(self, K, P, t, q=None):

@@ -104,8 +104,9 @@ class LoadVector:
             self.warnings.append(text)
 
     # -- assembly ------------------------------------------------------------------------
-    def assemble(self, t, q, qd, qdd, usl=None):
-        """(P (Np,), P_held (n_reactions,)) at one state; qd = qdd = 0 for statics."""
+    def assemble(self, t, q, qd, qdd, usl=None, joints=None):
+        """(P (Np,), P_held (n_reactions,)) at one state; qd = qdd = 0 for statics;
+        ``joints``: ``geom.joint_kinematics(q, qd, qdd)`` when the caller has it."""
         st = self.st
         P = np.zeros(st.n_active)
         P_held = np.zeros(st.n_reactions)
@@ -121,7 +122,7 @@ class LoadVector:
                 self._warn(f"usl({n}) acts on a held freedom number shared by several "
                            f"supports ({len(target[1])}): the supports take it; ignored")
         m, I = self.masses.masses(q)
-        _, _, acc = st.geom.joint_kinematics(q, qd, qdd)
+        _, _, acc = st.geom.joint_kinematics(q, qd, qdd) if joints is None else joints
         force = -m[:, None] * np.asarray(acc)
         force[:, 1] -= m * self.masses.gravity
         moment = -I * self.masses.rotation_rate(qdd)

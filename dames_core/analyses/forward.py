@@ -29,13 +29,16 @@ import numpy as np
 from .. import accel
 from ..accel import tree
 from ..dynamics import EquationsOfMotion
-from ..errors import AnalysisFailure, ModelError, Problem, UsageError
+from ..errors import AnalysisFailure, EvaluationError, ModelError, Problem, UsageError
 from ..integrators import IMPLICIT, IntegrationError, check_choice, integrate
 from ..virtual_work import GeneralizedForces
 from .common import Setup, keeping_partial, time_grid
 from .static import StructureStep
 
 FORMULATIONS = ("reduced", "thesis")
+#: output rows whose structure is solved at once (``StructureStep.rows``): the rows
+#: are added, and their progress reported, a chunk at a time
+ROW_CHUNK = 64
 ENERGY_LABELS = ["kinetic", "potential", "work of loads", "work of constraints", "total"]
 
 
@@ -214,7 +217,8 @@ class Forward:
 
     def _row(self, t, y, q, qd, qdd, drives, structure, energy=None):
         """The add_row keywords of a state: energy, drives, axial drive loads, and the
-        structure solve when asked; ``energy`` (T, V) when the caller has it."""
+        structure solve when asked (:func:`solve` asks :meth:`structure_rows` for a
+        chunk of rows instead); ``energy`` (T, V) when the caller has it."""
         n = self.n
         T, V = self.eom.energy(q, qd, qdd) if energy is None else energy
         row = dict(energy=[T, V, y[2 * n], y[2 * n + 1], T + V - y[2 * n] - y[-1]],
@@ -226,19 +230,29 @@ class Forward:
         return row
 
     def _structure_row(self, t, q, qd, qdd):
+        return self.structure_rows([t], [q], [qd], [qdd])[0]
+
+    def structure_rows(self, times, Q, Qd, Qdd, joints=None) -> list:
+        """The structure's add_row keywords of K output states (``{}`` each once the
+        structure has failed; ``joints``: their joint kinematics, when known).  Solved at
+        once; when that fails, state by state, so the rows before the first failing
+        state have theirs and the warning names it."""
         if not self.structure_ok:
-            return {}
+            return [{} for _ in times]
         try:
-            row = self.structure_step.row(t, q, qd, qdd)
+            rows = self.structure_step.rows(times, Q, Qd, Qdd, joints)
         except AnalysisFailure as exc:
+            if len(times) > 1:        # which state: one at a time, as one row would
+                return [self._structure_row(*state) for state in zip(times, Q, Qd, Qdd)]
             # the motion does not need the structure: say why it is missing, go on
             self.structure_ok = False
-            self.setup.uc.warnings.append(f"no structure output from t = {t:g} on: {exc}")
-            return {}
-        st = self.structure_step.structure
-        Pe = row["element_loads"][st.elastic]
-        row["primary_loads"] = self.primary_loads(Pe)
-        return row
+            self.setup.uc.warnings.append(
+                f"no structure output from t = {times[0]:g} on: {exc}")
+            return [{}]
+        elastic = self.structure_step.structure.elastic
+        for row in rows:
+            row["primary_loads"] = self.primary_loads(row["element_loads"][elastic])
+        return rows
 
     def compiled_integrator(self):
         """The tree-dop853 accelerator's integrator (:mod:`dames_core.accel.tree`) when
@@ -294,6 +308,31 @@ def solve(assembly, opts):
     b.info["compiled"] = compiled is not None
     if compiled is not None:
         accel.record(b.info, "tree-dop853")
+    # rows wait here until a chunk's structure is solved at once: (step, t, q, qd, qdd,
+    # row, whether it has a structure solve, its joint kinematics); added in order, each
+    # with its progress
+    pending = []
+    geom = setup.geom
+
+    def add_pending():
+        kept = [p for p in pending if p[6]]
+        try:
+            solved = iter(fwd.structure_rows(*zip(*(p[1:5] for p in kept)),
+                                             joints=[p[7] for p in kept])) if kept else None
+        except Exception:   # (a row's #usload failed: row by row, it fails where it would)
+            solved = None
+        rows = list(pending)
+        pending.clear()
+        for step, t, q, qd, qdd, row, keep, joints in rows:
+            if keep:
+                row.update(next(solved) if solved is not None
+                           else fwd._structure_row(t, q, qd, qdd))
+            # the joints' kinematics the row computed, for add_row (geometry keeps the
+            # last state's: given, not computed again)
+            geom.joint_kinematics(q, qd, qdd, joints=np.concatenate(joints, axis=-1))
+            setup.add_row(b, t, q, qd, qdd, **row)
+            yield step, t
+
     with keeping_partial(b):
         if compiled is not None:
             gen = compiled.integrate(times, y0, rtol, atol)
@@ -305,19 +344,30 @@ def solve(assembly, opts):
                 # rows that output_every drops need no structure solve (the last is kept)
                 keep = step % every == 0 or step == last
                 if compiled is not None:
-                    q, qd, qdd, row = fwd.compiled_output(compiled, t, y, structure=keep)
+                    q, qd, qdd, row = fwd.compiled_output(compiled, t, y, structure=False)
                 else:
-                    s, row = fwd.output(t, y, structure=keep)
+                    s, row = fwd.output(t, y, structure=False)
                     q, qd, qdd = s.q, s.qd, s.qdd
                 # no constraints on the compiled path: #uscons runs only when it reads
                 # the state (it may fail there, as on the numpy path)
                 if compiled is None or not setup.uc.constant("uscons"):
                     F, _, _ = setup.system.evaluate(t, q.copy(), qd.copy())
                     residual = max(residual, float(np.abs(F).max(initial=0.0)))
-                setup.add_row(b, t, q, qd, qdd, **row)
-                yield setup.progress(step + 1, len(times), t)
+                q, qd, qdd = q.copy(), qd.copy(), qdd.copy()
+                # (the row's energy asked for them at this state: kept by geometry)
+                joints = geom.joint_kinematics(q, qd, qdd)
+                pending.append((step, t, q, qd, qdd, row, keep, joints))
+                if len(pending) == ROW_CHUNK or step == last:
+                    for done, t_done in add_pending():
+                        yield setup.progress(done + 1, len(times), t_done)
         except IntegrationError as exc:
+            for _ in add_pending():   # the rows before the failure, as they came
+                pass
             raise AnalysisFailure(str(exc), time=exc.t) from None
+        except (AnalysisFailure, EvaluationError):
+            for _ in add_pending():
+                pass
+            raise
     b.info.update(evaluations=fwd.evaluations + (compiled.evaluations if compiled else 0),
                   max_constraint_residual=residual)
     return fwd.structure_step.finish(b)

@@ -49,19 +49,30 @@ class StructureStep:
 
     def row(self, t, q, qd, qdd):
         """dict of add_row keywords: X, element_loads and the extras at this state."""
+        return self.rows([t], [q], [qd], [qdd])[0]
+
+    def rows(self, times, Q, Qd, Qdd, joints=None) -> list:
+        """:meth:`row` of K states (times (K,), Q, Qd, Qdd (K, M)): the loads state by
+        state, the structure solved for all at once (``Structure.solve`` of K states);
+        ``joints``: each state's ``geom.joint_kinematics`` when the caller has them."""
         if not self.structure.elastic.size:   # (a chain of rigid massless rods)
-            raise AnalysisFailure(NO_STRUCTURE, time=t)
-        uc = self.setup.uc
-        usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
-        P, P_held = self.loads.assemble(t, q, qd, qdd, usl)
-        sol = self.structure.solve(q, P, P_held, t=t)
-        if self.structure.accelerator:
-            self.accelerators.add(self.structure.accelerator)
+            raise AnalysisFailure(NO_STRUCTURE, time=times[0])
+        uc, st = self.setup.uc, self.structure
+        Q = np.asarray(Q, float)
+        P, P_held = np.empty((len(Q), st.n_active)), np.empty((len(Q), st.n_reactions))
+        for i, (t, q, qd, qdd) in enumerate(zip(times, Q, Qd, Qdd)):
+            usl = uc.loads(t, q.copy(), qd.copy(), qdd.copy())
+            P[i], P_held[i] = self.loads.assemble(t, q, qd, qdd, usl,
+                                                  None if joints is None else joints[i])
+        sol = st.solve(Q, P, P_held, t=times)
+        if st.accelerator:
+            self.accelerators.add(st.accelerator)
         Pe = sol.Pe.copy()
-        Pe[self.setup.geom.virtual] = 0.0     # virtual elements carry no load
-        return dict(X=sol.X, element_loads=Pe, loads=P, reactions=sol.reactions,
-                    driving_loads=self.structure.driving_loads(sol.reactions),
-                    natural_loads=sol.natural.ravel())
+        Pe[:, self.setup.geom.virtual] = 0.0     # virtual elements carry no load
+        drive = st.driving_loads(sol.reactions)
+        return [dict(X=sol.X[i], element_loads=Pe[i], loads=P[i], reactions=sol.reactions[i],
+                     driving_loads=drive[i], natural_loads=sol.natural[i].ravel())
+                for i in range(len(Q))]
 
     def finish(self, builder, message=""):
         builder.warnings.extend(w for w in self.loads.warnings if w not in builder.warnings)
