@@ -31,6 +31,7 @@ from dames_core.accel import background
 from dames_core.compiled import cache, derivatives
 from dames_core.lang import parse_section, usercode
 from dames_core.lang.derive import derive
+from dames_core.results import ARRAYS
 from bench.chain import chain_model, reference_angles
 
 from conftest import EXAMPLES, ROOT
@@ -75,10 +76,13 @@ def test_a_run_of_ex1a_with_a_warm_derive_cache_does_not_import_sympy(tmp_path):
 
 def test_a_run_of_ex1a_imports_neither_numba_nor_scipy_integrate(tmp_path):
     """The command itself, in a fresh process whose kernel cache is empty: the short run
-    starts no background compilation either (no lock, no stamp in the cache folder)."""
+    starts no background compilation either (no lock, no stamp in the cache folder), and
+    imports no scipy package (LAPACK through dames_core.lapack, DOP853 through scipy_ode)
+    nor what scipy's array-API layer would bring (numpy.f2py, numpy.testing)."""
     code = ("import sys; from dames_core.cli import main; rc = main(sys.argv[1:]); "
             "print(rc, *(m in sys.modules for m in ('numba', 'scipy.integrate', "
-            "'scipy.optimize', 'sympy', 'tqdm')))")
+            "'scipy.optimize', 'sympy', 'tqdm', 'scipy.linalg', 'scipy.sparse', "
+            "'numpy.f2py', 'numpy.testing')))")
     env = dict(os.environ, DAMES_CACHE_DIR=str(tmp_path / "dames"),
                NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     for k in ("DAMES_CACHE", "DAMES_JIT"):
@@ -88,7 +92,7 @@ def test_a_run_of_ex1a_imports_neither_numba_nor_scipy_integrate(tmp_path):
                             str(tmp_path / "out")], cwd=ROOT, env=env, capture_output=True,
                            text=True, timeout=120)
         assert p.returncode == 0, p.stderr
-    assert p.stdout.split()[-6:] == ["0", "False", "False", "False", "False", "False"]
+    assert p.stdout.split()[-10:] == ["0"] + ["False"] * 9
     assert not (tmp_path / "dames" / "kernels").exists()
     assert "in the background" not in p.stderr
     assert (tmp_path / "out" / "ex1a-pendulum-free.BK1").exists()
@@ -140,6 +144,123 @@ def test_scipy_ode_steps_as_scipy_integrate_does():
     # scipy.integrate imported already: its own classes
     assert scipy_ode.solver("DOP853") is integrate.DOP853
     assert scipy_ode.Radau is integrate.Radau
+
+
+def test_scipy_ode_common_without_scipy_sparse_is_scipys_file():
+    """The private ``common`` runs scipy's file without its scipy.sparse import; its
+    sparse finite-difference Jacobian (the two stand-ins) is scipy's own."""
+    import scipy.sparse as sps
+    from scipy.integrate._ivp import common as theirs
+    from dames_core import scipy_ode
+    scipy_ode._explicit_module()
+    ours = sys.modules["_dames_scipy_ivp.common"]
+    assert ours is not theirs and ours.norm is not theirs.norm
+    assert ours.find.__module__ == "dames_core.scipy_ode"
+
+    def f(t, y):
+        return np.array([y[1], -np.sin(y[0]) + y[2], y[0] * y[2]])
+    y, t = np.array([0.3, -0.2, 0.5]), 0.1
+    from scipy.optimize._numdiff import group_columns
+    sparsity = sps.csc_matrix(np.array([[0, 1, 0], [1, 0, 1], [1, 0, 1]]))
+    for sp_ in (None, (sparsity, group_columns(sparsity))):
+        a = ours.num_jac(f, t, y, f(t, y), 1e-8, None, sp_)
+        b = theirs.num_jac(f, t, y, f(t, y), 1e-8, None, sp_)
+        A, B = (x[0].toarray() if sps.issparse(x[0]) else x[0] for x in (a, b))
+        assert np.array_equal(A, B)
+
+
+def test_lapack_gives_scipy_linalgs_results_to_the_bit():
+    import scipy.linalg as sla
+    from dames_core import lapack
+    assert lapack.lapack.__name__ == "_dames_scipy_linalg._flapack"
+    rng = np.random.default_rng(3)
+    a = rng.standard_normal((5, 5))
+    assert all(np.array_equal(x, y) for x, y in zip(lapack.lapack.dgetrf(a),
+                                                     sla.lapack.dgetrf(a)))
+    for m, n in ((4, 7), (6, 6), (9, 3)):
+        B = rng.standard_normal((m, n))
+        B[:, -1] = B[:, 0] - 2 * B[:, 1]          # rank deficient, as a redundant loop
+        R, piv = lapack.qr_r_pivoted(B)
+        R0, piv0 = sla.qr(B, mode="r", pivoting=True)
+        assert np.array_equal(R, R0) and np.array_equal(piv, piv0)
+        r = min(m, n) - 1
+        assert np.array_equal(lapack.solve_upper(R[:r, :r], R[:r, r:]),
+                              sla.solve_triangular(R0[:r, :r], R0[:r, r:]))
+    with pytest.raises(np.linalg.LinAlgError, match="singular matrix"):
+        lapack.solve_upper(np.zeros((2, 2)), np.ones(2))
+
+
+# -- output rows a chunk at a time ---------------------------------------------------------
+def _states(asm, k, rng):
+    model = asm.model
+    q0 = np.array(model.initial_coordinates(), float)
+    return q0 + 0.1 * rng.standard_normal((k, q0.size))
+
+
+@pytest.mark.parametrize("name", ["ex2-double-pendulum.dames", "ex5-3r-robot.dames",
+                                  "portal-frame.dat"])
+def test_structure_solve_of_k_states_is_each_states_solve_to_the_bit(name):
+    """Structure.solve of K states (forward dynamics' chunks of output rows) gives each
+    state's arrays exactly as a solve of that state alone."""
+    asm = api.prepare(api.load(EXAMPLES / name))[1]
+    st = asm.structure()
+    rng = np.random.default_rng(7)
+    Q = _states(asm, 9, rng)
+    P, H = rng.standard_normal((9, st.n_active)), rng.standard_normal((9, st.n_reactions))
+    many = st.solve(Q, P, H, t=np.arange(9.0))
+    for i in range(9):
+        one = st.solve(Q[i], P[i], H[i], t=float(i))
+        for f in ("X", "Xe", "Pe", "natural", "reactions"):
+            assert np.array_equal(getattr(many, f)[i], getattr(one, f), equal_nan=True), f
+    assert np.array_equal(st.driving_loads(many.reactions)[4],
+                          st.driving_loads(many.reactions[4]))
+
+
+def _short_ex(name, tt):
+    model = api.load(EXAMPLES / name)
+    model.char.tt = tt
+    return model
+
+
+@pytest.mark.parametrize("chunk", [1, 7])
+def test_forward_rows_in_chunks_are_the_rows_one_at_a_time(monkeypatch, chunk):
+    from dames_core.analyses import forward
+    monkeypatch.setenv("DAMES_JIT", "0")
+    ref = api.run(_short_ex("ex2-double-pendulum.dames", 0.3))
+    monkeypatch.setattr(forward, "ROW_CHUNK", chunk)
+    got = api.run(_short_ex("ex2-double-pendulum.dames", 0.3))
+    assert got.n == ref.n > 2 * chunk
+    for k in ("q", "qd", "qdd", "X", "element_loads", "reactions", "natural_loads",
+              "primary_loads", "joint_pos", "joint_acc"):
+        a, b = (getattr(r, k) if k in ARRAYS else r.extras[k] for r in (got, ref))
+        assert np.array_equal(a, b, equal_nan=True), k
+
+
+def test_a_structure_failure_inside_a_chunk_is_found_at_its_row(monkeypatch):
+    """Rows before the failing state keep their structure output, and the warning names
+    the first failing time, as with one row at a time."""
+    from dames_core import structure
+    from dames_core.analyses import forward
+    from dames_core.errors import AnalysisFailure
+    monkeypatch.setenv("DAMES_JIT", "0")
+    solve = structure.Structure._solve_linear
+
+    def failing(self, K, P, t, q=None):
+        if t is not None and t > 0.1001:
+            raise AnalysisFailure("a test failure", time=t)
+        return solve(self, K, P, t, q)
+    monkeypatch.setattr(structure.Structure, "_solve_linear", failing)
+    runs = []
+    for chunk in (1, 64):
+        monkeypatch.setattr(forward, "ROW_CHUNK", chunk)
+        runs.append(api.run(_short_ex("ex1a-pendulum-free.dames", 0.3)))
+    one, many = runs
+    X1, X2 = one.X, many.X
+    assert np.array_equal(X1, X2, equal_nan=True)
+    assert np.isfinite(X1[:21]).all() and not np.isfinite(X1[22:]).any()
+    w = [x for x in many.warnings if x.startswith("no structure output")]
+    assert w == [x for x in one.warnings if x.startswith("no structure output")]
+    assert w and w[0].startswith("no structure output from t = 0.105 on")
 
 
 # -- the cache of derived sections ---------------------------------------------------------
