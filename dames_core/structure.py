@@ -233,7 +233,7 @@ class Structure:
             bad = [self.geom.element_numbers[i] for i in k[Lk.reshape(-1, k.size)[at] <= 0]]
             raise AnalysisFailure(f"element(s) {', '.join(map(str, bad))} have zero or negative "
                                   f"length: no stiffness can be formed",
-                                  time=t if np.ndim(q) == 1 else t[at],
+                                  time=t if np.ndim(q) == 1 or t is None else t[at],
                                   details={"elements": bad})
         return element_stiffness(Lk, theta[..., k], gi[..., k], gt[..., k], self.E, self.area,
                                  self.inertia)
@@ -270,6 +270,8 @@ class Structure:
         solve; a caller that needs the first solves state by state after a failure).
         """
         many = np.ndim(q) == 2
+        if many and t is None:
+            t = [None] * len(q)
         if many and self.sparse:      # (large: state by state; the solve dominates)
             sols = [self.solve(qi, Pi, None if P_held is None else P_held[i], t=t[i])
                     for i, (qi, Pi) in enumerate(zip(q, P))]
