@@ -161,6 +161,50 @@ def exudyn_simulate(steps, tt=TT):
     return CRANK0 + phi, time.perf_counter() - w0, time.process_time() - c0
 
 
+# -- Andrews' squeezing mechanism ----------------------------------------------------------
+#: examples/andrews-squeezer.toml: the test set's problem "andrews" (Mazzia et al.)
+ANDREWS = Path(__file__).resolve().parent.parent / "examples" / "andrews-squeezer.toml"
+ANDREWS_TT = 0.03
+#: the test set's reference solution at t = 0.03 s (PSIDE at rtol = atol = 1e-14):
+#: beta, Theta, gamma, Phi, delta, Omega, epsilon
+ANDREWS_REF = np.array([0.1581077119629904e+2, -0.1575637105984298e+2, 0.4082224013073101e-1,
+                        -0.5347301163226948e+0, 0.5244099658805304e+0, 0.5347301163226948e+0,
+                        0.1048080741042263e+1])
+
+
+def andrews_angles(q):
+    """The test set's seven angles from the mechanism file's coordinates (the directions
+    of crank O->F, rod F->E, plate B->E, rod4 D->E, plate5 A->D, rod6 H->E, plate7 A->H):
+    F = O + rr e(beta), E = F - d e(beta + Theta), E = B + ss e(gamma - pi/2),
+    E = D + e e(Phi + delta - pi/2), D = A + zt e(delta), E = H + zf e(Omega + epsilon),
+    H = A + u e(epsilon - pi/2), with e(a) = (cos a, sin a).  ``q``: (..., 7)."""
+    q = np.asarray(q, dtype=float)
+    beta, rod, plate, rod4, delta, rod6, plate7 = np.moveaxis(q, -1, 0)
+    eps = plate7 + np.pi / 2
+    return np.stack([beta, rod - np.pi - beta, plate + np.pi / 2, rod4 + np.pi / 2 - delta,
+                     delta, rod6 - eps, eps], axis=-1)
+
+
+def andrews_model(dt=ANDREWS_TT):
+    """The loaded DAMES model of Andrews' mechanism, output every ``dt`` (one row at the
+    end by default: the rows are full evaluations and structure solves, not the work)."""
+    from dames_core import api
+    model = api.load(ANDREWS)
+    model.char.dt = dt
+    return model
+
+
+def andrews_simulate(model, tol, **options):
+    """(largest error of the seven angles at 0.03 s against ANDREWS_REF, wall s, CPU s,
+    evaluations) of ``api.run`` at rtol = atol = ``tol``."""
+    from dames_core import api
+    w0, c0 = time.perf_counter(), time.process_time()
+    res = api.run(model, rtol=tol, atol=tol, **options)
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    err = float(np.abs(andrews_angles(res.q[-1]) - ANDREWS_REF).max())
+    return err, w, c, int(res.info["evaluations"])
+
+
 LOOP_LIMIT = 1e-6          # rad, the crank angle at the end
 
 
