@@ -92,52 +92,72 @@ def dames_simulate(model, tol):
     return float(res.q[-1, 0]), w, c, int(res.info["evaluations"])
 
 
-def exudyn_simulate(steps, tt=TT):
-    """(crank angle at tt, wall s of build + solve, CPU s) of Exudyn's redundant-coordinate
-    four-bar at ``steps`` generalized-alpha steps (the angle NaN where its Newton fails)."""
+def exudyn_mechanism(points, pins, links, springs, torque, tt, steps, gravity=9.81):
+    """(each link's direction at ``tt`` (name -> rad, NaN where its Newton fails), wall s of
+    build + solve, CPU s) of a mechanism in Exudyn's redundant coordinates: one
+    ObjectRigidBody2D a link at its centre of mass (``com``, else its points' centroid),
+    ObjectJointRevolute2D where links share a point or a link meets a ground pin,
+    ObjectConnectorSpringDamper per spring, and ``torque = (link, T0, damping)``: a
+    LoadTorqueVector T0 plus an ObjectConnectorCoordinateSpringDamper (the damping on the
+    link's rotation); implicit generalized-alpha (no numerical damping) at ``steps``
+    fixed steps (its explicit solvers take no constraints), ``gravity`` along -y.  The arguments read as a
+    mechanism file's tables (points name -> [x, y], ground pins, links name -> {points,
+    mass, inertia, com}, springs [{between, k, c, length}])."""
     import exudyn as exu
     import exudyn.itemInterface as ii
     w0, c0 = time.perf_counter(), time.process_time()
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     ground = mbs.AddObject(ii.ObjectGround(referencePosition=[0.0, 0.0, 0.0]))
-    pin = {k: mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=ground,
-                                                  localPosition=POINTS[k] + [0.0]))
-           for k in ("A", "D", "S")}
-    at, nodes = {}, {}
-    for name, (pts, mass, inertia) in LINKS.items():
-        com = np.mean([POINTS[p] for p in pts], axis=0)
+    at_ground = {k: mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=ground,
+                                                        localPosition=list(points[k]) + [0.0]))
+                 for k in pins}
+    at, nodes, start = {}, {}, {}
+    for name, link in links.items():
+        pts = link["points"]
+        com = np.array(link.get("com") or np.mean([points[p] for p in pts], axis=0), float)
+        a, b = (np.array(points[p], float) for p in pts[:2])
+        start[name] = float(np.arctan2(*(b - a)[::-1]))
         nd = mbs.AddNode(ii.NodeRigidBody2D(referenceCoordinates=[com[0], com[1], 0.0],
                                             initialVelocities=[0.0, 0.0, 0.0]))
-        body = mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=nd, mass=mass, inertia=inertia,
-                                                  visualization=ii.VObjectRigidBody2D(
-                                                      show=False)))
+        body = mbs.AddObject(ii.ObjectRigidBody2D(
+            nodeNumber=nd, mass=link.get("mass", 0.0), inertia=link.get("inertia", 0.0),
+            visualization=ii.VObjectRigidBody2D(show=False)))
         nodes[name] = nd
-        mbs.AddLoad(ii.LoadMassProportional(
-            markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)),
-            loadVector=[0.0, -9.81, 0.0]))
+        if gravity:
+            mbs.AddLoad(ii.LoadMassProportional(
+                markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)),
+                loadVector=[0.0, -gravity, 0.0]))
         for p in pts:
             at[name, p] = mbs.AddMarker(ii.MarkerBodyPosition(
-                bodyNumber=body, localPosition=list(np.array(POINTS[p]) - com) + [0.0]))
-        if name == "crank":
+                bodyNumber=body, localPosition=list(np.array(points[p]) - com) + [0.0]))
+        if torque and name == torque[0]:
             mbs.AddLoad(ii.LoadTorqueVector(
                 markerNumber=mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=body)),
-                loadVector=[0.0, 0.0, TORQUE]))
-            fixed = mbs.AddMarker(ii.MarkerNodeCoordinate(
-                nodeNumber=mbs.AddNode(ii.NodePointGround()), coordinate=0))
-            turn = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nd, coordinate=2))
-            mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(
-                markerNumbers=[fixed, turn], stiffness=0.0, damping=DAMPING,
-                visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
-    for a, b in ((pin["A"], at["crank", "A"]), (at["crank", "B"], at["coupler", "B"]),
-                 (at["coupler", "C"], at["rocker", "C"]), (pin["D"], at["rocker", "D"])):
-        mbs.AddObject(ii.ObjectJointRevolute2D(markerNumbers=[a, b],
-                                               visualization=ii.VObjectJointRevolute2D(
-                                                   show=False)))
-    mbs.AddObject(ii.ObjectConnectorSpringDamper(
-        markerNumbers=[pin["S"], at["coupler", "C"]], stiffness=SPRING["k"], damping=0.0,
-        referenceLength=SPRING["length"],
-        visualization=ii.VObjectConnectorSpringDamper(show=False)))
+                loadVector=[0.0, 0.0, torque[1]]))
+            if torque[2]:
+                fixed = mbs.AddMarker(ii.MarkerNodeCoordinate(
+                    nodeNumber=mbs.AddNode(ii.NodePointGround()), coordinate=0))
+                turn = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nd, coordinate=2))
+                mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(
+                    markerNumbers=[fixed, turn], stiffness=0.0, damping=torque[2],
+                    visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
+    # the pins: each link through a point to the first link there (or to the ground)
+    for p in points:
+        through = [n for n, link in links.items() if p in link["points"]]
+        first = at_ground.get(p) if p in pins else (at[through[0], p] if through else None)
+        for n in (through if p in pins else through[1:]):
+            mbs.AddObject(ii.ObjectJointRevolute2D(
+                markerNumbers=[first, at[n, p]],
+                visualization=ii.VObjectJointRevolute2D(show=False)))
+    for spring in springs:
+        ends = [at_ground[p] if p in pins else
+                at[next(n for n, link in links.items() if p in link["points"]), p]
+                for p in spring["between"]]
+        mbs.AddObject(ii.ObjectConnectorSpringDamper(
+            markerNumbers=ends, stiffness=spring["k"], damping=spring.get("c", 0.0),
+            referenceLength=spring["length"],
+            visualization=ii.VObjectConnectorSpringDamper(show=False)))
     mbs.Assemble()
     s = exu.SimulationSettings()
     ti = s.timeIntegration
@@ -156,9 +176,21 @@ def exudyn_simulate(steps, tt=TT):
     try:
         exu.SolveDynamic(mbs, s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     except exu.SolverError:        # too few steps: Newton fails (a ladder's rung, no result)
-        return float("nan"), time.perf_counter() - w0, time.process_time() - c0
-    phi = float(np.ravel(mbs.GetNodeOutput(nodes["crank"], exu.OutputVariableType.Rotation))[-1])
-    return CRANK0 + phi, time.perf_counter() - w0, time.process_time() - c0
+        return ({n: float("nan") for n in links}, time.perf_counter() - w0,
+                time.process_time() - c0)
+    out = {n: start[n] + float(np.ravel(mbs.GetNodeOutput(
+        nd, exu.OutputVariableType.Rotation))[-1]) for n, nd in nodes.items()}
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def exudyn_simulate(steps, tt=TT):
+    """(crank angle at tt, wall s of build + solve, CPU s) of Exudyn's redundant-coordinate
+    four-bar at ``steps`` generalized-alpha steps (the angle NaN where its Newton fails)."""
+    links = {n: dict(points=list(p), mass=m, inertia=J) for n, (p, m, J) in LINKS.items()}
+    spring = dict(between=list(SPRING["between"]), k=SPRING["k"], length=SPRING["length"])
+    angles, w, c = exudyn_mechanism(POINTS, ("A", "D", "S"), links, [spring],
+                                    ("crank", TORQUE, DAMPING), tt, steps)
+    return angles["crank"], w, c
 
 
 # -- Andrews' squeezing mechanism ----------------------------------------------------------
@@ -205,48 +237,87 @@ def andrews_simulate(model, tol, **options):
     return err, w, c, int(res.info["evaluations"])
 
 
+def andrews_exudyn(steps):
+    """(largest error of the seven angles at 0.03 s, wall s, CPU s) of the mechanism file
+    in Exudyn (exudyn_mechanism, no gravity, the torque 0.033 N m on the crank)."""
+    import tomllib
+    with open(ANDREWS, "rb") as f:
+        data = tomllib.load(f)
+    torque = float(data["drivers"][0]["torque"])
+    angles, w, c = exudyn_mechanism(data["points"], data["ground"]["pins"], data["links"],
+                                    data["springs"], ("crank", torque, 0.0), ANDREWS_TT,
+                                    steps, gravity=0.0)
+    err = float(np.abs(andrews_angles([angles[n] for n in data["links"]]) - ANDREWS_REF).max())
+    return err, w, c
+
+
 LOOP_LIMIT = 1e-6          # rad, the crank angle at the end
 
 
-def case_11(cfg):
-    """Closed-loop forward dynamics at equal accuracy (issue 21): the
-    four-bar under gravity, a spring and a crank motor law, DAMES (DOP853, rtol = atol on a
-    ladder) against Exudyn (generalized-alpha, steps on a ladder); each the loosest setting
-    within LOOP_LIMIT of the reference, timed (wall; ``per``: CPU s and, for DAMES, the
-    cost per evaluation).  At most 3 repeats: a DAMES run is seconds."""
-    from .cases import TOLERANCES, row, tune     # (cases imports this module)
+def _problems(cfg):
+    """Case 11's rows: (name, size, DAMES run(tol), Exudyn run(steps) or None, Exudyn's
+    ladder, what the accuracy is); each run returns (error, wall s, CPU s[, evaluations])."""
     from . import peer_exudyn
+    exudyn = peer_exudyn.available()
     tt = 1.0 if cfg.smoke else TT
-    repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
     model = dames_model(tt)
     ref = dames_simulate(model, 1e-11 if not cfg.smoke else 1e-10)[0]
-    codes = {"DAMES": (lambda tol: dames_simulate(model, tol),
-                       TOLERANCES[:9], lambda tol: f"DOP853 rtol=atol={tol:g}")}
-    if peer_exudyn.available():
-        codes["Exudyn gen-alpha"] = (lambda k: exudyn_simulate(k, tt),
-                                     [500, 1000, 2000, 4000, 8000, 16000],
-                                     lambda k: f"{k} steps")
+
+    def fourbar(tol):
+        angle, *rest = dames_simulate(model, tol)
+        return (abs(angle - ref), *rest)
+
+    def fourbar_exudyn(steps):
+        angle, *rest = exudyn_simulate(steps, tt)
+        return (abs(angle - ref), *rest)
+    andrews = andrews_model()
+    return [("four-bar, gravity, spring, motor law", f"{tt:g} s", fourbar,
+             fourbar_exudyn if exudyn else None, [500, 1000, 2000, 4000, 8000, 16000],
+             "crank angle at the end, rad"),
+            ("Andrews' squeezing mechanism", f"{ANDREWS_TT:g} s",
+             lambda tol: andrews_simulate(andrews, tol),
+             andrews_exudyn if exudyn else None, [2000, 4000, 8000, 16000, 24000, 32000],
+             "largest of the 7 angles at 0.03 s against the test set's reference, rad")]
+
+
+def case_11(cfg):
+    """Closed-loop forward dynamics at equal accuracy (issue 21): the four-bar under
+    gravity, a spring and a crank motor law, and Andrews' squeezing mechanism; DAMES
+    (DOP853, rtol = atol on a ladder) against Exudyn (generalized-alpha, steps on a
+    ladder); each the loosest setting within LOOP_LIMIT of the reference (the four-bar's:
+    DAMES at 1e-11; Andrews': the test set's), timed (wall; ``per``: CPU s and, for
+    DAMES, the cost per evaluation).  At most 3 repeats: a DAMES run is seconds."""
+    from .cases import TOLERANCES, row, tune     # (cases imports this module)
+    repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
     out = []
-    for code, (run, ladder, label) in codes.items():
-        # (a failed rung, NaN, is no match: abs(nan - ref) <= limit is False)
-        setting, err = tune(run, lambda r: abs(r[0] - ref), LOOP_LIMIT, ladder)
-        if setting is None:
-            out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
-                           dict(min=math.nan, median=math.nan), accuracy=err,
-                           setting=f"none within {LOOP_LIMIT:g}"))
-            continue
-        runs = [run(setting) for _ in range(repeats)]
-        walls, cpus = [r[1] for r in runs], [r[2] for r in runs]
-        evals = runs[0][3] if len(runs[0]) > 3 else None
-        per = "s CPU" + (f", {evals} evaluations, {1e3 * float(np.median(cpus)) / evals:.3g} "
-                         "ms CPU each" if evals else "")
-        out.append(row(11, "four-bar, gravity, spring, motor law", f"{tt:g} s", code,
-                       dict(min=min(walls), median=float(np.median(walls))), per=per,
-                       per_value=float(np.median(cpus)), accuracy=err,
-                       accuracy_what="crank angle at the end, rad", setting=label(setting)))
-    times = {r["code"]: r["median_s"] for r in out}
-    if "DAMES" in times and "Exudyn gen-alpha" in times:
-        out[0]["ratios"] = {"Exudyn gen-alpha": times["DAMES"] / times["Exudyn gen-alpha"]}
-        out[0]["target"] = "<= Exudyn"
-        out[0]["met"] = bool(times["DAMES"] <= times["Exudyn gen-alpha"])
+    for name, size, dames, exudyn, steps, what in _problems(cfg):
+        codes = {"DAMES": (dames, TOLERANCES[:13], lambda tol: f"DOP853 rtol=atol={tol:g}")}
+        if exudyn is not None:
+            codes["Exudyn gen-alpha"] = (exudyn, steps, lambda k: f"{k} steps")
+        rows = []
+        for code, (run, ladder, label) in codes.items():
+            # (a failed rung, NaN, is no match: nan <= limit is False)
+            setting, err = tune(run, lambda r: r[0], LOOP_LIMIT, ladder)
+            if setting is None:
+                rows.append(row(11, name, size, code, dict(min=math.nan, median=math.nan),
+                                accuracy=err, setting=f"none within {LOOP_LIMIT:g}"))
+                continue
+            runs = [run(setting) for _ in range(repeats)]
+            walls, cpus = [r[1] for r in runs], [r[2] for r in runs]
+            evals = runs[0][3] if len(runs[0]) > 3 else None
+            per = "s CPU" + (f", {evals} evaluations, "
+                             f"{1e3 * float(np.median(cpus)) / evals:.3g} ms CPU each"
+                             if evals else "")
+            rows.append(row(11, name, size, code,
+                            dict(min=min(walls), median=float(np.median(walls))), per=per,
+                            per_value=float(np.median(cpus)), accuracy=float(np.median(
+                                [r[0] for r in runs])), accuracy_what=what,
+                            setting=label(setting)))
+        # CPU time is the fair figure on a shared machine
+        cpu = {r["code"]: r["per_value"] for r in rows}
+        if cpu.get("DAMES") and cpu.get("Exudyn gen-alpha"):
+            rows[0]["ratios"] = {"Exudyn gen-alpha (CPU)": cpu["DAMES"] / cpu["Exudyn gen-alpha"]}
+            rows[0]["target"] = "<= Exudyn"
+            rows[0]["met"] = bool(cpu["DAMES"] <= cpu["Exudyn gen-alpha"])
+        out += rows
     return out
