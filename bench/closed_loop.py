@@ -228,10 +228,15 @@ def andrews_model(dt=ANDREWS_TT):
 
 def andrews_simulate(model, tol, **options):
     """(largest error of the seven angles at 0.03 s against ANDREWS_REF, wall s, CPU s,
-    evaluations) of ``api.run`` at rtol = atol = ``tol``."""
+    evaluations) of ``api.run`` at rtol = atol = ``tol``; the error NaN when the run fails
+    (at a loose tolerance the steps leave Newton's reach: a ladder's rung, no result)."""
     from dames_core import api
+    from dames_core.errors import AnalysisFailure
     w0, c0 = time.perf_counter(), time.process_time()
-    res = api.run(model, rtol=tol, atol=tol, **options)
+    try:
+        res = api.run(model, rtol=tol, atol=tol, **options)
+    except AnalysisFailure:
+        return math.nan, time.perf_counter() - w0, time.process_time() - c0, 0
     w, c = time.perf_counter() - w0, time.process_time() - c0
     err = float(np.abs(andrews_angles(res.q[-1]) - ANDREWS_REF).max())
     return err, w, c, int(res.info["evaluations"])

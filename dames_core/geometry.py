@@ -462,8 +462,34 @@ class Geometry:
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
         return self.loop_terms(q)[1]
 
+    @functools.cached_property
+    def _loop_selectors(self):
+        """(2 nel, nl M) or None: the loops' element sums of SL (rows 0..nel-1) and SA
+        (rows nel..), ``T[e, l M + m] = C[l, e] S[e, m]``, when C, SL and SA are dense and
+        this is small: one state's loop Jacobian is then one product (``loop_terms``)."""
+        C, SL, SA = self.C, self.SL, self.SA
+        if not all(isinstance(x, np.ndarray) for x in (C, SL, SA)) or \
+                2 * self.nel * self.nl * self.M > _DENSE_LIMIT:
+            return None
+        T = np.concatenate([C.T[:, :, None] * SL[:, None, :],
+                            C.T[:, :, None] * SA[:, None, :]]).reshape(2 * self.nel, -1)
+        return read_only(np.ascontiguousarray(T))
+
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
+        T = self._loop_selectors if np.ndim(q) == 1 else None
+        if T is not None:
+            # one state: J's x and y rows are W @ T with W = (c, -L s | s, L c), the
+            # formula of _jacobian_rows (dv/dphi = (c, s) SL + L (-s, c) SA) summed
+            # along the loops in one product; F = (L c, L s) @ C^T
+            L, c, s = self.trig(q)
+            Lc, Ls = L * c, L * s
+            nel, nl = self.nel, self.nl
+            W = np.empty((2, 2 * nel))
+            W[0, :nel], W[0, nel:], W[1, :nel], W[1, nel:] = c, -Ls, s, Lc
+            J = (W @ T).reshape(2, nl, self.M).transpose(1, 0, 2).reshape(2 * nl, self.M)
+            W[0, :nel], W[1, :nel] = Lc, Ls
+            return (W[:, :nel] @ self.C.T).T.reshape(2 * nl), J
         trig = L, c, s = self.trig(q)
         dvx, dvy = self._jacobian_rows(trig)
         J = np.stack([_sum_rows(self.C, dvx), _sum_rows(self.C, dvy)], axis=-2)  # x, y of each loop

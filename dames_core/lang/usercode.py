@@ -285,6 +285,10 @@ class UserCode:
     # -- the contract ---------------------------------------------------------------------
     def position(self, t, q, qd):
         """(g, G, gt) at nst = 1; clamps the section makes are written into q and qd."""
+        if not self.n and not self._cons.writes_state:
+            # no rows and no clamps: nothing of its run is read (a loop model's Newton
+            # asks at every iteration)
+            return np.zeros(0), np.zeros((0, self.M)), np.zeros(0)
         out = self._run(self._cons, t, q, qd, 1.0)
         g = np.zeros(self.n)
         self._rows("tc", self._output(self._cons, out, "tc"), self.ntc, 0, g)
