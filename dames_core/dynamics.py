@@ -228,8 +228,7 @@ class EquationsOfMotion:
         _, _, acc = self.geom.joint_kinematics(q, qd, qdd)
         # J^T (m a) through the element terms: P^T first, then d v / d phi^T
         u = self.P.T @ (m[:, None] * acc)           # (nel, 2)
-        L, th = self.geom.lengths_angles(q)
-        c, s = np.cos(th), np.sin(th)
+        L, c, s = self.geom.trig(q)
         along = c * u[:, 0] + s * u[:, 1]            # d v/d L . u
         across = L * (c * u[:, 1] - s * u[:, 0])      # d v/d th . u
         return (self._spread(along, across)

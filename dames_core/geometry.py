@@ -281,6 +281,24 @@ class GeometryIndex:
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         return read_only(_incidence(self._paths, self.element_rows, self.nj, self.nel))
 
+    def selector_sums(self, which):
+        """(2 nel, r M) or None: the element sums of SL (rows 0..nel-1) and of SA (rows
+        nel..) along the rows of the incidence ``which`` ("C": the loops, "P": the joint
+        paths, r its rows), ``T[e, i M + m] = S[i, e] SL[e, m]``: one state's summed
+        dv/dphi is then one product (:meth:`Geometry._summed_jacobians`).  None when S,
+        SL or SA is sparse or T would be large (the element-by-element path then)."""
+        sums = self.__dict__.setdefault("_selector_sums", {})
+        if which not in sums:
+            S = self.C if which == "C" else self.P
+            T = None
+            if all(isinstance(x, np.ndarray) for x in (S, self.SL, self.SA)) and \
+                    2 * self.nel * S.shape[0] * self.M <= _DENSE_LIMIT:
+                T = read_only(np.ascontiguousarray(np.concatenate(
+                    [S.T[:, :, None] * self.SL[:, None, :],
+                     S.T[:, :, None] * self.SA[:, None, :]]).reshape(2 * self.nel, -1)))
+            sums[which] = T
+        return sums[which]
+
 
 def dense(m):
     """``m`` as a dense array (a scipy.sparse matrix converted, a dense one as it is)."""
@@ -341,6 +359,7 @@ class Geometry:
         self.SL_entries, self.SA_entries = ix.SL_entries, ix.SA_entries
         self.C, self.nii, self.nti, self.virtual = ix.C, ix.nii, ix.nti, ix.virtual
         self._last_joints = None   # (state, joint_kinematics) of the last state asked
+        self._last = {}            # name -> (state, value) of the last state (_last_state)
 
     @property
     def P(self):
@@ -366,6 +385,9 @@ class Geometry:
         """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
         ``freedoms.SLOTS``): x' at gamma, y' at gamma + 90 deg; a rotation slot carries
         its end's gamma."""
+        return self._last_state("slot_angles", q, self._slot_angles)
+
+    def _slot_angles(self, q):
         gi, gt = self.freedom_angles(q)
         return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=-1)
 
@@ -375,9 +397,28 @@ class Geometry:
         return _pairs(L * c, L * s)
 
     def trig(self, q):
-        """(L, cos th, sin th), each (nel,): what the element terms of one q share."""
+        """(L, cos th, sin th), each (nel,): what the element terms of one q share
+        (read-only; the last single state's are kept: one evaluation asks at one q for
+        the constraints, the loads, Mq and the inertial forces)."""
+        return self._last_state("trig", q, self._trig)
+
+    def _trig(self, q):
         L, th = self.lengths_angles(q)
         return L, np.cos(th), np.sin(th)
+
+    def _last_state(self, name, q, build):
+        """``build(q)`` (a tuple of arrays, or an array), kept read-only for the last
+        single float state asked under ``name`` (K states are built every time)."""
+        if type(q) is not np.ndarray or q.ndim != 1 or q.dtype != float:
+            return build(q)
+        key = q.tobytes()
+        last = self._last.get(name)     # (read once: another thread may replace it)
+        if last is not None and last[0] == key:
+            return last[1]
+        out = build(q)
+        read_only(*(out if isinstance(out, tuple) else (out,)))
+        self._last[name] = (key, out)
+        return out
 
     def element_derivatives(self, q, qd, qdd=None):
         """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
@@ -462,39 +503,33 @@ class Geometry:
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
         return self.loop_terms(q)[1]
 
-    @functools.cached_property
-    def _loop_selectors(self):
-        """(2 nel, nl M) or None: the loops' element sums of SL (rows 0..nel-1) and SA
-        (rows nel..), ``T[e, l M + m] = C[l, e] S[e, m]``, when C, SL and SA are dense and
-        this is small: one state's loop Jacobian is then one product (``loop_terms``)."""
-        C, SL, SA = self.C, self.SL, self.SA
-        if not all(isinstance(x, np.ndarray) for x in (C, SL, SA)) or \
-                2 * self.nel * self.nl * self.M > _DENSE_LIMIT:
+    def _summed_jacobians(self, which, trig):
+        """(2, r, M) or None: the x and y of dv/dphi (eq. 5-8, the formula of
+        :meth:`_jacobian_rows`: (c, s) SL + L (-s, c) SA) summed along the rows of the
+        incidence ``which`` (GeometryIndex.selector_sums) at one state, in one product."""
+        T = self.index.selector_sums(which)
+        if T is None:
             return None
-        T = np.concatenate([C.T[:, :, None] * SL[:, None, :],
-                            C.T[:, :, None] * SA[:, None, :]]).reshape(2 * self.nel, -1)
-        return read_only(np.ascontiguousarray(T))
+        L, c, s = trig
+        nel = self.nel
+        W = np.empty((2, 2 * nel))
+        W[0, :nel], W[1, :nel] = c, s
+        np.multiply(L, s, out=W[0, nel:])
+        W[0, nel:] *= -1.0
+        np.multiply(L, c, out=W[1, nel:])
+        return (W @ T).reshape(2, -1, self.M)
 
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
-        T = self._loop_selectors if np.ndim(q) == 1 else None
-        if T is not None:
-            # one state: J's x and y rows are W @ T with W = (c, -L s | s, L c), the
-            # formula of _jacobian_rows (dv/dphi = (c, s) SL + L (-s, c) SA) summed
-            # along the loops in one product; F = (L c, L s) @ C^T
-            L, c, s = self.trig(q)
-            Lc, Ls = L * c, L * s
-            nel, nl = self.nel, self.nl
-            W = np.empty((2, 2 * nel))
-            W[0, :nel], W[0, nel:], W[1, :nel], W[1, nel:] = c, -Ls, s, Lc
-            J = (W @ T).reshape(2, nl, self.M).transpose(1, 0, 2).reshape(2 * nl, self.M)
-            W[0, :nel], W[1, :nel] = Lc, Ls
-            return (W[:, :nel] @ self.C.T).T.reshape(2 * nl), J
         trig = L, c, s = self.trig(q)
+        F = self._per_loop(np.array([L * c, L * s]))
+        J2 = self._summed_jacobians("C", trig) if np.ndim(q) == 1 else None
+        if J2 is not None:          # (2, nl, M) -> x, y of each loop
+            return F, J2.transpose(1, 0, 2).reshape(2 * self.nl, self.M)
         dvx, dvy = self._jacobian_rows(trig)
         J = np.stack([_sum_rows(self.C, dvx), _sum_rows(self.C, dvy)], axis=-2)  # x, y of each loop
         J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
-        return self._per_loop(np.array([L * c, L * s])), J
+        return F, J
 
     def loop_jdot_qd(self, q, qd):
         """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
@@ -531,5 +566,9 @@ class Geometry:
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
-        dvx, dvy = self._jacobian_rows(self.trig(q))
+        trig = self.trig(q)
+        J2 = self._summed_jacobians("P", trig) if np.ndim(q) == 1 else None
+        if J2 is not None:
+            return J2[0], J2[1]
+        dvx, dvy = self._jacobian_rows(trig)
         return _sum_rows(self.P, dvx), _sum_rows(self.P, dvy)
