@@ -39,47 +39,37 @@ TORQUE, DAMPING = 0.3, 0.03        # the crank's motor law: TORQUE - DAMPING * o
 CRANK0 = float(np.arctan2(POINTS["B"][1], POINTS["B"][0]))     # 1.4 rad as drawn
 
 
+def fourbar_data(tt=TT, dt=0.05) -> dict:
+    """The four-bar's mechanism description (a mechanism file's tables; output every
+    ``dt``): what the DAMES file is written from and Exudyn's model is built from."""
+    return dict(
+        title="four-bar under gravity, a motor law on the crank and a spring", gravity=9.81,
+        analysis=dict(kind="forward", dt=dt, duration=tt), points=POINTS,
+        ground=dict(pins=["A", "D", "S"]),
+        links={n: dict(points=list(p), mass=m, inertia=J) for n, (p, m, J) in LINKS.items()},
+        springs=[dict(between=list(SPRING["between"]), k=SPRING["k"],
+                      length=SPRING["length"])],
+        drivers=[{"from": "A", "to": "B", "torque": f"{TORQUE} - {DAMPING}*omega(crank)"}])
+
+
 def fourbar_toml(tt=TT, dt=0.05) -> str:
     """The DAMES mechanism file of the four-bar (output every ``dt``)."""
-    pts = "\n".join(f"{k} = [{v[0]!r}, {v[1]!r}]" for k, v in POINTS.items())
-    links = "\n".join(f'[links.{n}]\npoints = ["{p[0]}", "{p[1]}"]\nmass = {m}\ninertia = {J}'
-                      for n, (p, m, J) in LINKS.items())
-    a, b = SPRING["between"]
-    return f'''title = "four-bar under gravity, a motor law on the crank and a spring"
-gravity = 9.81
+    from dames_core.mechanism.write import to_toml
+    return to_toml(fourbar_data(tt, dt))
 
-[analysis]
-kind = "forward"
-dt = {dt}
-duration = {tt}
 
-[points]
-{pts}
-
-[ground]
-pins = ["A", "D", "S"]
-
-{links}
-
-[[springs]]
-between = ["{a}", "{b}"]
-k = {SPRING["k"]}
-length = {SPRING["length"]}
-
-[[drivers]]
-from = "A"
-to = "B"
-torque = "{TORQUE} - {DAMPING}*omega(crank)"
-'''
+def load_toml(text, name):
+    """The loaded DAMES model of a mechanism file's text."""
+    from dames_core import api
+    with tempfile.TemporaryDirectory(prefix="dames-bench-11-") as d:
+        path = Path(d) / name
+        path.write_text(text)
+        return api.load(path)
 
 
 def dames_model(tt=TT):
     """The loaded DAMES model of the four-bar."""
-    from dames_core import api
-    with tempfile.TemporaryDirectory(prefix="dames-bench-11-") as d:
-        path = Path(d) / "fourbar-forward.toml"
-        path.write_text(fourbar_toml(tt))
-        return api.load(path)
+    return load_toml(fourbar_toml(tt), "fourbar-forward.toml")
 
 
 def dames_simulate(model, tol):
@@ -92,7 +82,8 @@ def dames_simulate(model, tol):
     return float(res.q[-1, 0]), w, c, int(res.info["evaluations"])
 
 
-def exudyn_mechanism(points, pins, links, springs, torque, tt, steps, gravity=9.81):
+def exudyn_mechanism(points, pins, links, springs, torque, tt, steps, gravity=9.81,
+                     sliders=()):
     """(each link's direction at ``tt`` (name -> rad, NaN where its Newton fails), wall s of
     build + solve, CPU s) of a mechanism in Exudyn's redundant coordinates: one
     ObjectRigidBody2D a link at its centre of mass (``com``, else its points' centroid),
@@ -102,7 +93,9 @@ def exudyn_mechanism(points, pins, links, springs, torque, tt, steps, gravity=9.
     link's rotation); implicit generalized-alpha (no numerical damping) at ``steps``
     fixed steps (its explicit solvers take no constraints), ``gravity`` along -y.  The arguments read as a
     mechanism file's tables (points name -> [x, y], ground pins, links name -> {points,
-    mass, inertia, com}, springs [{between, k, c, length}])."""
+    mass, inertia, com}, springs [{between, k, c, length}], sliders [{point, mass}]:
+    a slider on a horizontal ground slot, its block an ObjectRigidBody2D pinned to the
+    links there and held on the slot, its rotation too, by ObjectJointPrismatic2D)."""
     import exudyn as exu
     import exudyn.itemInterface as ii
     w0, c0 = time.perf_counter(), time.process_time()
@@ -142,16 +135,41 @@ def exudyn_mechanism(points, pins, links, springs, torque, tt, steps, gravity=9.
                 mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(
                     markerNumbers=[fixed, turn], stiffness=0.0, damping=torque[2],
                     visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
-    # the pins: each link through a point to the first link there (or to the ground)
+    block = {}
+    for slider in sliders:
+        p = slider["point"]
+        nd = mbs.AddNode(ii.NodeRigidBody2D(referenceCoordinates=list(points[p]) + [0.0],
+                                            initialVelocities=[0.0, 0.0, 0.0]))
+        # (its rotation held by the slot: the inertia does nothing)
+        body = mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=nd, mass=slider.get("mass", 0.0),
+                                                  inertia=1e-4,
+                                                  visualization=ii.VObjectRigidBody2D(
+                                                      show=False)))
+        if gravity:
+            mbs.AddLoad(ii.LoadMassProportional(
+                markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)),
+                loadVector=[0.0, -gravity, 0.0]))
+        block[p] = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=body,
+                                                       localPosition=[0.0, 0.0, 0.0]))
+        slot = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground,
+                                                localPosition=list(points[p]) + [0.0]))
+        mbs.AddObject(ii.ObjectJointPrismatic2D(
+            markerNumbers=[slot, mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=body))],
+            axisMarker0=[1.0, 0.0, 0.0], normalMarker1=[0.0, 1.0, 0.0],
+            constrainRotation=True, visualization=ii.VObjectJointPrismatic2D(show=False)))
+    # the pins: each link through a point to the first link there (or to the ground, or
+    # the slider block there)
     for p in points:
         through = [n for n, link in links.items() if p in link["points"]]
-        first = at_ground.get(p) if p in pins else (at[through[0], p] if through else None)
-        for n in (through if p in pins else through[1:]):
+        held = p in pins or p in block
+        first = (at_ground[p] if p in pins else block[p] if p in block else
+                 at[through[0], p] if through else None)
+        for n in (through if held else through[1:]):
             mbs.AddObject(ii.ObjectJointRevolute2D(
                 markerNumbers=[first, at[n, p]],
                 visualization=ii.VObjectJointRevolute2D(show=False)))
     for spring in springs:
-        ends = [at_ground[p] if p in pins else
+        ends = [at_ground[p] if p in pins else block[p] if p in block else
                 at[next(n for n, link in links.items() if p in link["points"]), p]
                 for p in spring["between"]]
         mbs.AddObject(ii.ObjectConnectorSpringDamper(
@@ -190,6 +208,47 @@ def exudyn_simulate(steps, tt=TT):
     spring = dict(between=list(SPRING["between"]), k=SPRING["k"], length=SPRING["length"])
     angles, w, c = exudyn_mechanism(POINTS, ("A", "D", "S"), links, [spring],
                                     ("crank", TORQUE, DAMPING), tt, steps)
+    return angles["crank"], w, c
+
+
+# -- the slider-crank with a spring-damper ------------------------------------------------
+SC_TT = 1.0
+SC_TORQUE, SC_DAMPING = 1.0, 0.05      # the crank's motor law, N m and N m s
+SC_SLIDER_MASS = 0.8
+
+
+def slider_crank_data(tt=SC_TT, dt=0.05) -> dict:
+    """A slider-crank under gravity: the crank A-B (0.10 m, drawn at 0.5 rad; 0.5 kg,
+    5e-4 kg m^2) and the rod B-C (0.30 m; 1.0 kg, 7.5e-3 kg m^2) at their midpoints, the
+    slider C (0.8 kg) on a horizontal ground slot 0.02 m above A, a spring-damper (200
+    N/m, 2 N s/m, free length 0.15 m) from the ground anchor S to C, the crank's motor
+    law 1.0 - 0.05 omega (N m); from rest."""
+    return dict(
+        title="slider-crank under gravity, a motor law and a spring-damper", gravity=9.81,
+        analysis=dict(kind="forward", dt=dt, duration=tt),
+        points=dict(A=[0.0, 0.0], B=[0.08775825618903728, 0.0479425538604203],
+                    C=[0.3864541110041945, 0.02], S=[0.25, 0.2]),
+        ground=dict(pins=["A", "S"]),
+        links=dict(crank=dict(points=["A", "B"], mass=0.5, inertia=5e-4),
+                   rod=dict(points=["B", "C"], mass=1.0, inertia=7.5e-3)),
+        sliders=[dict(point="C", on="ground", angle=0.0, mass=SC_SLIDER_MASS)],
+        springs=[dict(between=["S", "C"], k=200.0, c=2.0, length=0.15)],
+        drivers=[{"from": "A", "to": "B",
+                  "torque": f"{SC_TORQUE} - {SC_DAMPING}*omega(crank)"}])
+
+
+def slider_crank_model(tt=SC_TT):
+    """The loaded DAMES model of the slider-crank."""
+    from dames_core.mechanism.write import to_toml
+    return load_toml(to_toml(slider_crank_data(tt)), "slider-crank-forward.toml")
+
+
+def slider_crank_exudyn(steps, tt=SC_TT):
+    """(crank angle at tt, wall s, CPU s) of the slider-crank in Exudyn."""
+    d = slider_crank_data(tt)
+    angles, w, c = exudyn_mechanism(d["points"], d["ground"]["pins"], d["links"],
+                                    d["springs"], ("crank", SC_TORQUE, SC_DAMPING), tt,
+                                    steps, sliders=d["sliders"])
     return angles["crank"], w, c
 
 

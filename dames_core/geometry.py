@@ -286,13 +286,13 @@ class GeometryIndex:
         nel..) along the rows of the incidence ``which`` ("C": the loops, "P": the joint
         paths, r its rows), ``T[e, i M + m] = S[i, e] SL[e, m]``: one state's summed
         dv/dphi is then one product (:meth:`Geometry._summed_jacobians`).  None when S,
-        SL or SA is sparse or T would be large (the element-by-element path then)."""
+        SL or SA is sparse, or T would be large or empty (the element-by-element path then)."""
         sums = self.__dict__.setdefault("_selector_sums", {})
         if which not in sums:
             S = self.C if which == "C" else self.P
             T = None
             if all(isinstance(x, np.ndarray) for x in (S, self.SL, self.SA)) and \
-                    2 * self.nel * S.shape[0] * self.M <= _DENSE_LIMIT:
+                    0 < 2 * self.nel * S.shape[0] * self.M <= _DENSE_LIMIT:
                 T = read_only(np.ascontiguousarray(np.concatenate(
                     [S.T[:, :, None] * self.SL[:, None, :],
                      S.T[:, :, None] * self.SA[:, None, :]]).reshape(2 * self.nel, -1)))
