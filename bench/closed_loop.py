@@ -17,6 +17,16 @@ a motor law on the crank, torque 0.3 - 0.03 omega (N m), from rest for 10 s.
 
 Accuracy: the crank angle at 10 s against DAMES at rtol = atol = 1e-11 (Exudyn at 16,000
 steps agrees with DAMES at 1e-8 to 8 digits: the two models are the same physics).
+
+Two more rows, each model one description (a mechanism file's tables) that the DAMES
+file is written from (``mechanism.write.to_toml``) and Exudyn's model is built from
+(:func:`exudyn_mechanism`):
+
+* the slider-crank with a spring-damper (:func:`slider_crank_data`), 1 s (Exudyn's
+  generalized-alpha fails between 1.0 and 1.5 s at 8,000 steps a second: the row stops
+  at 1 s); its crank angle at the end against DAMES at 1e-11;
+* Andrews' squeezing mechanism (examples/andrews-squeezer.toml) to 0.03 s: the largest
+  error of the seven angles against the IVP test set's reference solution.
 """
 from __future__ import annotations
 
@@ -334,9 +344,23 @@ def _problems(cfg):
     def fourbar_exudyn(steps):
         angle, *rest = exudyn_simulate(steps, tt)
         return (abs(angle - ref), *rest)
+    sc_tt = 0.3 if cfg.smoke else SC_TT
+    slider = slider_crank_model(sc_tt)
+    sc_ref = dames_simulate(slider, 1e-11 if not cfg.smoke else 1e-10)[0]
+
+    def slider_crank(tol):
+        angle, *rest = dames_simulate(slider, tol)
+        return (abs(angle - sc_ref), *rest)
+
+    def slider_crank_peer(steps):
+        angle, *rest = slider_crank_exudyn(steps, sc_tt)
+        return (abs(angle - sc_ref), *rest)
     andrews = andrews_model()
     return [("four-bar, gravity, spring, motor law", f"{tt:g} s", fourbar,
              fourbar_exudyn if exudyn else None, [500, 1000, 2000, 4000, 8000, 16000],
+             "crank angle at the end, rad"),
+            ("slider-crank, gravity, spring-damper, motor law", f"{sc_tt:g} s", slider_crank,
+             slider_crank_peer if exudyn else None, [2000, 4000, 8000, 16000, 32000],
              "crank angle at the end, rad"),
             ("Andrews' squeezing mechanism", f"{ANDREWS_TT:g} s",
              lambda tol: andrews_simulate(andrews, tol),
@@ -346,10 +370,11 @@ def _problems(cfg):
 
 def case_11(cfg):
     """Closed-loop forward dynamics at equal accuracy (issue 21): the four-bar under
-    gravity, a spring and a crank motor law, and Andrews' squeezing mechanism; DAMES
+    gravity, a spring and a crank motor law, the slider-crank with a spring-damper, and
+    Andrews' squeezing mechanism; DAMES
     (DOP853, rtol = atol on a ladder) against Exudyn (generalized-alpha, steps on a
-    ladder); each the loosest setting within LOOP_LIMIT of the reference (the four-bar's:
-    DAMES at 1e-11; Andrews': the test set's), timed (wall; ``per``: CPU s and, for
+    ladder); each the loosest setting within LOOP_LIMIT of the reference (the four-bar's
+    and the slider-crank's: DAMES at 1e-11; Andrews': the test set's), timed (wall; ``per``: CPU s and, for
     DAMES, the cost per evaluation).  At most 3 repeats: a DAMES run is seconds."""
     from .cases import TOLERANCES, row, tune     # (cases imports this module)
     repeats = 1 if cfg.smoke else min(cfg.repeats, 3)
