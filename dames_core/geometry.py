@@ -317,6 +317,17 @@ def _along(x, S):
     return y.reshape(x.shape[:-1] + (S.shape[0],))
 
 
+def _velocity_part(L, Ld, thd):
+    """(a, b) of d2v/dt2's velocity terms, a e + b n: -L thd^2 along the element, 2 Ld thd
+    across it (J-dot qd of eq. 19; d2v/dt2 adds Ldd e + L thdd n)."""
+    return -(L * thd * thd), 2.0 * Ld * thd
+
+
+def _turned(a, b, c, s):
+    """a e + b n with e = (c, s), n = (-s, c): its (x, y)."""
+    return a * c - b * s, a * s + b * c
+
+
 def _sum_rows(S, rows):
     """S (r, nel) times element rows: (w, nel) -> (r, w) (as S @ rows.T), and (w, K,
     nel) -> (K, r, w) for K states (one product along the rows)."""
@@ -447,16 +458,16 @@ class Geometry:
         th = self.alc + b[0]
         c, s = np.cos(th), np.sin(th)
         if qdd is not None:
-            a[2] -= L * thd * thd
+            va, vb = _velocity_part(L, a[1], thd)
+            a[2] += va
             b[2] *= L
-            b[2] += 2.0 * a[1] * thd
+            b[2] += vb
         b[1] *= L
         r = x.shape[0]
         out = np.empty((2 * r,) + th.shape)
         out[0], out[1] = a[0] * c, a[0] * s
         for j in range(1, r):
-            out[2 * j] = a[j] * c - b[j] * s
-            out[2 * j + 1] = a[j] * s + b[j] * c
+            out[2 * j], out[2 * j + 1] = _turned(a[j], b[j], c, s)
         return out
 
     def element_jacobians(self, q, trig=None):
@@ -532,7 +543,13 @@ class Geometry:
         return F, J
 
     def loop_jdot_qd(self, q, qd):
-        """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
+        """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation
+        (d2v/dt2 at qdd = 0; of one state from its trig and the rates alone)."""
+        if np.ndim(q) == 1:
+            L, c, s = self.trig(q)
+            qd = np.asarray(qd, dtype=float)
+            va, vb = _velocity_part(L, _along(qd, self.SL), _along(qd, self.SA))
+            return self._per_loop(np.array(_turned(va, vb, c, s)))
         return self._per_loop(self._element_rows(q, qd, np.zeros_like(q))[4:6])
 
     # -- joints --------------------------------------------------------------------------
