@@ -283,6 +283,24 @@ class GeometryIndex:
         """(nj, nel): the joint-path incidence, +-1 where a joint's path names an element."""
         return read_only(_incidence(self._paths, self.element_rows, self.nj, self.nel))
 
+    def selector_sums(self, which):
+        """(2 nel, r M) or None: the element sums of SL (rows 0..nel-1) and of SA (rows
+        nel..) along the rows of the incidence ``which`` ("C": the loops, "P": the joint
+        paths, r its rows), ``T[e, i M + m] = S[i, e] SL[e, m]``: one state's summed
+        dv/dphi is then one product (:meth:`Geometry._summed_jacobians`).  None when S,
+        SL or SA is sparse, or T would be large or empty (the element-by-element path then)."""
+        sums = self.__dict__.setdefault("_selector_sums", {})
+        if which not in sums:
+            S = self.C if which == "C" else self.P
+            T = None
+            if all(isinstance(x, np.ndarray) for x in (S, self.SL, self.SA)) and \
+                    0 < 2 * self.nel * S.shape[0] * self.M <= _DENSE_LIMIT:
+                T = read_only(np.ascontiguousarray(np.concatenate(
+                    [S.T[:, :, None] * self.SL[:, None, :],
+                     S.T[:, :, None] * self.SA[:, None, :]]).reshape(2 * self.nel, -1)))
+            sums[which] = T
+        return sums[which]
+
 
 def is_sparse(m) -> bool:
     """Whether ``m`` is a scipy.sparse matrix (never, where scipy.sparse was not
@@ -306,6 +324,17 @@ def _along(x, S):
         return np.asarray(x @ S.T)
     y = np.asarray(x.reshape(math.prod(x.shape[:-1]), x.shape[-1]) @ S.T)
     return y.reshape(x.shape[:-1] + (S.shape[0],))
+
+
+def _velocity_part(L, Ld, thd):
+    """(a, b) of d2v/dt2's velocity terms, a e + b n: -L thd^2 along the element, 2 Ld thd
+    across it (J-dot qd of eq. 19; d2v/dt2 adds Ldd e + L thdd n)."""
+    return -(L * thd * thd), 2.0 * Ld * thd
+
+
+def _turned(a, b, c, s):
+    """a e + b n with e = (c, s), n = (-s, c): its (x, y)."""
+    return a * c - b * s, a * s + b * c
 
 
 def _sum_rows(S, rows):
@@ -350,6 +379,7 @@ class Geometry:
         self.SL_entries, self.SA_entries = ix.SL_entries, ix.SA_entries
         self.C, self.nii, self.nti, self.virtual = ix.C, ix.nii, ix.nti, ix.virtual
         self._last_joints = None   # (state, joint_kinematics) of the last state asked
+        self._last = {}            # name -> (state, value) of the last state (_last_state)
 
     @property
     def P(self):
@@ -375,6 +405,9 @@ class Geometry:
         """(nel, 6): global angle of the axis of each freedom slot N1..N6 (the order of
         ``freedoms.SLOTS``): x' at gamma, y' at gamma + 90 deg; a rotation slot carries
         its end's gamma."""
+        return self._last_state("slot_angles", q, self._slot_angles)
+
+    def _slot_angles(self, q):
         gi, gt = self.freedom_angles(q)
         return np.stack([gi, gi, gi + 90 * DEG, gt, gt, gt + 90 * DEG], axis=-1)
 
@@ -384,9 +417,28 @@ class Geometry:
         return _pairs(L * c, L * s)
 
     def trig(self, q):
-        """(L, cos th, sin th), each (nel,): what the element terms of one q share."""
+        """(L, cos th, sin th), each (nel,): what the element terms of one q share
+        (read-only; the last single state's are kept: one evaluation asks at one q for
+        the constraints, the loads, Mq and the inertial forces)."""
+        return self._last_state("trig", q, self._trig)
+
+    def _trig(self, q):
         L, th = self.lengths_angles(q)
         return L, np.cos(th), np.sin(th)
+
+    def _last_state(self, name, q, build):
+        """``build(q)`` (a tuple of arrays, or an array), kept read-only for the last
+        single float state asked under ``name`` (K states are built every time)."""
+        if type(q) is not np.ndarray or q.ndim != 1 or q.dtype != float:
+            return build(q)
+        key = q.tobytes()
+        last = self._last.get(name)     # (read once: another thread may replace it)
+        if last is not None and last[0] == key:
+            return last[1]
+        out = build(q)
+        read_only(*(out if isinstance(out, tuple) else (out,)))
+        self._last[name] = (key, out)
+        return out
 
     def element_derivatives(self, q, qd, qdd=None):
         """v, dv/dt and (when qdd is given) d2v/dt2, each (nel, 2): views of
@@ -415,16 +467,16 @@ class Geometry:
         th = self.alc + b[0]
         c, s = np.cos(th), np.sin(th)
         if qdd is not None:
-            a[2] -= L * thd * thd
+            va, vb = _velocity_part(L, a[1], thd)
+            a[2] += va
             b[2] *= L
-            b[2] += 2.0 * a[1] * thd
+            b[2] += vb
         b[1] *= L
         r = x.shape[0]
         out = np.empty((2 * r,) + th.shape)
         out[0], out[1] = a[0] * c, a[0] * s
         for j in range(1, r):
-            out[2 * j] = a[j] * c - b[j] * s
-            out[2 * j + 1] = a[j] * s + b[j] * c
+            out[2 * j], out[2 * j + 1] = _turned(a[j], b[j], c, s)
         return out
 
     def element_jacobians(self, q, trig=None):
@@ -471,16 +523,42 @@ class Geometry:
         """(2 nl, M): the partial derivatives of the loop equations (eq. 5-8)."""
         return self.loop_terms(q)[1]
 
+    def _summed_jacobians(self, which, trig):
+        """(2, r, M) or None: the x and y of dv/dphi (eq. 5-8, the formula of
+        :meth:`_jacobian_rows`: (c, s) SL + L (-s, c) SA) summed along the rows of the
+        incidence ``which`` (GeometryIndex.selector_sums) at one state, in one product."""
+        T = self.index.selector_sums(which)
+        if T is None:
+            return None
+        L, c, s = trig
+        nel = self.nel
+        W = np.empty((2, 2 * nel))
+        W[0, :nel], W[1, :nel] = c, s
+        np.multiply(L, s, out=W[0, nel:])
+        W[0, nel:] *= -1.0
+        np.multiply(L, c, out=W[1, nel:])
+        return (W @ T).reshape(2, -1, self.M)
+
     def loop_terms(self, q):
         """(loop_residual, loop_jacobian) from one pass over the elements."""
         trig = L, c, s = self.trig(q)
+        F = self._per_loop(np.array([L * c, L * s]))
+        J2 = self._summed_jacobians("C", trig) if np.ndim(q) == 1 else None
+        if J2 is not None:          # (2, nl, M) -> x, y of each loop
+            return F, J2.transpose(1, 0, 2).reshape(2 * self.nl, self.M)
         dvx, dvy = self._jacobian_rows(trig)
         J = np.stack([_sum_rows(self.C, dvx), _sum_rows(self.C, dvy)], axis=-2)  # x, y of each loop
         J = J.reshape(J.shape[:-3] + (2 * self.nl, self.M))
-        return self._per_loop(np.array([L * c, L * s])), J
+        return F, J
 
     def loop_jdot_qd(self, q, qd):
-        """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation."""
+        """(2 nl,): J-dot times phi-dot, the velocity terms of the acceleration equation
+        (d2v/dt2 at qdd = 0; of one state from its trig and the rates alone)."""
+        if np.ndim(q) == 1:
+            L, c, s = self.trig(q)
+            qd = np.asarray(qd, dtype=float)
+            va, vb = _velocity_part(L, _along(qd, self.SL), _along(qd, self.SA))
+            return self._per_loop(np.array(_turned(va, vb, c, s)))
         return self._per_loop(self._element_rows(q, qd, np.zeros_like(q))[4:6])
 
     # -- joints --------------------------------------------------------------------------
@@ -514,5 +592,9 @@ class Geometry:
 
     def joint_jacobians(self, q):
         """d x_j/d phi and d y_j/d phi, each (nj, M): how joints move with the coordinates."""
-        dvx, dvy = self._jacobian_rows(self.trig(q))
+        trig = self.trig(q)
+        J2 = self._summed_jacobians("P", trig) if np.ndim(q) == 1 else None
+        if J2 is not None:
+            return J2[0], J2[1]
+        dvx, dvy = self._jacobian_rows(trig)
         return _sum_rows(self.P, dvx), _sum_rows(self.P, dvy)
