@@ -231,38 +231,32 @@ def split_point(data, name: str) -> list:
 
 # -- ground, sliders, springs, loads, drivers -------------------------------------------
 
-def toggle_pin(data, name: str) -> bool:
-    """Pin the point to the ground, or take its pin off; True when it is pinned now."""
+def _toggle_ground(data, name: str, key: str, other: str, verb: str) -> bool:
+    """Put the point in the ground's ``key`` list ("pins" or "clamps"), taking it out of
+    ``other``, or take it out of ``key``; True when it is in ``key`` now."""
     _need_point(data, name)
     g = ground(data)
-    pins = g.setdefault("pins", [])
-    if name in pins:
-        pins.remove(name)
+    held = g.setdefault(key, [])
+    if name in held:
+        held.remove(name)
         _tidy(data)
         return False
-    if name in g.get("clamps", []):
-        g["clamps"].remove(name)
+    if name in g.get(other, []):
+        g[other].remove(name)
     if slider_at(data, name) is not None:
-        raise EditError(f"point {name} is a slider: remove the slider before pinning it")
-    pins.append(name)
+        raise EditError(f"point {name} is a slider: remove the slider before {verb} it")
+    held.append(name)
     return True
+
+
+def toggle_pin(data, name: str) -> bool:
+    """Pin the point to the ground, or take its pin off; True when it is pinned now."""
+    return _toggle_ground(data, name, "pins", "clamps", "pinning")
 
 
 def toggle_clamp(data, name: str) -> bool:
     """Clamp the point to the ground (its links cannot turn there), or unclamp it."""
-    _need_point(data, name)
-    g = ground(data)
-    clamps = g.setdefault("clamps", [])
-    if name in clamps:
-        clamps.remove(name)
-        _tidy(data)
-        return False
-    if name in g.get("pins", []):
-        g["pins"].remove(name)
-    if slider_at(data, name) is not None:
-        raise EditError(f"point {name} is a slider: remove the slider before clamping it")
-    clamps.append(name)
-    return True
+    return _toggle_ground(data, name, "clamps", "pins", "clamping")
 
 
 def add_slider(data, name: str, on: str = GROUND, angle: float = 0.0) -> dict:
