@@ -322,6 +322,7 @@ class MainWindow(QMainWindow):
             self.worker.cancel()
 
     def _run_done(self, results, error):
+        self.run_panel.detach()
         worker, self.worker = self.worker, None
         if worker is not None:
             worker.wait()

@@ -93,7 +93,6 @@ class RunPanel(QWidget):
         self.cancel_button.clicked.connect(worker.cancel)
         self.cancel_button.clicked.connect(lambda: self.cancel_button.setEnabled(False))
         worker.progressed.connect(self.show_progress)
-        worker.done.connect(self.detach)
         self._clock.start()
         self._tick.start()
         self._show_elapsed()
@@ -115,6 +114,8 @@ class RunPanel(QWidget):
         self.elapsed_label.setText(f"{self._clock.elapsed() / 1000:.1f} s")
 
     def detach(self, *_):
+        """The run ended: the window calls this first of all it does then, so whatever
+        hears of the end (``run_finished``) sees the panel gone."""
         self._tick.stop()
         self.cancel_button.clicked.disconnect()
         self.worker = None
