@@ -265,8 +265,28 @@ def test_optimize_finds_the_balancing_counterweight(models, cluster, tmp_path):
                        rtol=1e-9, atol=1e-12)
     best = table["links.crank.com.x"][np.argmin(table["peak"])]
     assert abs(best) < 0.01
-    model = api.load(out / "best.dames")
-    assert model.mechanism is not None
+    # a mechanism file's study: the best variant as a mechanism file, the file's own data
+    # with the best row's value (exactly) and nothing else changed
+    from dames_core.mechanism import parse_toml
+    data = parse_toml((out / "best.toml").read_text(), "best.toml")[0]
+    want = parse_toml(CRANK, "crank.toml")[0]
+    want["links"]["crank"]["com"][0] = float(best)
+    assert data == want
+    assert not (out / "best.dames").exists()
+    assert api.run(api.load(out / "best.toml")).n == 21
+
+
+def test_the_best_variant_of_a_project_study_is_a_project(tmp_path):
+    from dames_core.study.optimize import best_name, write_best
+    path = tmp_path / "s.toml"
+    path.write_text(f'model = "{EXAMPLES / "fourbar.dames"}"\n[vary]\n'
+                    '"elements.2.cl" = { from = 0.3, to = 0.4 }\n[measures]\n'
+                    'lift = "range(y_P)"\n[optimize]\nminimize = "lift"\n')
+    from dames_core.study import read_study
+    s = read_study(path)
+    assert best_name(s) == "best.dames"
+    write_best(s, (0.36,), tmp_path / best_name(s))
+    assert api.load(tmp_path / "best.dames").elements[1].cl == 0.36
 
 
 def test_a_killed_worker_costs_only_its_chunk(models, cluster, tmp_path):

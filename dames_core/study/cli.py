@@ -84,7 +84,7 @@ def _study(args) -> int:
     text = (f"{Path(args.study).name}: {len(table)} variant(s), {failed} failed, in "
             f"{wall:.3g} s. Wrote {RESULTS} into {out}.")
     if study.mode == "optimize":
-        from .optimize import BEST
+        from .optimize import best_name
         ok = table.ok()
         if ok.any():
             name = study.optimize["measure"]
@@ -93,7 +93,7 @@ def _study(args) -> int:
             row = {p: table[p][ok][i] for p in study.names}
             text += (f" Best {name} = {vals[ok][i]:.6g} at " +
                      ", ".join(f"{k} = {v:.6g}" for k, v in row.items()) +
-                     f"; its model: {out / BEST}.")
+                     f"; its model: {out / best_name(study)}.")
     if failed:
         first = table["message"][table["status"] != "ok"][0]
         text += f" First failure: {first}"

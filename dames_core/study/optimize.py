@@ -5,9 +5,10 @@ scipy calls the ``workers`` map callable with a generation's population at once
 (``updating="deferred"``); :func:`optimize` runs those vectors as variants through the
 study driver (:func:`.run.evaluate`), so every evaluation is a row of results.csv (the
 history, ``variant`` counting the evaluations) and a failed one scores +inf.  The best
-variant's model is written to ``DIR/best.dames``: DAMES writes no mechanism (TOML) files
-(there is no ``dames_core.mechanism.write.to_toml``), and a project built from a mechanism
-file keeps the mechanism description, the source of truth, with the best values.
+variant's model is written next to it (:func:`best_name`): a mechanism file's study as
+``DIR/best.toml`` (the file's own data with the best values, by
+:func:`dames_core.mechanism.write.to_toml`), a project's or a deck's as
+``DIR/best.dames``.
 
 A resume re-runs the (seeded, deterministic) search and takes the evaluations already in
 results.csv from there instead of running them again.
@@ -17,11 +18,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-BEST = "best.dames"
+
+
+def best_name(study) -> str:
+    """The file name of the best variant's model: ``best.toml`` for a mechanism file's
+    study, ``best.dames`` for a project's or a deck's."""
+    return "best.toml" if study.source.kind == "mechanism" else "best.dames"
 
 
 def optimize(study, cluster, job, writer, out: Path, progress=None, cancel=None):
-    """Run the search; the best (values, measure) are returned and best.dames written."""
+    """Run the search; the best (values, measure) are returned and its model written
+    (:func:`best_name`)."""
     from scipy.optimize import differential_evolution
     from .run import RESULTS, _read_rows, evaluate
     opts = study.optimize
@@ -75,14 +82,20 @@ def optimize(study, cluster, job, writer, out: Path, progress=None, cancel=None)
                            maxiter=opts.get("maxiter", 30), popsize=opts.get("popsize", 10),
                            tol=opts.get("tol", 1e-6))
     if best[0] is not None:
-        write_best(study, best[0], out / BEST)
+        write_best(study, best[0], out / best_name(study))
     return best[0], (sense * best[1] if best[0] is not None else math.nan)
 
 
 def write_best(study, values, path: Path) -> Path:
-    """The model of ``values`` as a project (``.dames``)."""
+    """The model of ``values`` written to ``path``: a mechanism file (the study's model
+    file's data with the values set: what is not varied stays as the file gives it) or
+    a project (``.dames``)."""
+    source, base = study.source, study.source.base()
+    if source.kind == "mechanism":
+        from ..io.atomic import atomic_write_text
+        from ..mechanism.write import to_toml
+        atomic_write_text(path, to_toml(source.data(base, study.parameters, values)))
+        return path
     from ..io import write_model
-    model = study.source.model_to_save(study.source.base(), study.parameters, values)
-    write_model(model, path)
+    write_model(source.model_to_save(base, study.parameters, values), path)
     return path
-

@@ -72,10 +72,7 @@ class ModelSource:
         to its value (``base`` is not changed)."""
         if self.kind == "mechanism":
             from ..mechanism import model_of
-            data = copy.deepcopy(base)
-            for p, v in zip(parameters, values):
-                p.set_data(data, v)
-            model = model_of(data, None, self.name)
+            model = model_of(self.data(base, parameters, values), None, self.name)
         else:
             from ..assembly import snapshot
             model = snapshot(base)
@@ -84,6 +81,13 @@ class ModelSource:
         model.source = self.name
         return model
 
+    def data(self, base, parameters, values) -> dict:
+        """A mechanism file's plain data of one variant: ``base`` (from :meth:`base`,
+        not changed) with each parameter set to its value."""
+        data = copy.deepcopy(base)
+        for p, v in zip(parameters, values):
+            p.set_data(data, v)
+        return data
 
     def model_to_save(self, base, parameters, values):
         """:meth:`model` for a file: a project's records varied while a mechanism
