@@ -98,3 +98,51 @@ def test_study_window_heat_map_and_bad_setup(main_window, qtbot, tmp_path):
     assert "fourbar.toml" in (sw.out / "study.toml").read_text()
     assert sw.plot.kind.currentText() == "heat map"
     assert sw.plot.heat.shape == (2, 2) and np.isfinite(sw.plot.heat).all()
+
+
+def test_vary_from_the_sketch_properties(main_window, qtbot, tmp_path):
+    """A right-click on a field of the sketch's properties panel: "Vary PATH in a study"
+    with the mechanism file's path; the study of the drawn (unsaved) mechanism runs on its
+    description written as a mechanism file, equal to the core's plain loop."""
+    path = tmp_path / "spring.toml"
+    path.write_text((EXAMPLES / "fourbar-spring-equilibrium.toml").read_text())
+    win = main_window
+    assert win.project.open_path(path, ask=False), messages.last_error
+    page = win.sketch_page
+    panel = page.properties
+
+    def vary(selection, label):
+        page.select(*selection)
+        edit = panel.editors[label]
+        if not hasattr(edit, "vary_menu"):       # a field with no study path
+            return None
+        assert edit.vary_menu() is not None
+        return edit.vary_action
+
+    assert vary(("point", "B"), "B x").text() == "Vary points.B.x in a study"
+    assert vary(("link", "crank"), "mass").text() == "Vary links.crank.mass in a study"
+    assert vary(("link", "crank"), "centre of mass x") is None     # no com in the file
+    act = vary(("spring", 0), "stiffness k")
+    assert act.text() == "Vary springs.1.k in a study"
+    act.trigger()
+    sw = win.study_window
+    assert sw is not None and sw.parameters.item(0, 0).text() == "springs.1.k"
+    assert [sw.parameters.item(0, c).text() for c in (2, 3)] == ["270", "330"]
+    sw.parameters.item(0, 4).setText("3")
+    sw.add_measure("angle", "final(crank.angle)")
+    # an edit in the sketch: the document differs from its file
+    page.select("link", "coupler")
+    panel.editors["mass"].setText("1.5")
+    panel.editors["mass"].editingFinished.emit()
+    assert win.doc.dirty
+    sw.processes = False
+    sw.workers.setValue(1)
+    with qtbot.waitSignal(sw.finished, timeout=60000):
+        assert sw.start(), sw.last_error
+    assert sw.last_error == ""
+    study = parse_study((sw.out / "study.toml").read_text(), sw.out, "study.toml")
+    assert study.source.kind == "mechanism" and study.model_path.name == "model.toml"
+    assert study.source.base()["links"]["coupler"]["mass"] == 1.5
+    table = sw.table_model.table
+    assert list(table["springs.1.k"]) == [270.0, 300.0, 330.0]
+    assert np.array_equal(table["angle"], [r[2][0] for r in plain_loop(study)])

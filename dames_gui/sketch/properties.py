@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (QComboBox, QFormLayout, QLabel, QLineEdit, QVBoxLayout,
                                QWidget)
 
@@ -35,6 +36,7 @@ class Field:
     get: Callable            # data -> the shown text
     set: Callable            # (data, text) -> None; raises EditError
     choices: tuple = ()      # a combo box of these texts instead of a line edit
+    path: str | None = None  # its parameter path in a study (docs/studies.md), if any
 
 
 def _num(text: str, what: str, optional=False):
@@ -61,7 +63,8 @@ def _show(v) -> str:
 
 
 def _key(table_path, key, label, unit, optional=False, text=False, positive=False):
-    """A field of a key of a table (a path of keys and indexes into the dict)."""
+    """A field of a key of a table (a path of keys and indexes into the dict); its study
+    path names an index as the file counts its entries, from 1."""
     def table(data, make=False):
         t = data
         for k in table_path:
@@ -97,7 +100,8 @@ def _key(table_path, key, label, unit, optional=False, text=False, positive=Fals
             if positive and v <= 0:
                 raise edits.EditError(f"{label}: must be positive, got {v:g}")
             t[key] = v
-    return Field(label, unit, get, put)
+    path = ".".join([str(k + 1) if isinstance(k, int) else k for k in table_path] + [key])
+    return Field(label, unit, get, put, path=path)
 
 
 def fields_of(data: dict, selection) -> list:
@@ -113,7 +117,8 @@ def fields_of(data: dict, selection) -> list:
                 p = list(d["points"][key])
                 p[i] = _num(s, f"{key} {axis}")
                 d["points"][key] = p
-            out.append(Field(f"{key} {axis}", "length", get, put))
+            out.append(Field(f"{key} {axis}", "length", get, put,
+                             path=f"points.{key}.{axis}"))
         for i, s in enumerate(data.get("sliders", [])):
             if s.get("point") == key:
                 out.append(_key(("sliders", i), "angle", "slider angle", "angle_deg"))
@@ -133,7 +138,8 @@ def fields_of(data: dict, selection) -> list:
                         except ValueError:
                             pass
                         d["loads"][i]["force"][j] = v
-                    out.append(Field(f"load F{c}", "force", get, put))
+                    out.append(Field(f"load F{c}", "force", get, put,
+                                     path=f"loads.{i + 1}.force.{c}"))
         for i, dr in enumerate(data.get("drivers", [])):
             if dr.get("slider") == key:
                 k = "position" if "position" in dr else "force"
@@ -166,7 +172,8 @@ def fields_of(data: dict, selection) -> list:
                 com = list(link.get("com") or _centroid(d, key))
                 com[j] = v
                 link["com"] = com
-            out.append(Field(f"centre of mass {c}", "length", get, put))
+            out.append(Field(f"centre of mass {c}", "length", get, put,    # (a pair: if given)
+                             path=f"links.{key}.com.{c}" if L.get("com") else None))
         out.append(_key(("links", key), "inertia", "inertia", "inertia", optional=True))
         out.append(_key(("links", key), "EA", "EA", "force", optional=True, positive=True))
         out.append(_key(("links", key), "EI", "EI", "flexural", optional=True, positive=True))
@@ -211,7 +218,10 @@ def _centroid(data, link):
 
 
 class PropertiesPanel(QWidget):
-    """The fields of ``page.selection``; rebuilt when the selection or the data change."""
+    """The fields of ``page.selection``; rebuilt when the selection or the data change.
+    A field's context menu offers "vary in a study" (``vary_requested(path, value)``)."""
+
+    vary_requested = Signal(str, float)
 
     def __init__(self, page, parent=None):
         super().__init__(parent)
@@ -251,6 +261,9 @@ class PropertiesPanel(QWidget):
             else:
                 w = QLineEdit(f.get(data))
                 w.editingFinished.connect(lambda f=f, w=w: self._set(f, w.text()))
+                if f.path is not None:
+                    from ..study.hooks import offer_vary
+                    offer_vary(w, f.path, self.vary_requested.emit)
             self.editors[f.label] = w
             self.form.addRow(label, w)
 

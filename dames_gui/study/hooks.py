@@ -1,6 +1,6 @@
-"""The Study window's hooks into the main window (a menu entry) and the data editor
-("vary in a study" on a field's context menu): kept here, so those files change by a
-few lines."""
+"""The Study window's hooks into the main window (a menu entry), the data editor and the
+sketch's properties panel ("vary in a study" on a field's context menu): kept here, so
+those files change by a few lines."""
 from __future__ import annotations
 
 from PySide6.QtGui import QAction
@@ -26,14 +26,45 @@ def vary_menu(page, pos, emit) -> QMenu | None:
         return None
     path = parameter_path(page.kind, idx.row(), idx.column())
     menu = QMenu(page.view)
-    act = menu.addAction(f"Vary {path} in a study")
-    act.triggered.connect(lambda: emit(path, float(value)))
-    page.vary_action = act
+    page.vary_action = _vary_action(menu, path, float(value), emit)
     return menu
 
 
+def _vary_action(menu, path: str, value: float, emit):
+    act = menu.addAction(f"Vary {path} in a study")
+    act.triggered.connect(lambda: emit(path, value))
+    return act
+
+
+def field_menu(edit, path: str, emit) -> QMenu:
+    """The context menu of a line edit holding a number: its own (cut, copy, paste ...)
+    and "Vary PATH in a study" (``emit(path, value)``), unless the text is an expression
+    (a study varies numbers); an empty field (a key the file leaves out) is varied from 0."""
+    menu = edit.createStandardContextMenu()
+    edit.vary_action = None
+    text = edit.text().strip()
+    try:
+        value = float(text) if text else 0.0
+    except ValueError:
+        return menu
+    menu.addSeparator()
+    edit.vary_action = _vary_action(menu, path, value, emit)
+    return menu
+
+
+def offer_vary(edit, path: str, emit) -> None:
+    """Give a line edit :func:`field_menu` as its context menu (``edit.vary_menu(pos)``
+    builds it without showing it, for the tests)."""
+    from PySide6.QtCore import Qt
+    edit.setContextMenuPolicy(Qt.CustomContextMenu)
+    edit.vary_menu = lambda pos=None: field_menu(edit, path, emit)
+    edit.customContextMenuRequested.connect(
+        lambda pos: edit.vary_menu().exec(edit.mapToGlobal(pos)))
+
+
 def attach_study(window, menu) -> None:
-    """The "Design study" entry of ``menu`` and the data editor's "vary in a study"."""
+    """The "Design study" entry of ``menu`` and "vary in a study" of the data editor and
+    the sketch's properties panel."""
     def study_window():
         if getattr(window, "study_window", None) is None:
             from .window import StudyWindow
@@ -52,5 +83,6 @@ def attach_study(window, menu) -> None:
     menu.addAction(act)
     window.act_study = act
     window.study_window = None
-    window.data_editor.vary_requested.connect(
-        lambda path, value: study_window().add_parameter(path, value))
+    for source in (window.data_editor, window.sketch_page.properties):
+        source.vary_requested.connect(
+            lambda path, value: study_window().add_parameter(path, value))

@@ -253,11 +253,22 @@ class StudyWindow(QMainWindow):
     # -- the study file --------------------------------------------------------------
     def _model_file(self, out: Path, paths: list) -> Path:
         """The model the study reads: the document's mechanism file when it is saved,
-        unchanged and every parameter names its keys; else the model as a project."""
+        unchanged and every parameter names its keys; the document's mechanism
+        description (the sketch's) as ``model.toml`` when the parameters name its keys
+        but the file is not saved as it is; else the model as a project."""
         path = self.doc.path or self.doc.model.source   # (an opened mechanism file: source)
+        keys = bool(paths) and all(p.split(".")[0] in _MECHANISM_KEYS for p in paths)
         if path is not None and Path(path).suffix.lower() == ".toml" and not self.doc.dirty \
-                and paths and all(p.split(".")[0] in _MECHANISM_KEYS for p in paths):
+                and keys:
             return Path(path)
+        mechanism = self.doc.model.mechanism
+        if keys and mechanism is not None:
+            from dames_core.io.atomic import atomic_write_text
+            from dames_core.mechanism.pyslvs import explicit
+            from dames_core.mechanism.write import to_toml
+            target = out / "model.toml"     # (the sketch's paths: a Pyslvs expression's points)
+            atomic_write_text(target, to_toml(explicit(mechanism.data)))
+            return target
         from dames_core import api
         target = out / "model.dames"
         api.save(self.doc.model, target)
