@@ -280,6 +280,21 @@ class _Writer:
         self.f.close()
 
 
+#: distributed's in-memory logs, bounded so that the client's memory stays flat over a long
+#: study (none is needed to run one; a developer reading the dashboard loses history):
+#: - ``low-level-log-length`` (1000; ``distributed.scheduler.transition-log-length`` and
+#:   ``events-log-length`` are its aliases): besides the scheduler's transition and event
+#:   logs, every BatchedSend keeps its last 1000 payloads -- the client's stream to the
+#:   scheduler held the last 1000 chunks' task messages with their arguments (~4 KB a
+#:   chunk, the +4 MB measured); cut to 10;
+#: - the system monitor of a LocalCluster's scheduler (in the client's process): a sample
+#:   every 500 ms, 7200 kept (an hour: MBs, growing with the study's wall time); a minute;
+#: - ``log-length`` (10^4 log records): 100.
+CLIENT_LOGS = {"distributed.admin.low-level-log-length": 10,
+               "distributed.admin.system-monitor.log-length": 120,
+               "distributed.admin.log-length": 100}
+
+
 def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
@@ -298,19 +313,21 @@ class Cluster:
         if workers is not None and workers < 1:
             raise UsageError(f"--workers must be at least 1, got {workers}")
         self.cluster = None
-        if scheduler is not None:
-            try:
-                self.client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as exc:
-                raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") \
-                    from None
-        else:
-            with _children_ignore_ctrl_c():
-                self.cluster = LocalCluster(n_workers=workers or default_workers(),
-                                            threads_per_worker=1, processes=processes,
-                                            dashboard_address=":0",   # (8787 may be taken)
-                                            silence_logs=logging.ERROR)
-            self.client = Client(self.cluster)
+        import dask
+        with dask.config.set(CLIENT_LOGS):   # (read as the client and the cluster start)
+            if scheduler is not None:
+                try:
+                    self.client = Client(scheduler, timeout="10s")
+                except (OSError, TimeoutError) as exc:
+                    raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: "
+                                     f"{exc}") from None
+            else:
+                with _children_ignore_ctrl_c():
+                    self.cluster = LocalCluster(n_workers=workers or default_workers(),
+                                                threads_per_worker=1, processes=processes,
+                                                dashboard_address=":0",   # (8787 may be taken)
+                                                silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
 
     def nthreads(self) -> int:
         return max(1, sum(self.client.nthreads().values()))
