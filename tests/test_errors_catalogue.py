@@ -214,7 +214,35 @@ TRIGGERS = {
                                    "--integrator", "euler"],
     "USAGE-OUTPUT-EVERY": lambda t: ["run", "--quiet", "--out", str(t),
                                      str(EXAMPLES / "fourbar.dames"), "--output-every", "0"],
+    # design studies (`dames study`, docs/studies.md)
+    "STUDY-FILE": lambda t: ["study", str(study_file(t, "[optimise]\nminimize = \"lift\"\n")),
+                             "--out", str(t / "out")],
+    "STUDY-PARAMETER": lambda t: ["study", str(study_file(t, vary='"points.Q.x"')),
+                                  "--out", str(t / "out")],
+    "STUDY-MODEL-CHANGED": lambda t: _changed_model_resume(t),
+    "STUDY-NO-SERIES": lambda t: ["study", str(study_file(t, measure="range(y_Q)")), "--out",
+                                  str(t / "out"), "--workers", "1", "--quiet"],
 }
+
+
+def study_file(tmp, extra="", vary='"points.D.x"', measure="range(y_P)"):
+    """A one-variant study of the four-bar (its mechanism file, 10 steps)."""
+    (tmp / "fourbar.toml").write_text(FOURBAR_TOML.replace("duration = 1.0",
+                                                           "duration = 0.1"))
+    p = tmp / "study.toml"
+    p.write_text(f'model = "fourbar.toml"\n[vary]\n{vary} = {{ values = [0.4] }}\n'
+                 f'[measures]\nlift = "{measure}"\n{extra}')
+    return p
+
+
+def _changed_model_resume(tmp):
+    """A study started (its study.json written), then its model edited: --resume."""
+    from dames_core.study import read_study
+    from dames_core.study.run import _prepare_out
+    path = study_file(tmp)
+    _prepare_out(read_study(path), tmp / "out", resume=False)
+    (tmp / "fourbar.toml").write_text((tmp / "fourbar.toml").read_text() + "# edited\n")
+    return ["study", str(path), "--out", str(tmp / "out"), "--resume"]
 
 
 def _repeated_loop(m):

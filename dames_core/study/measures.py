@@ -105,7 +105,10 @@ class Measure:
                 if t[1] is operator.truediv and b == 0:
                     return math.copysign(math.inf, a) if a != 0 else math.nan
                 return t[1](a, b)
-            series = np.asarray(lookup(t[2]), dtype=float)
+            try:
+                series = np.asarray(lookup(t[2]), dtype=float)
+            except MeasureError as exc:      # (the lookup's message: which measure asks)
+                raise MeasureError(f"measure {self.name}: {exc}") from None
             if series.size == 0:
                 raise MeasureError(f"measure {self.name}: the series '{t[2]}' is empty")
             return float(REDUCTIONS[t[1]](series))
