@@ -308,6 +308,17 @@ def test_a_killed_worker_costs_only_its_chunk(models, cluster, tmp_path):
     assert np.array_equal(table["lift"], [r[2][0] for r in ref])
 
 
+def test_the_client_keeps_bounded_logs(cluster):
+    """The client's memory is flat in the number of variants: distributed's in-memory logs
+    in the client's process are bounded (the client's stream to the scheduler kept its
+    last 1000 messages, a chunk's task with its arguments each; the local scheduler's
+    system monitor an hour of samples)."""
+    assert cluster.client.scheduler_comm.recent_message_log.maxlen == 10
+    scheduler = cluster.cluster.scheduler
+    assert scheduler.transition_log.maxlen == 10
+    assert scheduler.monitor.maxlen == 120
+
+
 # -- the command -------------------------------------------------------------------------------
 
 def test_cli_exit_codes_and_messages(models, tmp_path, capsys):
