@@ -62,9 +62,11 @@ def _show(v) -> str:
     return str(v)
 
 
-def _key(table_path, key, label, unit, optional=False, text=False, positive=False):
+def _key(table_path, key, label, unit, optional=False, text=False, positive=False,
+         vary=True):
     """A field of a key of a table (a path of keys and indexes into the dict); its study
-    path names an index as the file counts its entries, from 1."""
+    path (``vary``: a number a study may vary) names an index as the file counts its
+    entries, from 1."""
     def table(data, make=False):
         t = data
         for k in table_path:
@@ -101,7 +103,7 @@ def _key(table_path, key, label, unit, optional=False, text=False, positive=Fals
                 raise edits.EditError(f"{label}: must be positive, got {v:g}")
             t[key] = v
     path = ".".join([str(k + 1) if isinstance(k, int) else k for k in table_path] + [key])
-    return Field(label, unit, get, put, path=path)
+    return Field(label, unit, get, put, path=path if vary else None)
 
 
 def fields_of(data: dict, selection) -> list:
@@ -199,7 +201,7 @@ def fields_of(data: dict, selection) -> list:
         out.append(_key(("springs", key), "length", "free length", "length", optional=True,
                         positive=True))
     else:
-        out.append(_key((), "title", "title", None, optional=True, text=True))
+        out.append(_key((), "title", "title", None, optional=True, text=True, vary=False))
         out.append(Field("units", None, lambda d: d.get("units", "SI"),
                          lambda d, s: d.__setitem__("units", s), ("SI", "IPS")))
         out.append(_key((), "gravity", "gravity", "acceleration", optional=True))
