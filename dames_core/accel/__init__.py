@@ -61,10 +61,9 @@ class Accelerator:
 
 #: a forward run is *short* (``short_forward_run``) up to this many output steps, this
 #: simulated span (time units of the deck: seconds in every shipped example) and this
-#: many elements.  What it weighs: the reference path spends ~0.1-0.3 ms per evaluation
-#: of a small model's equations of motion, the compiled path ~1 s loading numba and the
-#: kernels into a new process (docs/performance.md, "First run"); the integrator's step
-#: count is not known before the run, so the span stands in for it
+#: many elements.  Why: loading numba and the kernels into a new process costs more than
+#: such a run on the reference path takes (docs/performance.md, "First run"); the
+#: integrator's step count is not known before the run, so the span stands in for it
 SHORT_ROWS, SHORT_SPAN, SHORT_ELEMENTS = 2000, 10.0, 12
 
 

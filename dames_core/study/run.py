@@ -285,10 +285,10 @@ class _Writer:
 #: - ``low-level-log-length`` (1000; ``distributed.scheduler.transition-log-length`` and
 #:   ``events-log-length`` are its aliases): besides the scheduler's transition and event
 #:   logs, every BatchedSend keeps its last 1000 payloads -- the client's stream to the
-#:   scheduler held the last 1000 chunks' task messages with their arguments (~4 KB a
-#:   chunk, the +4 MB measured); cut to 10;
-#: - the system monitor of a LocalCluster's scheduler (in the client's process): a sample
-#:   every 500 ms, 7200 kept (an hour: MBs, growing with the study's wall time); a minute;
+#:   scheduler held the last 1000 chunks' task messages with their arguments (the
+#:   growth docs/studies.md measures); cut to 10;
+#: - the system monitor of a LocalCluster's scheduler (in the client's process): its
+#:   samples grow with the study's wall time, an hour of them by default; 120 kept;
 #: - ``log-length`` (10^4 log records): 100.
 CLIENT_LOGS = {"distributed.admin.low-level-log-length": 10,
                "distributed.admin.system-monitor.log-length": 120,
