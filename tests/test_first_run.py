@@ -100,8 +100,9 @@ def test_a_run_of_ex1a_imports_neither_numba_nor_scipy_integrate(tmp_path):
 
 def test_the_one_shot_rule_keeps_short_runs_on_the_numpy_path(monkeypatch):
     """With the kernels ready but not loaded: ex1a (501 steps over 2.5 s) is short and
-    takes the numpy path without importing numba; the same over 20 s is not; once the
-    kernels are loaded, ex1a takes them too."""
+    takes the numpy path without importing numba, the first time in a process; a second
+    short run, or one in a process that has loaded the kernels, takes them; the same
+    over 20 s is not short."""
     from dames_core.analyses.forward import Forward
     from dames_core.analyses.common import Setup
     model = api.load(EX1A)
@@ -115,9 +116,13 @@ def test_the_one_shot_rule_keeps_short_runs_on_the_numpy_path(monkeypatch):
         monkeypatch.setattr(accel, "loaded", lambda name: loaded)
         fwd = Forward(Setup(api.prepare(m)[1], {}, kind="forward"))
         return accel.choose("tree-dop853", fwd.setup.assembly, fwd.setup.opts, fwd.eom)
+    monkeypatch.setattr(accel, "_short_runs", {})     # a new process
     assert accel.short_forward_run(api.prepare(model)[1])
     assert not chosen(model, loaded=False) and not imports
-    assert chosen(model, loaded=True) and imports
+    # the process runs a second short one: it loads the kernels from then on
+    assert chosen(model, loaded=False) and imports
+    monkeypatch.setattr(accel, "_short_runs", {})
+    assert chosen(model, loaded=True)
     longer = api.load(EX1A)
     longer.char.tt = 20.0
     assert not accel.short_forward_run(api.prepare(longer)[1])

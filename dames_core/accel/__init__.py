@@ -28,9 +28,10 @@ Nor does a short one-shot run pay for loading compiled kernels (issue 20, "the f
 run"): importing numba and loading a kernel module from its cache costs a new process
 about a second, more than the reference path takes for a small model over a short
 span.  An accelerator's ``one_shot`` (on the same arguments as ``applies``) says when a
-run is that short; such a run takes the reference path, imports no numba and starts
-no compilation, unless the kernels are already loaded in this process (then they cost
-nothing more: a desktop session, a benchmark's repeats).
+run is that short; the first such run of a process takes the reference path, imports no
+numba and starts no compilation.  The kernels serve a short run where they are already
+loaded in this process (they cost nothing more), and from a process's second short run
+on (a desktop session, a study's worker, a benchmark's repeats: the load pays off).
 """
 from __future__ import annotations
 
@@ -154,7 +155,12 @@ def choose(name: str, *args, **kwargs) -> bool:
     if not acc.compiled:
         return True
     if acc.one_shot is not None and not loaded(name) and acc.one_shot(*args, **kwargs):
-        return False
+        # the first short run of a process stays off numba (a one-shot `dames run`); a
+        # second shows a process that runs again (a session, a study's worker, a
+        # benchmark's repeats), where loading the kernels pays for itself
+        _short_runs[name] = _short_runs.get(name, 0) + 1
+        if _short_runs[name] == 1:
+            return False
     if background.ready(name):
         return _numba_imports()
     if _numba is not False and background.numba_available() and background.start(name):
@@ -164,6 +170,7 @@ def choose(name: str, *args, **kwargs) -> bool:
 
 
 _deferred = threading.local()     # .stack: the sets deferring() collects into
+_short_runs: dict = {}            # name -> short runs that asked before its kernels loaded
 
 
 @contextmanager
